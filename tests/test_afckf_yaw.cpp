@@ -205,7 +205,9 @@ TEST_CASE("afckf E: the output has C's roll/pitch and E's yaw", "[afckf]") {
 TEST_CASE("afckf E: the magnetometer pulls a wrong yaw to the truth, the gyro alone holds it",
           "[afckf]") {
   SyntheticOptions o;
-  o.duration_s = 20.0;
+  // Magnetometer at 100 Hz: the default κ₄ = 0.002 per sample is a 5 s time constant, so
+  // 40 s is 8 of them (90° e⁻⁸ ≈ 0.03°; the noise floor is what the 0.5° bound is for).
+  o.duration_s = 40.0;
   o.rate_hz = 200.0;
   o.mag_every = 2;
   o.initial_attitude = quat_from_euler(0.2, 0.1, -2.5);

@@ -89,19 +89,27 @@ struct AfckfParams {
   /// ω_ψ,sat (rad/s), gyro saturation rate (eq. 48). Default 17.45 (±1000 °/s, the Bebop
   /// 2's MPU-6050 range).
   double gyro_saturation_rad_s = 17.45;
-  /// κ₁ (1), gain per fresh magnetometer sample when the field norm is off and the gyro is
-  /// near saturation. Default 0.002 (≈ 5 s at 100 Hz): both sources are doubtful; the
-  /// clipped gyro is surely wrong, so lean on the magnetometer more than κ₂, less than κ₃.
-  double kappa_1 = 0.002;
-  /// κ₂ (1), field norm off, gyro rate low: trust the gyro. Default 1e-4 (≈ 100 s time
-  /// constant at 100 Hz): a magnetometer known to be disturbed must not steer the heading
-  /// within the seconds a disturbance lasts; a calibrated gyro drifts < 0.1 °/s.
+  // The rule gains are per fresh magnetometer sample, as eq. 46 is written, so the time
+  // constant they give is 1/(κ f_mag): at 100 Hz (the Bebop's AK8963) and 286 Hz (BROAD)
+  // κ₄ = 0.002 is 5 s and 1.7 s. A calibrated gyro drifts < 0.1 °/s, so a heading time
+  // constant of seconds costs little drift and averages the magnetometer's noise
+  // (0.5 µT on 45 µT ≈ 0.6° per sample) and short disturbances; 0.01 (0.35 s at 286 Hz,
+  // an earlier default) let every disturbance through: BROAD heading RMSE 13.4° → 8.0°.
+  /// κ₁ (1), eq. 51 gain when the field norm is off and the gyro is near saturation.
+  /// Default 5e-4: both sources are doubtful; the clipped gyro is surely wrong, so lean on
+  /// the magnetometer more than κ₂, less than κ₃.
+  double kappa_1 = 5e-4;
+  /// κ₂ (1), field norm off, gyro rate low: trust the gyro. Default 1e-4 (100 s at
+  /// 100 Hz): a magnetometer known to be disturbed must not steer the heading within the
+  /// seconds a disturbance lasts.
   double kappa_2 = 1e-4;
-  /// κ₃ (1), field norm good, gyro near saturation: trust the magnetometer. Default 0.1.
-  double kappa_3 = 0.1;
-  /// κ₄ (1), field norm good, gyro rate low: normal operation. Default 0.01 (≈ 1 s time
-  /// constant at 100 Hz magnetometer rate).
-  double kappa_4 = 0.01;
+  /// κ₃ (1), field norm good, gyro near saturation: trust the magnetometer. Default 0.02
+  /// (0.5 s at 100 Hz): near saturation the gyro's yaw rate is clipped or scale-limited,
+  /// so the heading must follow the magnetometer within a fraction of a turn (at 15.5
+  /// rad/s the damaged Bebop turns 2.5 times a second).
+  double kappa_3 = 0.02;
+  /// κ₄ (1), field norm good, gyro rate low: normal operation. Default 0.002 (see above).
+  double kappa_4 = 0.002;
   /// t (s), eq. 53 window scale: i = t e^{−|ψ̇|} samples with the paper's t (samples) =
   /// window_scale_s × IMU rate, i clamped to [1, 64]. Default 0.05 s: at rest the
   /// magnetometer-driven part of the yaw is averaged over 50 ms (5 samples at 100 Hz, 50 at
