@@ -91,16 +91,14 @@ bool ini_sets(const std::string& path, const std::string& name) {
 
 }  // namespace
 
-void apply_calibration_option(const std::string& path, const Registry& registry, std::vector<Trial>& trials,
-                              std::map<std::string, ParamSet>& params, const std::vector<std::string>& params_files,
-                              const std::string& params_dir, const std::vector<std::string>& assignments,
-                              std::ostream& log) {
-  if (path.empty()) return;
+Calibration load_calibration_option(const std::string& path, const Registry& registry,
+                                    std::map<std::string, ParamSet>& params, const std::vector<std::string>& params_files,
+                                    const std::string& params_dir, const std::vector<std::string>& assignments,
+                                    std::ostream& log) {
   const Calibration calibration = read_calibration_ini(path);
-  for (auto& t : trials) apply_calibration(t, calibration);
-  log << "calibration " << path << " applied to " << trials.size() << " trial(s):"
-      << (calibration.gyro ? " gyro" : "") << (calibration.acc ? " acc" : "") << (calibration.mag ? " mag" : "")
-      << "\n";
+  log << "calibration " << path << ":" << (calibration.gyro ? " gyro" : "") << (calibration.acc ? " acc" : "")
+      << (calibration.mag ? " mag" : "") << (calibration.omega1_m || calibration.omega2_m ? " omega1/omega2" : "")
+      << (calibration.empty() ? " (no calibration constants)" : "") << "\n";
   if (!calibration.ignored_keys.empty())
     log << "  (" << calibration.ignored_keys.size() << " keys that are not calibration constants ignored)\n";
   const std::pair<std::optional<double>, std::vector<std::string>> constants[2] = {
@@ -134,6 +132,23 @@ void apply_calibration_option(const std::string& path, const Registry& registry,
     const std::string msg = registry.get(filter).validate(set);
     if (!msg.empty()) throw std::runtime_error(path + ": parameters of '" + filter + "' after the calibration: " + msg);
   }
+  return calibration;
+}
+
+void apply_calibration_option(const std::string& path, const Registry& registry, std::vector<Trial>& trials,
+                              std::map<std::string, ParamSet>& params, const std::vector<std::string>& params_files,
+                              const std::string& params_dir, const std::vector<std::string>& assignments,
+                              std::ostream& log) {
+  if (path.empty()) return;
+  const Calibration calibration = load_calibration_option(path, registry, params, params_files, params_dir, assignments, log);
+  for (auto& t : trials) apply_calibration(t, calibration);
+  log << "  applied to " << trials.size() << " trial(s)\n";
+}
+
+std::string expand_placeholder(const std::string& pattern, const std::string& placeholder, const std::string& value) {
+  std::string out = pattern;
+  for (std::size_t at; (at = out.find(placeholder)) != std::string::npos;) out.replace(at, placeholder.size(), value);
+  return out;
 }
 
 unsigned thread_count(unsigned requested) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "afckf/core/calibration.hpp"
 #include "afckf/core/metrics.hpp"
 #include "afckf/core/registry.hpp"
 #include "afckf/core/runner.hpp"
@@ -34,10 +35,23 @@ std::map<std::string, ParamSet> load_parameters(const Registry& registry,
 /// hands its ω₁, ω₂ (paper eq. 13) to every filter in `params` that has parameters
 /// omega_1_m/omega_2_m (or omega1_m/omega2_m), unless --set or a parameter file (--params,
 /// --params-dir) gave them explicitly. Says what it did on `log`. An empty path does nothing.
+/// Throws naming the file, line and key when the file is bad, and validate()'s message when
+/// the parameters it sets are invalid.
 void apply_calibration_option(const std::string& path, const Registry& registry, std::vector<Trial>& trials,
                               std::map<std::string, ParamSet>& params, const std::vector<std::string>& params_files,
                               const std::string& params_dir, const std::vector<std::string>& assignments,
                               std::ostream& log);
+
+/// The first half of apply_calibration_option: reads `path` and hands its ω₁, ω₂ to the
+/// filters in `params` (same rules), without touching any trial. Returns the calibration,
+/// for the caller to apply with afckf::apply_calibration.
+Calibration load_calibration_option(const std::string& path, const Registry& registry,
+                                    std::map<std::string, ParamSet>& params, const std::vector<std::string>& params_files,
+                                    const std::string& params_dir, const std::vector<std::string>& assignments,
+                                    std::ostream& log);
+
+/// `pattern` with every `placeholder` (e.g. "{seed}") replaced by `value`.
+std::string expand_placeholder(const std::string& pattern, const std::string& placeholder, const std::string& value);
 
 /// Runs body(i) for i in [0, n) on `threads` workers (0: hardware concurrency). Results
 /// must be written to slot i only, so output does not depend on the thread count. The

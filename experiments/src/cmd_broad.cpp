@@ -70,6 +70,9 @@ int cmd_broad(int argc, char** argv) {
       "params", po::value(&params)->multitoken(), "NAME=FILE.ini parameters for filter NAME")(
       "params-dir", po::value(&params_dir), "directory of NAME.ini files (what `afckf tune` writes)")(
       "set", po::value(&sets)->multitoken(), "FILTER.param=value overrides")(
+      "calibration", po::value(&calibration),
+      "calibration INI (what `afckf identify` writes) applied to every trial before filtering (BROAD's trials share "
+      "one IMU); its omega1_m, omega2_m go to the filters that take them unless given by --set/--params/--params-dir")(
       "init", po::value(&init)->default_value("first"), "initial attitude: 'first' or 'truth'")(
       "out", po::value(&out)->default_value("results/broad"), "output folder")(
       "threads", po::value(&threads)->default_value(0), "worker threads (0: all cores)");
@@ -85,7 +88,7 @@ int cmd_broad(int argc, char** argv) {
   const InitMode mode = parse_init_mode(init);
   const Registry& registry = builtin_registry();
   const auto names = resolve_filters(registry, filters);
-  const auto param_sets = load_parameters(registry, names, params, params_dir, sets);
+  auto param_sets = load_parameters(registry, names, params, params_dir, sets);
 
   std::vector<std::string> paths;
   const auto wanted = split_list(only);
@@ -106,6 +109,10 @@ int cmd_broad(int argc, char** argv) {
   std::vector<Trial> trials(paths.size());
   progress.update("reading " + std::to_string(paths.size()) + " trials");
   parallel_for(paths.size(), threads, [&](std::size_t i) { trials[i] = read_trial(paths[i]); });
+  if (!calibration.empty()) {
+    progress.done();
+    apply_calibration_option(calibration, registry, trials, param_sets, params, params_dir, sets, std::cerr);
+  }
   std::vector<std::string> trial_names;
   for (const auto& t : trials) trial_names.push_back(t.name);
 
@@ -137,6 +144,7 @@ int cmd_broad(int argc, char** argv) {
         << ", " << machine_description() << ".\n\nTrials: " << trials.size() << " from `" << dir << "`; filters: ";
   for (std::size_t f = 0; f < names.size(); ++f) index << (f ? ", " : "") << names[f];
   index << "; initialisation: " << init << (params_dir.empty() ? "; default parameters" : "; parameters from " + params_dir)
+        << (calibration.empty() ? "" : "; calibration " + calibration + " applied to every trial")
         << ".\nErrors: BROAD's total, heading and inclination RMSE (deg) over each trial's movement phase.\n\n";
 
   for (int which = 0; which < 3; ++which) {

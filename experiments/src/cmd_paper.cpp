@@ -3,6 +3,7 @@
 #include <chrono>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "afckf/bench/step_timing.hpp"
@@ -62,7 +63,7 @@ int cmd_paper(int argc, char** argv) {
   po::options_description opts(
       "afckf paper: simulate the paper's flights (damaged rotor and healthy) over several seeds, run every filter, "
       "and write Tables I–V and Figures 2–7 with the paper's published numbers beside ours");
-  std::string out = "results/paper", init = "truth", params_dir;
+  std::string out = "results/paper", init = "truth", params_dir, calibration;
   std::vector<std::string> filters, params, sets, sim_sets;
   unsigned seeds = 5, threads = 0;
   double duration = 0.0, timing_min_s = 0.2;
@@ -74,6 +75,11 @@ int cmd_paper(int argc, char** argv) {
       "params", po::value(&params)->multitoken(), "NAME=FILE.ini parameters for filter NAME")(
       "params-dir", po::value(&params_dir), "directory of NAME.ini files (what `afckf tune --all` writes)")(
       "set", po::value(&sets)->multitoken(), "FILTER.param=value overrides")(
+      "calibration", po::value(&calibration),
+      "calibration INI applied to every simulated flight before filtering (what `afckf identify` writes, or a "
+      "`afckf simulate` truth file); its omega1_m, omega2_m go to the filters that take them unless given by "
+      "--set/--params/--params-dir. The simulator draws each seed's sensor errors anew, so write one file per seed "
+      "and put {seed} in the name (cal_{seed}.ini: seed N gets cal_N.ini, for both scenarios)")(
       "sim", po::value(&sim_sets)->multitoken(), "simulator overrides key=value for both scenarios (see afckf simulate --list)")(
       "init", po::value(&init)->default_value("truth"),
       "initial attitude: 'truth' (the paper's set-up, default) or 'first' (from the first acc/mag sample)")(
@@ -94,7 +100,28 @@ int cmd_paper(int argc, char** argv) {
   const InitMode mode = parse_init_mode(init);
   const Registry& registry = builtin_registry();
   const auto names = resolve_filters(registry, filters);
-  const auto param_sets = load_parameters(registry, names, params, params_dir, sets);
+  const auto base_param_sets = load_parameters(registry, names, params, params_dir, sets);
+  // Parameters and calibration per seed: with --calibration the filters' ω₁, ω₂ may come
+  // from each seed's file. Every file is read (and checked) before anything is simulated.
+  std::vector<std::map<std::string, ParamSet>> seed_params(seeds, base_param_sets);
+  std::vector<std::optional<Calibration>> seed_calibration(seeds);
+  const bool per_seed_calibration = calibration.find("{seed}") != std::string::npos;
+  if (!calibration.empty()) {
+    for (unsigned i = 0; i < seeds; ++i) {
+      if (i > 0 && !per_seed_calibration) {
+        seed_params[i] = seed_params[0];
+        seed_calibration[i] = seed_calibration[0];
+        continue;
+      }
+      const std::string path = expand_placeholder(calibration, "{seed}", std::to_string(i + 1));
+      seed_calibration[i] = load_calibration_option(path, registry, seed_params[i], params, params_dir, sets, std::cerr);
+    }
+    const Calibration& first = *seed_calibration[0];
+    if (!per_seed_calibration && seeds > 1 && (first.gyro || first.acc || first.mag))
+      std::cerr << "afckf paper: warning: " << calibration
+                << " holds sensor constants, but the simulator draws each seed's sensor errors anew: they fit the "
+                   "flight they were identified on only (put {seed} in the name for one file per seed)\n";
+  }
   std::vector<std::pair<std::string, std::string>> overrides;
   if (duration > 0) overrides.emplace_back("duration_s", format_exact(duration));
   for (const auto& s : sim_sets) {
@@ -114,6 +141,9 @@ int cmd_paper(int argc, char** argv) {
         << "- machine: " << machine_description() << "\n"
         << "- seeds 1.." << seeds << " per scenario; flight length " << (duration > 0 ? format_exact(duration) + " s" : "scenario default")
         << "; initialisation: " << init << "; parameters: " << (params_dir.empty() ? "defaults" : "from " + params_dir) << "\n";
+  if (!calibration.empty())
+    index << "- calibration: `" << calibration << "` applied to every flight"
+          << (per_seed_calibration ? " ({seed} = the flight's seed)" : "") << "\n";
   for (const auto& [k, v] : overrides) index << "- simulator override: " << k << " = " << v << "\n";
   index << "- filters: ";
   for (std::size_t f = 0; f < names.size(); ++f) index << (f ? ", " : "") << names[f];
@@ -130,6 +160,7 @@ int cmd_paper(int argc, char** argv) {
     progress.update("simulating " + spec.name + " (" + std::to_string(seeds) + " seeds)");
     parallel_for(seeds, threads, [&](std::size_t i) {
       flights[i] = sim::simulate(spec.name, i + 1, overrides);
+      if (seed_calibration[i]) apply_calibration(flights[i].trial, *seed_calibration[i]);
       progress.update("simulated " + spec.name + " seed " + std::to_string(++simulated) + "/" + std::to_string(seeds));
     });
     if (sc == 0) timing_trial = flights[0].trial;
@@ -142,7 +173,7 @@ int cmd_paper(int argc, char** argv) {
     parallel_for(seeds * names.size(), threads, [&](std::size_t job) {
       const std::size_t s = job / names.size(), f = job % names.size();
       const Trial& trial = flights[s].trial;
-      auto est = run_filter(registry.get(names[f]), param_sets.at(names[f]), trial, mode);
+      auto est = run_filter(registry.get(names[f]), seed_params[s].at(names[f]), trial, mode);
       runs[s].per_filter[f] = compute_metrics(trial, est);
       if (s == 0) first_seed_estimates[f] = std::move(est);
       progress.update(spec.name + ": " + std::to_string(++done) + "/" + std::to_string(seeds * names.size()) +
