@@ -9,6 +9,7 @@ add_library(afckf_sim
   src/sensors.cpp
   src/simulator.cpp
   src/simulate.cpp
+  src/calibration_sweep.cpp
 )
 target_include_directories(afckf_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(afckf_sim PUBLIC afckf_core PRIVATE afckf_options)

@@ -31,6 +31,7 @@ add_executable(afckf_tests
   test_experiments.cpp
   test_sim_physics.cpp
   test_sim_sensors.cpp
+  test_sim_sweep.cpp
 )
 target_link_libraries(afckf_tests PRIVATE afckf_core afckf_filters Catch2::Catch2 hdf5::hdf5_cpp hdf5::hdf5 afckf_options)
 # Per-step timing code of bench/ (test_step_timing.cpp).

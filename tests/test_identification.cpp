@@ -329,6 +329,81 @@ TEST_CASE("Magnetometer hard and soft iron from a full sweep of orientations", "
   }
 }
 
+TEST_CASE("Calibration sweep: accelerometer, gyro and full magnetometer of the flights' uncalibrated sensor",
+          "[identification][sim]") {
+  // The ground calibration a user records before flying (sim scenario calibration-sweep:
+  // motors off, 24 still poses 3 s each, turns of 1.5 s, same sensor constants as the
+  // damaged-rotor flight of the seed). Unlike the flight's level spin it determines the
+  // accelerometer and every magnetometer constant, the hard iron included.
+  for (std::uint64_t seed : {1, 2, 3}) {
+    const auto out = sim::simulate("calibration-sweep", seed, {{"sensor_preset", "uncalibrated"}});
+    INFO("seed " << seed);
+    IdentifyOptions o;
+    o.problems = parse_problems("noise,gyro,acc,mag");
+    o.skip_missing = false;
+    const IdentifyResult result = identify({out.trial}, o);
+    const Calibration& cal = result.calibration;
+    REQUIRE(result.reports.size() == 4);
+    REQUIRE(cal.gyro);
+    REQUIRE(cal.acc);
+    REQUIRE(cal.mag);
+
+    // Noise sigmas (the readings' quantisation adds a fraction of a percent).
+    CHECK(*cal.gyro_noise_rad_s == Approx(truth(out, "gyro_noise_rad_s")).epsilon(0.03));
+    CHECK(*cal.acc_noise_m_s2 == Approx(truth(out, "acc_noise_m_s2")).epsilon(0.03));
+    CHECK(*cal.mag_noise_uT == Approx(truth(out, "mag_noise_uT")).epsilon(0.03));
+
+    // Accelerometer. Offset within 0.05 m/s² (5 mg) per axis: the noise of a 3 s rest mean
+    // is 0.063/√1536 ≈ 0.002 m/s², the offset random walk over the 106 s ≈ 0.005 m/s².
+    // M in the upper-triangular gauge: the R factor of the true M; within 0.2 % entrywise
+    // (scale factors and cross-axis terms).
+    const Vec3 acc_offset_true(truth(out, "acc_offset_x_m_s2"), truth(out, "acc_offset_y_m_s2"),
+                               truth(out, "acc_offset_z_m_s2"));
+    Eigen::HouseholderQR<Mat3> qr(truth_matrix(out, "acc"));
+    Mat3 upper = qr.matrixQR().triangularView<Eigen::Upper>();
+    for (int i = 0; i < 3; ++i)
+      if (upper(i, i) < 0) upper.row(i) *= -1.0;
+    INFO("acc offset error " << (cal.acc->offset - acc_offset_true).transpose() << "\nacc M identified\n"
+                             << cal.acc->matrix << "\ntruth (R factor)\n" << upper);
+    CHECK((cal.acc->offset - acc_offset_true).cwiseAbs().maxCoeff() < 0.05);
+    CHECK((cal.acc->matrix - upper).cwiseAbs().maxCoeff() < 0.002);
+
+    // Magnetometer. No motors, so the hard iron is mag_offset itself: within 1 % of the field;
+    // with the reference attitude M includes the mounting rotation (yaw 180°, pitch 8.5°) and is
+    // compared entrywise with the true M, within 2 %. Nothing is weak here.
+    const double field = truth(out, "field_norm_uT");
+    const Vec3 hard_true(truth(out, "mag_offset_x_uT"), truth(out, "mag_offset_y_uT"), truth(out, "mag_offset_z_uT"));
+    const Mat3 mag_true = truth_matrix(out, "mag");
+    INFO("hard iron error " << (cal.mag->offset - hard_true).transpose() << " uT\nmag M identified\n"
+                            << cal.mag->matrix << "\ntruth\n" << mag_true);
+    CHECK((cal.mag->offset - hard_true).norm() < 0.01 * field);
+    CHECK((cal.mag->matrix - mag_true).cwiseAbs().maxCoeff() < 0.02);
+    const ProblemReport& mag = result.reports[3];
+    REQUIRE(mag.problem == "mag");
+    for (const auto& c : mag.constants) CHECK_FALSE(c.weak);
+
+    // Gyro bias within 0.05 °/s of the bias the recording carries: the constant offset, plus
+    // the g-sensitivity at the mean specific force, plus the mean of the bias random walk
+    // (0.005 °/s/√s: its mean over 106 s moves about 0.03 °/s, 1σ, away from the offset at
+    // t = 0, which a constant-bias model cannot follow). The turns about every axis determine
+    // M too: within 0.2 % entrywise.
+    Mat3 g_sensitivity;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        g_sensitivity(i, j) = truth(out, "gyro_g_sensitivity_" + std::to_string(i) + std::to_string(j) + "_rad_s_per_m_s2");
+    Vec3 mean_acc = Vec3::Zero();
+    for (const auto& s : out.trial.samples) mean_acc += s.acc / static_cast<double>(out.trial.size());
+    const Vec3 gyro_bias_true =
+        Vec3(truth(out, "gyro_offset_x_rad_s"), truth(out, "gyro_offset_y_rad_s"), truth(out, "gyro_offset_z_rad_s")) +
+        g_sensitivity * mean_acc +
+        Vec3(truth(out, "gyro_bias_walk_mean_x_rad_s"), truth(out, "gyro_bias_walk_mean_y_rad_s"),
+             truth(out, "gyro_bias_walk_mean_z_rad_s"));
+    INFO("gyro bias error " << (cal.gyro->offset - gyro_bias_true).transpose() * kDegPerRad << " deg/s");
+    CHECK((cal.gyro->offset - gyro_bias_true).cwiseAbs().maxCoeff() < 0.05 * kRadPerDeg);
+    CHECK((cal.gyro->matrix - truth_matrix(out, "gyro")).cwiseAbs().maxCoeff() < 0.002);
+  }
+}
+
 TEST_CASE("Spin problems on a flight without spin fail saying so", "[identification][sim]") {
   const auto out = sim::simulate("healthy", 1, {{"duration_s", "8"}});
   CHECK_THROWS_WITH(identify_centrifugal({out.trial}), Catch::Contains("healthy") && Catch::Contains("no spin"));

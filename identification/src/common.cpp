@@ -69,14 +69,21 @@ std::vector<RestSegment> detect_rest_segments(const Trial& trial, const RestOpti
   const double rate = trial.sensor.imu_rate_hz > 0.0 ? trial.sensor.imu_rate_hz : 100.0;
   const std::size_t block = std::max<std::size_t>(2, static_cast<std::size_t>(std::llround(o.window_s * rate)));
   const double g = trial.sensor.gravity_m_s2 > 0.0 ? trial.sensor.gravity_m_s2 : kStandardGravity;
+  // The magnetometer's scale for its stillness test: the larger of a block's mean norm and
+  // the trial's field norm. The raw mean alone fails an uncalibrated sensor whose hard iron
+  // nearly cancels the field in some pose (a raw norm of 15 µT against a 49 µT field makes
+  // 2 % of it the noise level, and such rests flicker in and out), while what a rotation
+  // changes scales with the field itself.
+  const double field_scale =
+      trial.sensor.field_norm > 0.0 ? trial.sensor.field_norm : trial.sensor.earth_field_enu.norm();
   auto still = [&](const BlockStats& s) {
     if (!s.finite) return false;
     if (s.std_gyr.maxCoeff() > o.gyro_std_max_rad_s) return false;
     if (s.mean_gyr.cwiseAbs().maxCoeff() > o.gyro_rate_max_rad_s) return false;
     if (s.std_acc.maxCoeff() > o.acc_std_max_m_s2) return false;
     if (std::abs(s.mean_acc.norm() - g) > o.acc_norm_tolerance_m_s2) return false;
-    if (s.mag_count >= 2 && s.mean_mag.norm() > 0.0 &&
-        s.std_mag.maxCoeff() > o.mag_relative_std_max * s.mean_mag.norm())
+    const double mag_scale = std::max(s.mean_mag.norm(), field_scale);
+    if (s.mag_count >= 2 && mag_scale > 0.0 && s.std_mag.maxCoeff() > o.mag_relative_std_max * mag_scale)
       return false;
     return true;
   };

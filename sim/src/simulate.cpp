@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "afckf/sim/simulator.hpp"
+#include "output.hpp"
 
 namespace afckf::sim {
 
@@ -20,23 +21,78 @@ struct RunningMean {
   double mean() const { return count ? sum / static_cast<double>(count) : 0.0; }
 };
 
-void add_matrix(std::vector<std::pair<std::string, double>>& out, const std::string& prefix,
-                const Mat3& m, const std::string& suffix = "") {
+}  // namespace
+
+namespace detail {
+
+void add_matrix(TruthConstants& out, const std::string& prefix, const Mat3& m, const std::string& suffix) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       out.emplace_back(prefix + "_" + std::to_string(i) + std::to_string(j) + suffix, m(i, j));
 }
 
-void add_vector(std::vector<std::pair<std::string, double>>& out, const std::string& prefix,
-                const Vec3& v, const std::string& suffix) {
+void add_vector(TruthConstants& out, const std::string& prefix, const Vec3& v, const std::string& suffix) {
   out.emplace_back(prefix + "_x" + suffix, v.x());
   out.emplace_back(prefix + "_y" + suffix, v.y());
   out.emplace_back(prefix + "_z" + suffix, v.z());
 }
 
-}  // namespace
+void describe_sensors(const SimulationConfig& config, const SensorTruth& truth, SensorDescription& d) {
+  d.imu_rate_hz = config.sensors.imu_rate_hz;
+  d.mag_rate_hz = config.sensors.mag_rate_hz;
+  d.has_mag = true;
+  d.gyro_noise_rad_s = truth.gyro_noise_rad_s;
+  d.acc_noise_m_s2 = truth.acc_noise_m_s2;
+  d.mag_noise = truth.mag_noise_uT;
+  d.gyro_range_rad_s = config.sensors.gyro.range_rad_s;
+  d.gravity_m_s2 = config.vehicle.gravity_m_s2;
+  d.earth_field_enu = truth.earth_field_enu_uT;
+  d.field_norm = truth.earth_field_enu_uT.norm();
+  d.mag_unit = "uT";
+}
+
+void apply_eval_from(const FlightPlan& plan, Trial& trial) {
+  if (!(plan.eval_from_s > 0.0)) return;
+  trial.eval.resize(trial.samples.size());
+  for (std::size_t i = 0; i < trial.samples.size(); ++i)
+    trial.eval[i] = trial.samples[i].t >= plan.eval_from_s ? 1 : 0;
+}
+
+void append_sensor_constants(const SensorSuite& sensors, const SimulationConfig& config, TruthConstants& c) {
+  const SensorTruth& truth = sensors.truth();
+  add_vector(c, "lever_arm", truth.lever_arm_m, "_m");
+  // Paper eq. 13: a_c = ω_z² [ω1, ω2, 0]; for a spin about z_B, ω×(ω×r) = −ω_z² [r_x, r_y, 0].
+  c.emplace_back("omega1_m", -truth.lever_arm_m.x());
+  c.emplace_back("omega2_m", -truth.lever_arm_m.y());
+  add_vector(c, "gyro_offset", truth.gyro.offset, "_rad_s");
+  add_matrix(c, "gyro_matrix", truth.gyro.matrix);
+  add_matrix(c, "gyro_g_sensitivity", truth.gyro_g_sensitivity, "_rad_s_per_m_s2");
+  add_vector(c, "gyro_bias_walk_end", sensors.gyro_bias_walk(), "_rad_s");
+  c.emplace_back("gyro_range_rad_s", config.sensors.gyro.range_rad_s);
+  add_vector(c, "acc_offset", truth.acc.offset, "_m_s2");
+  add_matrix(c, "acc_matrix", truth.acc.matrix);
+  add_vector(c, "mag_offset", truth.mag.offset, "_uT");
+  add_matrix(c, "mag_matrix", truth.mag.matrix);
+}
+
+void append_field_and_noise(const SensorTruth& truth, TruthConstants& c) {
+  const Vec3& earth_field_enu = truth.earth_field_enu_uT;
+  c.emplace_back("earth_field_e_uT", earth_field_enu.x());
+  c.emplace_back("earth_field_n_uT", earth_field_enu.y());
+  c.emplace_back("earth_field_u_uT", earth_field_enu.z());
+  c.emplace_back("field_norm_uT", earth_field_enu.norm());
+  c.emplace_back("gyro_noise_rad_s", truth.gyro_noise_rad_s);
+  c.emplace_back("acc_noise_m_s2", truth.acc_noise_m_s2);
+  c.emplace_back("mag_noise_uT", truth.mag_noise_uT);
+}
+
+}  // namespace detail
 
 SimulationOutput simulate(const SimulationConfig& config, std::uint64_t seed) {
+  // The calibration sweep is kinematic (no vehicle dynamics, controllers or rotors): its
+  // own loop, with the same sensor suite (calibration_sweep.cpp).
+  if (config.scenario == "calibration-sweep") return detail::simulate_calibration_sweep(config, seed);
+  using namespace detail;
   const FlightPlan& plan = config.plan;
   const VehicleModel model(config.vehicle);
   SensorSuite sensors(config.sensors, seed, model.rotor_position_m);
@@ -190,23 +246,8 @@ SimulationOutput simulate(const SimulationConfig& config, std::uint64_t seed) {
   }
 
   // Sensor description for the filters.
-  SensorDescription& d = trial.sensor;
-  d.imu_rate_hz = imu_rate;
-  d.mag_rate_hz = config.sensors.mag_rate_hz;
-  d.has_mag = true;
-  d.gyro_noise_rad_s = truth.gyro_noise_rad_s;
-  d.acc_noise_m_s2 = truth.acc_noise_m_s2;
-  d.mag_noise = truth.mag_noise_uT;
-  d.gyro_range_rad_s = config.sensors.gyro.range_rad_s;
-  d.gravity_m_s2 = config.vehicle.gravity_m_s2;
-  d.earth_field_enu = earth_field_enu;
-  d.field_norm = earth_field_enu.norm();
-  d.mag_unit = "uT";
-  if (plan.eval_from_s > 0.0) {
-    trial.eval.resize(trial.samples.size());
-    for (std::size_t i = 0; i < trial.samples.size(); ++i)
-      trial.eval[i] = trial.samples[i].t >= plan.eval_from_s ? 1 : 0;
-  }
+  describe_sensors(config, truth, trial.sensor);
+  apply_eval_from(plan, trial);
 
   // True constants and flight statistics.
   auto& c = out.truth_constants;
@@ -215,32 +256,14 @@ SimulationOutput simulate(const SimulationConfig& config, std::uint64_t seed) {
   c.emplace_back("rotor_failure", plan.rotor_failure ? 1.0 : 0.0);
   c.emplace_back("failed_rotor", static_cast<double>(plan.failed_rotor));
   c.emplace_back("failure_time_s", plan.failure_time_s);
-  add_vector(c, "lever_arm", truth.lever_arm_m, "_m");
-  // Paper eq. 13: a_c = ω_z² [ω1, ω2, 0]; for a spin about z_B, ω×(ω×r) = −ω_z² [r_x, r_y, 0].
-  c.emplace_back("omega1_m", -truth.lever_arm_m.x());
-  c.emplace_back("omega2_m", -truth.lever_arm_m.y());
-  add_vector(c, "gyro_offset", truth.gyro.offset, "_rad_s");
-  add_matrix(c, "gyro_matrix", truth.gyro.matrix);
-  add_matrix(c, "gyro_g_sensitivity", truth.gyro_g_sensitivity, "_rad_s_per_m_s2");
-  add_vector(c, "gyro_bias_walk_end", sensors.gyro_bias_walk(), "_rad_s");
-  c.emplace_back("gyro_range_rad_s", config.sensors.gyro.range_rad_s);
-  add_vector(c, "acc_offset", truth.acc.offset, "_m_s2");
-  add_matrix(c, "acc_matrix", truth.acc.matrix);
-  add_vector(c, "mag_offset", truth.mag.offset, "_uT");
-  add_matrix(c, "mag_matrix", truth.mag.matrix);
+  append_sensor_constants(sensors, config, c);
   const double spin_samples = static_cast<double>(std::max<std::size_t>(current_mean.count, 1));
   const Vec3 motor_field = motor_field_sum / spin_samples;
   add_vector(c, "mag_motor_field", motor_field, "_uT");
   const double current = current_mean.mean();
   add_vector(c, "mag_motor_coeff", current > 0.0 ? Vec3(motor_field / current) : Vec3::Zero(), "_uT_per_A");
   c.emplace_back("motor_current_a", current);
-  c.emplace_back("earth_field_e_uT", earth_field_enu.x());
-  c.emplace_back("earth_field_n_uT", earth_field_enu.y());
-  c.emplace_back("earth_field_u_uT", earth_field_enu.z());
-  c.emplace_back("field_norm_uT", earth_field_enu.norm());
-  c.emplace_back("gyro_noise_rad_s", truth.gyro_noise_rad_s);
-  c.emplace_back("acc_noise_m_s2", truth.acc_noise_m_s2);
-  c.emplace_back("mag_noise_uT", truth.mag_noise_uT);
+  append_field_and_noise(truth, c);
   c.emplace_back("mean_yaw_rate_rad_s", yaw_rate.mean());
   c.emplace_back("mean_tilt_deg", tilt.mean() * kDegPerRad);
   c.emplace_back("max_tilt_deg", tilt_max * kDegPerRad);

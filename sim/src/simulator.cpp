@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "afckf/core/params.hpp"
+#include "output.hpp"
 
 namespace afckf::sim {
 
@@ -96,19 +97,19 @@ const std::vector<KeyEntry>& key_table() {
       return [member](SimulationConfig& c) -> auto& { return c.plan.*member; };
     };
     // Flight plan.
-    k.push_back(real_key("duration_s", "s", "flight duration", plan(&FlightPlan::duration_s)));
+    k.push_back(real_key("duration_s", "s", "flight duration (calibration-sweep: defaults to the sweep's length; shorter cuts the sweep, longer holds the last pose)", plan(&FlightPlan::duration_s)));
     k.push_back(bool_key("rotor_failure", "lose one rotor during the flight", plan(&FlightPlan::rotor_failure)));
     k.push_back(int_key("failed_rotor", "rotor lost: 1 front-left, 2 front-right, 3 rear-right, 4 rear-left",
                         plan(&FlightPlan::failed_rotor), 1, 4));
     k.push_back(real_key("failure_time_s", "s", "time the rotor is lost (0: from the start)", plan(&FlightPlan::failure_time_s)));
     k.push_back(real_key("ftc_delay_s", "s", "failure-detection delay before the fault-tolerant controller takes over", plan(&FlightPlan::ftc_delay_s)));
     k.push_back(real_key("settle_time_s", "s", "time after the failure at which the 'spinning phase' statistics start", plan(&FlightPlan::settle_time_s)));
-    k.push_back(real_key("hover_altitude_m", "m", "start position (0, 0, h) in ENU", plan(&FlightPlan::hover_altitude_m)));
-    k.push_back(real_key("initial_yaw_deg", "deg", "initial heading (ENU yaw, from east)", plan(&FlightPlan::initial_yaw_deg)));
+    k.push_back(real_key("hover_altitude_m", "m", "start position (0, 0, h) in ENU (calibration-sweep: the IMU's fixed point)", plan(&FlightPlan::hover_altitude_m)));
+    k.push_back(real_key("initial_yaw_deg", "deg", "initial heading (ENU yaw, from east; calibration-sweep: heading of the first, level pose)", plan(&FlightPlan::initial_yaw_deg)));
     k.push_back(real_key("first_move_s", "s", "start of the first translation", plan(&FlightPlan::first_move_s)));
     k.push_back(real_key("move_distance_m", "m", "side of the square path flown", plan(&FlightPlan::move_distance_m)));
-    k.push_back(real_key("move_duration_s", "s", "duration of each translation (quintic profile)", plan(&FlightPlan::move_duration_s)));
-    k.push_back(real_key("hold_duration_s", "s", "hover between translations", plan(&FlightPlan::hold_duration_s)));
+    k.push_back(real_key("move_duration_s", "s", "duration of each translation (quintic profile; calibration-sweep: of each turn between poses)", plan(&FlightPlan::move_duration_s)));
+    k.push_back(real_key("hold_duration_s", "s", "hover between translations (calibration-sweep: still time in each pose)", plan(&FlightPlan::hold_duration_s)));
     k.push_back(real_key("climb_m", "m", "altitude change on alternate legs", plan(&FlightPlan::climb_m)));
     k.push_back(real_key("yaw_step_deg", "deg", "healthy flight: heading change per leg (+,+,−,−)", plan(&FlightPlan::yaw_step_deg)));
     k.push_back(real_key("eval_from_s", "s", "samples before this time are marked not evaluated", plan(&FlightPlan::eval_from_s)));
@@ -117,6 +118,9 @@ const std::vector<KeyEntry>& key_table() {
     k.push_back(real_key("wind_up_m_s", "m/s", "steady wind, up", [](SimulationConfig& c) -> double& { return c.plan.wind_mean_enu_m_s.z(); }));
     k.push_back(real_key("gust_sigma_m_s", "m/s", "gust standard deviation per axis (0: no gusts)", plan(&FlightPlan::gust_sigma_m_s)));
     k.push_back(real_key("gust_time_constant_s", "s", "gust correlation time (first-order Gauss-Markov)", plan(&FlightPlan::gust_time_constant_s)));
+    k.push_back(int_key("sweep_orientations",
+                        "calibration-sweep: rest poses held (in order 6 faces, 8 corners, 12 edges of a cube down, varied headings)",
+                        plan(&FlightPlan::sweep_orientations), 1, kMaxSweepOrientations));
     k.push_back(int_key("substeps", "RK4 steps per IMU sample (step rate = imu_rate_hz x substeps >= 2 kHz)",
                         plan(&FlightPlan::substeps), 1, 64));
 
@@ -293,6 +297,16 @@ SimulationConfig scenario_defaults(const std::string& scenario) {
     c.plan.yaw_step_deg = 90.0;
     return c;
   }
+  if (scenario == "calibration-sweep") {
+    // Kinematic (calibration_sweep.cpp): only the sweep keys, the IMU height and the first
+    // heading enter; rotors are stopped.
+    c.plan.rotor_failure = false;
+    c.plan.hover_altitude_m = 1.0;
+    c.plan.hold_duration_s = 3.0;
+    c.plan.move_duration_s = 1.5;
+    c.plan.duration_s = CalibrationSweep(c.plan).duration_s();
+    return c;
+  }
   throw std::invalid_argument("unknown scenario '" + scenario + "'; valid: " + valid_scenario_names());
 }
 
@@ -314,14 +328,7 @@ std::string validate_plan(const FlightPlan& p, double imu_rate_hz) {
   return "";
 }
 
-// Quintic rest-to-rest profile s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ and its derivatives in τ.
-void quintic(double tau, double* s, double* ds, double* dds) {
-  tau = std::clamp(tau, 0.0, 1.0);
-  const double t2 = tau * tau, t3 = t2 * tau;
-  *s = t3 * (10.0 - 15.0 * tau + 6.0 * t2);
-  *ds = 30.0 * t2 * (1.0 - 2.0 * tau + t2);
-  *dds = 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2);
-}
+using detail::quintic;
 
 }  // namespace
 
@@ -335,6 +342,12 @@ std::vector<ScenarioInfo> list_scenarios() {
       {"healthy",
        "60 s: hover, then 2 m square translations with altitude and 90-degree heading changes "
        "(cascaded position/attitude control)"},
+      {"calibration-sweep",
+       "106.5 s, motors off: hand-held ground calibration, the IMU held at a fixed point, still for 3 s in "
+       "each of 24 poses (6 faces, 8 corners, 10 edges down, varied headings) with 1.5 s quintic turns "
+       "between (kinematic; keys sweep_orientations, hold_duration_s, move_duration_s, initial_yaw_deg; "
+       "duration_s follows from them unless given); same sensor constants as the flights of the same seed "
+       "and sensor_preset"},
   };
 }
 
@@ -359,6 +372,11 @@ SimulationConfig make_config(const std::string& scenario,
     if (key == "sensor_preset") find(key).set(c, value);
   for (const auto& [key, value] : overrides)
     if (key != "sensor_preset") find(key).set(c, value);
+  // The sweep's length follows from its keys unless duration_s is given.
+  if (scenario == "calibration-sweep" &&
+      std::none_of(overrides.begin(), overrides.end(), [](const auto& kv) { return kv.first == "duration_s"; }) &&
+      c.plan.move_duration_s > 0.0 && c.plan.hold_duration_s >= 0.0)
+    c.plan.duration_s = CalibrationSweep(c.plan).duration_s();
   std::string problem = validate_plan(c.plan, c.sensors.imu_rate_hz);
   if (problem.empty()) problem = c.vehicle.validate();
   if (problem.empty()) problem = c.sensors.validate();

@@ -78,8 +78,11 @@ struct RestOptions {
   /// Largest | ‖mean acc‖ − g |, m/s²: 1 m/s² admits an uncalibrated accelerometer (80 mg
   /// offset, 3 % scale) and rejects free fall and steady turns.
   double acc_norm_tolerance_m_s2 = 1.0;
-  /// Largest per-axis std of the fresh magnetometer samples relative to their mean norm
-  /// (when the trial has a magnetometer): rejects slow rotations about the vertical.
+  /// Largest per-axis std of the fresh magnetometer samples relative to the larger of their
+  /// mean norm and the trial's field norm (sensor.field_norm, else ‖earth_field_enu‖; when the
+  /// trial has a magnetometer): rejects slow rotations about the vertical. The field norm
+  /// keeps the test from tightening to the noise level where an uncalibrated hard iron
+  /// nearly cancels the field.
   double mag_relative_std_max = 0.02;
 };
 

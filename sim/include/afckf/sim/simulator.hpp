@@ -13,6 +13,9 @@
 // four rotors with first-order speed dynamics, speed and slew limits, thrust and drag
 // torque, body rotational drag, propeller gyroscopic torque, gravity, linear air drag and
 // optional wind gusts (vehicle.hpp). Controllers see the true state (controllers.hpp).
+// The "calibration-sweep" scenario is kinematic instead (see CalibrationSweep below), with the
+// same SensorSuite, so its sensor constants are those of the flights of the same seed and
+// sensor preset.
 // Sensors: sensors.hpp. The magnetometer is sampled at its own instants j / mag_rate (the
 // state there by a partial RK4 step) and delivered, mag_fresh = true, with the first IMU
 // sample at or after that instant; MargSample::mag holds the last value in between.
@@ -52,6 +55,8 @@ struct FlightPlan {
   double gust_sigma_m_s = 0.0;      ///< gust standard deviation per axis (0: no gusts), m/s
   double gust_time_constant_s = 2.0;  ///< first-order Gauss–Markov gust correlation time, s
   int substeps = 8;                 ///< RK4 steps per IMU sample (≥ 4 so the step rate ≥ 2 kHz)
+  /// calibration-sweep: rest orientations held (1..kMaxSweepOrientations; CalibrationSweep).
+  int sweep_orientations = 24;
 };
 
 /// Everything a simulation is made of; the keys of list_keys() address its fields.
@@ -115,5 +120,57 @@ std::string format_truth_ini(const SimulationOutput& out, const std::string& hea
 /// The reference trajectory of a plan at time t (ENU), with velocity/acceleration
 /// feed-forward: square path of quintic legs from first_move_s on.
 FlightReference flight_reference(const FlightPlan& plan, double t);
+
+// ---- calibration-sweep (calibration_sweep.cpp) --------------------------------------------
+// A hand-held ground calibration before a flight, motors off: the vehicle is held with its
+// IMU at a fixed point (0, 0, hover_altitude_m), still in each of sweep_orientations rest
+// attitudes for hold_duration_s, and turned between consecutive ones by a rest-to-rest
+// rotation of move_duration_s. Kinematic: no dynamics, controllers or rotors (rotor speeds
+// and motor currents 0: no motor field, no vibration). Because the rotation is about the
+// IMU, the specific force there is exactly R(q)ᵀ [0, 0, g] (no centrifugal or lever-arm
+// term); the CoM moves on a sphere of radius |lever arm| around the IMU.
+
+/// Largest sweep_orientations: the 26 directions of a cube's 6 faces, 8 corners and 12 edges.
+inline constexpr int kMaxSweepOrientations = 26;
+
+/// State of the sweep at one instant.
+struct SweepMotion {
+  Quat attitude = Quat::Identity();          ///< body → ENU
+  Vec3 rate_rad_s = Vec3::Zero();            ///< body rate (the exact rate of the profile)
+  Vec3 angular_acceleration_rad_s2 = Vec3::Zero();  ///< body frame
+};
+
+/// The sweep's motion, fixed by a FlightPlan (rotor and flight keys do not enter).
+///
+/// Rest attitudes: the body-frame "up" directions u (R(q)ᵀ e_z = u, so the accelerometer
+/// reads g·u) are taken in the order 6 faces (+z first: level), 8 corners, 12 edges of a
+/// cube, the first sweep_orientations of them; attitude i is the shortest rotation taking u
+/// to e_z followed by a heading initial_yaw_deg + i · 137.5° (golden angle) about the
+/// vertical, so the headings, and with them the magnetometer, vary too. They are then
+/// visited from the level one on in greedy nearest-neighbour order (smallest turn next).
+/// Turns: q(t) = q_k ⊗ exp(s(τ) φ_k) with φ_k = log(q_k* ⊗ q_k+1) (the shortest rotation,
+/// about a body-fixed axis), s the quintic 10τ³ − 15τ⁴ + 6τ⁵, τ = (t − start)/move; the body
+/// rate is then exactly ω = ṡ φ_k and ω̇ = s̈ φ_k (rest to rest: zero rate and angular
+/// acceleration at both ends).
+/// Timeline: hold pose 0 for hold_duration_s, turn, hold pose 1, ..., hold the last pose;
+/// natural length N·hold + (N − 1)·move (the last pose is held after that).
+class CalibrationSweep {
+ public:
+  /// Throws std::invalid_argument when sweep_orientations is out of [1, kMaxSweepOrientations]
+  /// or the hold/move durations are not positive (hold ≥ 0, move > 0).
+  explicit CalibrationSweep(const FlightPlan& plan);
+  const std::vector<Quat>& poses() const { return poses_; }  ///< rest attitudes, in visiting order
+  /// Largest turn between consecutive poses, rad.
+  double max_turn_rad() const;
+  double duration_s() const;  ///< N·hold + (N − 1)·move
+  /// Start time of the hold at pose i, s.
+  double hold_start_s(std::size_t i) const { return static_cast<double>(i) * (hold_ + move_); }
+  SweepMotion at(double t) const;
+
+ private:
+  std::vector<Quat> poses_;
+  std::vector<Vec3> turns_;  ///< φ_k, body rotation vector from pose k to pose k + 1
+  double hold_ = 0.0, move_ = 0.0;
+};
 
 }  // namespace afckf::sim
