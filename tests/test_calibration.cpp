@@ -108,3 +108,42 @@ TEST_CASE("apply_calibration undoes AxisCalibration distort and sets the field n
   CHECK(raw.sensor.gyro_noise_rad_s == 0.0014);
   CHECK(raw.metadata.back().first == "calibration");
 }
+
+TEST_CASE("merge_calibration overlays the later file's constants and keeps the rest", "[calibration]") {
+  // A ground sweep (accelerometer, magnetometer, noise) and a flight (gyro, omega).
+  Calibration sweep;
+  AxisCalibration acc;
+  acc.offset = Vec3(0.1, -0.2, 0.3);
+  sweep.acc = acc;
+  AxisCalibration mag;
+  mag.offset = Vec3(5.0, 6.0, 7.0);
+  sweep.mag = mag;
+  sweep.field_norm_uT = 48.0;
+  sweep.mag_noise_uT = 0.3;
+  sweep.set_statistic("mag_residual_rms", 0.2);
+  sweep.notes.push_back("sweep");
+  AxisCalibration sweep_gyro;
+  sweep_gyro.offset = Vec3(1.0, 1.0, 1.0);
+  sweep.gyro = sweep_gyro;
+  const Calibration flight = example_calibration();
+
+  Calibration merged = sweep;
+  merge_calibration(merged, flight);
+  REQUIRE(merged.gyro);
+  CHECK(merged.gyro->offset == flight.gyro->offset);  // the later file wins
+  REQUIRE(merged.acc);
+  CHECK(merged.acc->offset == acc.offset);  // absent in the flight: kept
+  CHECK(merged.mag->offset == flight.mag->offset);
+  CHECK(*merged.field_norm_uT == 49.0);
+  CHECK(*merged.mag_noise_uT == 0.3);
+  CHECK(*merged.omega1_m == -0.01);
+  CHECK(*merged.statistic("mag_residual_rms") == 0.2);
+  CHECK(*merged.statistic("gyro_samples") == 1234);
+  CHECK(merged.notes == std::vector<std::string>{"sweep", "a note"});
+
+  // Order matters: the sweep over the flight keeps the sweep's gyro.
+  Calibration reversed = flight;
+  merge_calibration(reversed, sweep);
+  CHECK(reversed.gyro->offset == sweep_gyro.offset);
+  CHECK(*reversed.field_norm_uT == 48.0);
+}

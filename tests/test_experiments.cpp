@@ -180,6 +180,16 @@ TEST_CASE("broad: --calibration applies one file to every trial and hands omega 
     INFO(trial);
     CHECK(gyro_total("with", trial) > gyro_total("plain", trial) + 1.0);
   }
+  // Several files merge in order: the later file's omega wins, the earlier's gyro stays.
+  const std::string later = (dir / "later.ini").string();
+  write_file_atomic(later, "omega1_m = 0.002\n");
+  const Run merged = cli("broad --dir " + data.string() + trials + " --filter gyro,afckf --calibration " + cal + " " +
+                         later + " --out " + (dir / "merged").string());
+  INFO(merged.out);
+  CHECK(merged.code == 0);
+  CHECK(contains(merged.out, "afckf.omega_1_m = 0.002 from the calibration"));
+  CHECK(contains(merged.out, "later.ini: omega1/omega2 (over the files before it)"));
+  CHECK(gyro_total("merged", "02_undisturbed_slow_rotation_B") == gyro_total("with", "02_undisturbed_slow_rotation_B"));
   // --set wins over the calibration file.
   const Run explicit_set = cli("broad --dir " + data.string() + trials + " --filter afckf --calibration " + cal +
                                " --set afckf.omega_1_m=0 --out " + (dir / "set").string());

@@ -82,6 +82,26 @@ bool Calibration::empty() const {
          !gyro_noise_rad_s && !acc_noise_m_s2 && !mag_noise_uT;
 }
 
+void merge_calibration(Calibration& into, const Calibration& from) {
+  auto take = [](auto& to, const auto& value) {
+    if (value) to = value;
+  };
+  take(into.gyro, from.gyro);
+  take(into.acc, from.acc);
+  take(into.mag, from.mag);
+  take(into.field_norm_uT, from.field_norm_uT);
+  take(into.earth_field_enu_uT, from.earth_field_enu_uT);
+  take(into.omega1_m, from.omega1_m);
+  take(into.omega2_m, from.omega2_m);
+  take(into.lever_arm_m, from.lever_arm_m);
+  take(into.gyro_noise_rad_s, from.gyro_noise_rad_s);
+  take(into.acc_noise_m_s2, from.acc_noise_m_s2);
+  take(into.mag_noise_uT, from.mag_noise_uT);
+  for (const auto& [name, value] : from.statistics) into.set_statistic(name, value);
+  into.notes.insert(into.notes.end(), from.notes.begin(), from.notes.end());
+  into.ignored_keys.insert(into.ignored_keys.end(), from.ignored_keys.begin(), from.ignored_keys.end());
+}
+
 std::string format_calibration_ini(const Calibration& c, const std::string& header_comment) {
   std::ostringstream os;
   std::istringstream header(header_comment);

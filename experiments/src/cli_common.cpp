@@ -91,16 +91,22 @@ bool ini_sets(const std::string& path, const std::string& name) {
 
 }  // namespace
 
-Calibration load_calibration_option(const std::string& path, const Registry& registry,
+Calibration load_calibration_option(const std::vector<std::string>& paths, const Registry& registry,
                                     std::map<std::string, ParamSet>& params, const std::vector<std::string>& params_files,
                                     const std::string& params_dir, const std::vector<std::string>& assignments,
                                     std::ostream& log) {
-  const Calibration calibration = read_calibration_ini(path);
-  log << "calibration " << path << ":" << (calibration.gyro ? " gyro" : "") << (calibration.acc ? " acc" : "")
-      << (calibration.mag ? " mag" : "") << (calibration.omega1_m || calibration.omega2_m ? " omega1/omega2" : "")
-      << (calibration.empty() ? " (no calibration constants)" : "") << "\n";
-  if (!calibration.ignored_keys.empty())
-    log << "  (" << calibration.ignored_keys.size() << " keys that are not calibration constants ignored)\n";
+  Calibration calibration;
+  for (const auto& path : paths) {
+    const Calibration file = read_calibration_ini(path);
+    log << "calibration " << path << ":" << (file.gyro ? " gyro" : "") << (file.acc ? " acc" : "")
+        << (file.mag ? " mag" : "") << (file.omega1_m || file.omega2_m ? " omega1/omega2" : "")
+        << (file.empty() ? " (no calibration constants)" : "")
+        << (&path != &paths.front() ? " (over the files before it)" : "") << "\n";
+    if (!file.ignored_keys.empty())
+      log << "  (" << file.ignored_keys.size() << " keys that are not calibration constants ignored)\n";
+    merge_calibration(calibration, file);
+  }
+  const std::string path = paths.size() == 1 ? paths.front() : "the calibration files";
   const std::pair<std::optional<double>, std::vector<std::string>> constants[2] = {
       {calibration.omega1_m, {"omega_1_m", "omega1_m"}}, {calibration.omega2_m, {"omega_2_m", "omega2_m"}}};
   for (auto& [filter, set] : params) {
@@ -135,12 +141,12 @@ Calibration load_calibration_option(const std::string& path, const Registry& reg
   return calibration;
 }
 
-void apply_calibration_option(const std::string& path, const Registry& registry, std::vector<Trial>& trials,
+void apply_calibration_option(const std::vector<std::string>& paths, const Registry& registry, std::vector<Trial>& trials,
                               std::map<std::string, ParamSet>& params, const std::vector<std::string>& params_files,
                               const std::string& params_dir, const std::vector<std::string>& assignments,
                               std::ostream& log) {
-  if (path.empty()) return;
-  const Calibration calibration = load_calibration_option(path, registry, params, params_files, params_dir, assignments, log);
+  if (paths.empty()) return;
+  const Calibration calibration = load_calibration_option(paths, registry, params, params_files, params_dir, assignments, log);
   for (auto& t : trials) apply_calibration(t, calibration);
   log << "  applied to " << trials.size() << " trial(s)\n";
 }

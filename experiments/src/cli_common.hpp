@@ -30,22 +30,24 @@ std::map<std::string, ParamSet> load_parameters(const Registry& registry,
                                                 const std::string& params_dir,
                                                 const std::vector<std::string>& assignments);
 
-/// `--calibration FILE` (issue 7): corrects every trial with the calibration file (what
-/// `afckf identify` writes, or a simulator truth file) through afckf::apply_calibration, and
-/// hands its ω₁, ω₂ (paper eq. 13) to every filter in `params` that has parameters
-/// omega_1_m/omega_2_m (or omega1_m/omega2_m), unless --set or a parameter file (--params,
-/// --params-dir) gave them explicitly. Says what it did on `log`. An empty path does nothing.
+/// `--calibration FILE...` (issue 7): corrects every trial with the calibration files (what
+/// `afckf identify` writes, or a simulator truth file), merged in order by
+/// afckf::merge_calibration (a constant comes from the last file that has it), through
+/// afckf::apply_calibration, and hands their ω₁, ω₂ (paper eq. 13) to every filter in `params`
+/// that has parameters omega_1_m/omega_2_m (or omega1_m/omega2_m), unless --set or a
+/// parameter file (--params, --params-dir) gave them explicitly. Says what it did on `log`.
+/// No paths: does nothing.
 /// Throws naming the file, line and key when the file is bad, and validate()'s message when
 /// the parameters it sets are invalid.
-void apply_calibration_option(const std::string& path, const Registry& registry, std::vector<Trial>& trials,
+void apply_calibration_option(const std::vector<std::string>& paths, const Registry& registry, std::vector<Trial>& trials,
                               std::map<std::string, ParamSet>& params, const std::vector<std::string>& params_files,
                               const std::string& params_dir, const std::vector<std::string>& assignments,
                               std::ostream& log);
 
-/// The first half of apply_calibration_option: reads `path` and hands its ω₁, ω₂ to the
-/// filters in `params` (same rules), without touching any trial. Returns the calibration,
-/// for the caller to apply with afckf::apply_calibration.
-Calibration load_calibration_option(const std::string& path, const Registry& registry,
+/// The first half of apply_calibration_option: reads and merges `paths` and hands the
+/// result's ω₁, ω₂ to the filters in `params` (same rules), without touching any trial.
+/// Returns the merged calibration, for the caller to apply with afckf::apply_calibration.
+Calibration load_calibration_option(const std::vector<std::string>& paths, const Registry& registry,
                                     std::map<std::string, ParamSet>& params, const std::vector<std::string>& params_files,
                                     const std::string& params_dir, const std::vector<std::string>& assignments,
                                     std::ostream& log);

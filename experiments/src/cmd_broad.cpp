@@ -61,8 +61,8 @@ void write_all_formats(const fs::path& base, const NumberTable& t) {
 int cmd_broad(int argc, char** argv) {
   po::options_description opts(
       "afckf broad: run filters on every BROAD trial of a folder; per-trial and per-group RMSE tables and a bar chart");
-  std::string dir, out = "results/broad", init = "first", params_dir, calibration;
-  std::vector<std::string> filters, params, sets, only;
+  std::string dir, out = "results/broad", init = "first", params_dir;
+  std::vector<std::string> filters, params, sets, only, calibration;
   unsigned threads = 0;
   opts.add_options()("help,h", "show this help")("dir", po::value(&dir), "folder of BROAD .hdf5 trials (and trials.json)")(
       "filter", po::value(&filters)->multitoken(), "filters, NAME[,NAME...] (default: all registered)")(
@@ -70,9 +70,10 @@ int cmd_broad(int argc, char** argv) {
       "params", po::value(&params)->multitoken(), "NAME=FILE.ini parameters for filter NAME")(
       "params-dir", po::value(&params_dir), "directory of NAME.ini files (what `afckf tune` writes)")(
       "set", po::value(&sets)->multitoken(), "FILTER.param=value overrides")(
-      "calibration", po::value(&calibration),
-      "calibration INI (what `afckf identify` writes) applied to every trial before filtering (BROAD's trials share "
-      "one IMU); its omega1_m, omega2_m go to the filters that take them unless given by --set/--params/--params-dir")(
+      "calibration", po::value(&calibration)->multitoken(),
+      "calibration INI files (what `afckf identify` writes) applied to every trial before filtering (BROAD's trials "
+      "share one IMU), merged in order (a constant comes from the last file that has it); their omega1_m, omega2_m go "
+      "to the filters that take them unless given by --set/--params/--params-dir")(
       "init", po::value(&init)->default_value("first"), "initial attitude: 'first' or 'truth'")(
       "out", po::value(&out)->default_value("results/broad"), "output folder")(
       "threads", po::value(&threads)->default_value(0), "worker threads (0: all cores)");
@@ -144,7 +145,11 @@ int cmd_broad(int argc, char** argv) {
         << ", " << machine_description() << ".\n\nTrials: " << trials.size() << " from `" << dir << "`; filters: ";
   for (std::size_t f = 0; f < names.size(); ++f) index << (f ? ", " : "") << names[f];
   index << "; initialisation: " << init << (params_dir.empty() ? "; default parameters" : "; parameters from " + params_dir)
-        << (calibration.empty() ? "" : "; calibration " + calibration + " applied to every trial")
+        << [&] {
+             std::string files;
+             for (const auto& c : calibration) files += (files.empty() ? "" : ", ") + c;
+             return files.empty() ? std::string() : "; calibration " + files + " applied to every trial";
+           }()
         << ".\nErrors: BROAD's total, heading and inclination RMSE (deg) over each trial's movement phase.\n\n";
 
   for (int which = 0; which < 3; ++which) {

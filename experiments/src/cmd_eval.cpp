@@ -40,7 +40,7 @@ int cmd_eval(int argc, char** argv) {
       "afckf eval: run filters on trials and print error metrics (paper Euler RMS/variance and BROAD RMSE)");
   std::vector<std::string> data, filters, params, sets;
   std::string init = "first", format = "md", out, estimates, params_dir;
-  std::string calibration;  // --calibration (issue 7)
+  std::vector<std::string> calibration;  // --calibration (issue 7)
   unsigned threads = 0;
   opts.add_options()("help,h", "show this help")(
       "data", po::value(&data)->multitoken(),
@@ -49,9 +49,10 @@ int cmd_eval(int argc, char** argv) {
       "params", po::value(&params)->multitoken(), "NAME=FILE.ini parameters for filter NAME (repeatable)")(
       "params-dir", po::value(&params_dir), "directory of NAME.ini files (what `afckf tune` writes)")(
       "set", po::value(&sets)->multitoken(), "FILTER.param=value overrides (repeatable)")(
-      "calibration", po::value(&calibration),
-      "calibration INI (afckf identify, or a simulator truth file) applied to every trial; its omega1_m, omega2_m "
-      "go to the filters that take them unless given by --set/--params")(
+      "calibration", po::value(&calibration)->multitoken(),
+      "calibration INI files (afckf identify, or a simulator truth file) applied to every trial, merged in order (a "
+      "constant comes from the last file that has it); their omega1_m, omega2_m go to the filters that take them "
+      "unless given by --set/--params/--params-dir")(
       "init", po::value(&init)->default_value("first"),
       "initial attitude: 'first' (from the first acc/mag sample) or 'truth'")(
       "format", po::value(&format)->default_value("md"), "output format: md, csv or json")(

@@ -92,7 +92,13 @@ std::map<std::string, TruthRow> comparable_truth(const std::map<std::string, dou
       mean_acc /= std::max(n, 1.0);
       for (int i = 0; i < 3; ++i) {
         const std::string k = std::string("gyro_offset_") + kAxis[i] + "_rad_s";
-        if (has(k)) out[k] = {t.at(k) + (g * mean_acc)[i], "offset + g-sensitivity · mean f"};
+        // The calibration sweep's truth also gives the mean of the bias random walk over
+        // the recording (gyro_bias_walk_mean_*): part of the bias the data carry.
+        const std::string walk = std::string("gyro_bias_walk_mean_") + kAxis[i] + "_rad_s";
+        if (has(k) && has(walk))
+          out[k] = {t.at(k) + (g * mean_acc)[i] + t.at(walk), "offset + g-sensitivity · mean f + mean bias walk"};
+        else if (has(k))
+          out[k] = {t.at(k) + (g * mean_acc)[i], "offset + g-sensitivity · mean f"};
       }
     }
   }
@@ -101,7 +107,8 @@ std::map<std::string, TruthRow> comparable_truth(const std::map<std::string, dou
   for (int i = 0; i < 3; ++i) {
     const std::string k = std::string("mag_offset_") + kAxis[i] + "_uT";
     const std::string motor = std::string("mag_motor_field_") + kAxis[i] + "_uT";
-    if (has(k) && has(motor)) out[k] = {t.at(k) + t.at(motor), "hard iron + mean motor field (spin)"};
+    if (has(k) && has(motor) && t.at(motor) != 0.0)
+      out[k] = {t.at(k) + t.at(motor), "hard iron + mean motor field (spin)"};
   }
   const bool aligned = result.calibration.earth_field_enu_uT.has_value();
   Mat3 m;

@@ -1,5 +1,6 @@
 // afckf paper: the paper's comparison on simulated flights — Tables I–V and Figures 2–7.
 #include <boost/program_options.hpp>
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -63,8 +64,8 @@ int cmd_paper(int argc, char** argv) {
   po::options_description opts(
       "afckf paper: simulate the paper's flights (damaged rotor and healthy) over several seeds, run every filter, "
       "and write Tables I–V and Figures 2–7 with the paper's published numbers beside ours");
-  std::string out = "results/paper", init = "truth", params_dir, calibration;
-  std::vector<std::string> filters, params, sets, sim_sets;
+  std::string out = "results/paper", init = "truth", params_dir;
+  std::vector<std::string> filters, params, sets, sim_sets, calibration;
   unsigned seeds = 5, threads = 0;
   double duration = 0.0, timing_min_s = 0.2;
   int timing_reps = 5;
@@ -75,11 +76,12 @@ int cmd_paper(int argc, char** argv) {
       "params", po::value(&params)->multitoken(), "NAME=FILE.ini parameters for filter NAME")(
       "params-dir", po::value(&params_dir), "directory of NAME.ini files (what `afckf tune --all` writes)")(
       "set", po::value(&sets)->multitoken(), "FILTER.param=value overrides")(
-      "calibration", po::value(&calibration),
-      "calibration INI applied to every simulated flight before filtering (what `afckf identify` writes, or a "
-      "`afckf simulate` truth file); its omega1_m, omega2_m go to the filters that take them unless given by "
-      "--set/--params/--params-dir. The simulator draws each seed's sensor errors anew, so write one file per seed "
-      "and put {seed} in the name (cal_{seed}.ini: seed N gets cal_N.ini, for both scenarios)")(
+      "calibration", po::value(&calibration)->multitoken(),
+      "calibration INI files applied to every simulated flight before filtering (what `afckf identify` writes, or a "
+      "`afckf simulate` truth file), merged in order (a constant comes from the last file that has it); their "
+      "omega1_m, omega2_m go to the filters that take them unless given by --set/--params/--params-dir. The simulator "
+      "draws each seed's sensor errors anew, so write one file per seed and put {seed} in the name (cal_{seed}.ini: "
+      "seed N gets cal_N.ini, for both scenarios)")(
       "sim", po::value(&sim_sets)->multitoken(), "simulator overrides key=value for both scenarios (see afckf simulate --list)")(
       "init", po::value(&init)->default_value("truth"),
       "initial attitude: 'truth' (the paper's set-up, default) or 'first' (from the first acc/mag sample)")(
@@ -105,7 +107,10 @@ int cmd_paper(int argc, char** argv) {
   // from each seed's file. Every file is read (and checked) before anything is simulated.
   std::vector<std::map<std::string, ParamSet>> seed_params(seeds, base_param_sets);
   std::vector<std::optional<Calibration>> seed_calibration(seeds);
-  const bool per_seed_calibration = calibration.find("{seed}") != std::string::npos;
+  const bool per_seed_calibration =
+      std::any_of(calibration.begin(), calibration.end(), [](const std::string& c) { return c.find("{seed}") != std::string::npos; });
+  std::string calibration_files;
+  for (const auto& c : calibration) calibration_files += (calibration_files.empty() ? "" : ", ") + c;
   if (!calibration.empty()) {
     for (unsigned i = 0; i < seeds; ++i) {
       if (i > 0 && !per_seed_calibration) {
@@ -113,13 +118,14 @@ int cmd_paper(int argc, char** argv) {
         seed_calibration[i] = seed_calibration[0];
         continue;
       }
-      const std::string path = expand_placeholder(calibration, "{seed}", std::to_string(i + 1));
-      seed_calibration[i] = load_calibration_option(path, registry, seed_params[i], params, params_dir, sets, std::cerr);
+      std::vector<std::string> paths;
+      for (const auto& c : calibration) paths.push_back(expand_placeholder(c, "{seed}", std::to_string(i + 1)));
+      seed_calibration[i] = load_calibration_option(paths, registry, seed_params[i], params, params_dir, sets, std::cerr);
     }
     const Calibration& first = *seed_calibration[0];
     if (!per_seed_calibration && seeds > 1 && (first.gyro || first.acc || first.mag))
-      std::cerr << "afckf paper: warning: " << calibration
-                << " holds sensor constants, but the simulator draws each seed's sensor errors anew: they fit the "
+      std::cerr << "afckf paper: warning: " << calibration_files
+                << " hold(s) sensor constants, but the simulator draws each seed's sensor errors anew: they fit the "
                    "flight they were identified on only (put {seed} in the name for one file per seed)\n";
   }
   std::vector<std::pair<std::string, std::string>> overrides;
@@ -142,7 +148,7 @@ int cmd_paper(int argc, char** argv) {
         << "- seeds 1.." << seeds << " per scenario; flight length " << (duration > 0 ? format_exact(duration) + " s" : "scenario default")
         << "; initialisation: " << init << "; parameters: " << (params_dir.empty() ? "defaults" : "from " + params_dir) << "\n";
   if (!calibration.empty())
-    index << "- calibration: `" << calibration << "` applied to every flight"
+    index << "- calibration: `" << calibration_files << "` applied to every flight"
           << (per_seed_calibration ? " ({seed} = the flight's seed)" : "") << "\n";
   for (const auto& [k, v] : overrides) index << "- simulator override: " << k << " = " << v << "\n";
   index << "- filters: ";

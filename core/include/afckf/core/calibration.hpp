@@ -97,6 +97,13 @@ struct Calibration {
   bool empty() const;
 };
 
+/// Overlays `from` on `into`: every constant (triad, field norm, earth field, ω₁, ω₂, lever
+/// arm, noise sigma) present in `from` replaces `into`'s; statistics of the same name are
+/// replaced, notes and ignored keys appended. For calibrations identified from different
+/// recordings of one sensor (a ground sweep for the accelerometer and magnetometer, a
+/// flight for the gyro and the centrifugal constants), applied as one.
+void merge_calibration(Calibration& into, const Calibration& from);
+
 /// `key = value` lines (exact round trip), each constant followed by its `_std` when known,
 /// then the remaining statistics; `header_comment` and `notes` become `#` lines.
 std::string format_calibration_ini(const Calibration& calibration, const std::string& header_comment = "");
