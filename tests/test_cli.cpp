@@ -2,7 +2,6 @@
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <filesystem>
-#include <sys/wait.h>
 
 #include "afckf/core/io.hpp"
 #include "afckf/core/synthetic.hpp"
@@ -11,20 +10,8 @@
 using namespace afckf;
 
 namespace {
-struct Run {
-  int code;
-  std::string out;  // stdout and stderr together
-};
-Run cli(const std::string& args) {
-  const std::string cmd = std::string(AFCKF_CLI_PATH) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::string out;
-  char buf[4096];
-  for (std::size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using Run = test::CliRun;
+Run cli(const std::string& args) { return test::run_cli(args); }
 }  // namespace
 
 TEST_CASE("cli: every subcommand has --help", "[cli]") {

@@ -4,7 +4,6 @@
 #include <filesystem>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
 #include <vector>
 
 #include "afckf/core/io.hpp"
@@ -14,20 +13,8 @@ using namespace afckf;
 namespace fs = std::filesystem;
 
 namespace {
-struct Run {
-  int code;
-  std::string out;
-};
-Run cli(const std::string& args) {
-  const std::string cmd = std::string(AFCKF_CLI_PATH) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::string out;
-  char buf[4096];
-  for (std::size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using Run = test::CliRun;
+Run cli(const std::string& args) { return test::run_cli(args); }
 bool contains(const std::string& text, const std::string& what) { return text.find(what) != std::string::npos; }
 }  // namespace
 

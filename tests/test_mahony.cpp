@@ -11,6 +11,7 @@
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "afckf/filters/mahony.hpp"
+#include "broad_regression.hpp"
 #include "test_support.hpp"
 
 using namespace afckf;
@@ -205,27 +206,7 @@ TEST_CASE("mahony: without a fresh usable magnetometer sample it is gravity-only
 }
 
 TEST_CASE("mahony: BROAD regression with default parameters", "[mahony][broad]") {
-  if (test::shared_data_dir().empty()) {
-    WARN("../shared/data/broad is absent (set AFCKF_SHARED_DIR): skipping the BROAD regression");
-    return;
-  }
-  // Bounds: the RMSE measured with the defaults when this test was written, plus 0.3°.
-  struct Case {
-    const char* stem;
-    double total_deg, heading_deg, inclination_deg;
-  };
-  const Case cases[] = {
-      {"02_undisturbed_slow_rotation_B", 1.72, 1.64, 0.52},
-      {"07_undisturbed_fast_rotation_B", 8.05, 7.28, 3.43},
-      {"30_disturbed_stationary_magnet_C", 53.80, 50.09, 21.09},
-  };
-  const auto& info = builtin_registry().get("mahony");
-  for (const Case& c : cases) {
-    INFO(c.stem);
-    const Trial t = read_trial(test::broad_trial(c.stem));
-    const ErrorMetrics m = compute_metrics(t, run_filter(info, info.defaults(), t, InitMode::kFirstSample));
-    CHECK(m.total_rmse_deg < c.total_deg + 0.3);
-    CHECK(m.heading_rmse_deg < c.heading_deg + 0.3);
-    CHECK(m.inclination_rmse_deg < c.inclination_deg + 0.3);
-  }
+  test::check_broad_regression("mahony", {{"02_undisturbed_slow_rotation_B", 1.72, 1.64, 0.52},
+                                          {"07_undisturbed_fast_rotation_B", 8.05, 7.28, 3.43},
+                                          {"30_disturbed_stationary_magnet_C", 53.80, 50.09, 21.09}});
 }

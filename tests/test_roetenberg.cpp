@@ -11,6 +11,7 @@
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "afckf/filters/roetenberg.hpp"
+#include "broad_regression.hpp"
 #include "test_support.hpp"
 
 using namespace afckf;
@@ -208,22 +209,7 @@ TEST_CASE("roetenberg: IMU-only between fresh magnetometer samples and without a
 }
 
 TEST_CASE("roetenberg: BROAD regression on three trials with default parameters", "[roetenberg][broad]") {
-  if (test::shared_data_dir().empty()) {
-    WARN("shared BROAD data folder is absent (set AFCKF_SHARED_DIR): skipping");
-    return;
-  }
-  const auto& info = builtin_registry().get("roetenberg");
-  struct Case {
-    const char* stem;
-    double total_bound_deg;
-  };
-  // Bounds: measured with defaults (1.85°, 1.23°, 2.69° total RMSE, `--init first`) plus 0.3°.
-  for (const Case c : {Case{"02_undisturbed_slow_rotation_B", 2.15}, Case{"05_undisturbed_slow_rotation_with_breaks_B", 1.55},
-                       Case{"33_disturbed_attached_magnet_2cm", 3.0}}) {
-    INFO(c.stem);
-    const Trial t = read_trial(test::broad_trial(c.stem));
-    const ErrorMetrics m = compute_metrics(t, run_filter(info, info.defaults(), t, InitMode::kFirstSample));
-    CHECK(m.total_rmse_deg < c.total_bound_deg);
-    CHECK(m.total_rmse_deg > 0.1);
-  }
+  test::check_broad_regression("roetenberg", {{"02_undisturbed_slow_rotation_B", 1.85, 1.74, 0.63},
+                                              {"05_undisturbed_slow_rotation_with_breaks_B", 1.23, 1.15, 0.43},
+                                              {"33_disturbed_attached_magnet_2cm", 2.69, 2.58, 0.74}});
 }

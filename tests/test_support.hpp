@@ -1,8 +1,10 @@
 #pragma once
 // Helpers shared by the tests.
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <sys/wait.h>
 #include <unistd.h>
 
 namespace afckf::test {
@@ -30,6 +32,25 @@ inline std::filesystem::path scratch_dir(const std::string& name) {
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p;
+}
+
+/// What the `afckf` command line printed and returned.
+struct CliRun {
+  int code = -1;    ///< exit status (-1: did not run or exit normally)
+  std::string out;  ///< stdout and stderr together
+};
+
+/// Runs the built `afckf` binary (AFCKF_CLI_PATH) with `args` through the shell.
+inline CliRun run_cli(const std::string& args) {
+  const std::string cmd = std::string(AFCKF_CLI_PATH) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return {};
+  CliRun run;
+  char buf[4096];
+  for (std::size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) run.out.append(buf, n);
+  const int status = pclose(p);
+  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return run;
 }
 
 }  // namespace afckf::test

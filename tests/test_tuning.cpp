@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <sys/wait.h>
 
 #include "afckf/core/io.hpp"
 #include "afckf/core/synthetic.hpp"
@@ -53,20 +52,8 @@ FilterInfo with_default(const FilterInfo& info, const std::string& name, double 
   return copy;
 }
 
-struct CliRun {
-  int code;
-  std::string out;  // stdout and stderr together
-};
-CliRun cli(const std::string& args) {
-  const std::string cmd = std::string(AFCKF_CLI_PATH) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::string out;
-  char buf[4096];
-  for (std::size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using Run = test::CliRun;
+Run cli(const std::string& args) { return test::run_cli(args); }
 
 }  // namespace
 
@@ -401,31 +388,31 @@ TEST_CASE("tuning: afckf tune end to end through the command line", "[tuning]") 
   write_csv_trial(lively_trial(16, 3.0), a);
   write_csv_trial(lively_trial(17, 3.0), b);
   const std::string out = (dir / "tuned").string();
-  const CliRun r = cli("tune --filter madgwick --train " + a + " --test " + b +
+  const Run r = cli("tune --filter madgwick --train " + a + " --test " + b +
                        " --max-evals 25 --threads 1 --seed 3 --weights 1,1,0.5 --out " + out);
   REQUIRE(r.code == 0);
   CHECK_THAT(r.out, Catch::Contains("madgwick: train"));
   for (const std::string f : {"madgwick.ini", "madgwick.trace.csv", "madgwick.report.md"})
     CHECK(std::filesystem::exists(std::filesystem::path(out) / f));
   // eval reads what tune wrote (both ways).
-  const CliRun e = cli("eval --data " + b + " --filter madgwick --params-dir " + out + " --format csv --threads 1");
+  const Run e = cli("eval --data " + b + " --filter madgwick --params-dir " + out + " --format csv --threads 1");
   CHECK(e.code == 0);
-  const CliRun e2 = cli("eval --data " + b + " --filter madgwick --params madgwick=" + out +
+  const Run e2 = cli("eval --data " + b + " --filter madgwick --params madgwick=" + out +
                         "/madgwick.ini --format csv --threads 1");
   CHECK(e2.code == 0);
   CHECK(e.out == e2.out);
 
   // Errors are named.
-  const CliRun bad_fix = cli("tune --filter madgwick --train " + a + " --fix gamma=1 --out " + out);
+  const Run bad_fix = cli("tune --filter madgwick --train " + a + " --fix gamma=1 --out " + out);
   CHECK(bad_fix.code == 1);
   CHECK_THAT(bad_fix.out, Catch::Contains("unknown parameter 'gamma'"));
-  const CliRun bad_bounds = cli("tune --filter madgwick --train " + a + " --free beta --bounds beta=1:0.1 --out " + out);
+  const Run bad_bounds = cli("tune --filter madgwick --train " + a + " --free beta --bounds beta=1:0.1 --out " + out);
   CHECK(bad_bounds.code == 1);
   CHECK_THAT(bad_bounds.out, Catch::Contains("invalid bounds"));
-  const CliRun bad_weights = cli("tune --filter madgwick --train " + a + " --weights 1,1 --out " + out);
+  const Run bad_weights = cli("tune --filter madgwick --train " + a + " --weights 1,1 --out " + out);
   CHECK(bad_weights.code == 1);
   CHECK_THAT(bad_weights.out, Catch::Contains("takes 3 weight(s)"));
-  const CliRun bad_spec = cli("tune --filter madgwick --train sim:damaged-rotor:x --out " + out);
+  const Run bad_spec = cli("tune --filter madgwick --train sim:damaged-rotor:x --out " + out);
   CHECK(bad_spec.code == 1);
   CHECK_THAT(bad_spec.out, Catch::Contains("sim:damaged-rotor:x"));
   std::filesystem::remove_all(dir);

@@ -11,6 +11,7 @@
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "afckf/filters/valenti.hpp"
+#include "broad_regression.hpp"
 #include "test_support.hpp"
 
 using namespace afckf;
@@ -312,22 +313,7 @@ TEST_CASE("valenti: IMU-only when no fresh magnetometer sample arrives", "[valen
 }
 
 TEST_CASE("valenti: BROAD regression on three trials with default parameters", "[valenti][broad]") {
-  if (test::shared_data_dir().empty()) {
-    WARN("shared BROAD data folder is absent (set AFCKF_SHARED_DIR): skipping");
-    return;
-  }
-  const auto& info = builtin_registry().get("valenti");
-  struct Case {
-    const char* stem;
-    double total_bound_deg;
-  };
-  // Bounds: measured with defaults (2.09°, 2.07°, 3.79° total RMSE, `--init first`) plus 0.3°.
-  for (const Case c : {Case{"02_undisturbed_slow_rotation_B", 2.4}, Case{"05_undisturbed_slow_rotation_with_breaks_B", 2.4},
-                       Case{"24_disturbed_tapping_A", 4.1}}) {
-    INFO(c.stem);
-    const Trial t = read_trial(test::broad_trial(c.stem));
-    const ErrorMetrics m = compute_metrics(t, run_filter(info, info.defaults(), t, InitMode::kFirstSample));
-    CHECK(m.total_rmse_deg < c.total_bound_deg);
-    CHECK(m.total_rmse_deg > 0.1);
-  }
+  test::check_broad_regression("valenti", {{"02_undisturbed_slow_rotation_B", 2.09, 1.90, 0.89},
+                                           {"05_undisturbed_slow_rotation_with_breaks_B", 2.07, 1.90, 0.83},
+                                           {"24_disturbed_tapping_A", 3.79, 3.50, 1.45}});
 }
