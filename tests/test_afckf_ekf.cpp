@@ -137,6 +137,49 @@ TEST_CASE("afckf C: the gate skips updates under a sustained 0.5 g horizontal ac
   CHECK(afckf::test::inclination_error_deg(est.back(), trial.truth.back()) > 5.0);
 }
 
+TEST_CASE("afckf C: the gate hold time rejects brief crossings of 1 g under a sustained acceleration",
+          "[afckf]") {
+  // 0.5 g east, and a vertical acceleration swinging through the value at which ‖f‖ = g
+  // (a_z = (√0.75 − 1) g) four times a second: at each crossing eq. 35–36 open the gate for
+  // a few samples whose accelerometer direction is 30° off the vertical. (It starts 0.2 g
+  // away from that value: a disturbance that begins exactly at ‖f‖ = g inherits the hold
+  // time of the rest before it.)
+  SyntheticOptions o;
+  o.duration_s = 10.0;
+  o.rate_hz = 200.0;
+  o.body_rate_rad_s = [](double t) { return Vec3(0.05 * std::sin(t), 0.04 * std::cos(t), 0.1); };
+  o.linear_acc_enu_m_s2 = [](double t) {
+    if (t < 1.0) return Vec3::Zero().eval();
+    const double az = (std::sqrt(0.75) - 1.0 + 0.2 * std::cos(2.0 * kPi * 2.0 * (t - 1.0))) * kStandardGravity;
+    return Vec3(0.5 * kStandardGravity, 0.0, az);
+  };
+  afckf::test::realistic_noise(o);
+  const Trial trial = make_synthetic_trial(o);
+  auto run = [&](double hold_s, std::size_t* accepted_before, std::size_t* accepted_during) {
+    AfckfParams p;
+    p.gate_hold_s = hold_s;
+    Afckf filter(p, trial.sensor);
+    filter.reset(trial.truth[0]);
+    double worst = 0.0;
+    for (std::size_t i = 0; i < trial.size(); ++i) {
+      filter.update(trial.samples[i]);
+      if (filter.accelerometer_accepted()) ++(trial.samples[i].t >= 1.0 ? *accepted_during : *accepted_before);
+      worst = std::max(worst, afckf::test::inclination_error_deg(filter.attitude(), trial.truth[i]));
+    }
+    return worst;
+  };
+  std::size_t before_paper = 0, during_paper = 0, before_hold = 0, during_hold = 0;
+  const double worst_paper = run(0.0, &before_paper, &during_paper);  // eq. 35–36 as printed
+  const double worst_hold = run(0.05, &before_hold, &during_hold);
+  INFO("accepted during the manoeuvre: paper " << during_paper << ", hold " << during_hold << "; worst tilt error "
+                                               << worst_paper << " vs " << worst_hold << " deg");
+  CHECK(during_paper > 20);  // the crossings pass the per-sample gate ...
+  CHECK(worst_paper > 2.0);  // ... and pull the tilt towards the apparent vertical
+  CHECK(during_hold == 0);   // 50 ms hold: none of them does
+  CHECK(worst_hold < 0.3);   // and the estimate follows the gyro
+  CHECK(before_hold > 150);  // at rest the gate still opens
+}
+
 TEST_CASE("afckf C: P stays symmetric positive definite over 10^6 steps", "[afckf]") {
   SensorDescription sensor;
   sensor.imu_rate_hz = 200.0;

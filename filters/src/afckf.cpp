@@ -11,6 +11,7 @@ std::string AfckfParams::validate() const {
   if (!std::isfinite(beta) || beta < 1.0) return "beta must be >= 1 (eq. 24: beta > 1)";
   if (!std::isfinite(mu_min) || mu_min < 0.0) return "mu_min must be finite and >= 0";
   if (!positive(alpha_acc)) return "alpha_acc must be > 0";
+  if (!std::isfinite(gate_hold_s) || gate_hold_s < 0.0) return "gate_hold_s must be finite and >= 0";
   if (!positive(acc_sigma_m_s2)) return "acc_sigma_m_s2 must be > 0";
   if (!positive(gyro_sigma_rad_s)) return "gyro_sigma_rad_s must be > 0";
   if (!positive(p0)) return "p0 must be > 0 (P0 must be positive definite)";
@@ -89,6 +90,9 @@ void Afckf::update(const MargSample& sample) {
     // R = ∞: no EKF update and, below, no bias integration.
     use_acc = a_cor.allFinite() && parts::accelerometer_gate_open(a_cor, gate_width_);
   }
+  // Hold time (gate_hold_s): the gate opens once the norm test has held that long.
+  state_.gate_open_s = use_acc ? state_.gate_open_s + dt : 0.0;
+  use_acc = use_acc && state_.gate_open_s >= params_.gate_hold_s;
 
   // ---- D. bias drift (eq. 39–42) ----
   // ω_e,t uses q_{t−1} and this sample's â_cor; b_t includes it (eq. 40), then
@@ -201,6 +205,8 @@ FilterInfo afckf_info() {
                             "floor on mu/dt so the accelerometer corrects at rest (0: paper)")},
           {&P::alpha_acc, spec("alpha_acc", 0.5, 50.0, S::kLog, "1",
                                "eq. 38 accelerometer gate width in sigmas")},
+          {&P::gate_hold_s, spec("gate_hold_s", 0.0, 2.0, S::kLinear, "s",
+                                 "time the eq. 35-36 norm test must hold before the gate opens (0: paper)")},
           {&P::acc_sigma_m_s2, spec("acc_sigma_m_s2", 1e-3, 2.0, S::kLog, "m/s^2",
                                     "accelerometer noise sigma per axis (eq. 12, 33, 38)")},
           {&P::gyro_sigma_rad_s, spec("gyro_sigma_rad_s", 1e-5, 0.5, S::kLog, "rad/s",

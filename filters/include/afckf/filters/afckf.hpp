@@ -46,6 +46,12 @@ struct AfckfParams {
   /// |‖a_cor‖ − 1| > α √3 σ_a/|g|. Default 3 (the paper's α = 1, 2, …, n; 3σ keeps noise
   /// from closing the gate while rejecting accelerations above ≈ 2.6 % of g).
   double alpha_acc = 3.0;
+  /// Hold time of the gate (s), added by this project: an accelerometer sample is used only
+  /// once |‖â_cor‖ − 1| ≤ λ_a has held for this long without a break. Eq. 35–36 decide per
+  /// sample, and with R_t of eq. 33 every accepted sample moves the tilt by up to μ_t
+  /// towards the accelerometer; under sustained manoeuvres ‖a‖ crosses 1 g now and then, and
+  /// those crossings are as disturbed as their neighbours. 0 reproduces the paper.
+  double gate_hold_s = 0.0;
   /// σ_a (m/s²), accelerometer white noise per axis (eq. 12/34; the same on every axis).
   /// Default 0.05: MPU-6050 class, 400 µg/√Hz over 50–250 Hz bandwidth ≈ 0.03–0.06 m/s².
   double acc_sigma_m_s2 = 0.05;
@@ -133,6 +139,7 @@ struct AfckfState {
   Quat attitude = Quat::Identity();  ///< output, body → ENU
   double t_prev = std::numeric_limits<double>::quiet_NaN();
   bool accelerometer_accepted = false;  ///< last step: gate of eq. 35 open and update used
+  double gate_open_s = 0.0;      ///< time |‖â_cor‖ − 1| ≤ λ_a has held without a break, s
   double yaw_gain = 0.0;         ///< last κ of eq. 51 (0 when no magnetometer update)
 };
 
