@@ -67,6 +67,7 @@ Progress::~Progress() { done(); }
 
 void Progress::update(const std::string& message) {
   if (!active_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
   const std::string line = prefix_ + message;
   std::cerr << "\r" << line;
   if (line.size() < last_length_) std::cerr << std::string(last_length_ - line.size(), ' ');
@@ -75,6 +76,7 @@ void Progress::update(const std::string& message) {
 }
 
 void Progress::done() {
+  std::lock_guard<std::mutex> lock(mutex_);
   if (active_ && last_length_ > 0) std::cerr << "\r" << std::string(last_length_, ' ') << "\r" << std::flush;
   last_length_ = 0;
 }

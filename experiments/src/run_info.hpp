@@ -1,5 +1,6 @@
 #pragma once
 // Facts about a run for the README of an output folder: commit, machine, command line.
+#include <mutex>
 #include <string>
 
 namespace afckf::cli {
@@ -15,7 +16,7 @@ std::string utc_timestamp();
 bool stderr_is_terminal();
 
 /// A one-line progress display on stderr, rewritten in place; silent when stderr is not a
-/// terminal.
+/// terminal. update() and done() may be called from several worker threads at once.
 class Progress {
  public:
   explicit Progress(std::string prefix);
@@ -26,6 +27,7 @@ class Progress {
  private:
   std::string prefix_;
   bool active_;
+  std::mutex mutex_;  ///< guards last_length_ and the writes to stderr
   std::size_t last_length_ = 0;
 };
 
