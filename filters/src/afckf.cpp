@@ -34,9 +34,7 @@ std::string AfckfParams::validate() const {
 
 Afckf::Afckf(const AfckfParams& params, const SensorDescription& sensor)
     : params_(params),
-      nominal_dt_(sensor.imu_rate_hz > 0.0 && std::isfinite(sensor.imu_rate_hz)
-                      ? 1.0 / sensor.imu_rate_hz
-                      : 0.01),
+      nominal_dt_(nominal_step_seconds(sensor)),
       gravity_m_s2_(sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2)
                         ? sensor.gravity_m_s2
                         : kStandardGravity),

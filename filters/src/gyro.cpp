@@ -13,7 +13,7 @@ std::string GyroIntegrationParams::validate() const {
 GyroIntegration::GyroIntegration(const GyroIntegrationParams& params,
                                  const SensorDescription& sensor)
     : params_(params),
-      nominal_dt_(1.0 / sensor.imu_rate_hz),
+      nominal_dt_(nominal_step_seconds(sensor)),
       bias_rad_s_(params.gyro_bias_x_rad_s, params.gyro_bias_y_rad_s, params.gyro_bias_z_rad_s) {
   reset(Quat::Identity());
 }

@@ -4,27 +4,6 @@
 
 namespace afckf {
 
-namespace {
-
-/// v / ‖v‖ into `unit` when v is a usable direction (finite, non-zero, norm not overflowing).
-bool unit_direction(const Vec3& v, Vec3& unit) {
-  if (!usable_vector(v)) return false;
-  const double n = v.norm();
-  if (!std::isfinite(n)) return false;
-  unit = v * (1.0 / n);
-  return true;
-}
-
-/// p ⊗ r on [w x y z] 4-vectors.
-Vec4 multiply_wxyz(const Vec4& p, const Vec4& r) {
-  return {p[0] * r[0] - p[1] * r[1] - p[2] * r[2] - p[3] * r[3],
-          p[0] * r[1] + p[1] * r[0] + p[2] * r[3] - p[3] * r[2],
-          p[0] * r[2] - p[1] * r[3] + p[2] * r[0] + p[3] * r[1],
-          p[0] * r[3] + p[1] * r[2] - p[2] * r[1] + p[3] * r[0]};
-}
-
-}  // namespace
-
 std::string MadgwickParams::validate() const {
   if (!std::isfinite(beta) || beta < 0.0) return "beta must be finite and >= 0 (1/s)";
   if (!std::isfinite(zeta) || zeta < 0.0) return "zeta must be finite and >= 0 (rad/s^2)";
@@ -34,9 +13,7 @@ std::string MadgwickParams::validate() const {
 
 Madgwick::Madgwick(const MadgwickParams& params, const SensorDescription& sensor)
     : params_(params),
-      nominal_dt_(sensor.imu_rate_hz > 0.0 && std::isfinite(sensor.imu_rate_hz)
-                      ? 1.0 / sensor.imu_rate_hz
-                      : 0.01) {
+      nominal_dt_(nominal_step_seconds(sensor)) {
   reset(Quat::Identity());
 }
 
@@ -84,14 +61,14 @@ void Madgwick::update(const MargSample& sample) {
   // part is the radial component of the gradient, which has no angular meaning).
   const Vec4 q_conj(q[0], -q[1], -q[2], -q[3]);
   // Unitless, |ω_ε| ≤ 2; ζ (rad/s²) · ω_ε · Δt is a bias increment in rad/s.
-  const Vec3 gyro_error_direction = 2.0 * multiply_wxyz(q_conj, error_direction).tail<3>();
+  const Vec3 gyro_error_direction = 2.0 * quat_multiply_wxyz(q_conj, error_direction).tail<3>();
   state_.gyro_bias_rad_s += params_.zeta * gyro_error_direction * dt;  // eq. 48
   const Vec3 rate_rad_s = sample.gyr - state_.gyro_bias_rad_s;    // eq. 49
 
   // Fusion. Eq. 12: q̇_ω = ½ q̂ ⊗ [0, ω_c]; eq. 43: q̇_est = q̇_ω − β q̇_ε;
   // eq. 42: q_est = q̂ + q̇_est Δt, normalised.
   const Vec4 rate_quat(0.0, rate_rad_s.x(), rate_rad_s.y(), rate_rad_s.z());
-  const Vec4 q_dot = 0.5 * multiply_wxyz(q, rate_quat) - params_.beta * error_direction;
+  const Vec4 q_dot = 0.5 * quat_multiply_wxyz(q, rate_quat) - params_.beta * error_direction;
   const Vec4 next = q + q_dot * dt;
   const double next_norm = next.norm();
   if (std::isfinite(next_norm) && next_norm > 1e-12) state_.attitude_nwu = next * (1.0 / next_norm);

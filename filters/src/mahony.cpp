@@ -4,19 +4,6 @@
 
 namespace afckf {
 
-namespace {
-
-/// v / ‖v‖ into `unit` when v is a usable direction (finite, non-zero, norm not overflowing).
-bool unit_direction(const Vec3& v, Vec3& unit) {
-  if (!usable_vector(v)) return false;
-  const double n = v.norm();
-  if (!std::isfinite(n)) return false;
-  unit = v * (1.0 / n);
-  return true;
-}
-
-}  // namespace
-
 Vec3 mahony_innovation(const Quat& q, const Vec3& acc_unit, const Vec3& mag, bool use_mag,
                        double acc_weight, double mag_weight) {
   // Predicted body-frame directions v̂_i = R̂ᵀ v_0i: the rows of R̂ (earth ← body).
@@ -53,9 +40,7 @@ std::string MahonyParams::validate() const {
 
 Mahony::Mahony(const MahonyParams& params, const SensorDescription& sensor)
     : params_(params),
-      nominal_dt_(sensor.imu_rate_hz > 0.0 && std::isfinite(sensor.imu_rate_hz)
-                      ? 1.0 / sensor.imu_rate_hz
-                      : 0.01) {
+      nominal_dt_(nominal_step_seconds(sensor)) {
   reset(Quat::Identity());
 }
 

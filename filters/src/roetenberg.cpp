@@ -56,14 +56,6 @@ Mat3 skew(const Vec3& v) {
   return m;
 }
 
-bool unit_direction(const Vec3& v, Vec3& unit, double& norm) {
-  if (!v.allFinite()) return false;
-  norm = v.norm();
-  if (!std::isfinite(norm) || norm < 1e-9) return false;
-  unit = v / norm;
-  return unit.allFinite();
-}
-
 }  // namespace
 
 std::string RoetenbergParams::validate() const {
@@ -95,7 +87,7 @@ double roetenberg_inclination_variance(double acc_norm_m_s2, double gravity_m_s2
 
 Roetenberg::Roetenberg(const RoetenbergParams& params, const SensorDescription& sensor)
     : params_(params),
-      nominal_dt_(1.0 / sensor.imu_rate_hz),
+      nominal_dt_(nominal_step_seconds(sensor)),
       gravity_m_s2_(sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2)
                         ? sensor.gravity_m_s2
                         : kStandardGravity),

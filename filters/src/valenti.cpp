@@ -23,16 +23,6 @@ Quat normalized_or(const Quat& q, const Quat& fallback) {
   return Quat(q.w() * inv, q.x() * inv, q.y() * inv, q.z() * inv);
 }
 
-// Unit vector of v and its norm, or false when v is not a usable direction (non-finite,
-// zero, or so large that its squared norm overflows).
-bool unit_direction(const Vec3& v, Vec3& unit, double& norm) {
-  if (!v.allFinite()) return false;
-  norm = v.norm();
-  if (!std::isfinite(norm) || norm < 1e-9) return false;
-  unit = v * (1.0 / norm);
-  return unit.allFinite();
-}
-
 bool is_flag(double v) { return v == 0.0 || v == 1.0; }
 
 }  // namespace
@@ -149,7 +139,7 @@ Quat valenti_scale_delta(const Quat& delta_in, double gain, double threshold) {
 
 Valenti::Valenti(const ValentiParams& params, const SensorDescription& sensor)
     : params_(params),
-      nominal_dt_(1.0 / sensor.imu_rate_hz),
+      nominal_dt_(nominal_step_seconds(sensor)),
       gravity_m_s2_(sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2)
                         ? sensor.gravity_m_s2
                         : kStandardGravity),

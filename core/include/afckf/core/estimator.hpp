@@ -36,6 +36,12 @@ inline double step_seconds(double t, double t_prev, double nominal_dt) {
   return (std::isfinite(dt) && dt > 0.0 && dt <= 1.0) ? dt : nominal_dt;
 }
 
+/// The step a filter assumes when a sample's time stamp is unusable (step_seconds): one IMU
+/// period of the sensor description, or 0.01 s when its rate is not a positive number.
+inline double nominal_step_seconds(const SensorDescription& sensor) {
+  return sensor.imu_rate_hz > 0.0 && std::isfinite(sensor.imu_rate_hz) ? 1.0 / sensor.imu_rate_hz : 0.01;
+}
+
 /// Normalises q; returns `fallback` if q is not finite or has (near) zero norm.
 inline Quat safe_normalized(const Quat& q, const Quat& fallback) {
   const double n = q.norm();
@@ -46,6 +52,23 @@ inline Quat safe_normalized(const Quat& q, const Quat& fallback) {
 /// True when v is finite and its norm is above `min_norm` (a usable direction).
 inline bool usable_vector(const Vec3& v, double min_norm = 1e-9) {
   return v.allFinite() && v.squaredNorm() > min_norm * min_norm;
+}
+
+/// v / ‖v‖ into `unit` and ‖v‖ into `norm` when v is a usable direction: finite, norm at
+/// least 1e-9 and not overflowing. Otherwise false, and `unit` is untouched.
+inline bool unit_direction(const Vec3& v, Vec3& unit, double& norm) {
+  if (!v.allFinite()) return false;
+  const double n = v.norm();
+  if (!std::isfinite(n) || n < 1e-9) return false;
+  const Vec3 u = v * (1.0 / n);
+  if (!u.allFinite()) return false;
+  unit = u;
+  norm = n;
+  return true;
+}
+inline bool unit_direction(const Vec3& v, Vec3& unit) {
+  double norm = 0.0;
+  return unit_direction(v, unit, norm);
 }
 
 }  // namespace afckf

@@ -32,6 +32,15 @@ inline constexpr double kStandardGravity = 9.80665;  // m/s²
 inline Vec4 to_wxyz(const Quat& q) { return {q.w(), q.x(), q.y(), q.z()}; }
 inline Quat from_wxyz(const Vec4& v) { return Quat(v[0], v[1], v[2], v[3]); }
 
+/// Hamilton product p ⊗ r of two [w, x, y, z] 4-vectors (for filters that keep the
+/// quaternion as a 4-vector state; same convention as quat_multiply).
+inline Vec4 quat_multiply_wxyz(const Vec4& p, const Vec4& r) {
+  return {p[0] * r[0] - p[1] * r[1] - p[2] * r[2] - p[3] * r[3],
+          p[0] * r[1] + p[1] * r[0] + p[2] * r[3] - p[3] * r[2],
+          p[0] * r[2] - p[1] * r[3] + p[2] * r[0] + p[3] * r[1],
+          p[0] * r[3] + p[1] * r[2] - p[2] * r[1] + p[3] * r[0]};
+}
+
 /// Hamilton product p ⊗ r (paper eq. 6 with its first factor read as [p1 p2 p3 p4]).
 inline Quat quat_multiply(const Quat& p, const Quat& r) {
   return Quat(p.w() * r.w() - p.x() * r.x() - p.y() * r.y() - p.z() * r.z(),

@@ -219,14 +219,6 @@ inline void ekf_predict(Vec4& q, Mat4& covariance, const Vec3& rate_rad_s, doubl
   q = predict_quaternion(q, rate_rad_s, dt);
 }
 
-/// Hamilton product of two [w, x, y, z] 4-vectors.
-inline Vec4 quat_product(const Vec4& p, const Vec4& r) {
-  return {p[0] * r[0] - p[1] * r[1] - p[2] * r[2] - p[3] * r[3],
-          p[0] * r[1] + p[1] * r[0] + p[2] * r[3] - p[3] * r[2],
-          p[0] * r[2] - p[1] * r[3] + p[2] * r[0] + p[3] * r[1],
-          p[0] * r[3] + p[1] * r[2] - p[2] * r[1] + p[3] * r[0]};
-}
-
 /// The measurement q_∇,t turned about the earth vertical onto the prediction's heading:
 /// t ⊗ q_∇ with t the twist about earth z of d = q_ω ⊗ q_∇* (d = swing ⊗ twist), so that
 /// q_ω ⊗ (t ⊗ q_∇)* is a pure swing, a rotation about a horizontal axis.
@@ -241,11 +233,11 @@ inline Vec4 quat_product(const Vec4& p, const Vec4& r) {
 /// (no defined twist).
 inline Vec4 align_measurement_yaw(const Vec4& q_meas, const Vec4& q_pred) {
   const Vec4 conj(q_meas[0], -q_meas[1], -q_meas[2], -q_meas[3]);
-  const Vec4 d = quat_product(q_pred, conj);
+  const Vec4 d = quat_multiply_wxyz(q_pred, conj);
   const double n = std::sqrt(d[0] * d[0] + d[3] * d[3]);
   if (!(n > 1e-9)) return q_meas;
   const double inv = 1.0 / n;
-  return quat_product(Vec4(d[0] * inv, 0.0, 0.0, d[3] * inv), q_meas);
+  return quat_multiply_wxyz(Vec4(d[0] * inv, 0.0, 0.0, d[3] * inv), q_meas);
 }
 
 /// LDLᵀ factorisation S = L D Lᵀ of a symmetric 4×4 matrix (L unit lower triangular, D
