@@ -1,5 +1,7 @@
 #include "cli_common.hpp"
 
+#include <boost/program_options.hpp>
+
 #include <atomic>
 #include <cstdio>
 #include <exception>
@@ -91,9 +93,54 @@ bool ini_sets(const std::string& path, const std::string& name) {
 
 }  // namespace
 
+void FilterOptions::add_to(boost::program_options::options_description& opts, const std::string& calibration_note) {
+  namespace po = boost::program_options;
+  opts.add_options()("filter", po::value(&filters)->multitoken(),
+                     "filters, NAME[,NAME...] (default: every registered filter)")(
+      "params", po::value(&params)->multitoken(), "NAME=FILE.ini parameters for filter NAME (repeatable)")(
+      "params-dir", po::value(&params_dir), "directory of NAME.ini files (what `afckf tune` writes)")(
+      "set", po::value(&sets)->multitoken(), "FILTER.param=value overrides (repeatable)")(
+      "calibration", po::value(&calibration)->multitoken(),
+      ("calibration INI files (what `afckf identify` writes, or an `afckf simulate` truth file), merged in order (a "
+       "constant comes from the last file that has it) and applied before filtering; their omega1_m, omega2_m go to "
+       "the filters that take them unless --set/--params/--params-dir give them. " +
+       calibration_note)
+          .c_str());
+}
+
+std::vector<std::string> FilterOptions::names(const Registry& registry) const {
+  return resolve_filters(registry, filters);
+}
+
+std::map<std::string, ParamSet> FilterOptions::parameters(const Registry& registry,
+                                                          const std::vector<std::string>& names) const {
+  return load_parameters(registry, names, params, params_dir, sets);
+}
+
+bool FilterOptions::sets_explicitly(const std::string& filter, const std::string& name) const {
+  for (const auto& a : sets) {
+    std::string compact;
+    for (char c : a)
+      if (c != ' ') compact += c;
+    if (compact.rfind(filter + "." + name + "=", 0) == 0) return true;
+  }
+  for (const auto& spec : params)
+    if (spec.rfind(filter + "=", 0) == 0 && ini_sets(spec.substr(filter.size() + 1), name)) return true;
+  if (!params_dir.empty()) {
+    const auto file = std::filesystem::path(params_dir) / (filter + ".ini");
+    if (std::filesystem::exists(file) && ini_sets(file.string(), name)) return true;
+  }
+  return false;
+}
+
+std::string FilterOptions::calibration_list() const {
+  std::string out;
+  for (const auto& c : calibration) out += (out.empty() ? "" : ", ") + c;
+  return out;
+}
+
 Calibration load_calibration_option(const std::vector<std::string>& paths, const Registry& registry,
-                                    std::map<std::string, ParamSet>& params, const std::vector<std::string>& params_files,
-                                    const std::string& params_dir, const std::vector<std::string>& assignments,
+                                    const FilterOptions& given, std::map<std::string, ParamSet>& params,
                                     std::ostream& log) {
   Calibration calibration;
   for (const auto& path : paths) {
@@ -106,7 +153,7 @@ Calibration load_calibration_option(const std::vector<std::string>& paths, const
       log << "  (" << file.ignored_keys.size() << " keys that are not calibration constants ignored)\n";
     merge_calibration(calibration, file);
   }
-  const std::string path = paths.size() == 1 ? paths.front() : "the calibration files";
+  const std::string source = paths.size() == 1 ? paths.front() : "the calibration files";
   const std::pair<std::optional<double>, std::vector<std::string>> constants[2] = {
       {calibration.omega1_m, {"omega_1_m", "omega1_m"}}, {calibration.omega2_m, {"omega_2_m", "omega2_m"}}};
   for (auto& [filter, set] : params) {
@@ -114,20 +161,7 @@ Calibration load_calibration_option(const std::vector<std::string>& paths, const
       if (!value) continue;
       for (const auto& name : names) {
         if (!set.contains(name)) continue;
-        bool explicit_value = false;
-        for (const auto& a : assignments) {
-          std::string compact;
-          for (char c : a)
-            if (c != ' ') compact += c;
-          explicit_value |= compact.rfind(filter + "." + name + "=", 0) == 0;
-        }
-        for (const auto& spec : params_files)
-          if (spec.rfind(filter + "=", 0) == 0) explicit_value |= ini_sets(spec.substr(filter.size() + 1), name);
-        if (!params_dir.empty()) {
-          const auto file = std::filesystem::path(params_dir) / (filter + ".ini");
-          if (std::filesystem::exists(file)) explicit_value |= ini_sets(file.string(), name);
-        }
-        if (explicit_value) {
+        if (given.sets_explicitly(filter, name)) {
           log << "  " << filter << "." << name << " given explicitly: kept " << format_exact(set.get(name)) << "\n";
           continue;
         }
@@ -136,17 +170,15 @@ Calibration load_calibration_option(const std::vector<std::string>& paths, const
       }
     }
     const std::string msg = registry.get(filter).validate(set);
-    if (!msg.empty()) throw std::runtime_error(path + ": parameters of '" + filter + "' after the calibration: " + msg);
+    if (!msg.empty()) throw std::runtime_error(source + ": parameters of '" + filter + "' after the calibration: " + msg);
   }
   return calibration;
 }
 
-void apply_calibration_option(const std::vector<std::string>& paths, const Registry& registry, std::vector<Trial>& trials,
-                              std::map<std::string, ParamSet>& params, const std::vector<std::string>& params_files,
-                              const std::string& params_dir, const std::vector<std::string>& assignments,
-                              std::ostream& log) {
-  if (paths.empty()) return;
-  const Calibration calibration = load_calibration_option(paths, registry, params, params_files, params_dir, assignments, log);
+void apply_calibration_option(const FilterOptions& given, const Registry& registry, std::vector<Trial>& trials,
+                              std::map<std::string, ParamSet>& params, std::ostream& log) {
+  if (given.calibration.empty()) return;
+  const Calibration calibration = load_calibration_option(given.calibration, registry, given, params, log);
   for (auto& t : trials) apply_calibration(t, calibration);
   log << "  applied to " << trials.size() << " trial(s)\n";
 }

@@ -1,6 +1,7 @@
 #pragma once
 // Pieces shared by the subcommands: option helpers, parameter files, parallel runs.
 
+#include <boost/program_options/options_description.hpp>
 #include <cstddef>
 #include <functional>
 #include <iosfwd>
@@ -30,27 +31,44 @@ std::map<std::string, ParamSet> load_parameters(const Registry& registry,
                                                 const std::string& params_dir,
                                                 const std::vector<std::string>& assignments);
 
-/// `--calibration FILE...` (issue 7): corrects every trial with the calibration files (what
-/// `afckf identify` writes, or a simulator truth file), merged in order by
-/// afckf::merge_calibration (a constant comes from the last file that has it), through
-/// afckf::apply_calibration, and hands their ω₁, ω₂ (paper eq. 13) to every filter in `params`
-/// that has parameters omega_1_m/omega_2_m (or omega1_m/omega2_m), unless --set or a
-/// parameter file (--params, --params-dir) gave them explicitly. Says what it did on `log`.
-/// No paths: does nothing.
-/// Throws naming the file, line and key when the file is bad, and validate()'s message when
-/// the parameters it sets are invalid.
-void apply_calibration_option(const std::vector<std::string>& paths, const Registry& registry, std::vector<Trial>& trials,
-                              std::map<std::string, ParamSet>& params, const std::vector<std::string>& params_files,
-                              const std::string& params_dir, const std::vector<std::string>& assignments,
-                              std::ostream& log);
+/// The options of every command that runs filters: which filters, their parameters and the
+/// calibration of the trials. Bound to a command's options by add_to().
+struct FilterOptions {
+  std::vector<std::string> filters;      ///< --filter NAME[,NAME...] (empty: all registered)
+  std::vector<std::string> params;       ///< --params NAME=FILE.ini
+  std::string params_dir;                ///< --params-dir DIR of NAME.ini files
+  std::vector<std::string> sets;         ///< --set FILTER.param=value
+  std::vector<std::string> calibration;  ///< --calibration FILE... (issue 7)
 
-/// The first half of apply_calibration_option: reads and merges `paths` and hands the
-/// result's ω₁, ω₂ to the filters in `params` (same rules), without touching any trial.
-/// Returns the merged calibration, for the caller to apply with afckf::apply_calibration.
+  /// Adds --filter, --params, --params-dir, --set and --calibration to `opts`;
+  /// `calibration_note` ends the --calibration help with what it applies to in this command.
+  void add_to(boost::program_options::options_description& opts, const std::string& calibration_note);
+  /// The filter names (resolve_filters).
+  std::vector<std::string> names(const Registry& registry) const;
+  /// Their parameters (load_parameters).
+  std::map<std::string, ParamSet> parameters(const Registry& registry, const std::vector<std::string>& names) const;
+  /// True when --set or a parameter file (--params, --params-dir) gives `filter.name`.
+  bool sets_explicitly(const std::string& filter, const std::string& name) const;
+  /// The --calibration files, ", "-separated (for reports).
+  std::string calibration_list() const;
+};
+
+/// `--calibration FILE...`: reads the calibration files `paths` (what `afckf identify`
+/// writes, or a simulator truth file), merged in order by afckf::merge_calibration (a
+/// constant comes from the last file that has it), and hands their ω₁, ω₂ (paper eq. 13) to
+/// every filter in `params` that has parameters omega_1_m/omega_2_m (or omega1_m/omega2_m)
+/// unless `given` sets them explicitly. Says what it did on `log`. Returns the merged
+/// calibration for the caller to apply with afckf::apply_calibration. Throws naming the file,
+/// line and key when a file is bad, and validate()'s message when the parameters it sets are
+/// invalid.
 Calibration load_calibration_option(const std::vector<std::string>& paths, const Registry& registry,
-                                    std::map<std::string, ParamSet>& params, const std::vector<std::string>& params_files,
-                                    const std::string& params_dir, const std::vector<std::string>& assignments,
+                                    const FilterOptions& given, std::map<std::string, ParamSet>& params,
                                     std::ostream& log);
+
+/// load_calibration_option on `given.calibration`, then the calibration applied to every
+/// trial. Nothing when no files are given.
+void apply_calibration_option(const FilterOptions& given, const Registry& registry, std::vector<Trial>& trials,
+                              std::map<std::string, ParamSet>& params, std::ostream& log);
 
 /// `pattern` with every `placeholder` (e.g. "{seed}") replaced by `value`.
 std::string expand_placeholder(const std::string& pattern, const std::string& placeholder, const std::string& value);

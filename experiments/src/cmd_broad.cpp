@@ -61,19 +61,14 @@ void write_all_formats(const fs::path& base, const NumberTable& t) {
 int cmd_broad(int argc, char** argv) {
   po::options_description opts(
       "afckf broad: run filters on every BROAD trial of a folder; per-trial and per-group RMSE tables and a bar chart");
-  std::string dir, out = "results/broad", init = "first", params_dir;
-  std::vector<std::string> filters, params, sets, only, calibration;
+  std::string dir, out = "results/broad", init = "first";
+  std::vector<std::string> only;
+  FilterOptions filter_options;
   unsigned threads = 0;
   opts.add_options()("help,h", "show this help")("dir", po::value(&dir), "folder of BROAD .hdf5 trials (and trials.json)")(
-      "filter", po::value(&filters)->multitoken(), "filters, NAME[,NAME...] (default: all registered)")(
-      "trials", po::value(&only)->multitoken(), "only these trials (file stems), NAME[,NAME...]")(
-      "params", po::value(&params)->multitoken(), "NAME=FILE.ini parameters for filter NAME")(
-      "params-dir", po::value(&params_dir), "directory of NAME.ini files (what `afckf tune` writes)")(
-      "set", po::value(&sets)->multitoken(), "FILTER.param=value overrides")(
-      "calibration", po::value(&calibration)->multitoken(),
-      "calibration INI files (what `afckf identify` writes) applied to every trial before filtering (BROAD's trials "
-      "share one IMU), merged in order (a constant comes from the last file that has it); their omega1_m, omega2_m go "
-      "to the filters that take them unless given by --set/--params/--params-dir")(
+      "trials", po::value(&only)->multitoken(), "only these trials (file stems), NAME[,NAME...]");
+  filter_options.add_to(opts, "The same files apply to every trial (BROAD's trials share one IMU).");
+  opts.add_options()(
       "init", po::value(&init)->default_value("first"), "initial attitude: 'first' or 'truth'")(
       "out", po::value(&out)->default_value("results/broad"), "output folder")(
       "threads", po::value(&threads)->default_value(0), "worker threads (0: all cores)");
@@ -88,8 +83,8 @@ int cmd_broad(int argc, char** argv) {
   if (!fs::is_directory(dir)) throw std::invalid_argument("--dir " + dir + ": not a directory");
   const InitMode mode = parse_init_mode(init);
   const Registry& registry = builtin_registry();
-  const auto names = resolve_filters(registry, filters);
-  auto param_sets = load_parameters(registry, names, params, params_dir, sets);
+  const auto names = filter_options.names(registry);
+  auto param_sets = filter_options.parameters(registry, names);
 
   std::vector<std::string> paths;
   const auto wanted = split_list(only);
@@ -110,9 +105,9 @@ int cmd_broad(int argc, char** argv) {
   std::vector<Trial> trials(paths.size());
   progress.update("reading " + std::to_string(paths.size()) + " trials");
   parallel_for(paths.size(), threads, [&](std::size_t i) { trials[i] = read_trial(paths[i]); });
-  if (!calibration.empty()) {
+  if (!filter_options.calibration.empty()) {
     progress.done();
-    apply_calibration_option(calibration, registry, trials, param_sets, params, params_dir, sets, std::cerr);
+    apply_calibration_option(filter_options, registry, trials, param_sets, std::cerr);
   }
   std::vector<std::string> trial_names;
   for (const auto& t : trials) trial_names.push_back(t.name);
@@ -144,12 +139,10 @@ int cmd_broad(int argc, char** argv) {
   index << "# BROAD benchmark results\n\nWritten by `afckf broad` on " << utc_timestamp() << ", commit " << source_commit()
         << ", " << machine_description() << ".\n\nTrials: " << trials.size() << " from `" << dir << "`; filters: ";
   for (std::size_t f = 0; f < names.size(); ++f) index << (f ? ", " : "") << names[f];
-  index << "; initialisation: " << init << (params_dir.empty() ? "; default parameters" : "; parameters from " + params_dir)
-        << [&] {
-             std::string files;
-             for (const auto& c : calibration) files += (files.empty() ? "" : ", ") + c;
-             return files.empty() ? std::string() : "; calibration " + files + " applied to every trial";
-           }()
+  index << "; initialisation: " << init << (filter_options.params_dir.empty() ? "; default parameters" : "; parameters from " + filter_options.params_dir)
+        << (filter_options.calibration.empty()
+                ? std::string()
+                : "; calibration " + filter_options.calibration_list() + " applied to every trial")
         << ".\nErrors: BROAD's total, heading and inclination RMSE (deg) over each trial's movement phase.\n\n";
 
   for (int which = 0; which < 3; ++which) {

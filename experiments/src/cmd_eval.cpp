@@ -38,21 +38,15 @@ Trial builtin_demo_trial() {
 int cmd_eval(int argc, char** argv) {
   po::options_description opts(
       "afckf eval: run filters on trials and print error metrics (paper Euler RMS/variance and BROAD RMSE)");
-  std::vector<std::string> data, filters, params, sets;
-  std::string init = "first", format = "md", out, estimates, params_dir;
-  std::vector<std::string> calibration;  // --calibration (issue 7)
+  std::vector<std::string> data;
+  std::string init = "first", format = "md", out, estimates;
+  FilterOptions filter_options;
   unsigned threads = 0;
   opts.add_options()("help,h", "show this help")(
       "data", po::value(&data)->multitoken(),
-      "trial files (.csv project format, .hdf5 BROAD) or sim:SCENARIO:SEEDS[:DURATION_S] specs; without it a built-in synthetic trial is used")(
-      "filter", po::value(&filters)->multitoken(), "filters to run, NAME[,NAME...] (default: all registered)")(
-      "params", po::value(&params)->multitoken(), "NAME=FILE.ini parameters for filter NAME (repeatable)")(
-      "params-dir", po::value(&params_dir), "directory of NAME.ini files (what `afckf tune` writes)")(
-      "set", po::value(&sets)->multitoken(), "FILTER.param=value overrides (repeatable)")(
-      "calibration", po::value(&calibration)->multitoken(),
-      "calibration INI files (afckf identify, or a simulator truth file) applied to every trial, merged in order (a "
-      "constant comes from the last file that has it); their omega1_m, omega2_m go to the filters that take them "
-      "unless given by --set/--params/--params-dir")(
+      "trial files (.csv project format, .hdf5 BROAD) or sim:SCENARIO:SEEDS[:DURATION_S] specs; without it a built-in synthetic trial is used");
+  filter_options.add_to(opts, "The same files apply to every trial.");
+  opts.add_options()(
       "init", po::value(&init)->default_value("first"),
       "initial attitude: 'first' (from the first acc/mag sample) or 'truth'")(
       "format", po::value(&format)->default_value("md"), "output format: md, csv or json")(
@@ -70,8 +64,8 @@ int cmd_eval(int argc, char** argv) {
     throw std::invalid_argument("--format must be md, csv or json, got '" + format + "'");
   const InitMode mode = parse_init_mode(init);
   const Registry& registry = builtin_registry();
-  const auto names = resolve_filters(registry, filters);
-  auto param_sets = load_parameters(registry, names, params, params_dir, sets);
+  const auto names = filter_options.names(registry);
+  auto param_sets = filter_options.parameters(registry, names);
 
   std::vector<Trial> trials;
   if (data.empty()) {
@@ -82,7 +76,7 @@ int cmd_eval(int argc, char** argv) {
   }
   for (const auto& t : trials)
     if (!t.has_truth()) throw std::runtime_error(t.source + ": has no ground truth (q_w..q_z), nothing to evaluate");
-  apply_calibration_option(calibration, registry, trials, param_sets, params, params_dir, sets, std::cerr);
+  apply_calibration_option(filter_options, registry, trials, param_sets, std::cerr);
 
   std::vector<EvalRow> rows(trials.size() * names.size());
   parallel_for(rows.size(), threads, [&](std::size_t job) {

@@ -64,30 +64,24 @@ int cmd_paper(int argc, char** argv) {
   po::options_description opts(
       "afckf paper: simulate the paper's flights (damaged rotor and healthy) over several seeds, run every filter, "
       "and write Tables I–V and Figures 2–7 with the paper's published numbers beside ours");
-  std::string out = "results/paper", init = "truth", params_dir;
-  std::vector<std::string> filters, params, sets, sim_sets, calibration;
+  std::string out = "results/paper", init = "truth";
+  std::vector<std::string> sim_sets;
+  FilterOptions filter_options;
   unsigned seeds = 5, threads = 0;
   double duration = 0.0, timing_min_s = 0.2;
   int timing_reps = 5;
   opts.add_options()("help,h", "show this help")("out", po::value(&out)->default_value("results/paper"), "output folder")(
       "seeds", po::value(&seeds)->default_value(5), "simulated flights per scenario (seeds 1..N)")(
       "duration", po::value(&duration)->default_value(0.0), "flight length, s (0: the scenario's default, 60 s)")(
-      "filter", po::value(&filters)->multitoken(), "filters, NAME[,NAME...] (default: every registered filter)")(
-      "params", po::value(&params)->multitoken(), "NAME=FILE.ini parameters for filter NAME")(
-      "params-dir", po::value(&params_dir), "directory of NAME.ini files (what `afckf tune --all` writes)")(
-      "set", po::value(&sets)->multitoken(), "FILTER.param=value overrides")(
-      "calibration", po::value(&calibration)->multitoken(),
-      "calibration INI files applied to every simulated flight before filtering (what `afckf identify` writes, or a "
-      "`afckf simulate` truth file), merged in order (a constant comes from the last file that has it); their "
-      "omega1_m, omega2_m go to the filters that take them unless given by --set/--params/--params-dir. The simulator "
-      "draws each seed's sensor errors anew, so write one file per seed and put {seed} in the name (cal_{seed}.ini: "
-      "seed N gets cal_N.ini, for both scenarios)")(
       "sim", po::value(&sim_sets)->multitoken(), "simulator overrides key=value for both scenarios (see afckf simulate --list)")(
       "init", po::value(&init)->default_value("truth"),
       "initial attitude: 'truth' (the paper's set-up, default) or 'first' (from the first acc/mag sample)")(
       "timing-min-time", po::value(&timing_min_s)->default_value(0.2), "Table V: minimum seconds per timed pass")(
       "timing-repetitions", po::value(&timing_reps)->default_value(5), "Table V: timed passes per filter (median reported)")(
       "threads", po::value(&threads)->default_value(0), "worker threads (0: all cores); results do not depend on it");
+  filter_options.add_to(opts,
+                        "The simulator draws each seed's sensor errors anew, so write one file per seed and put "
+                        "{seed} in the name (cal_{seed}.ini: seed N gets cal_N.ini, for both scenarios).");
   po::variables_map vm;
   po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
   po::notify(vm);
@@ -101,16 +95,16 @@ int cmd_paper(int argc, char** argv) {
   const auto started = std::chrono::steady_clock::now();
   const InitMode mode = parse_init_mode(init);
   const Registry& registry = builtin_registry();
-  const auto names = resolve_filters(registry, filters);
-  const auto base_param_sets = load_parameters(registry, names, params, params_dir, sets);
+  const auto names = filter_options.names(registry);
+  const auto base_param_sets = filter_options.parameters(registry, names);
   // Parameters and calibration per seed: with --calibration the filters' ω₁, ω₂ may come
   // from each seed's file. Every file is read (and checked) before anything is simulated.
   std::vector<std::map<std::string, ParamSet>> seed_params(seeds, base_param_sets);
   std::vector<std::optional<Calibration>> seed_calibration(seeds);
+  const std::vector<std::string>& calibration = filter_options.calibration;
   const bool per_seed_calibration =
       std::any_of(calibration.begin(), calibration.end(), [](const std::string& c) { return c.find("{seed}") != std::string::npos; });
-  std::string calibration_files;
-  for (const auto& c : calibration) calibration_files += (calibration_files.empty() ? "" : ", ") + c;
+  const std::string calibration_files = filter_options.calibration_list();
   if (!calibration.empty()) {
     for (unsigned i = 0; i < seeds; ++i) {
       if (i > 0 && !per_seed_calibration) {
@@ -120,7 +114,7 @@ int cmd_paper(int argc, char** argv) {
       }
       std::vector<std::string> paths;
       for (const auto& c : calibration) paths.push_back(expand_placeholder(c, "{seed}", std::to_string(i + 1)));
-      seed_calibration[i] = load_calibration_option(paths, registry, seed_params[i], params, params_dir, sets, std::cerr);
+      seed_calibration[i] = load_calibration_option(paths, registry, filter_options, seed_params[i], std::cerr);
     }
     const Calibration& first = *seed_calibration[0];
     if (!per_seed_calibration && seeds > 1 && (first.gyro || first.acc || first.mag))
@@ -146,7 +140,7 @@ int cmd_paper(int argc, char** argv) {
         << "- written " << utc_timestamp() << " by `afckf paper`, commit " << source_commit() << "\n"
         << "- machine: " << machine_description() << "\n"
         << "- seeds 1.." << seeds << " per scenario; flight length " << (duration > 0 ? format_exact(duration) + " s" : "scenario default")
-        << "; initialisation: " << init << "; parameters: " << (params_dir.empty() ? "defaults" : "from " + params_dir) << "\n";
+        << "; initialisation: " << init << "; parameters: " << (filter_options.params_dir.empty() ? "defaults" : "from " + filter_options.params_dir) << "\n";
   if (!calibration.empty())
     index << "- calibration: `" << calibration_files << "` applied to every flight"
           << (per_seed_calibration ? " ({seed} = the flight's seed)" : "") << "\n";
