@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "afckf/core/runner.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/afckf.hpp"
 
@@ -24,14 +25,7 @@ inline double heading_error_deg(const Quat& estimate, const Quat& truth) {
 
 /// Runs `filter` from `q0` over the trial; returns the estimate after each sample.
 inline std::vector<Quat> run_afckf(Afckf& filter, const Trial& trial, const Quat& q0) {
-  filter.reset(q0);
-  std::vector<Quat> out;
-  out.reserve(trial.size());
-  for (const auto& s : trial.samples) {
-    filter.update(s);
-    out.push_back(filter.attitude());
-  }
-  return out;
+  return run_estimator(filter, trial, q0);
 }
 
 /// Largest inclination error over samples [from, end), degrees.

@@ -60,16 +60,7 @@ std::vector<double> heading_errors(const Trial& t, const std::vector<Quat>& est)
   return out;
 }
 
-std::vector<Quat> run(Madgwick& f, const Trial& t, const Quat& q0) {
-  f.reset(q0);
-  std::vector<Quat> out;
-  out.reserve(t.size());
-  for (const auto& s : t.samples) {
-    f.update(s);
-    out.push_back(f.attitude());
-  }
-  return out;
-}
+std::vector<Quat> run(Madgwick& f, const Trial& t, const Quat& q0) { return run_estimator(f, t, q0); }
 
 double max_total_error_deg(const Trial& t, const std::vector<Quat>& est, double from_s, double to_s) {
   double worst = 0.0;

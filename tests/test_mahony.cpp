@@ -21,16 +21,7 @@ namespace {
 const Vec3 kFieldEnu(0.0, 20.0, -44.0);   // µT, ENU
 const Vec3 kGravityEnu(0.0, 0.0, -9.81);  // m/s², ENU (gravity points down)
 
-std::vector<Quat> run(Mahony& f, const Trial& t, const Quat& q0) {
-  f.reset(q0);
-  std::vector<Quat> out;
-  out.reserve(t.size());
-  for (const auto& s : t.samples) {
-    f.update(s);
-    out.push_back(f.attitude());
-  }
-  return out;
-}
+std::vector<Quat> run(Mahony& f, const Trial& t, const Quat& q0) { return run_estimator(f, t, q0); }
 
 double max_total_error_deg(const Trial& t, const std::vector<Quat>& est, double from_s, double to_s) {
   double worst = 0.0;

@@ -59,7 +59,11 @@ Quat initial_attitude(const Trial& trial, InitMode mode) {
 }
 
 std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, InitMode mode) {
-  estimator.reset(initial_attitude(trial, mode));
+  return run_estimator(estimator, trial, initial_attitude(trial, mode));
+}
+
+std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const Quat& q0) {
+  estimator.reset(q0);
   std::vector<Quat> out;
   out.reserve(trial.size());
   for (const auto& s : trial.samples) {

@@ -26,6 +26,10 @@ Quat initial_attitude(const Trial& trial, InitMode mode);
 /// per sample (after its update).
 std::vector<Quat> run_filter(const FilterInfo& info, const ParamSet& params, const Trial& trial,
                              InitMode mode);
+/// Resets `estimator` to the initial attitude of `mode` and runs it over the trial; one
+/// attitude per sample.
 std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, InitMode mode);
+/// The same from an explicit start attitude `q0`.
+std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const Quat& q0);
 
 }  // namespace afckf
