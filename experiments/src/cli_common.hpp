@@ -2,6 +2,7 @@
 // Pieces shared by the subcommands: option helpers, parameter files, parallel runs.
 
 #include <boost/program_options/options_description.hpp>
+#include <boost/program_options/variables_map.hpp>
 #include <cstddef>
 #include <functional>
 #include <iosfwd>
@@ -15,6 +16,12 @@
 #include "afckf/core/runner.hpp"
 
 namespace afckf::cli {
+
+/// Parses a subcommand's arguments into `vm` (store and notify). With --help (which `opts`
+/// must declare) prints `opts` to stdout and returns false: the command then exits with 0.
+/// Throws boost's errors on unknown or malformed options (main reports them).
+bool parse_options(int argc, char** argv, const boost::program_options::options_description& opts,
+                   boost::program_options::variables_map& vm);
 
 /// "a,b" "c" → {"a", "b", "c"}; empty items dropped.
 std::vector<std::string> split_list(const std::vector<std::string>& items);

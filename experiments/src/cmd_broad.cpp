@@ -73,12 +73,7 @@ int cmd_broad(int argc, char** argv) {
       "out", po::value(&out)->default_value("results/broad"), "output folder")(
       "threads", po::value(&threads)->default_value(0), "worker threads (0: all cores)");
   po::variables_map vm;
-  po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
-  po::notify(vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
+  if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
   if (dir.empty()) throw std::invalid_argument("--dir is required (a folder of BROAD .hdf5 trials)");
   if (!fs::is_directory(dir)) throw std::invalid_argument("--dir " + dir + ": not a directory");
   const InitMode mode = parse_init_mode(init);

@@ -54,12 +54,7 @@ int cmd_eval(int argc, char** argv) {
       "estimates", po::value(&estimates), "write each filter's estimates as DIR/<trial>.<filter>.csv")(
       "threads", po::value(&threads)->default_value(0), "worker threads (0: all cores); results do not depend on it");
   po::variables_map vm;
-  po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
-  po::notify(vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
+  if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
   if (format != "md" && format != "csv" && format != "json")
     throw std::invalid_argument("--format must be md, csv or json, got '" + format + "'");
   const InitMode mode = parse_init_mode(init);

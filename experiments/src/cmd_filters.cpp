@@ -16,12 +16,7 @@ int cmd_filters(int argc, char** argv) {
   opts.add_options()("help,h", "show this help")("names", "print only the names, one per line")(
       "ini", po::value<std::string>(), "print the default parameters of filter NAME as INI (a template for --params)");
   po::variables_map vm;
-  po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
-  po::notify(vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
+  if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
   const Registry& registry = builtin_registry();
   if (vm.count("ini")) {
     const auto& info = registry.get(vm["ini"].as<std::string>());

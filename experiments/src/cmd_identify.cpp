@@ -179,12 +179,7 @@ int cmd_identify(int argc, char** argv) {
       "threads", po::value(&threads)->default_value(0), "threads for loading trials")(
       "verbose", po::bool_switch(&verbose), "Ceres progress per iteration");
   po::variables_map vm;
-  po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
-  po::notify(vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
+  if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
   if (data.empty()) throw std::invalid_argument("--data is required (the recordings to identify from)");
 
   identification::IdentifyOptions options;

@@ -83,12 +83,7 @@ int cmd_paper(int argc, char** argv) {
                         "The simulator draws each seed's sensor errors anew, so write one file per seed and put "
                         "{seed} in the name (cal_{seed}.ini: seed N gets cal_N.ini, for both scenarios).");
   po::variables_map vm;
-  po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
-  po::notify(vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
+  if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
   if (seeds < 1) throw std::invalid_argument("--seeds must be at least 1");
   if (duration < 0) throw std::invalid_argument("--duration must be positive (or 0 for the default)");
   if (timing_reps < 1 || timing_min_s <= 0) throw std::invalid_argument("--timing-* must be positive");

@@ -9,6 +9,7 @@
 #include "afckf/core/io.hpp"
 #include "afckf/core/params.hpp"
 #include "afckf/sim/simulator.hpp"
+#include "cli_common.hpp"
 #include "commands.hpp"
 
 namespace po = boost::program_options;
@@ -52,12 +53,7 @@ int cmd_simulate(int argc, char** argv) {
       "out", po::value(&out), "output CSV; the truth goes to the same name with .csv replaced by .truth.ini")(
       "list", "print the scenarios and every key with its default, unit and meaning");
   po::variables_map vm;
-  po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
-  po::notify(vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
+  if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
   if (vm.count("list")) {
     print_listing(std::cout, scenario);
     return 0;

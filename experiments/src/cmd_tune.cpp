@@ -96,12 +96,7 @@ int cmd_tune(int argc, char** argv) {
       "the held-out one, report the mean held-out objective)")(
       "out", po::value(&out), "output directory (required)");
   po::variables_map vm;
-  po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
-  po::notify(vm);
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return 0;
-  }
+  if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
   const bool all = vm.count("all") != 0;
   if (all && !filters.empty()) throw std::invalid_argument("give either --all or --filter, not both");
   if (!all && filters.empty()) throw std::invalid_argument("--filter NAME or --all is required");
