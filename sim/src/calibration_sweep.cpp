@@ -145,14 +145,8 @@ SimulationOutput simulate_calibration_sweep(const SimulationConfig& config, std:
   const std::array<double, 4> no_current{};  // motors off
   const RotorVibrationInput no_vibration{};  // rotors stopped
 
-  SimulationOutput out;
+  SimulationOutput out = start_output(config, seed, sample_count);
   Trial& trial = out.trial;
-  trial.name = config.scenario + "_seed" + std::to_string(seed);
-  trial.source = "sim:" + config.scenario;
-  trial.samples.reserve(sample_count);
-  trial.truth.reserve(sample_count);
-  out.position_m.reserve(sample_count);
-  out.angular_rate_rad_s.reserve(sample_count);
 
   Vec3 mag_held = Vec3::Zero();
   bool mag_pending = false;

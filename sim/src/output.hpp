@@ -20,6 +20,8 @@ void add_matrix(TruthConstants& out, const std::string& prefix, const Mat3& m, c
 /// prefix_{x,y,z} suffix.
 void add_vector(TruthConstants& out, const std::string& prefix, const Vec3& v, const std::string& suffix);
 
+/// An empty output named after the scenario and seed, with room for `sample_count` samples.
+SimulationOutput start_output(const SimulationConfig& config, std::uint64_t seed, std::size_t sample_count);
 /// The trial's sensor description (rates, noise sigmas, range, gravity, earth field).
 void describe_sensors(const SimulationConfig& config, const SensorTruth& truth, SensorDescription& d);
 /// The eval mask of plan.eval_from_s (none when it is 0).

@@ -37,6 +37,17 @@ void add_vector(TruthConstants& out, const std::string& prefix, const Vec3& v, c
   out.emplace_back(prefix + "_z" + suffix, v.z());
 }
 
+SimulationOutput start_output(const SimulationConfig& config, std::uint64_t seed, std::size_t sample_count) {
+  SimulationOutput out;
+  out.trial.name = config.scenario + "_seed" + std::to_string(seed);
+  out.trial.source = "sim:" + config.scenario;
+  out.trial.samples.reserve(sample_count);
+  out.trial.truth.reserve(sample_count);
+  out.position_m.reserve(sample_count);
+  out.angular_rate_rad_s.reserve(sample_count);
+  return out;
+}
+
 void describe_sensors(const SimulationConfig& config, const SensorTruth& truth, SensorDescription& d) {
   d.imu_rate_hz = config.sensors.imu_rate_hz;
   d.mag_rate_hz = config.sensors.mag_rate_hz;
@@ -124,14 +135,8 @@ SimulationOutput simulate(const SimulationConfig& config, std::uint64_t seed) {
   Vec3 gust = Vec3::Zero();
   const double gust_decay = std::exp(-imu_dt / plan.gust_time_constant_s);
 
-  SimulationOutput out;
+  SimulationOutput out = start_output(config, seed, sample_count);
   Trial& trial = out.trial;
-  trial.name = config.scenario + "_seed" + std::to_string(seed);
-  trial.source = "sim:" + config.scenario;
-  trial.samples.reserve(sample_count);
-  trial.truth.reserve(sample_count);
-  out.position_m.reserve(sample_count);
-  out.angular_rate_rad_s.reserve(sample_count);
 
   const Vec3 earth_field_enu = truth.earth_field_enu_uT;
   auto motor_currents = [&](const VehicleVector& state) {
