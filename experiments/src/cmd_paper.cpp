@@ -261,10 +261,11 @@ int cmd_paper(int argc, char** argv) {
   }
   json << "}";
 
-  // Table V: per-step time, same measurement code as afckf_bench (Google Benchmark).
+  // Table V: per-step time, same measurement code as afckf_bench (Google Benchmark), with
+  // the parameters the tables used (seed 1's when the calibration set them per seed).
   progress.update("timing every filter (Table V)");
   std::vector<TimingRow> timing;
-  for (const auto& t : bench::measure_step_times(registry, names, timing_trial, timing_min_s, timing_reps))
+  for (const auto& t : bench::measure_step_times(registry, names, timing_trial, timing_min_s, timing_reps, seed_params[0]))
     timing.push_back({t.filter, t.ns_per_sample});
   progress.done();
   const std::string tv = timing_markdown(timing);

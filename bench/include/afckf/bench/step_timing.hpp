@@ -136,22 +136,25 @@ inline Quat timing_initial_attitude(const Trial& trial) {
 }
 
 /// Registers BM_Step/<filter>/<label> for every name in `filters` (all must be in
-/// `registry`), each timing update + attitude over `trial` with the filter's default
-/// parameters. The benchmarks keep `trial` and the factory alive themselves. Returns the
+/// `registry`), each timing update + attitude over `trial` with the filter's parameters in
+/// `params` (its defaults when it has no entry there). The benchmarks keep `trial` and the factory alive themselves. Returns the
 /// registered benchmarks so callers can set MinTime, Repetitions, ... on them.
 /// Throws std::invalid_argument for an unknown filter or an empty trial.
 inline std::vector<benchmark::internal::Benchmark*> register_step_benchmarks(
     const Registry& registry, const std::vector<std::string>& filters,
-    std::shared_ptr<const Trial> trial, const std::string& label) {
+    std::shared_ptr<const Trial> trial, const std::string& label,
+    const std::map<std::string, ParamSet>& params = {}) {
   if (!trial || trial->samples.empty())
     throw std::invalid_argument("register_step_benchmarks: trial '" + label + "' has no samples");
   const Quat q0 = timing_initial_attitude(*trial);
   std::vector<benchmark::internal::Benchmark*> registered;
   for (const std::string& name : filters) {
     const FilterInfo& info = registry.get(name);
-    auto body = [make = info.make, params = info.defaults(), trial, q0](benchmark::State& state) {
+    const auto given = params.find(name);
+    auto body = [make = info.make, set = given != params.end() ? given->second : info.defaults(), trial,
+                 q0](benchmark::State& state) {
       // Untimed: construction and the initial reset (the timer starts with the loop).
-      const std::unique_ptr<Estimator> estimator = make(params, trial->sensor);
+      const std::unique_ptr<Estimator> estimator = make(set, trial->sensor);
       estimator->reset(q0);
       const MargSample* const samples = trial->samples.data();
       const std::size_t count = trial->samples.size();
@@ -237,7 +240,8 @@ inline double median_of(std::vector<double> values) {
   return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
-/// Times update + attitude of each filter in `filters` (default parameters) on `trial`
+/// Times update + attitude of each filter in `filters` (with its entry of `params`, else
+/// its defaults) on `trial`
 /// with the BM_Step benchmarks above, each for `repetitions` repetitions of at least
 /// `min_time_s` seconds, and returns the median ns per sample, in the order of `filters`.
 /// The label in the benchmark names is `trial.name` ("trial" when empty).
@@ -251,6 +255,7 @@ inline std::vector<StepTiming> measure_step_times(const Registry& registry,
                                                   const std::vector<std::string>& filters,
                                                   const Trial& trial, double min_time_s,
                                                   int repetitions,
+                                                  const std::map<std::string, ParamSet>& params = {},
                                                   benchmark::BenchmarkReporter* display = nullptr) {
   if (!(min_time_s > 0.0) || !std::isfinite(min_time_s))
     throw std::invalid_argument("measure_step_times: min_time_s must be > 0");
@@ -262,7 +267,7 @@ inline std::vector<StepTiming> measure_step_times(const Registry& registry,
     ~ClearOnExit() { benchmark::ClearRegisteredBenchmarks(); }
   } clear_on_exit;
   for (benchmark::internal::Benchmark* b :
-       register_step_benchmarks(registry, filters, std::make_shared<const Trial>(trial), label)) {
+       register_step_benchmarks(registry, filters, std::make_shared<const Trial>(trial), label, params)) {
     b->MinTime(min_time_s)->Repetitions(repetitions);
   }
   StepTimingCollector collector(display);
