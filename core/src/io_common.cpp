@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "afckf/core/io.hpp"
+#include "afckf/core/metrics.hpp"
 #include "afckf/core/params.hpp"
 #include "io_internal.hpp"
 
@@ -67,6 +68,42 @@ void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& 
     out += '\n';
   }
   write_file_atomic(path, out);
+}
+
+std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estimates,
+                             const DiagnosticTrace& trace) {
+  const std::size_t n = trial.size();
+  if (estimates.size() != n || trace.rows() * trace.signals.size() != trace.values.size() ||
+      (!trace.signals.empty() && trace.rows() != n))
+    throw std::invalid_argument("format_trace_csv: " + trial.name + ": " + std::to_string(n) + " samples, " +
+                                std::to_string(estimates.size()) + " estimates, " +
+                                std::to_string(trace.rows()) + " trace rows");
+  std::string out = "t,eval,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg";
+  if (trial.has_truth())
+    out += ",err_roll_deg,err_pitch_deg,err_yaw_deg,err_total_deg,err_heading_deg,err_inclination_deg";
+  for (const DiagnosticSignal& s : trace.signals) (out += ',') += s.name;
+  out += '\n';
+  out.reserve(out.size() + n * (200 + 20 * trace.signals.size()));
+  auto put = [&out](double v) {
+    out += ',';
+    out += format_exact(v);
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const Quat& q = estimates[i];
+    const EulerZYX e = euler_from_quat(q);
+    out += format_exact(trial.samples[i].t);
+    out += trial.evaluated(i) ? ",1" : ",0";
+    for (double v : {q.w(), q.x(), q.y(), q.z(), e.roll * kDegPerRad, e.pitch * kDegPerRad, e.yaw * kDegPerRad})
+      put(v);
+    if (trial.has_truth()) {
+      const AxisTriple eu = euler_errors(q, trial.truth[i]);
+      const BroadErrors b = broad_errors(q, trial.truth[i]);
+      for (double v : {eu.roll, eu.pitch, eu.yaw, b.total, b.heading, b.inclination}) put(v * kDegPerRad);
+    }
+    for (std::size_t k = 0; k < trace.signals.size(); ++k) put(trace.at(i, k));
+    out += '\n';
+  }
+  return out;
 }
 
 namespace detail {

@@ -73,6 +73,33 @@ std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const 
   return out;
 }
 
+std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const Quat& q0,
+                                DiagnosticTrace& trace) {
+  const auto signals = estimator.diagnostic_signals();
+  trace.signals.assign(signals.begin(), signals.end());
+  trace.values.assign(trial.size() * signals.size(), 0.0);
+  estimator.reset(q0);
+  std::vector<Quat> out;
+  out.reserve(trial.size());
+  for (std::size_t i = 0; i < trial.size(); ++i) {
+    estimator.update(trial.samples[i]);
+    out.push_back(estimator.attitude());
+    if (!signals.empty())
+      estimator.read_diagnostics(std::span<double>(trace.values.data() + i * signals.size(), signals.size()));
+  }
+  return out;
+}
+
+std::size_t DiagnosticTrace::index(const std::string& name) const {
+  std::string known;
+  for (std::size_t i = 0; i < signals.size(); ++i) {
+    if (name == signals[i].name) return i;
+    known += (i ? ", " : "") + std::string(signals[i].name);
+  }
+  throw std::invalid_argument("no diagnostic signal '" + name + "'; published: " +
+                              (known.empty() ? std::string("none") : known));
+}
+
 std::vector<Quat> run_filter(const FilterInfo& info, const ParamSet& params, const Trial& trial,
                              InitMode mode) {
   auto estimator = info.make(params, trial.sensor);

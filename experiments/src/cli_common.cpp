@@ -20,9 +20,13 @@
 namespace afckf::cli {
 
 bool parse_options(int argc, char** argv, const boost::program_options::options_description& opts,
-                   boost::program_options::variables_map& vm) {
+                   boost::program_options::variables_map& vm,
+                   const boost::program_options::positional_options_description* positional) {
   namespace po = boost::program_options;
-  po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
+  po::command_line_parser parser(argc, argv);
+  parser.options(opts);
+  if (positional != nullptr) parser.positional(*positional);
+  po::store(parser.run(), vm);
   po::notify(vm);
   if (vm.count("help")) {
     std::cout << opts << "\n";

@@ -2,6 +2,7 @@
 // Pieces shared by the subcommands: option helpers, parameter files, parallel runs.
 
 #include <boost/program_options/options_description.hpp>
+#include <boost/program_options/positional_options.hpp>
 #include <boost/program_options/variables_map.hpp>
 #include <cstddef>
 #include <functional>
@@ -20,8 +21,10 @@ namespace afckf::cli {
 /// Parses a subcommand's arguments into `vm` (store and notify). With --help (which `opts`
 /// must declare) prints `opts` to stdout and returns false: the command then exits with 0.
 /// Throws boost's errors on unknown or malformed options (main reports them).
+/// `positional`, when given, maps bare arguments to options.
 bool parse_options(int argc, char** argv, const boost::program_options::options_description& opts,
-                   boost::program_options::variables_map& vm);
+                   boost::program_options::variables_map& vm,
+                   const boost::program_options::positional_options_description* positional = nullptr);
 
 /// "a,b" "c" → {"a", "b", "c"}; empty items dropped.
 std::vector<std::string> split_list(const std::vector<std::string>& items);

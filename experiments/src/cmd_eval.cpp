@@ -8,6 +8,7 @@
 #include "afckf/filters/builtin.hpp"
 #include "cli_common.hpp"
 #include "commands.hpp"
+#include "plot.hpp"
 #include "trial_source.hpp"
 
 namespace po = boost::program_options;
@@ -39,7 +40,8 @@ int cmd_eval(int argc, char** argv) {
   po::options_description opts(
       "afckf eval: run filters on trials and print error metrics (paper Euler RMS/variance and BROAD RMSE)");
   std::vector<std::string> data;
-  std::string init = "first", format = "md", out, estimates;
+  std::string init = "first", format = "md", out, estimates, trace_dir;
+  bool plot = false;
   FilterOptions filter_options;
   unsigned threads = 0;
   opts.add_options()("help,h", "show this help")(
@@ -52,11 +54,17 @@ int cmd_eval(int argc, char** argv) {
       "format", po::value(&format)->default_value("md"), "output format: md, csv or json")(
       "out", po::value(&out), "write the table to this file instead of stdout")(
       "estimates", po::value(&estimates), "write each filter's estimates as DIR/<trial>.<filter>.csv")(
+      "trace", po::value(&trace_dir),
+      "write DIR/<trial>.<filter>.trace.csv per trial and filter: the estimates, the errors against the "
+      "truth and the filter's diagnostic signals per sample ('afckf filters' lists them)")(
+      "plot", po::bool_switch(&plot), "with --trace: also render each trace with gnuplot (as 'afckf plot')")(
       "threads", po::value(&threads)->default_value(0), "worker threads (0: all cores); results do not depend on it");
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
   if (format != "md" && format != "csv" && format != "json")
     throw std::invalid_argument("--format must be md, csv or json, got '" + format + "'");
+  if (plot && trace_dir.empty()) throw std::invalid_argument("--plot needs --trace DIR");
+  if (plot && !gnuplot_available()) throw std::runtime_error("--plot: gnuplot is not installed (Debian: gnuplot-nox)");
   const InitMode mode = parse_init_mode(init);
   const Registry& registry = builtin_registry();
   const auto names = filter_options.names(registry);
@@ -77,7 +85,21 @@ int cmd_eval(int argc, char** argv) {
   parallel_for(rows.size(), threads, [&](std::size_t job) {
     const Trial& trial = trials[job / names.size()];
     const std::string& name = names[job % names.size()];
-    const auto est = run_filter(registry.get(name), param_sets.at(name), trial, mode);
+    std::vector<Quat> est;
+    if (trace_dir.empty()) {
+      est = run_filter(registry.get(name), param_sets.at(name), trial, mode);
+    } else {
+      const auto estimator = registry.get(name).make(param_sets.at(name), trial.sensor);
+      DiagnosticTrace trace;
+      est = run_estimator(*estimator, trial, initial_attitude(trial, mode), trace);
+      const std::string path = (std::filesystem::path(trace_dir) / (trial.name + "." + name + ".trace.csv")).string();
+      write_file_atomic(path, format_trace_csv(trial, est, trace));
+      if (plot) {
+        std::string error;
+        if (!render_strip_chart(trace_strip_chart(path, {}), path.substr(0, path.size() - 4), error))
+          throw std::runtime_error(error);
+      }
+    }
     rows[job] = EvalRow{trial.name, name, compute_metrics(trial, est)};
     if (!estimates.empty()) {
       std::vector<double> t;

@@ -12,5 +12,6 @@ int cmd_tune(int argc, char** argv);
 int cmd_paper(int argc, char** argv);
 int cmd_broad(int argc, char** argv);
 int cmd_simulate(int argc, char** argv);
+int cmd_plot(int argc, char** argv);
 
 }  // namespace afckf::cli

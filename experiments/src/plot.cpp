@@ -1,6 +1,10 @@
 #include "plot.hpp"
 
+#include <algorithm>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
 #include <sstream>
 
 #include "afckf/core/io.hpp"
@@ -58,6 +62,79 @@ bool render_line_plot(const LinePlot& p, const std::string& out_base, std::strin
   body << "\n";
   const std::string script = out_base + ".gp";
   write_file_atomic(script, "# Renders " + out_base + ".png/.svg from " + p.data_csv + "\n" + terminals(out_base, body.str()));
+  return run_gnuplot(script, error);
+}
+
+StripChart trace_strip_chart(const std::string& trace_csv, const std::vector<std::string>& panels) {
+  std::ifstream in(trace_csv, std::ios::binary);
+  if (!in) throw InputError(trace_csv + ": cannot open for reading");
+  std::string line;
+  // A header is a few hundred bytes; a longer first line is not a trace.
+  constexpr std::size_t kMaxHeader = 1 << 16;
+  char ch;
+  while (in.get(ch) && ch != '\n' && line.size() <= kMaxHeader) line += ch;
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (line.size() > kMaxHeader || line.rfind("t,", 0) != 0)
+    throw InputError(trace_csv + ":1: not a trace: the first line must be a header starting with 't,'");
+  StripChart c;
+  c.data_csv = trace_csv;
+  c.title = std::filesystem::path(trace_csv).filename().string();
+  std::stringstream ss(line);
+  for (std::string name; std::getline(ss, name, ',');) c.header.push_back(name);
+  auto has = [&c](const std::string& n) { return std::find(c.header.begin(), c.header.end(), n) != c.header.end(); };
+  if (has("err_total_deg")) c.panels.push_back({"err_total_deg", "err_heading_deg", "err_inclination_deg"});
+  if (panels.empty()) {
+    // The fixed columns of format_trace_csv end with yaw_deg or err_inclination_deg.
+    const std::string last_fixed = has("err_inclination_deg") ? "err_inclination_deg" : "yaw_deg";
+    const auto first = std::find(c.header.begin(), c.header.end(), last_fixed);
+    if (first == c.header.end()) throw InputError(trace_csv + ":1: not a trace: no column " + last_fixed);
+    for (auto it = first + 1; it != c.header.end(); ++it) c.panels.push_back({*it});
+  } else {
+    for (const std::string& item : panels) {
+      std::vector<std::string> names;
+      std::stringstream items(item);
+      for (std::string n; std::getline(items, n, ',');)
+        if (!n.empty()) names.push_back(n);
+      if (!names.empty()) c.panels.push_back(names);
+    }
+  }
+  return c;
+}
+
+bool render_strip_chart(const StripChart& c, const std::string& out_base, std::string& error) {
+  if (c.panels.empty()) throw std::invalid_argument(c.data_csv + ": nothing to plot (no panels)");
+  auto column = [&c](const std::string& name) {
+    for (std::size_t i = 0; i < c.header.size(); ++i)
+      if (c.header[i] == name) return i + 1;  // gnuplot counts from 1
+    std::string known;
+    for (std::size_t i = 1; i < c.header.size(); ++i) known += (i > 1 ? ", " : "") + c.header[i];
+    throw std::invalid_argument(c.data_csv + ": no column '" + name + "'; it has: " + known);
+  };
+  std::ostringstream body;
+  const std::size_t n = c.panels.size();
+  body << "set datafile separator ','\nset grid\nset key outside right top noenhanced\n";
+  if (c.t_from < c.t_to) body << "set xrange [" << c.t_from << ":" << c.t_to << "]\n";
+  // Panels share the time axis: margins fixed so they line up, the x label on the last one.
+  body << "set lmargin 12\nset rmargin 34\nset multiplot layout " << n << ",1 title " << quoted(c.title)
+       << " noenhanced\n";
+  for (std::size_t p = 0; p < n; ++p) {
+    body << (p + 1 == n ? "set xlabel 't (s)'\n" : "unset xlabel\n") << "plot ";
+    for (std::size_t k = 0; k < c.panels[p].size(); ++k)
+      body << (k ? ", \\\n     " : "") << quoted(c.data_csv) << " every ::1 using 1:" << column(c.panels[p][k])
+           << " with lines lw 1.2 title " << quoted(c.panels[p][k]);
+    body << "\n";
+  }
+  body << "unset multiplot\n";
+  const int height = static_cast<int>(std::min<std::size_t>(160 + 150 * n, 6000));
+  std::ostringstream os;
+  os << "set terminal pngcairo size 1400," << height << " enhanced font 'sans,10'\nset output "
+     << quoted(out_base + ".png") << "\n" << body.str();
+  if (c.svg)
+    os << "set terminal svg size 1400," << height << " enhanced font 'sans,10' background rgb 'white'\nset output "
+       << quoted(out_base + ".svg") << "\n" << body.str();
+  os << "unset output\n";
+  const std::string script = out_base + ".gp";
+  write_file_atomic(script, "# Renders " + out_base + ".png/.svg from " + c.data_csv + "\n" + os.str());
   return run_gnuplot(script, error);
 }
 

@@ -24,6 +24,32 @@ struct BarPlot {
   std::vector<std::string> series;
 };
 
+/// A strip chart of a trace CSV (afckf eval --trace): panels stacked over a shared time
+/// axis, each plotting some of the file's columns against its first column (t).
+struct StripChart {
+  std::string title;
+  std::string data_csv;  ///< path of the trace: header line of column names, then rows
+  std::vector<std::string> header;  ///< its column names, in order
+  std::vector<std::vector<std::string>> panels;  ///< column names per panel, top to bottom
+  double t_from = 0.0, t_to = 0.0;  ///< time window when t_from < t_to, else all
+  /// Also write an SVG. Off by default: a trace has a point per sample per panel, and the
+  /// SVG of a three-minute trial is tens of MB.
+  bool svg = false;
+};
+
+/// The strip chart of a trace file: reads its header line; the first panel holds the error
+/// columns (err_total_deg, err_heading_deg, err_inclination_deg) when it has them, then one
+/// panel per item of `panels` ("a,b" puts a and b in one panel), or, when `panels` is
+/// empty, one panel per diagnostic signal (every column after the fixed ones of
+/// format_trace_csv). Throws afckf::InputError when the file cannot be read or has no
+/// header, std::invalid_argument for a column it does not have.
+StripChart trace_strip_chart(const std::string& trace_csv, const std::vector<std::string>& panels);
+
+/// Writes <out_base>.gp and renders <out_base>.png (and <out_base>.svg) of the strip chart.
+/// Throws std::invalid_argument when a panel names a column the header does not have
+/// (listing those it has); returns false (and fills `error`) when gnuplot fails.
+bool render_strip_chart(const StripChart& chart, const std::string& out_base, std::string& error);
+
 /// Writes <out_base>.gp and renders <out_base>.png and <out_base>.svg. Returns false (and
 /// fills `error`) when gnuplot is missing or fails.
 bool render_line_plot(const LinePlot& plot, const std::string& out_base, std::string& error);

@@ -1,6 +1,8 @@
 #include "afckf/filters/afckf.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 
 namespace afckf {
 
@@ -69,10 +71,11 @@ void Afckf::reset(const Quat& q0) {
 void Afckf::update(const MargSample& sample) {
   const double dt = step_seconds(sample.t, state_.t_prev, nominal_dt_);
   state_.t_prev = sample.t;
-  state_.accelerometer_accepted = false;
-  state_.yaw_gain = 0.0;
+  AfckfStepSignals& last = state_.last;
+  last = AfckfStepSignals{};
 
   const Vec4 q_prev = state_.q;  // q_{t−1}
+  last.q_previous = q_prev;
   // An unusable (non-finite) gyro sample is skipped: zero rate, the attitude is held.
   const bool gyro_usable = sample.gyr.allFinite();
   const Vec3 gyro = gyro_usable ? sample.gyr : Vec3::Zero();
@@ -87,7 +90,9 @@ void Afckf::update(const MargSample& sample) {
     // Gate of eq. 35–36 (width: eq. 38 as read in DESIGN §5). A rejected sample gets
     // R = ∞: no EKF update and, below, no bias integration.
     use_acc = a_cor.allFinite() && parts::accelerometer_gate_open(a_cor, gate_width_);
+    last.acc_corrected = a_cor;  // ξ and the tilt error are derived from it when read
   }
+  last.norm_test_passed = use_acc;
   // Hold time (gate_hold_s): the gate opens once the norm test has held that long.
   state_.gate_open_s = use_acc ? state_.gate_open_s + dt : 0.0;
   use_acc = use_acc && state_.gate_open_s >= params_.gate_hold_s;
@@ -113,6 +118,7 @@ void Afckf::update(const MargSample& sample) {
   // The paper's K = I would then return q_{t−1} (= q_ω at rest) and collapse P to 0; we
   // skip the update instead, which gives the same attitude and keeps P meaningful.
   const double mu = parts::gradient_step_size(rate, dt, params_.beta, params_.mu_min);
+  last.step_size = mu;
   if (use_acc && mu > 0.0) {
     const parts::GradientStep step = parts::gradient_descent_step(q_prev, a_cor, mu);
     if (step.valid) {
@@ -121,7 +127,7 @@ void Afckf::update(const MargSample& sample) {
       // H = I: q_∇ keeps q_{t−1}'s yaw; turn it onto q_ω's (see align_measurement_yaw).
       const Vec4 measured = parts::align_measurement_yaw(step.quaternion, state_.q);
       if (r.allFinite())
-        state_.accelerometer_accepted =
+        last.accelerometer_used =
             parts::ekf_update(state_.q, state_.covariance, measured, r);
     }
   }
@@ -156,11 +162,16 @@ void Afckf::update(const MargSample& sample) {
       // Eq. 48: |ω_ψ| is the gyro's z reading (what saturates), clipped at saturation.
       const double y_rate = rate_membership_(std::abs(gyro.z()) * inv_gyro_saturation_);
       const double kappa = parts::fuzzy_gain(y_field, y_rate, rule_gains_);  // eq. 51
+      last.magnetometer_used = true;
+      last.field_error = field_error;
+      last.field_membership = y_field;
+      last.rate_membership = y_rate;
+      last.yaw_innovation_rad = parts::wrap_angle(mag_offset - state_.yaw_offset_rad);
       // Eq. 46 on the circle, ψ = ψ_ω + κ wrap(ψ_m − ψ_ω), minus ψ_C on both sides.
       state_.yaw_offset_rad = parts::blend_yaw(state_.yaw_offset_rad, mag_offset, kappa);
       state_.yaw_offset_dir = parts::Vec2(std::cos(state_.yaw_offset_rad),
                                           std::sin(state_.yaw_offset_rad));
-      state_.yaw_gain = kappa;
+      last.yaw_gain = kappa;
     }
   }
 
@@ -175,6 +186,8 @@ void Afckf::update(const MargSample& sample) {
   state_.yaw_window.push_direction(state_.yaw_offset_dir);
   const double yaw_rate = parts::euler_yaw_rate_from_gravity(rate, parts::gravity_direction_body(q_c));
   const int window = window_(yaw_rate);
+  last.yaw_rate_rad_s = yaw_rate;
+  last.window = window;
   const parts::Vec2 mean_offset_dir = state_.yaw_window.mean_direction(window);
 
   // Output: roll/pitch from C with the yaw of E, quat_from_euler(φ_C, θ_C, ψ_C + δ̄) =
@@ -182,6 +195,48 @@ void Afckf::update(const MargSample& sample) {
   Vec4 out = parts::turn_about_vertical(q_c, mean_offset_dir);
   if (out.dot(to_wxyz(state_.attitude)) < 0.0) out = -out;
   state_.attitude = from_wxyz(out);
+}
+
+namespace {
+
+constexpr DiagnosticSignal kAfckfSignals[] = {
+    {"norm_test_passed", "1", "1 when |xi| <= lambda_a (eq. 35-36) at this sample"},
+    {"accelerometer_used", "1", "1 when the EKF update (eq. 32-35) was made at this sample"},
+    {"norm_error", "g", "xi = |a_cor| - 1 (eq. 36)"},
+    {"tilt_error_rad", "rad", "angle between a_cor and the up direction of q_{t-1}"},
+    {"step_size", "1", "mu_t of eq. 24 (with the mu_min floor)"},
+    {"gyro_bias_x_rad_s", "rad/s", "b_omega of eq. 40, body x"},
+    {"gyro_bias_y_rad_s", "rad/s", "b_omega of eq. 40, body y"},
+    {"gyro_bias_z_rad_s", "rad/s", "b_omega of eq. 40, body z"},
+    {"covariance_trace", "1", "trace of the AEKF covariance P"},
+    {"magnetometer_used", "1", "1 when a fresh magnetometer sample entered eq. 46"},
+    {"field_error", "mag unit", "| |m_t| - |b_e| | of eq. 50 before the clip at lambda_m"},
+    {"field_membership", "1", "y(rho_m) of eq. 47"},
+    {"rate_membership", "1", "y(omega_psi) of eq. 48"},
+    {"kappa", "1", "fuzzy yaw gain of eq. 51 (0 without a magnetometer update)"},
+    {"yaw_innovation_rad", "rad", "wrap(psi_m - psi_omega) entering eq. 46"},
+    {"delta_rad", "rad", "delta = psi - psi_C: yaw of E minus the yaw of C's quaternion"},
+    {"yaw_rate_rad_s", "rad/s", "Euler yaw rate psi_dot of eq. 43 and 53"},
+    {"window", "samples", "moving-average window i of eq. 53"},
+};
+
+}  // namespace
+
+std::span<const DiagnosticSignal> Afckf::diagnostic_signals() const { return kAfckfSignals; }
+
+void Afckf::read_diagnostics(std::span<double> out) const {
+  const AfckfStepSignals& s = state_.last;
+  const bool have_acc = s.acc_corrected.allFinite() && s.acc_corrected.squaredNorm() > 0.0;
+  const double values[] = {
+      s.norm_test_passed ? 1.0 : 0.0, s.accelerometer_used ? 1.0 : 0.0,
+      have_acc ? s.acc_corrected.norm() - 1.0 : 0.0,
+      have_acc ? parts::tilt_angle(s.acc_corrected, parts::gravity_direction_body(s.q_previous)) : 0.0,
+      s.step_size, state_.gyro_bias_rad_s.x(), state_.gyro_bias_rad_s.y(),
+      state_.gyro_bias_rad_s.z(), state_.covariance.trace(), s.magnetometer_used ? 1.0 : 0.0,
+      s.field_error, s.field_membership, s.rate_membership, s.yaw_gain, s.yaw_innovation_rad,
+      state_.yaw_offset_rad, s.yaw_rate_rad_s, static_cast<double>(s.window)};
+  static_assert(std::size(values) == std::size(kAfckfSignals));
+  std::copy_n(values, std::min(out.size(), std::size(values)), out.begin());
 }
 
 FilterInfo afckf_info() {

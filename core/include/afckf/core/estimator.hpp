@@ -9,11 +9,21 @@
 
 #include <cmath>
 #include <memory>
+#include <span>
 
 #include "afckf/core/rotation.hpp"
 #include "afckf/core/types.hpp"
 
 namespace afckf {
+
+/// One named per-sample internal signal an estimator publishes (its diagnostics): the
+/// values behind its decisions, read after each update to see where and why it goes wrong.
+/// SI units, like everything inside; the unit is part of the name where it is not 1.
+struct DiagnosticSignal {
+  const char* name;     ///< snake_case column name, e.g. "gate_open" or "gyro_bias_x_rad_s"
+  const char* unit;     ///< "1", "rad", "rad/s", "uT", ...
+  const char* meaning;  ///< one line
+};
 
 class Estimator {
  public:
@@ -24,6 +34,15 @@ class Estimator {
   virtual void update(const MargSample& sample) = 0;
   /// Current estimate, body → ENU, unit norm.
   virtual Quat attitude() const = 0;
+
+  /// The signals this estimator publishes, in a fixed order (a static table: listing them
+  /// allocates nothing). Empty for an estimator that publishes none, and then tracing
+  /// costs nothing: update() computes these values anyway and keeps them in its state.
+  virtual std::span<const DiagnosticSignal> diagnostic_signals() const { return {}; }
+  /// Writes the value of each signal after the last update into `out`, in the order of
+  /// diagnostic_signals(); `out.size()` must equal that count. Before the first update the
+  /// values are those of the reset state. No allocation, no exceptions.
+  virtual void read_diagnostics(std::span<double> out) const { (void)out; }
 };
 
 /// Time step for a sample: 0 for the first sample after reset (`t_prev` NaN: the attitude

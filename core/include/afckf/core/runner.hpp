@@ -32,4 +32,21 @@ std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, InitMo
 /// The same from an explicit start attitude `q0`.
 std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const Quat& q0);
 
+/// The diagnostic signals an estimator published over a trial (Estimator::read_diagnostics
+/// after each update): `values` is row-major, one row of `signals.size()` values per sample.
+struct DiagnosticTrace {
+  std::vector<DiagnosticSignal> signals;
+  std::vector<double> values;
+
+  std::size_t rows() const { return signals.empty() ? 0 : values.size() / signals.size(); }
+  double at(std::size_t row, std::size_t signal) const { return values[row * signals.size() + signal]; }
+  /// Index of the signal called `name`; throws std::invalid_argument listing the names.
+  std::size_t index(const std::string& name) const;
+};
+
+/// run_estimator from `q0` that also records the estimator's diagnostics into `trace`
+/// (cleared first). The estimates are the same as without a trace.
+std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const Quat& q0,
+                                DiagnosticTrace& trace);
+
 }  // namespace afckf

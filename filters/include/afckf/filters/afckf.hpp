@@ -17,6 +17,7 @@
 // in afckf.cpp next to the code, and pinned by tests/test_afckf_*.cpp.
 
 #include <limits>
+#include <span>
 #include <string>
 
 #include "afckf/core/registry.hpp"
@@ -126,6 +127,24 @@ struct AfckfParams {
   std::string validate() const;
 };
 
+/// What one update computed, kept for the diagnostics (Estimator::read_diagnostics) and
+/// the accessors below. Reset to these values at every step before they are computed.
+struct AfckfStepSignals {
+  bool norm_test_passed = false;  ///< |ξ| ≤ λ_a (eq. 35–36) this sample
+  bool accelerometer_used = false;  ///< the EKF update of eq. 32–35 was made
+  Vec3 acc_corrected = Vec3::Zero();  ///< â_cor of eq. 15 (units of g); 0 without acc
+  Vec4 q_previous = Vec4(1, 0, 0, 0);  ///< q_{t−1}, whose up direction the step compares
+  double step_size = 0.0;         ///< μ_t (eq. 24)
+  bool magnetometer_used = false; ///< a fresh magnetometer sample entered eq. 46
+  double field_error = 0.0;       ///< |‖m_t‖ − ‖b_e‖| before the clip of eq. 50, mag unit
+  double field_membership = 0.0;  ///< y(ρ_|m|) of eq. 47
+  double rate_membership = 0.0;   ///< y(ω_ψ) of eq. 48
+  double yaw_gain = 0.0;          ///< κ of eq. 51 (0 when no magnetometer update)
+  double yaw_innovation_rad = 0.0;  ///< wrap(ψ_m − ψ_ω) entering eq. 46
+  double yaw_rate_rad_s = 0.0;    ///< ψ̇ of eq. 43/53
+  int window = 1;                 ///< i of eq. 53, samples
+};
+
 struct AfckfState {
   Vec4 q = Vec4(1, 0, 0, 0);    ///< C's quaternion [w, x, y, z] (roll/pitch source)
   Mat4 covariance = Mat4::Identity();  ///< P of the AEKF
@@ -138,9 +157,8 @@ struct AfckfState {
   double field_norm = 0.0;       ///< ‖b_e‖ in use (eq. 50); 0 until known
   Quat attitude = Quat::Identity();  ///< output, body → ENU
   double t_prev = std::numeric_limits<double>::quiet_NaN();
-  bool accelerometer_accepted = false;  ///< last step: gate of eq. 35 open and update used
   double gate_open_s = 0.0;      ///< time |‖â_cor‖ − 1| ≤ λ_a has held without a break, s
-  double yaw_gain = 0.0;         ///< last κ of eq. 51 (0 when no magnetometer update)
+  AfckfStepSignals last;         ///< what the last update computed (the diagnostics)
 };
 
 class Afckf final : public Estimator {
@@ -157,9 +175,12 @@ class Afckf final : public Estimator {
   /// Roll/pitch quaternion of part C (its yaw is not the output's).
   Quat roll_pitch_quaternion() const { return from_wxyz(state_.q); }
   /// True when the last sample's accelerometer passed the gate and updated the EKF.
-  bool accelerometer_accepted() const { return state_.accelerometer_accepted; }
+  bool accelerometer_accepted() const { return state_.last.accelerometer_used; }
   /// Fuzzy gain κ used at the last sample (0 when there was no magnetometer update).
-  double yaw_gain() const { return state_.yaw_gain; }
+  double yaw_gain() const { return state_.last.yaw_gain; }
+
+  std::span<const DiagnosticSignal> diagnostic_signals() const override;
+  void read_diagnostics(std::span<double> out) const override;
   /// Gate width λ_a (units of g) and field-error limit λ_m (magnetometer unit) in use.
   double accelerometer_gate_width() const { return gate_width_; }
   double field_error_limit() const { return field_error_limit_; }

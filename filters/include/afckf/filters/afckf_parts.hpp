@@ -354,6 +354,11 @@ inline Vec3 gravity_error(const Vec3& a_cor, const Vec4& q_prev) {
   return a_cor.cross(gravity_direction_body(q_prev));
 }
 
+/// Angle between two non-zero vectors, rad (atan2 of |a × b| and a·b: accurate near 0 and π).
+inline double tilt_angle(const Vec3& a, const Vec3& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+
 /// Anti-windup (added by this project): ω_e with its norm clipped at `limit`. The integral
 /// is meant to learn a slowly drifting bias, which shows as a small steady gravity error;
 /// a large error is an attitude error (a wrong initial attitude, or drift accumulated while
