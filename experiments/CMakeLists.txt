@@ -15,6 +15,7 @@ add_library(afckf_experiments STATIC
   src/run_info.cpp
   src/cmd_simulate.cpp
   src/cmd_plot.cpp
+  src/cmd_ablate.cpp
 )
 target_include_directories(afckf_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(afckf_experiments

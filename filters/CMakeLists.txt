@@ -1,3 +1,10 @@
+# The paper's AFCKF (every extension off) is presets/afckf_paper.ini, compiled in so the
+# registered filter afckf_paper and the file cannot disagree.
+set(AFCKF_PAPER_PRESET_FILE ${PROJECT_SOURCE_DIR}/presets/afckf_paper.ini)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${AFCKF_PAPER_PRESET_FILE})
+file(READ ${AFCKF_PAPER_PRESET_FILE} AFCKF_PAPER_PRESET)
+configure_file(src/afckf_paper_preset.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/afckf_paper_preset.cpp @ONLY)
+
 add_library(afckf_filters
   src/builtin.cpp
   src/gyro.cpp
@@ -7,6 +14,7 @@ add_library(afckf_filters
   src/madgwick.cpp
   src/mahony.cpp
   src/afckf.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/afckf_paper_preset.cpp
 )
 target_include_directories(afckf_filters PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(afckf_filters PUBLIC afckf_core PRIVATE afckf_options)

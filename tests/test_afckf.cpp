@@ -1,16 +1,148 @@
-// The assembled AFCKF (filters/afckf.hpp) on real data; its five parts have their own files
-// (test_afckf_accel_correction, _gradient_step, _ekf, _bias, _yaw).
+// The assembled AFCKF (filters/afckf.hpp) on real and simulated data: this project's
+// defaults (`afckf`) and the paper as printed (`afckf_paper`, presets/afckf_paper.ini). Its
+// five parts have their own files (test_afckf_accel_correction, _gradient_step, _ekf,
+// _bias, _yaw).
 #include <catch2/catch.hpp>
+#include <filesystem>
 
+#include "afckf/core/io.hpp"
+#include "afckf/core/metrics.hpp"
+#include "afckf/core/runner.hpp"
+#include "afckf/filters/afckf.hpp"
+#include "afckf/filters/builtin.hpp"
+#include "afckf/sim/simulator.hpp"
 #include "broad_regression.hpp"
+#include "test_support.hpp"
 
 using namespace afckf;
 
+namespace {
+
+struct MeanRmse {
+  double a = 0.0, b = 0.0, c = 0.0;  ///< total/heading/inclination or roll/pitch/yaw, deg
+  double worst_total = 0.0;          ///< largest total RMSE of a trial (BROAD), deg
+};
+
+/// Mean BROAD RMSE of `filter` (defaults, --init first) over every trial of the shared folder.
+MeanRmse broad_means(const std::string& filter) {
+  const auto& info = builtin_registry().get(filter);
+  MeanRmse m;
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(test::shared_data_dir())) {
+    if (e.path().extension() != ".hdf5") continue;
+    const Trial t = read_trial(e.path().string());
+    const ErrorMetrics r = compute_metrics(t, run_filter(info, info.defaults(), t, InitMode::kFirstSample));
+    m.a += r.total_rmse_deg;
+    m.b += r.heading_rmse_deg;
+    m.c += r.inclination_rmse_deg;
+    m.worst_total = std::max(m.worst_total, r.total_rmse_deg);
+    ++n;
+  }
+  m.a /= n, m.b /= n, m.c /= n;
+  return m;
+}
+
+/// Mean roll/pitch/yaw RMS of `filter` (defaults, --init truth) over seeds 1..5 of a scenario.
+MeanRmse sim_means(const std::string& filter, const std::string& scenario) {
+  const auto& info = builtin_registry().get(filter);
+  MeanRmse m;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const Trial t = sim::simulate(scenario, seed).trial;
+    const ErrorMetrics r = compute_metrics(t, run_filter(info, info.defaults(), t, InitMode::kTruth));
+    m.a += r.euler_rms_deg.roll / 5.0;
+    m.b += r.euler_rms_deg.pitch / 5.0;
+    m.c += r.euler_rms_deg.yaw / 5.0;
+  }
+  return m;
+}
+
+}  // namespace
+
 TEST_CASE("afckf: BROAD regression with default parameters", "[afckf][broad]") {
-  // Measured with the defaults of commit 53e69a1 (rule gains kappa_4 = 0.002 ...): a slow
-  // rotation, a fast rotation (the tilt compensation of eq. 44 under fast motion) and a
-  // magnet attached 2 cm from the sensor (the field-norm membership of eq. 47 and kappa_2).
-  test::check_broad_regression("afckf", {{"02_undisturbed_slow_rotation_B", 1.30, 0.97, 0.86},
-                                         {"07_undisturbed_fast_rotation_B", 7.66, 6.59, 3.92},
-                                         {"33_disturbed_attached_magnet_2cm", 11.23, 11.04, 2.06}});
+  // Measured with the defaults of docs/afckf.md (2026-12): a slow rotation, a fast rotation
+  // (the tilt-only update), a fast translation (the low-passed accelerometer), a stationary
+  // magnet under vigorous motion and a magnet attached 2 cm from the sensor.
+  test::check_broad_regression("afckf", {{"02_undisturbed_slow_rotation_B", 1.32, 1.26, 0.38},
+                                         {"07_undisturbed_fast_rotation_B", 2.46, 2.18, 1.14},
+                                         {"15_undisturbed_fast_translation_A", 2.20, 1.81, 1.25},
+                                         {"30_disturbed_stationary_magnet_C", 5.99, 4.48, 3.98},
+                                         {"33_disturbed_attached_magnet_2cm", 4.38, 4.17, 1.34}});
+}
+
+TEST_CASE("afckf: the defaults meet their targets on all BROAD trials and the simulated flights",
+          "[afckf][broad][sim]") {
+  // The bounds the defaults were developed against (docs/afckf.md): BROAD mean total RMSE
+  // <= 4.5 deg with no trial above 10 deg and mean inclination <= 2.5 deg; seeds 1-5 from the
+  // true attitude: damaged rotor roll, pitch <= 0.45 and yaw <= 2 deg, healthy roll, pitch
+  // <= 1 and yaw <= 6 deg.
+  if (test::shared_data_dir().empty()) {
+    WARN("../shared/data/broad is absent: BROAD part skipped");
+  } else {
+    const MeanRmse b = broad_means("afckf");
+    INFO("BROAD mean " << b.a << " / " << b.b << " / " << b.c << ", worst " << b.worst_total);
+    CHECK(b.a <= 4.5);
+    CHECK(b.worst_total <= 10.0);
+    CHECK(b.c <= 2.5);
+  }
+  const MeanRmse d = sim_means("afckf", "damaged-rotor");
+  INFO("damaged rotor " << d.a << " / " << d.b << " / " << d.c);
+  CHECK(d.a <= 0.45);
+  CHECK(d.b <= 0.45);
+  CHECK(d.c <= 2.0);
+  const MeanRmse h = sim_means("afckf", "healthy");
+  INFO("healthy " << h.a << " / " << h.b << " / " << h.c);
+  CHECK(h.a <= 1.0);
+  CHECK(h.b <= 1.0);
+  CHECK(h.c <= 6.0);
+}
+
+TEST_CASE("afckf_paper: the paper preset reproduces the paper-faithful numbers", "[afckf][broad][sim]") {
+  // Pinned when the extensions were introduced (2026-12): the filter before them with
+  // mu_min = gate_hold_s = 0 gave, on seeds 1-5 from the true attitude, damaged rotor
+  // 0.32 / 0.34 / 1.49 and healthy 1.26 / 1.09 / 7.44 (roll / pitch / yaw), and on the 22
+  // BROAD trials 10.30 / 8.85 / 5.05 mean total / heading / inclination. The preset gives the
+  // same except where our reading changed for every configuration: on BROAD the yaw-rate
+  // membership of eq. 48 now saturates at the trial's gyro range (2000 deg/s) instead of the
+  // Bebop's 1000 deg/s: 10.09 / 8.60 / 5.05.
+  const MeanRmse d = sim_means("afckf_paper", "damaged-rotor");
+  CHECK(d.a == Approx(0.32).margin(0.005));
+  CHECK(d.b == Approx(0.34).margin(0.005));
+  CHECK(d.c == Approx(1.49).margin(0.005));
+  const MeanRmse h = sim_means("afckf_paper", "healthy");
+  CHECK(h.a == Approx(1.26).margin(0.005));
+  CHECK(h.b == Approx(1.09).margin(0.005));
+  CHECK(h.c == Approx(7.44).margin(0.005));
+  if (test::shared_data_dir().empty()) {
+    WARN("../shared/data/broad is absent: BROAD part skipped");
+    return;
+  }
+  const MeanRmse b = broad_means("afckf_paper");
+  CHECK(b.a == Approx(10.09).margin(0.005));
+  CHECK(b.b == Approx(8.60).margin(0.005));
+  CHECK(b.c == Approx(5.05).margin(0.005));
+}
+
+TEST_CASE("afckf_paper: the registered filter is presets/afckf_paper.ini over the afckf defaults",
+          "[afckf]") {
+  const auto& ours = builtin_registry().get("afckf");
+  const auto& paper = builtin_registry().get("afckf_paper");
+  ParamSet from_file = ours.defaults();
+  from_file.apply_ini_file((std::filesystem::path(AFCKF_SOURCE_DIR) / "presets" / "afckf_paper.ini").string());
+  CHECK(from_file.values() == paper.defaults().values());
+  // Every extension is off in it, and on (or at its documented value) in the defaults.
+  const AfckfParams p = afckf_paper_params(), d{};
+  CHECK(p.mu_min == 0.0);
+  CHECK(p.gate_hold_s == 0.0);
+  CHECK(p.acc_lowpass_tau_s == 0.0);
+  CHECK(p.tilt_only_update == 0.0);
+  CHECK(p.bias_windup_limit == 0.0);
+  CHECK(p.heading_bias_gain == 0.0);
+  CHECK(p.rest_bias_tau_s == 0.0);
+  CHECK(p.kappa_reference_rate_hz == 0.0);
+  CHECK(d.acc_lowpass_tau_s > 0.0);
+  CHECK(d.tilt_only_update == 1.0);
+  // The paper's own constants are shared.
+  CHECK(p.beta == d.beta);
+  CHECK(p.kappa_4 == d.kappa_4);
+  CHECK(p.omega_d == d.omega_d);
 }

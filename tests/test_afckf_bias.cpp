@@ -51,9 +51,12 @@ TEST_CASE("afckf D: a constant 1 deg/s bias on x and y at rest is learnt within 
   CHECK(afckf::test::inclination_error_deg(est.back(), trial.truth.back()) < 0.5);
 
   // Without bias integration the gyro drift holds the tilt off by degrees: the gradient
-  // step at rest (mu_min) balances 1.4 °/s of drift only with a large residual.
+  // step at rest (mu_min) balances 1.4 °/s of drift only with a large residual. (Every way
+  // of learning a bias off: eq. 40 and the rest and heading extensions.)
   AfckfParams no_integral;
   no_integral.omega_d = 0.0;
+  no_integral.rest_bias_tau_s = 0.0;
+  no_integral.heading_bias_gain = 0.0;
   Afckf plain(no_integral, trial.sensor);
   const auto est_plain = afckf::test::run_afckf(plain, trial, trial.truth[0]);
   CHECK(plain.gyro_bias_rad_s().norm() == 0.0);
@@ -67,7 +70,10 @@ TEST_CASE("afckf D: integration is frozen while the accelerometer gate is closed
   o.gyro_bias_rad_s = Vec3(0.02, -0.02, 0.0);
   o.linear_acc_enu_m_s2 = [](double) { return Vec3(0.0, 0.5 * kStandardGravity, 0.0); };
   const Trial trial = make_synthetic_trial(o);
-  Afckf filter(AfckfParams{}, trial.sensor);
+  // Eq. 40 alone: the rest and heading extensions would rightly learn the bias from the
+  // still gyro and from the magnetometer.
+  const AfckfParams p = afckf_paper_params();
+  Afckf filter(p, trial.sensor);
   afckf::test::run_afckf(filter, trial, trial.truth[0]);
   CHECK(filter.gyro_bias_rad_s() == Vec3::Zero());
 }

@@ -252,12 +252,17 @@ TEST_CASE("afckf C: the first sample after reset (dt = 0, mu = 0) keeps P0", "[a
   p.p0 = 0.25;
   Afckf filter(p, sensor);
   filter.reset(quat_from_euler(0.1, 0.0, 0.0));
+  // P0 = p0 (I - q0 q0^T): "large" in the three directions a unit quaternion can move,
+  // none along q0 itself (as Q_t of eq. 31; a radial variance has no attitude meaning and,
+  // once q has turned, leaks into the tilt directions and makes the gain meaningless).
+  const Vec4 q0 = to_wxyz(quat_from_euler(0.1, 0.0, 0.0));
+  const Mat4 p0 = 0.25 * (Mat4::Identity() - q0 * q0.transpose());
   MargSample s;
   s.t = 3.0;
   s.gyr = Vec3(0.1, 0.2, 0.3);
   s.acc = Vec3(0.0, 0.0, kStandardGravity);
   filter.update(s);
-  CHECK(filter.covariance() == 0.25 * Mat4::Identity());
+  CHECK(filter.covariance() == p0);
   CHECK_FALSE(filter.accelerometer_accepted());
   CHECK(filter.attitude().isApprox(quat_from_euler(0.1, 0.0, 0.0), 1e-14));
   s.t = 3.01;

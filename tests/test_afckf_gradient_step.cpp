@@ -120,8 +120,8 @@ TEST_CASE("afckf B: mu_min = 0 reproduces the paper (no correction at rest), the
   const Trial trial = make_synthetic_trial(o);
   const Quat wrong = quat_from_euler(0.0, 10.0 * kRadPerDeg, 0.0);
 
-  AfckfParams paper;
-  paper.mu_min = 0.0;
+  AfckfParams paper = afckf_paper_params();
+  REQUIRE(paper.mu_min == 0.0);
   // Bias integration off: otherwise part D would integrate the tilt error into a bias,
   // make the corrected gyro rate non-zero and so re-open eq. 24 (test_afckf_bias.cpp).
   paper.omega_d = 0.0;

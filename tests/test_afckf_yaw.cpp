@@ -280,7 +280,9 @@ TEST_CASE("afckf E: the moving average (eq. 52) smooths the magnetometer noise w
   r.mag_noise_uT = 2.0;
   const Trial rest = make_synthetic_trial(r);
   auto yaw_noise_deg = [&](double window_scale_s) {
-    AfckfParams q;
+    // The paper's yaw channel: kappa_4 per sample as printed, no heading bias feedback
+    // (which would turn the magnetometer noise into gyro bias noise as well).
+    AfckfParams q = afckf_paper_params();
     q.kappa_4 = 0.2;  // follow the magnetometer closely so its noise shows
     q.window_scale_s = window_scale_s;
     Afckf f(q, rest.sensor);

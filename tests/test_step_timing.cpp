@@ -35,7 +35,7 @@ TEST_CASE("BROAD-like timing trial has BROAD's rate and human-like motion", "[be
 
 TEST_CASE("Timing trial without magnetometer is a 6D trial of the same motion", "[bench]") {
   const Trial marg = bench::make_broadlike_trial(5.0, 3);
-  const Trial six_d = bench::without_magnetometer(marg);
+  const Trial six_d = without_magnetometer(marg);
   REQUIRE(six_d.samples.size() == marg.samples.size());
   CHECK_FALSE(six_d.sensor.has_mag);
   CHECK(six_d.sensor.mag_rate_hz == 0.0);

@@ -238,7 +238,9 @@ TEST_CASE("tuning: an invalid parameter combination gets the finite penalty", "[
 }
 
 TEST_CASE("tuning: recovers the best value of one AFCKF parameter from a perturbed start", "[tuning]") {
-  const FilterInfo& afckf_info = builtin_registry().get("afckf");
+  // The paper's AFCKF: on it the eq. 24 step scale beta has an interior optimum on this trial
+  // (with the extensions the objective is nearly flat in beta).
+  const FilterInfo& afckf_info = builtin_registry().get("afckf_paper");
   const std::vector<Trial> trials{lively_trial(3)};
   ObjectiveOptions oo;
   oo.metric = Metric::kInclination;

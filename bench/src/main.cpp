@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
       auto marg = std::make_shared<const afckf::Trial>(std::move(damaged));
       trials.push_back({"damaged", marg});
       trials.push_back({"damaged_nomag",
-                        std::make_shared<const afckf::Trial>(afckf::bench::without_magnetometer(*marg))});
+                        std::make_shared<const afckf::Trial>(afckf::without_magnetometer(*marg))});
       marg_trials.push_back({"damaged", marg});
     }
 #endif
@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
       auto marg = std::make_shared<const afckf::Trial>(afckf::bench::make_broadlike_trial());
       trials.push_back({"broadlike", marg});
       trials.push_back({"broadlike_nomag",
-                        std::make_shared<const afckf::Trial>(afckf::bench::without_magnetometer(*marg))});
+                        std::make_shared<const afckf::Trial>(afckf::without_magnetometer(*marg))});
       marg_trials.push_back({"broadlike", marg});
     }
 

@@ -90,6 +90,21 @@ std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const 
   return out;
 }
 
+Trial without_magnetometer(const Trial& trial) {
+  Trial out = trial;
+  out.name = trial.name + "_nomag";
+  for (MargSample& s : out.samples) {
+    s.mag = Vec3::Zero();
+    s.mag_fresh = false;
+  }
+  out.sensor.has_mag = false;
+  out.sensor.mag_rate_hz = 0.0;
+  out.sensor.mag_noise = 0.0;
+  out.sensor.earth_field_enu = Vec3::Zero();
+  out.sensor.field_norm = 0.0;
+  return out;
+}
+
 std::size_t DiagnosticTrace::index(const std::string& name) const {
   std::string known;
   for (std::size_t i = 0; i < signals.size(); ++i) {

@@ -37,6 +37,14 @@ int cmd_filters(int argc, char** argv) {
                 << (p.scale == ParamScale::kLog ? " log" : "") << (p.integer ? " integer" : "")
                 << (p.tunable ? "" : " fixed") << "\n      " << p.meaning << "\n";
     }
+    // The signals `eval --trace` records (an instance on a MARG sensor lists them).
+    SensorDescription marg;
+    marg.has_mag = true;
+    const auto estimator = f.make(f.defaults(), marg);
+    const auto signals = estimator->diagnostic_signals();
+    std::cout << "  diagnostics (eval --trace):" << (signals.empty() ? " none" : "") << "\n";
+    for (const DiagnosticSignal& s : signals)
+      std::cout << "  " << s.name << " [" << s.unit << "]  " << s.meaning << "\n";
     std::cout << "\n";
   }
   return 0;

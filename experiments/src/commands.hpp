@@ -13,5 +13,6 @@ int cmd_paper(int argc, char** argv);
 int cmd_broad(int argc, char** argv);
 int cmd_simulate(int argc, char** argv);
 int cmd_plot(int argc, char** argv);
+int cmd_ablate(int argc, char** argv);
 
 }  // namespace afckf::cli

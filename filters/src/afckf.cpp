@@ -3,10 +3,19 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace afckf {
 
 namespace parts = afckf_parts;
+
+namespace {
+/// Longest magnetometer interval (s) the heading bias integral takes as one step: a longer
+/// gap (dropped samples, a jump in time) counts as this.
+constexpr double kMaxMagnetometerGap = 0.1;
+}  // namespace
 
 std::string AfckfParams::validate() const {
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
@@ -31,6 +40,20 @@ std::string AfckfParams::validate() const {
     if (!std::isfinite(k) || k < 0.0 || k > 1.0) return std::string(name) + " must be in [0, 1]";
   if (!std::isfinite(window_scale_s) || window_scale_s < 0.0)
     return "window_scale_s must be finite and >= 0";
+  if (!std::isfinite(acc_lowpass_tau_s) || acc_lowpass_tau_s < 0.0)
+    return "acc_lowpass_tau_s must be finite and >= 0 (0: off, the paper)";
+  if (tilt_only_update != 0.0 && tilt_only_update != 1.0) return "tilt_only_update must be 0 or 1";
+  if (!std::isfinite(bias_windup_limit) || bias_windup_limit < 0.0)
+    return "bias_windup_limit must be finite and >= 0 (0: off, the paper)";
+  if (!std::isfinite(heading_bias_gain) || heading_bias_gain < 0.0)
+    return "heading_bias_gain must be finite and >= 0 (0: off, the paper)";
+  if (!std::isfinite(rest_bias_tau_s) || rest_bias_tau_s < 0.0)
+    return "rest_bias_tau_s must be finite and >= 0 (0: off, the paper)";
+  if (!positive(rest_gyro_threshold_rad_s)) return "rest_gyro_threshold_rad_s must be > 0";
+  if (!positive(rest_acc_threshold_m_s2)) return "rest_acc_threshold_m_s2 must be > 0";
+  if (!std::isfinite(rest_min_s) || rest_min_s < 0.0) return "rest_min_s must be finite and >= 0";
+  if (!std::isfinite(kappa_reference_rate_hz) || kappa_reference_rate_hz < 0.0)
+    return "kappa_reference_rate_hz must be finite and >= 0 (0: off, the paper)";
   return {};
 }
 
@@ -44,10 +67,14 @@ Afckf::Afckf(const AfckfParams& params, const SensorDescription& sensor)
       gate_width_(parts::accelerometer_gate_width(params.alpha_acc, params.acc_sigma_m_s2,
                                                   gravity_m_s2_)),
       rho_(parts::bias_integral_gain(params.omega_d)),
+      windup_limit_(params.bias_windup_limit * gate_width_),
       // Eq. 49: λ_m = α_m ‖Σ_m [1 1 1]ᵀ‖ = α_m √3 σ_m (same σ on every axis).
       field_error_limit_(params.alpha_mag * std::sqrt(3.0) * params.mag_sigma_uT),
       inv_field_error_limit_(1.0 / field_error_limit_),
-      inv_gyro_saturation_(1.0 / params.gyro_saturation_rad_s),
+      // ω_ψ,sat is the gyro's range when the sensor description knows it (eq. 48).
+      inv_gyro_saturation_(1.0 / (sensor.gyro_range_rad_s > 0.0 && std::isfinite(sensor.gyro_range_rad_s)
+                                      ? sensor.gyro_range_rad_s
+                                      : params.gyro_saturation_rad_s)),
       sensor_field_norm_(sensor.field_norm > 0.0 && std::isfinite(sensor.field_norm)
                              ? sensor.field_norm
                              : 0.0),
@@ -55,7 +82,14 @@ Afckf::Afckf(const AfckfParams& params, const SensorDescription& sensor)
       window_(params.window_scale_s / nominal_dt_),
       field_membership_(params.vartheta_mag),
       rate_membership_(params.vartheta_rate),
-      rule_gains_{params.kappa_1, params.kappa_2, params.kappa_3, params.kappa_4} {
+      rest_thresholds_{params.rest_gyro_threshold_rad_s, params.rest_acc_threshold_m_s2, params.rest_min_s} {
+  // κ_i per sample of this trial's magnetometer (kappa_reference_rate_hz; 0 keeps them).
+  const double mag_rate = sensor.mag_rate_hz > 0.0 ? sensor.mag_rate_hz : sensor.imu_rate_hz;
+  auto per_sample = [&](double kappa) {
+    return parts::rate_normalised_gain(kappa, params.kappa_reference_rate_hz, mag_rate);
+  };
+  rule_gains_ = {per_sample(params.kappa_1), per_sample(params.kappa_2), per_sample(params.kappa_3),
+                 per_sample(params.kappa_4)};
   reset(Quat::Identity());
 }
 
@@ -63,7 +97,7 @@ void Afckf::reset(const Quat& q0) {
   state_ = AfckfState{};
   const Quat q = safe_normalized(q0, Quat::Identity());
   state_.q = to_wxyz(q);
-  state_.covariance = params_.p0 * Mat4::Identity();  // AEKF: P₀ "large"
+  state_.covariance = params_.p0 * (Mat4::Identity() - state_.q * state_.q.transpose());  // AEKF: P₀ "large"
   state_.field_norm = sensor_field_norm_;
   state_.attitude = q;
 }
@@ -84,29 +118,55 @@ void Afckf::update(const MargSample& sample) {
   // ---- A. accelerometer correction (eq. 13–15), with the bias-corrected z rate ----
   Vec3 a_cor = Vec3::Zero();
   bool use_acc = false;
-  if (usable_vector(sample.acc)) {
+  const bool acc_usable = usable_vector(sample.acc);
+  if (acc_usable) {
     a_cor = parts::corrected_accelerometer(sample.acc, rate.z(), params_.omega_1_m,
                                            params_.omega_2_m, gravity_m_s2_);
-    // Gate of eq. 35–36 (width: eq. 38 as read in DESIGN §5). A rejected sample gets
-    // R = ∞: no EKF update and, below, no bias integration.
+    // Gate of eq. 35–36 (width: eq. 38 as read in docs/afckf.md), on the raw â_cor. A rejected
+    // sample gets R = ∞: no EKF update and, below, no bias integration.
     use_acc = a_cor.allFinite() && parts::accelerometer_gate_open(a_cor, gate_width_);
-    last.acc_corrected = a_cor;  // ξ and the tilt error are derived from it when read
+    last.acc_corrected = a_cor;  // ξ is derived from it when read
+    // Extension: B and D use the low-pass, which sees every sample (the gate's rejects too:
+    // it averages accelerations out rather than picking the samples whose norm is ≈ 1).
+    if (params_.acc_lowpass_tau_s > 0.0 && a_cor.allFinite()) {
+      state_.acc_lowpass = state_.acc_lowpass_valid
+                               ? parts::transported_lowpass_step(state_.acc_lowpass, a_cor, rate, dt,
+                                                                 params_.acc_lowpass_tau_s)
+                               : a_cor;
+      state_.acc_lowpass_valid = true;
+    }
+  } else if (state_.acc_lowpass_valid) {
+    state_.acc_lowpass = parts::transport_body_vector(state_.acc_lowpass, rate, dt);  // no sample
   }
+  const Vec3 acc_measured = params_.acc_lowpass_tau_s > 0.0 ? state_.acc_lowpass : a_cor;
+  last.acc_measured = use_acc ? acc_measured : Vec3::Zero();
   last.norm_test_passed = use_acc;
   // Hold time (gate_hold_s): the gate opens once the norm test has held that long.
   state_.gate_open_s = use_acc ? state_.gate_open_s + dt : 0.0;
   use_acc = use_acc && state_.gate_open_s >= params_.gate_hold_s;
 
   // ---- D. bias drift (eq. 39–42) ----
+  // Extension (rest_bias_tau_s): at rest the bias follows the low-passed gyro.
+  if (params_.rest_bias_tau_s > 0.0 && gyro_usable && acc_usable && dt > 0.0) {
+    last.at_rest = state_.rest.update(gyro, sample.acc, state_.gyro_bias_rad_s, dt, rest_thresholds_);
+    if (last.at_rest) {
+      state_.gyro_bias_rad_s += (dt / (params_.rest_bias_tau_s + dt)) *
+                                (state_.rest.gyro_lowpass() - state_.gyro_bias_rad_s);
+      rate = gyro - state_.gyro_bias_rad_s;
+    }
+  }
   // ω_e,t uses q_{t−1} and this sample's â_cor; b_t includes it (eq. 40), then
   // ω_cor,t = ω_gyro,t − b_t (eq. 39). Integration is frozen while the gate is closed:
   // an externally accelerated â_cor would integrate its error into the bias. ω_e is
   // clipped at λ_a against windup after large attitude errors (clip_gravity_error).
+  // Extension (bias_windup_limit): an error beyond that many λ_a is not integrated at all.
   if (use_acc) {
-    const Vec3 omega_e = parts::clip_gravity_error(parts::gravity_error(a_cor, q_prev), gate_width_);
-    state_.gyro_bias_rad_s =
-        parts::bias_integral_step(state_.gyro_bias_rad_s, omega_e, rho_, dt);
-    if (gyro_usable) rate = gyro - state_.gyro_bias_rad_s;
+    const Vec3 gravity_error = parts::gravity_error(acc_measured, q_prev);
+    if (!(windup_limit_ > 0.0) || gravity_error.squaredNorm() <= windup_limit_ * windup_limit_) {
+      state_.gyro_bias_rad_s = parts::bias_integral_step(
+          state_.gyro_bias_rad_s, parts::clip_gravity_error(gravity_error, gate_width_), rho_, dt);
+      if (gyro_usable) rate = gyro - state_.gyro_bias_rad_s;
+    }
   }
 
   // ---- C. AEKF prediction (eq. 25–31, Φ = Λ = I) ----
@@ -120,15 +180,15 @@ void Afckf::update(const MargSample& sample) {
   const double mu = parts::gradient_step_size(rate, dt, params_.beta, params_.mu_min);
   last.step_size = mu;
   if (use_acc && mu > 0.0) {
-    const parts::GradientStep step = parts::gradient_descent_step(q_prev, a_cor, mu);
+    const parts::GradientStep step = parts::gradient_descent_step(q_prev, acc_measured, mu);
     if (step.valid) {
       const Mat4 r = parts::measurement_noise(step.jacobian, mu, step.gradient_norm,
                                               acc_sigma_g_);
       // H = I: q_∇ keeps q_{t−1}'s yaw; turn it onto q_ω's (see align_measurement_yaw).
       const Vec4 measured = parts::align_measurement_yaw(step.quaternion, state_.q);
       if (r.allFinite())
-        last.accelerometer_used =
-            parts::ekf_update(state_.q, state_.covariance, measured, r);
+        last.accelerometer_used = parts::ekf_update(state_.q, state_.covariance, measured, r,
+                                                    params_.tilt_only_update != 0.0);
     }
   }
 
@@ -167,6 +227,15 @@ void Afckf::update(const MargSample& sample) {
       last.field_membership = y_field;
       last.rate_membership = y_rate;
       last.yaw_innovation_rad = parts::wrap_angle(mag_offset - state_.yaw_offset_rad);
+      // Extension (heading_bias_gain): the innovation, trusted as the field is, into the
+      // bias along the body's up direction.
+      if (params_.heading_bias_gain > 0.0 && !std::isnan(state_.t_mag_prev)) {
+        const double dt_mag = std::clamp(sample.t - state_.t_mag_prev, 0.0, kMaxMagnetometerGap);
+        state_.gyro_bias_rad_s = parts::heading_bias_step(
+            state_.gyro_bias_rad_s, last.yaw_innovation_rad, 1.0 - y_field, params_.heading_bias_gain,
+            dt_mag, parts::gravity_direction_body(q_c));
+      }
+      state_.t_mag_prev = sample.t;
       // Eq. 46 on the circle, ψ = ψ_ω + κ wrap(ψ_m − ψ_ω), minus ψ_C on both sides.
       state_.yaw_offset_rad = parts::blend_yaw(state_.yaw_offset_rad, mag_offset, kappa);
       state_.yaw_offset_dir = parts::Vec2(std::cos(state_.yaw_offset_rad),
@@ -203,12 +272,14 @@ constexpr DiagnosticSignal kAfckfSignals[] = {
     {"norm_test_passed", "1", "1 when |xi| <= lambda_a (eq. 35-36) at this sample"},
     {"accelerometer_used", "1", "1 when the EKF update (eq. 32-35) was made at this sample"},
     {"norm_error", "g", "xi = |a_cor| - 1 (eq. 36)"},
-    {"tilt_error_rad", "rad", "angle between a_cor and the up direction of q_{t-1}"},
+    {"tilt_error_rad", "rad", "angle between the accelerometer vector B and D used (a_cor or its low-pass) and the up direction of q_{t-1}; 0 when gated out"},
     {"step_size", "1", "mu_t of eq. 24 (with the mu_min floor)"},
     {"gyro_bias_x_rad_s", "rad/s", "b_omega of eq. 40, body x"},
     {"gyro_bias_y_rad_s", "rad/s", "b_omega of eq. 40, body y"},
     {"gyro_bias_z_rad_s", "rad/s", "b_omega of eq. 40, body z"},
-    {"covariance_trace", "1", "trace of the AEKF covariance P"},
+    {"at_rest", "1", "1 while the rest detector holds (rest_bias_tau_s > 0): the bias follows the gyro"},
+    {"tilt_variance", "1", "P projected on the two tilt directions of q (rotations about earth x and y), summed"},
+    {"yaw_variance", "1", "P projected on the rotation of q about the earth vertical"},
     {"magnetometer_used", "1", "1 when a fresh magnetometer sample entered eq. 46"},
     {"field_error", "mag unit", "| |m_t| - |b_e| | of eq. 50 before the clip at lambda_m"},
     {"field_membership", "1", "y(rho_m) of eq. 47"},
@@ -227,31 +298,40 @@ std::span<const DiagnosticSignal> Afckf::diagnostic_signals() const { return kAf
 void Afckf::read_diagnostics(std::span<double> out) const {
   const AfckfStepSignals& s = state_.last;
   const bool have_acc = s.acc_corrected.allFinite() && s.acc_corrected.squaredNorm() > 0.0;
+  const bool have_used = s.acc_measured.allFinite() && s.acc_measured.squaredNorm() > 0.0;
+  // Tangent directions of q for rotations about the earth axes: [0, e_i] ⊗ q.
+  const Vec4& q = state_.q;
+  const Vec4 about_x(-q[1], q[0], -q[3], q[2]), about_y(-q[2], q[3], q[0], -q[1]);
+  const Vec4 about_z(-q[3], -q[2], q[1], q[0]);
+  const Mat4& p = state_.covariance;
   const double values[] = {
       s.norm_test_passed ? 1.0 : 0.0, s.accelerometer_used ? 1.0 : 0.0,
       have_acc ? s.acc_corrected.norm() - 1.0 : 0.0,
-      have_acc ? parts::tilt_angle(s.acc_corrected, parts::gravity_direction_body(s.q_previous)) : 0.0,
+      have_used ? parts::tilt_angle(s.acc_measured, parts::gravity_direction_body(s.q_previous)) : 0.0,
       s.step_size, state_.gyro_bias_rad_s.x(), state_.gyro_bias_rad_s.y(),
-      state_.gyro_bias_rad_s.z(), state_.covariance.trace(), s.magnetometer_used ? 1.0 : 0.0,
+      state_.gyro_bias_rad_s.z(), s.at_rest ? 1.0 : 0.0,
+      about_x.dot(p * about_x) + about_y.dot(p * about_y), about_z.dot(p * about_z),
+      s.magnetometer_used ? 1.0 : 0.0,
       s.field_error, s.field_membership, s.rate_membership, s.yaw_gain, s.yaw_innovation_rad,
       state_.yaw_offset_rad, s.yaw_rate_rad_s, static_cast<double>(s.window)};
   static_assert(std::size(values) == std::size(kAfckfSignals));
   std::copy_n(values, std::min(out.size(), std::size(values)), out.begin());
 }
 
-FilterInfo afckf_info() {
+namespace {
+
+/// The schema of AfckfParams, field by field (defaults from AfckfParams{}).
+std::vector<ParamField<AfckfParams>> afckf_fields() {
   using P = AfckfParams;
   using S = ParamScale;
   auto spec = [](const char* name, double lower, double upper, S scale, const char* unit,
                  const char* meaning, bool tunable = true) {
     return ParamSpec{name, 0.0, lower, upper, scale, unit, meaning, false, tunable};
   };
-  return make_filter_info<P, Afckf>(
-      "afckf",
-      "Adaptive Fuzzy Complementary Kalman Filter: gradient-step EKF roll/pitch, fuzzy "
-      "complementary yaw",
-      "Solanki & de Visser, AIAA SciTech 2022, doi:10.2514/6.2022-0857", true,
-      {
+  auto flag = [](const char* name, const char* meaning) {
+    return ParamSpec{name, 0.0, 0.0, 1.0, S::kLinear, "flag", meaning, true, false};
+  };
+  return {
           {&P::beta, spec("beta", 1.0, 20.0, S::kLog, "1",
                           "eq. 24 gradient step scale: mu = beta |q_dot| dt")},
           {&P::mu_min, spec("mu_min", 0.0, 2.0, S::kLinear, "1/s",
@@ -294,7 +374,99 @@ FilterInfo afckf_info() {
                              "eq. 51 yaw gain: field norm good, gyro rate low")},
           {&P::window_scale_s, spec("window_scale_s", 1e-3, 1.0, S::kLog, "s",
                                     "eq. 53 moving-average window scale t (x IMU rate)")},
-      });
+          {&P::acc_lowpass_tau_s, spec("acc_lowpass_tau_s", 0.0, 10.0, S::kLinear, "s",
+                                       "extension A: low-pass of a_cor in the gyro-carried frame for B and D (0: paper)")},
+          {&P::tilt_only_update, flag("tilt_only_update",
+                                      "extension C: EKF update with no weight along heading, applied as a swing (0: paper)")},
+          {&P::bias_windup_limit, spec("bias_windup_limit", 0.0, 100.0, S::kLinear, "1",
+                                       "extension D: gravity errors beyond this many lambda_a are not integrated (0: paper)")},
+          {&P::heading_bias_gain, spec("heading_bias_gain", 0.0, 1.0, S::kLinear, "1/s^2",
+                                       "extension D: yaw innovation into the bias along up (0: paper)")},
+          {&P::rest_bias_tau_s, spec("rest_bias_tau_s", 0.0, 10.0, S::kLinear, "s",
+                                     "extension D: at rest the bias follows the gyro with this time constant (0: paper)")},
+          {&P::rest_gyro_threshold_rad_s, spec("rest_gyro_threshold_rad_s", 1e-3, 0.5, S::kLog, "rad/s",
+                                               "rest detection: gyro threshold")},
+          {&P::rest_acc_threshold_m_s2, spec("rest_acc_threshold_m_s2", 0.01, 5.0, S::kLog, "m/s^2",
+                                             "rest detection: accelerometer threshold")},
+          {&P::rest_min_s, spec("rest_min_s", 0.0, 10.0, S::kLinear, "s", "rest detection: minimum time")},
+          {&P::kappa_reference_rate_hz, spec("kappa_reference_rate_hz", 0.0, 1000.0, S::kLinear, "Hz",
+                                             "extension E: magnetometer rate the kappa_i are per sample of (0: paper, any rate)", false)},
+      };
+}
+
+FilterInfo make_afckf_info(std::string name, std::string description) {
+  return make_filter_info<AfckfParams, Afckf>(std::move(name), std::move(description),
+                                              "Solanki & de Visser, AIAA SciTech 2022, doi:10.2514/6.2022-0857",
+                                              true, afckf_fields());
+}
+
+ParamSet paper_preset_values() {
+  ParamSet preset(make_afckf_info("afckf", "").schema);
+  preset.apply_ini(afckf_paper_preset(), "presets/afckf_paper.ini");
+  return preset;
+}
+
+/// Each part of the paper (A–E) and each extension switched to its simplest alternative,
+/// within the schema's bounds (a lower bound stands for 0 where the scale is logarithmic).
+std::vector<Ablation> afckf_ablations() {
+  const AfckfParams d;
+  std::vector<Ablation> out;
+  // The paper as printed: every value in which the preset differs from the defaults.
+  Ablation paper{"paper: every extension off", "presets/afckf_paper.ini, i.e. the registered afckf_paper", {}, false};
+  const ParamSet preset = paper_preset_values();
+  const ParamSet defaults(make_afckf_info("afckf", "").schema);
+  for (const ParamSpec& spec : defaults.schema())
+    if (preset.get(spec.name) != defaults.get(spec.name)) paper.values.emplace_back(spec.name, preset.get(spec.name));
+  out.push_back(paper);
+  out.push_back({"A: no centrifugal correction", "omega_1 = omega_2 = 0 (eq. 13 off)",
+                 {{"omega_1_m", 0.0}, {"omega_2_m", 0.0}}, false});
+  out.push_back({"B: step not adapted to the motion", "beta = 1 and mu_min = 2/s: mu = 2 dt below 4 rad/s (eq. 24 off)",
+                 {{"beta", 1.0}, {"mu_min", 2.0}}, false});
+  out.push_back({"C: gate always open", "alpha_acc = 50: lambda_a = 0.44 g (eq. 35-38 off in practice)",
+                 {{"alpha_acc", 50.0}}, false});
+  out.push_back({"D: no bias feedback", "omega_d at its floor 1e-5, no rest or heading bias (eq. 39-42 off)",
+                 {{"omega_d", 1e-5}, {"rest_bias_tau_s", 0.0}, {"heading_bias_gain", 0.0}}, false});
+  out.push_back({"E: yaw from the magnetometer only", "kappa_1..4 = 1: psi = psi_m (eq. 46 with kappa = 1)",
+                 {{"kappa_1", 1.0}, {"kappa_2", 1.0}, {"kappa_3", 1.0}, {"kappa_4", 1.0}}, false});
+  out.push_back({"E: yaw from the gyro only", "the trial's magnetometer removed (eq. 44-51 never run)", {}, true});
+  out.push_back({"E: fixed gain, no fuzzy logic", "kappa_1..3 = kappa_4 (eq. 47-51 off)",
+                 {{"kappa_1", d.kappa_4}, {"kappa_2", d.kappa_4}, {"kappa_3", d.kappa_4}}, false});
+  out.push_back({"E: no moving average", "window_scale_s = 1 ms: window 1 (eq. 52-53 off)",
+                 {{"window_scale_s", 1e-3}}, false});
+  out.push_back({"ext: mu_min = 0", "no floor on the gradient step", {{"mu_min", 0.0}}, false});
+  out.push_back({"ext: acc_lowpass_tau_s = 0", "B and D use the raw a_cor", {{"acc_lowpass_tau_s", 0.0}}, false});
+  out.push_back({"ext: tilt_only_update = 0", "the EKF update of eq. 32-33 as printed", {{"tilt_only_update", 0.0}}, false});
+  out.push_back({"ext: bias_windup_limit = 0", "every gravity error integrated (clipped)", {{"bias_windup_limit", 0.0}}, false});
+  out.push_back({"ext: heading_bias_gain = 0", "no yaw innovation into the bias", {{"heading_bias_gain", 0.0}}, false});
+  out.push_back({"ext: rest_bias_tau_s = 0", "no bias from the gyro at rest", {{"rest_bias_tau_s", 0.0}}, false});
+  out.push_back({"ext: kappa_reference_rate_hz = 0", "kappa_i per sample at any magnetometer rate",
+                 {{"kappa_reference_rate_hz", 0.0}}, false});
+  return out;
+}
+
+}  // namespace
+
+FilterInfo afckf_info() {
+  FilterInfo info = make_afckf_info("afckf",
+                                    "Adaptive Fuzzy Complementary Kalman Filter: gradient-step EKF roll/pitch, "
+                                    "fuzzy complementary yaw, with this project's extensions (docs/afckf.md)");
+  info.ablations = afckf_ablations();
+  return info;
+}
+
+FilterInfo afckf_paper_info() {
+  FilterInfo info = make_afckf_info(
+      "afckf_paper", "the AFCKF as printed in the paper: afckf with every extension off (presets/afckf_paper.ini)");
+  const ParamSet preset = paper_preset_values();
+  for (ParamSpec& spec : info.schema) spec.default_value = preset.get(spec.name);
+  return info;
+}
+
+AfckfParams afckf_paper_params() {
+  const ParamSet preset = paper_preset_values();
+  AfckfParams p;
+  for (const ParamField<AfckfParams>& f : afckf_fields()) p.*(f.member) = preset.get(f.spec.name);
+  return p;
 }
 
 }  // namespace afckf

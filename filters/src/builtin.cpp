@@ -18,6 +18,7 @@ void register_builtin_filters(Registry& registry) {
   registry.add(madgwick_info());
   registry.add(mahony_info());
   registry.add(afckf_info());
+  registry.add(afckf_paper_info());
 }
 
 const Registry& builtin_registry() {

@@ -1,6 +1,8 @@
 #include "afckf/filters/madgwick.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 
 namespace afckf {
 
@@ -34,11 +36,16 @@ void Madgwick::update(const MargSample& sample) {
   if (!sample.gyr.allFinite()) return;  // no usable rate: hold the attitude and the bias
 
   const Vec4& q = state_.attitude_nwu;  // q̂_est,t−1
+  state_.last_q_prev = q;
+  state_.last_acc_unit.setZero();
+  state_.last_mag_unit.setZero();
+  state_.last_acc_norm_m_s2 = 0.0;
 
   // q̇_ε, the normalised gradient (eq. 44); zero when there is nothing to correct with.
   Vec4 error_direction = Vec4::Zero();
   Vec3 acc_unit;
-  if (unit_direction(sample.acc, acc_unit)) {
+  if (unit_direction(sample.acc, acc_unit, state_.last_acc_norm_m_s2)) {
+    state_.last_acc_unit = acc_unit;
     Vec4 gradient;
     Vec3 mag_unit;
     const bool use_mag = params_.use_magnetometer != 0.0 && sample.mag_fresh &&
@@ -48,6 +55,8 @@ void Madgwick::update(const MargSample& sample) {
       // from the current measurement seen through the previous estimate.
       const MadgwickFieldReference field = madgwick_field_reference(q, mag_unit);
       gradient = madgwick_gradient_marg(q, field, acc_unit, mag_unit);  // eqs. 31, 32, 34
+      state_.last_mag_unit = mag_unit;
+      state_.last_field = field;
     } else {
       // IMU form (no fresh or usable magnetometer sample): eqs. 25, 26, 34.
       gradient = madgwick_gradient_gravity(q, acc_unit);
@@ -72,6 +81,42 @@ void Madgwick::update(const MargSample& sample) {
   const Vec4 next = q + q_dot * dt;
   const double next_norm = next.norm();
   if (std::isfinite(next_norm) && next_norm > 1e-12) state_.attitude_nwu = next * (1.0 / next_norm);
+}
+
+namespace {
+
+constexpr DiagnosticSignal kMadgwickSignals[] = {
+    {"acc_norm_error", "1", "|a|/g - 1: the acceleration the gravity objective cannot tell from gravity"},
+    {"gravity_residual", "1", "|f_g| (eq. 25) at the previous estimate: how far the accelerometer pulls"},
+    {"magnetometer_used", "1", "1 when the MARG objective (eq. 31) was used at this sample"},
+    {"field_residual", "1", "|f_b| (eq. 31) at the previous estimate; 0 without the magnetometer"},
+    {"gyro_bias_x_rad_s", "rad/s", "omega_b of eq. 48, body x"},
+    {"gyro_bias_y_rad_s", "rad/s", "omega_b of eq. 48, body y"},
+    {"gyro_bias_z_rad_s", "rad/s", "omega_b of eq. 48, body z"},
+};
+
+}  // namespace
+
+std::span<const DiagnosticSignal> Madgwick::diagnostic_signals() const { return kMadgwickSignals; }
+
+void Madgwick::read_diagnostics(std::span<double> out) const {
+  const MadgwickState& s = state_;
+  const bool have_acc = s.last_acc_norm_m_s2 > 0.0;
+  const bool have_mag = s.last_mag_unit.squaredNorm() > 0.0;
+  double field_residual = 0.0;
+  if (have_mag)
+    field_residual =
+        madgwick_objective_marg(s.last_q_prev, s.last_field, s.last_acc_unit, s.last_mag_unit).tail<3>().norm();
+  const double values[] = {
+      have_acc ? s.last_acc_norm_m_s2 / kStandardGravity - 1.0 : 0.0,
+      have_acc ? madgwick_objective_gravity(s.last_q_prev, s.last_acc_unit).norm() : 0.0,
+      have_mag ? 1.0 : 0.0,
+      field_residual,
+      s.gyro_bias_rad_s.x(),
+      s.gyro_bias_rad_s.y(),
+      s.gyro_bias_rad_s.z()};
+  static_assert(std::size(values) == std::size(kMadgwickSignals));
+  std::copy_n(values, std::min(out.size(), std::size(values)), out.begin());
 }
 
 FilterInfo madgwick_info() {

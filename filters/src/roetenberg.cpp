@@ -1,6 +1,8 @@
 #include "afckf/filters/roetenberg.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 
 // Mapping to Roetenberg et al. 2005 (their §II, the complementary Kalman filter of Fig. 2):
 //
@@ -199,6 +201,10 @@ void Roetenberg::update(const MargSample& sample) {
   state_.t_prev = sample.t;
 
   predict(sample.gyr, sample.gyr.allFinite(), dt);
+  state_.last_inclination_variance = 0.0;
+  state_.last_inclination_innovation.setZero();
+  state_.last_magnetic_innovation.setZero();
+  state_.last_magnetometer_used = false;
 
   // ---- Inclination: z_incl = (accelerometer gravity direction) − (predicted direction) ----
   Vec3 up_measured;
@@ -210,7 +216,9 @@ void Roetenberg::update(const MargSample& sample) {
     const Mat3 h = rt * skew(Vec3::UnitZ());
     const double variance = roetenberg_inclination_variance(
         acc_norm, gravity_m_s2_, params_.acc_noise, params_.acc_magnitude_noise_gain);
-    correct(up_measured - up_predicted, h, false, variance);
+    state_.last_inclination_variance = variance;
+    state_.last_inclination_innovation = up_measured - up_predicted;
+    correct(state_.last_inclination_innovation, h, false, variance);
   }
 
   // ---- Magnetic field: z_mag = y_M − (R̂ᵀ m_ref + d̂) ----
@@ -244,8 +252,46 @@ void Roetenberg::update(const MargSample& sample) {
     // True field in the body: R̂ᵀ(I − [θ×]) m_ref + d = R̂ᵀ m_ref + R̂ᵀ [m_ref×] θ + d.
     const Mat3 h = rt * skew(m_ref);
     const double sigma_m = params_.mag_noise * m_ref.norm();
-    correct(sample.mag - predicted, h, true, sigma_m * sigma_m);
+    state_.last_magnetometer_used = true;
+    state_.last_magnetic_innovation = sample.mag - predicted;
+    correct(state_.last_magnetic_innovation, h, true, sigma_m * sigma_m);
   }
+}
+
+namespace {
+
+constexpr DiagnosticSignal kRoetenbergSignals[] = {
+    {"inclination_sigma_rad", "rad", "std of the gravity-direction measurement, grown with | |a| - g | (0: no update)"},
+    {"inclination_innovation", "1", "|z_incl|: accelerometer direction minus the predicted up"},
+    {"magnetometer_used", "1", "1 when a fresh magnetometer sample updated the filter"},
+    {"magnetic_innovation", "mag unit", "|z_mag|: field minus predicted field and disturbance"},
+    {"disturbance_norm", "mag unit", "|d|: estimated magnetic disturbance"},
+    {"heading_sigma_rad", "rad", "std of the orientation error about the earth vertical"},
+    {"tilt_sigma_rad", "rad", "std of the orientation error about the horizontal axes (rms of the two)"},
+    {"gyro_bias_x_rad_s", "rad/s", "gyro offset estimate, body x"},
+    {"gyro_bias_y_rad_s", "rad/s", "gyro offset estimate, body y"},
+    {"gyro_bias_z_rad_s", "rad/s", "gyro offset estimate, body z"},
+};
+
+}  // namespace
+
+std::span<const DiagnosticSignal> Roetenberg::diagnostic_signals() const { return kRoetenbergSignals; }
+
+void Roetenberg::read_diagnostics(std::span<double> out) const {
+  const RoetenbergState& s = state_;
+  const Mat9& p = s.covariance;
+  const double values[] = {std::sqrt(s.last_inclination_variance),
+                           s.last_inclination_innovation.norm(),
+                           s.last_magnetometer_used ? 1.0 : 0.0,
+                           s.last_magnetic_innovation.norm(),
+                           s.disturbance_body.norm(),
+                           std::sqrt(std::max(p(2, 2), 0.0)),
+                           std::sqrt(std::max(0.5 * (p(0, 0) + p(1, 1)), 0.0)),
+                           s.gyro_bias_rad_s.x(),
+                           s.gyro_bias_rad_s.y(),
+                           s.gyro_bias_rad_s.z()};
+  static_assert(std::size(values) == std::size(kRoetenbergSignals));
+  std::copy_n(values, std::min(out.size(), std::size(values)), out.begin());
 }
 
 FilterInfo roetenberg_info() {

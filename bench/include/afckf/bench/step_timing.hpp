@@ -59,24 +59,6 @@ inline std::string step_benchmark_name(const std::string& filter, const std::str
   return "BM_Step/" + filter + "/" + label;
 }
 
-/// The same recording as a 6D (IMU-only) trial, as the readers produce one: no fresh
-/// magnetometer sample anywhere, magnetometer readings zero, and a sensor description
-/// without magnetometer (has_mag false, no rate, noise or field).
-inline Trial without_magnetometer(const Trial& trial) {
-  Trial out = trial;
-  out.name = trial.name + "_nomag";
-  for (MargSample& s : out.samples) {
-    s.mag = Vec3::Zero();
-    s.mag_fresh = false;
-  }
-  out.sensor.has_mag = false;
-  out.sensor.mag_rate_hz = 0.0;
-  out.sensor.mag_noise = 0.0;
-  out.sensor.earth_field_enu = Vec3::Zero();
-  out.sensor.field_norm = 0.0;
-  return out;
-}
-
 /// A trial shaped like a BROAD recording (Laidig et al. 2021): 286 Hz IMU with a fresh
 /// magnetometer sample at every step, 2 s at rest, then hand-held motion: smooth rotations
 /// about all three axes from two incommensurate sinusoids per axis (0.3–2.3 Hz, |ω| up to

@@ -7,6 +7,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "afckf/core/estimator.hpp"
@@ -14,12 +15,24 @@
 
 namespace afckf {
 
+/// One ablation of a filter, for `afckf ablate`: a part of the method, or an extension,
+/// switched to its simplest alternative.
+struct Ablation {
+  std::string label;        ///< short, for a table row, e.g. "C: gate always open"
+  std::string description;  ///< what the alternative is, one line
+  /// Parameter values over the filter's defaults (each within its schema bounds).
+  std::vector<std::pair<std::string, double>> values;
+  bool without_magnetometer = false;  ///< run on the trial with its magnetometer removed
+};
+
 struct FilterInfo {
   std::string name;         ///< registry key, e.g. "madgwick"
   std::string description;  ///< one line
   std::string reference;    ///< the paper it implements
   bool uses_magnetometer = true;
   std::vector<ParamSpec> schema;
+  /// The filter's parts and extensions switched off one at a time (empty: none listed).
+  std::vector<Ablation> ablations;
   /// Builds an estimator; throws std::invalid_argument with the validate() message when
   /// the values are invalid. The estimator starts at identity until reset.
   std::function<std::unique_ptr<Estimator>(const ParamSet&, const SensorDescription&)> make;

@@ -32,6 +32,11 @@ std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, InitMo
 /// The same from an explicit start attitude `q0`.
 std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const Quat& q0);
 
+/// The same recording as a 6D (IMU-only) trial, as the readers produce one: no fresh
+/// magnetometer sample anywhere, magnetometer readings zero, and a sensor description
+/// without magnetometer (has_mag false, no rate, noise or field). The name gains "_nomag".
+Trial without_magnetometer(const Trial& trial);
+
 /// The diagnostic signals an estimator published over a trial (Estimator::read_diagnostics
 /// after each update): `values` is row-major, one row of `signals.size()` values per sample.
 struct DiagnosticTrace {

@@ -93,8 +93,9 @@ struct AfckfParams {
   /// ϑ_ω (1), eq. 48 curvature of the yaw-rate membership. Default 10 (convex: only rates
   /// close to saturation count).
   double vartheta_rate = 10.0;
-  /// ω_ψ,sat (rad/s), gyro saturation rate (eq. 48). Default 17.45 (±1000 °/s, the Bebop
-  /// 2's MPU-6050 range).
+  /// ω_ψ,sat (rad/s), gyro saturation rate (eq. 48), used only when the trial's sensor
+  /// description gives no gyro range (SensorDescription::gyro_range_rad_s, which is the
+  /// saturation itself and wins). Default 17.45 (±1000 °/s, the Bebop 2's MPU-6050 range).
   double gyro_saturation_rad_s = 17.45;
   // The rule gains are per fresh magnetometer sample, as eq. 46 is written, so the time
   // constant they give is 1/(κ f_mag): at 100 Hz (the Bebop's AK8963) and 286 Hz (BROAD)
@@ -123,6 +124,52 @@ struct AfckfParams {
   /// 1 kHz), which smooths its noise without delaying the response to a disturbance much.
   double window_scale_s = 0.05;
 
+  // ---- Extensions: not in the paper. Each one's "off" value (given) is the paper as
+  // printed, and presets/afckf-paper.ini sets all of them so, with mu_min = 0 and
+  // gate_hold_s = 0. docs/afckf.md has the failure each one answers and the ablation. ----
+  /// A: τ (s) of the low-pass of â_cor in the gyro-carried frame (transported_lowpass_step),
+  /// which parts B and D then use; the gate of eq. 35–36 still tests the raw â_cor. Off: 0.
+  /// Default 1 s: accelerations of hand-held motion and of a multicopter's manoeuvres change
+  /// sign within a second or two; a longer τ lets the gyro's scale and misalignment errors
+  /// (0.3 % of 15.5 rad/s in the damaged-rotor spin) rotate the low-passed vector further.
+  double acc_lowpass_tau_s = 1.0;
+  /// C: 1 makes the EKF update tilt-only (ekf_update's tilt_only): no weight along the
+  /// rotation about the vertical, and the update is a swing. Off: 0. Default 1.
+  double tilt_only_update = 1.0;
+  /// D: gravity errors |ω_e| above this many λ_a are not integrated by eq. 40 (they are
+  /// still clipped at λ_a below it). Off: 0 (clip only). Default 3: a bias shows as a small
+  /// steady error; a larger one is an attitude error — a wrong start, or drift while the
+  /// gate was closed — that the gradient step removes within seconds, and integrating it,
+  /// even clipped, winds up a false bias (0.5 °/s from a 30° wrong start) that the
+  /// low-pass of acc_lowpass_tau_s then carries for τ.
+  double bias_windup_limit = 3.0;
+  /// D: ρ_ψ (1/s²), integral gain of the yaw innovation into the bias along the body's up
+  /// direction (heading_bias_step). Off: 0. Default 0.001: with the heading time constant
+  /// T = 1/(κ₄ f_ref) = 5 s the bias then follows the magnetometer with a time constant of
+  /// 1/(ρ_ψ T) ≈ 200 s, long against the seconds over which the magnetometer's own heading
+  /// errors change (hard iron seen from a new heading, a disturbance passing) so that they
+  /// average out, while a constant rate error — the gyro's scale error at the 15.5 rad/s of
+  /// the damaged-rotor spin — is still learnt. (The critically damped 1/(4T²) = 0.01 follows
+  /// those errors; docs/afckf.md has both measured.)
+  double heading_bias_gain = 0.001;
+  /// D: time constant (s) with which the bias follows the low-passed gyro while at rest
+  /// (RestDetector). Off: 0. Default 0.5 s: the gyro is already low-passed over 0.5 s, so
+  /// the bias is learnt within the first seconds of rest; its noise is then σ_ω/√(f τ).
+  double rest_bias_tau_s = 0.5;
+  /// D: rest threshold on the gyro (rad/s): on the deviation of its short low-pass from the
+  /// reference and on the reference minus the bias. Default 0.035 (2 °/s, VQF's).
+  double rest_gyro_threshold_rad_s = 0.035;
+  /// D: rest threshold on the accelerometer's short low-pass minus the reference (m/s²).
+  /// Default 0.5 (VQF's).
+  double rest_acc_threshold_m_s2 = 0.5;
+  /// D: how long the rest thresholds must hold before the bias follows the gyro (s).
+  /// Default 1.5 (VQF's).
+  double rest_min_s = 1.5;
+  /// E: the magnetometer rate (Hz) at which κ₁..κ₄ are per-sample gains; at another rate
+  /// they are converted to the same time constant (rate_normalised_gain). Off: 0 (per sample
+  /// at any rate, eq. 46 as printed). Default 100 Hz, the Bebop 2's AK8963, the paper's.
+  double kappa_reference_rate_hz = 100.0;
+
   /// "" when valid, else a message naming the field.
   std::string validate() const;
 };
@@ -134,6 +181,8 @@ struct AfckfStepSignals {
   bool accelerometer_used = false;  ///< the EKF update of eq. 32–35 was made
   Vec3 acc_corrected = Vec3::Zero();  ///< â_cor of eq. 15 (units of g); 0 without acc
   Vec4 q_previous = Vec4(1, 0, 0, 0);  ///< q_{t−1}, whose up direction the step compares
+  Vec3 acc_measured = Vec3::Zero();  ///< what B and D used: â_cor or its low-pass; 0 without
+  bool at_rest = false;           ///< RestDetector: at rest, the bias follows the gyro
   double step_size = 0.0;         ///< μ_t (eq. 24)
   bool magnetometer_used = false; ///< a fresh magnetometer sample entered eq. 46
   double field_error = 0.0;       ///< |‖m_t‖ − ‖b_e‖| before the clip of eq. 50, mag unit
@@ -154,6 +203,10 @@ struct AfckfState {
   double yaw_offset_rad = 0.0;
   afckf_parts::Vec2 yaw_offset_dir = afckf_parts::Vec2(1.0, 0.0);  ///< (cos δ_t, sin δ_t)
   afckf_parts::CircularYawAverage yaw_window;  ///< eq. 52 ring buffer of δ_i (see afckf.cpp)
+  Vec3 acc_lowpass = Vec3::Zero();  ///< acc_lowpass_tau_s: the low-passed â_cor, body frame
+  bool acc_lowpass_valid = false;   ///< false until the first usable accelerometer sample
+  afckf_parts::RestDetector rest;   ///< rest_bias_tau_s
+  double t_mag_prev = std::numeric_limits<double>::quiet_NaN();  ///< last fresh magnetometer sample, s
   double field_norm = 0.0;       ///< ‖b_e‖ in use (eq. 50); 0 until known
   Quat attitude = Quat::Identity();  ///< output, body → ENU
   double t_prev = std::numeric_limits<double>::quiet_NaN();
@@ -193,6 +246,7 @@ class Afckf final : public Estimator {
   double acc_sigma_g_;         ///< σ_a / |g|
   double gate_width_;          ///< λ_a, eq. 38 as read
   double rho_;                 ///< eq. 42
+  double windup_limit_;        ///< bias_windup_limit · λ_a (0: off)
   double field_error_limit_;   ///< λ_m, eq. 49
   double inv_field_error_limit_;  ///< 1/λ_m
   double inv_gyro_saturation_;    ///< 1/ω_ψ,sat
@@ -201,10 +255,19 @@ class Afckf final : public Estimator {
   afckf_parts::MovingAverageWindow window_;  ///< eq. 53 with the paper's t in samples
   afckf_parts::FuzzyMembership field_membership_;
   afckf_parts::FuzzyMembership rate_membership_;
-  afckf_parts::FuzzyRuleGains rule_gains_;
+  afckf_parts::FuzzyRuleGains rule_gains_;  ///< κ₁..κ₄ per sample at this trial's magnetometer rate
+  afckf_parts::RestThresholds rest_thresholds_;
   AfckfState state_;
 };
 
+/// The registered `afckf`: this project's defaults (every extension on as documented).
 FilterInfo afckf_info();
+/// The text of presets/afckf_paper.ini (compiled in): the paper as printed, every extension
+/// off, as `name = value` lines over the afckf defaults.
+const char* afckf_paper_preset();
+/// The registered `afckf_paper`: the same filter with the defaults of afckf_paper_preset().
+FilterInfo afckf_paper_info();
+/// The parameters of afckf_paper_preset(): Afckf(afckf_paper_params(), sensor) is the paper's filter.
+AfckfParams afckf_paper_params();
 
 }  // namespace afckf

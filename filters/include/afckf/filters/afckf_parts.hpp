@@ -64,6 +64,32 @@ inline Vec3 corrected_accelerometer(const Vec3& acc_m_s2, double yaw_rate_rad_s,
          (1.0 / gravity_m_s2);
 }
 
+/// A body-frame vector fixed in the earth frame, carried over one step of the body's rotation:
+/// R(φ)ᵀ v with φ = ω Δt, to second order, v − φ × v + ½ φ × (φ × v) (error O(|φ|³|v|):
+/// 4e-6 of |v| per step at 15.5 rad/s and 512 Hz, and the low-pass below forgets it).
+inline Vec3 transport_body_vector(const Vec3& v, const Vec3& rate_rad_s, double dt) {
+  const Vec3 phi = rate_rad_s * dt;
+  const Vec3 c = phi.cross(v);
+  return v - c + 0.5 * phi.cross(c);
+}
+
+/// Extension of part A (acc_lowpass_tau_s; not in the paper): â_cor low-passed in the frame
+/// the gyro carries, the almost-inertial frame of Laidig & Seel, "VQF", Information Fusion 91
+/// (2023), §4.2 (there τ_acc): the state, a body-frame vector, is first carried over the step
+/// by the bias-corrected gyro (so a real rotation does not lag), then moved towards the new
+/// sample by the first-order factor Δt/(τ + Δt). Gravity is fixed in the earth frame and
+/// passes; accelerations that average out over τ — hand-held translation, a multicopter's
+/// manoeuvres, and in a spin about body z the centrifugal term and the rotor vibration, both
+/// fixed in the rotating body — are attenuated. Why: eq. 35–36 test only the norm of â_cor,
+/// and a horizontal acceleration a changes it by ≈ a²/2g², so accelerations of up to ≈ 0.23 g
+/// (α = 3, σ_a = 0.05 m/s²) pass the gate and each accepted sample steps the tilt towards a
+/// wrong vertical.
+inline Vec3 transported_lowpass_step(const Vec3& state, const Vec3& sample, const Vec3& rate_rad_s,
+                                     double dt, double tau_s) {
+  const Vec3 carried = transport_body_vector(state, rate_rad_s, dt);
+  return carried + (dt / (tau_s + dt)) * (sample - carried);
+}
+
 // =========================================================================================
 // B. Attitude from the accelerometer: one gradient-descent step per sample (eq. 16–24)
 // =========================================================================================
@@ -312,11 +338,27 @@ inline Mat4 kalman_gain(const Mat4& covariance, const Mat4& ldlt) {
 /// One fixed-size 4×4 LDLᵀ solve; P is kept exactly symmetric and its diagonal floored.
 /// Returns false (and changes nothing) when S is not positive definite or the result is
 /// not finite.
-inline bool ekf_update(Vec4& q, Mat4& covariance, const Vec4& q_measured, const Mat4& r) {
+///
+/// `tilt_only` (extension, AfckfParams::tilt_only_update; false is eq. 32–33 as printed): the
+/// measurement is also given no weight along the rotation about the earth vertical,
+/// y = [0, 0, 0, 1] ⊗ q_ω (S gains tr(P + R) y yᵀ), and the updated quaternion is turned back
+/// onto the prediction's heading, so the update is a pure swing. Why: eq. 33's R_t is zero
+/// along y (J_g annihilates it), so every update treats the heading as perfectly measured and
+/// collapses P along y; with Φ = I P does not turn with q, and once the body has rotated, part
+/// of that collapsed direction is tilt: the filter then believes it knows the tilt and stops
+/// correcting it (BROAD's fast-rotation trials). Gravity says nothing about heading, which
+/// part E owns; freeing y lets P carry cross-covariances into heading, hence the swing.
+inline bool ekf_update(Vec4& q, Mat4& covariance, const Vec4& q_measured, const Mat4& r,
+                       bool tilt_only = false) {
   const Vec4 z = q.dot(q_measured) < 0.0 ? Vec4(-q_measured) : q_measured;
   // No weight along q itself (see the comment above): S = P + R + tr(P + R) q qᵀ + ε I.
   Mat4 s = covariance + r;
-  s.noalias() += s.trace() * (q * q.transpose());
+  const double free_variance = s.trace();
+  s.noalias() += free_variance * (q * q.transpose());
+  if (tilt_only) {
+    const Vec4 y(-q[3], -q[2], q[1], q[0]);  // [0, 0, 0, 1] ⊗ q: unit, orthogonal to q
+    s.noalias() += free_variance * (y * y.transpose());
+  }
   s.diagonal().array() += kInnovationFloorRelative * 0.25 * s.trace() + kInnovationFloorAbsolute;
   Mat4 factor;
   if (!ldlt_factor(s, &factor)) return false;
@@ -337,7 +379,9 @@ inline bool ekf_update(Vec4& q, Mat4& covariance, const Vec4& q_measured, const 
     for (int i = j + 1; i < 4; ++i) p_new(j, i) = p_new(i, j);
   }
   covariance = p_new;
+  const Vec4 q_pred = q;
   q = q_new * (1.0 / n);
+  if (tilt_only) q = align_measurement_yaw(q, q_pred);  // a swing: part E owns the heading
   return true;
 }
 
@@ -380,6 +424,70 @@ inline Vec3 bias_integral_step(const Vec3& bias_rad_s, const Vec3& omega_e, doub
                                double dt) {
   return bias_rad_s - (rho * dt) * omega_e;
 }
+
+/// Extension of part D (heading_bias_gain; not in the paper): integral feedback of the yaw
+/// channel's innovation e = wrap(ψ_m − ψ_ω) into the bias along the body's up direction g_B,
+///     b ← b − ρ_ψ w e Δt_m g_B,
+/// with w ∈ [0, 1] the trust in the field (1 − y of eq. 47) and Δt_m the time since the last
+/// fresh magnetometer sample. Why: eq. 40 learns the bias from gravity only, which cannot see
+/// the component along the vertical; part E then integrates that component into the heading
+/// forever, and the magnetometer gain has to be large enough to pull it back. Sign: a bias
+/// along up that is too small makes ψ_ω run ahead of ψ_m (e < 0), which raises b along up.
+inline Vec3 heading_bias_step(const Vec3& bias_rad_s, double yaw_innovation_rad, double weight,
+                              double gain, double dt_mag, const Vec3& up_body) {
+  return bias_rad_s - (gain * weight * yaw_innovation_rad * dt_mag) * up_body;
+}
+
+/// Thresholds of RestDetector, SI units.
+struct RestThresholds {
+  double gyro_rad_s = 0.0;  ///< on |ω_f − ω_lp| and on |ω_lp − b|
+  double acc_m_s2 = 0.0;    ///< on |a_f − a_lp|
+  double min_time_s = 0.0;  ///< how long both must hold
+};
+
+/// Extension of part D (rest_bias_tau_s; not in the paper): rest detection as in Laidig &
+/// Seel, "VQF" (2023), §4.4 — rest when the readings stay within thresholds of their low-pass
+/// values for a minimum time, and the low-passed gyro is then the bias. Unlike VQF the test
+/// compares a short low-pass (kVibrationTau, against rotor vibration at ≈ 150 Hz, which is not
+/// motion) with the reference low-pass (kReferenceTau, VQF's 0.5 s), so a hovering multicopter
+/// counts as still. Why: eq. 40 learns a bias only through the tilt error it has already
+/// caused (a 0.5 °/s bias costs ≈ 1.3° before the loop has learnt it, tens of seconds); at
+/// rest the gyro reads the bias itself.
+class RestDetector {
+ public:
+  static constexpr double kVibrationTau = 0.05;  ///< s
+  static constexpr double kReferenceTau = 0.5;   ///< s
+
+  /// Feeds one usable sample (gyro rad/s, accelerometer m/s²) of step dt > 0, judged against
+  /// the current bias estimate; returns true while at rest for at least min_time_s.
+  bool update(const Vec3& gyro, const Vec3& acc, const Vec3& bias, double dt, const RestThresholds& th) {
+    if (!initialised_) {
+      gyro_fast_ = gyro_ref_ = gyro;
+      acc_fast_ = acc_ref_ = acc;
+      initialised_ = true;
+    }
+    const double k_fast = dt / (kVibrationTau + dt), k_ref = dt / (kReferenceTau + dt);
+    gyro_fast_ += k_fast * (gyro - gyro_fast_);
+    acc_fast_ += k_fast * (acc - acc_fast_);
+    gyro_ref_ += k_ref * (gyro_fast_ - gyro_ref_);
+    acc_ref_ += k_ref * (acc_fast_ - acc_ref_);
+    const double g2 = th.gyro_rad_s * th.gyro_rad_s;
+    const bool still = (gyro_fast_ - gyro_ref_).squaredNorm() < g2 && (gyro_ref_ - bias).squaredNorm() < g2 &&
+                       (acc_fast_ - acc_ref_).squaredNorm() < th.acc_m_s2 * th.acc_m_s2;
+    still_s_ = still ? still_s_ + dt : 0.0;
+    return still_s_ >= th.min_time_s;
+  }
+  /// The reference low-pass of the gyro: the bias estimate while at rest, rad/s.
+  const Vec3& gyro_lowpass() const { return gyro_ref_; }
+  /// How long the readings have been still, s.
+  double still_seconds() const { return still_s_; }
+
+ private:
+  Vec3 gyro_fast_ = Vec3::Zero(), gyro_ref_ = Vec3::Zero();
+  Vec3 acc_fast_ = Vec3::Zero(), acc_ref_ = Vec3::Zero();
+  double still_s_ = 0.0;
+  bool initialised_ = false;
+};
 
 // =========================================================================================
 // E. Yaw channel (eq. 43–53)
@@ -511,6 +619,16 @@ class FuzzyMembership {
 struct FuzzyRuleGains {
   double kappa_1 = 0.0, kappa_2 = 0.0, kappa_3 = 0.0, kappa_4 = 0.0;
 };
+
+/// Extension of eq. 46 (kappa_reference_rate_hz; not in the paper): a gain κ meant per sample
+/// of a magnetometer at `reference_rate_hz`, for one at `rate_hz`: 1 − (1 − κ)^(f_ref/f), the
+/// per-sample gain with the same time constant. Why: eq. 46 applies κ per magnetometer sample,
+/// so the heading time constant 1/(κ f) depends on the rate (κ = 0.002 is 5 s at the Bebop's
+/// 100 Hz and 1.7 s at BROAD's 286 Hz). Returns κ unchanged when either rate is not positive.
+inline double rate_normalised_gain(double kappa, double reference_rate_hz, double rate_hz) {
+  if (!(reference_rate_hz > 0.0) || !(rate_hz > 0.0)) return kappa;
+  return -std::expm1(std::log1p(-kappa) * (reference_rate_hz / rate_hz));
+}
 
 /// Min inference over the four rules and centre-of-gravity defuzzification (eq. 51):
 /// κ = Σ w_i κ_i / Σ w_i, w_i = min(·,·). Σ w_i ≥ ½ for memberships in [0, 1].

@@ -41,6 +41,7 @@
 // functions below are tested against a numerical gradient of the printed f_g,b.
 
 #include <limits>
+#include <span>
 #include <string>
 
 #include <Eigen/Core>
@@ -175,6 +176,13 @@ struct MadgwickState {
   /// ω_b of eq. 48, rad/s, body frame: the estimated gyro bias (gyro reads ω + ω_b).
   Vec3 gyro_bias_rad_s = Vec3::Zero();
   double t_prev = std::numeric_limits<double>::quiet_NaN();  ///< s; NaN before the first sample
+  // What the last update used, kept for the diagnostics (read_diagnostics derives the
+  // residuals from them; update itself computes nothing extra).
+  Vec4 last_q_prev = Vec4(1.0, 0.0, 0.0, 0.0);  ///< q̂_est,t−1 the objective was evaluated at
+  Vec3 last_acc_unit = Vec3::Zero();             ///< normalised accelerometer; 0 when unusable
+  Vec3 last_mag_unit = Vec3::Zero();             ///< normalised magnetometer; 0 when not used
+  MadgwickFieldReference last_field;             ///< b of eq. 46 used
+  double last_acc_norm_m_s2 = 0.0;               ///< ‖a‖, m/s²; 0 when unusable
 };
 
 class Madgwick final : public Estimator {
@@ -186,6 +194,9 @@ class Madgwick final : public Estimator {
   Quat attitude() const override;
   /// The bias estimate ω_b (eq. 48), rad/s, body frame.
   Vec3 gyro_bias_rad_s() const { return state_.gyro_bias_rad_s; }
+
+  std::span<const DiagnosticSignal> diagnostic_signals() const override;
+  void read_diagnostics(std::span<double> out) const override;
 
  private:
   MadgwickParams params_;

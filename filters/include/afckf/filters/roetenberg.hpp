@@ -36,6 +36,7 @@
 
 #include <Eigen/Core>
 #include <limits>
+#include <span>
 #include <string>
 
 #include "afckf/core/registry.hpp"
@@ -97,6 +98,11 @@ struct RoetenbergState {
   double t_prev = std::numeric_limits<double>::quiet_NaN();
   double decay_dt = 0.0;           ///< step length c_d was computed for, s (0: none yet)
   double disturbance_decay = 1.0;  ///< c_d = exp(−decay_dt/τ_d)
+  // What the last update used, kept for the diagnostics.
+  double last_inclination_variance = 0.0;         ///< rad²; 0 without an inclination update
+  Vec3 last_inclination_innovation = Vec3::Zero();  ///< z_incl
+  Vec3 last_magnetic_innovation = Vec3::Zero();     ///< z_mag; 0 without a magnetometer update
+  bool last_magnetometer_used = false;
 };
 
 class Roetenberg final : public Estimator {
@@ -116,6 +122,9 @@ class Roetenberg final : public Estimator {
   }
   /// Error covariance of [θ_ε (rad), b_ε (rad/s), d_ε (mag unit)].
   const RoetenbergState::Covariance& covariance() const { return state_.covariance; }
+
+  std::span<const DiagnosticSignal> diagnostic_signals() const override;
+  void read_diagnostics(std::span<double> out) const override;
 
  private:
   void predict(const Vec3& gyr, bool gyro_ok, double dt);
