@@ -35,7 +35,7 @@ TEST_CASE("afckf A: eq. 13 centrifugal model is w_z^2 times (w1, w2, 0)", "[afck
   CHECK(a.z() == 0.0);
   CHECK(centrifugal_acceleration(-3.0, 0.01, -0.02) == a);  // even in the rate
   // Eq. 14–15: subtraction, then division by |g| (not normalisation to unit length).
-  const Vec3 cor = corrected_accelerometer(Vec3(1.0, 2.0, 9.0), 3.0, 0.01, -0.02, 9.0);
+  const Vec3 cor = corrected_accelerometer(Vec3(1.0, 2.0, 9.0), 3.0, 0.01, -0.02, 1.0 / 9.0);
   CHECK(cor.x() == Approx((1.0 - 0.09) / 9.0));
   CHECK(cor.y() == Approx((2.0 + 0.18) / 9.0));
   CHECK(cor.z() == Approx(1.0));
@@ -49,11 +49,11 @@ TEST_CASE("afckf A: with w1 = -r_x, w2 = -r_y the corrected accelerometer is gra
   for (std::size_t i = 0; i < trial.size(); i += 97) {
     const auto& s = trial.samples[i];
     const Vec3 a_cor = corrected_accelerometer(s.acc, s.gyr.z(), -r.x(), -r.y(),
-                                               trial.sensor.gravity_m_s2);
+                                               1.0 / trial.sensor.gravity_m_s2);
     const Vec3 up = rotate_earth_to_body(trial.truth[i], Vec3(0, 0, 1));
     CHECK((a_cor - up).norm() < 1e-12);
     // Uncorrected, the lever arm adds 240 m/s² per metre: 1.7 m/s² here, about 10°.
-    const Vec3 raw = corrected_accelerometer(s.acc, s.gyr.z(), 0.0, 0.0, trial.sensor.gravity_m_s2);
+    const Vec3 raw = corrected_accelerometer(s.acc, s.gyr.z(), 0.0, 0.0, 1.0 / trial.sensor.gravity_m_s2);
     CHECK(std::acos(raw.normalized().dot(up)) * kDegPerRad > 9.0);
   }
 }

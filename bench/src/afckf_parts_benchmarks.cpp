@@ -102,7 +102,7 @@ std::vector<RecordedStep> record(const Trial& trial, const Derived& d) {
       r.bias = filter.gyro_bias_rad_s();
       r.rate = s.gyr - r.bias;
       r.a_cor = parts::corrected_accelerometer(s.acc, r.rate.z(), d.params.omega_1_m,
-                                               d.params.omega_2_m, d.gravity_m_s2);
+                                               d.params.omega_2_m, 1.0 / d.gravity_m_s2);
       r.mag = s.mag;
       r.mag_fresh = trial.sensor.has_mag && s.mag_fresh;
       r.dt = step_seconds(s.t, trial.samples[k - 1].t, nominal_dt);
@@ -161,7 +161,7 @@ void register_afckf_part_benchmarks(const Trial& trial, const std::string& label
   // A. eq. 13–15 and the gate of eq. 35–36.
   add("A_accelerometer_correction", label, steps, [d](const RecordedStep& s) {
     Vec3 a_cor = parts::corrected_accelerometer(s.acc, s.rate.z(), d.params.omega_1_m,
-                                                d.params.omega_2_m, d.gravity_m_s2);
+                                                d.params.omega_2_m, 1.0 / d.gravity_m_s2);
     bool open = parts::accelerometer_gate_open(a_cor, d.gate_width);
     benchmark::DoNotOptimize(a_cor);
     benchmark::DoNotOptimize(open);

@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
 #ifdef AFCKF_HAVE_SIM
     {
       afckf::Trial damaged =
-          afckf::sim::simulate("damaged-rotor", 1, {{"duration_s", "10"}}).trial;
+          afckf::sim::simulate("damaged-rotor", 1).trial;
       damaged.name = "damaged";
       auto marg = std::make_shared<const afckf::Trial>(std::move(damaged));
       trials.push_back({"damaged", marg});

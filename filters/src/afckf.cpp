@@ -63,11 +63,15 @@ Afckf::Afckf(const AfckfParams& params, const SensorDescription& sensor)
       gravity_m_s2_(sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2)
                         ? sensor.gravity_m_s2
                         : kStandardGravity),
+      inv_gravity_m_s2_(1.0 / gravity_m_s2_),
       acc_sigma_g_(params.acc_sigma_m_s2 / gravity_m_s2_),
       gate_width_(parts::accelerometer_gate_width(params.alpha_acc, params.acc_sigma_m_s2,
                                                   gravity_m_s2_)),
+      gate_(gate_width_),
       rho_(parts::bias_integral_gain(params.omega_d)),
       windup_limit_(params.bias_windup_limit * gate_width_),
+      acc_lowpass_gain_(params.acc_lowpass_tau_s),
+      rest_bias_gain_(params.rest_bias_tau_s),
       // Eq. 49: λ_m = α_m ‖Σ_m [1 1 1]ᵀ‖ = α_m √3 σ_m (same σ on every axis).
       field_error_limit_(params.alpha_mag * std::sqrt(3.0) * params.mag_sigma_uT),
       inv_field_error_limit_(1.0 / field_error_limit_),
@@ -121,18 +125,20 @@ void Afckf::update(const MargSample& sample) {
   const bool acc_usable = usable_vector(sample.acc);
   if (acc_usable) {
     a_cor = parts::corrected_accelerometer(sample.acc, rate.z(), params_.omega_1_m,
-                                           params_.omega_2_m, gravity_m_s2_);
+                                           params_.omega_2_m, inv_gravity_m_s2_);
     // Gate of eq. 35–36 (width: eq. 38 as read in docs/afckf.md), on the raw â_cor. A rejected
     // sample gets R = ∞: no EKF update and, below, no bias integration.
-    use_acc = a_cor.allFinite() && parts::accelerometer_gate_open(a_cor, gate_width_);
+    use_acc = a_cor.allFinite() && gate_.open(a_cor);
     last.acc_corrected = a_cor;  // ξ is derived from it when read
     // Extension: B and D use the low-pass, which sees every sample (the gate's rejects too:
     // it averages accelerations out rather than picking the samples whose norm is ≈ 1).
     if (params_.acc_lowpass_tau_s > 0.0 && a_cor.allFinite()) {
-      state_.acc_lowpass = state_.acc_lowpass_valid
-                               ? parts::transported_lowpass_step(state_.acc_lowpass, a_cor, rate, dt,
-                                                                 params_.acc_lowpass_tau_s)
-                               : a_cor;
+      if (state_.acc_lowpass_valid) {
+        const Vec3 carried = parts::transport_body_vector(state_.acc_lowpass, rate, dt);
+        state_.acc_lowpass = carried + acc_lowpass_gain_(dt) * (a_cor - carried);  // transported_lowpass_step
+      } else {
+        state_.acc_lowpass = a_cor;
+      }
       state_.acc_lowpass_valid = true;
     }
   } else if (state_.acc_lowpass_valid) {
@@ -150,8 +156,7 @@ void Afckf::update(const MargSample& sample) {
   if (params_.rest_bias_tau_s > 0.0 && gyro_usable && acc_usable && dt > 0.0) {
     last.at_rest = state_.rest.update(gyro, sample.acc, state_.gyro_bias_rad_s, dt, rest_thresholds_);
     if (last.at_rest) {
-      state_.gyro_bias_rad_s += (dt / (params_.rest_bias_tau_s + dt)) *
-                                (state_.rest.gyro_lowpass() - state_.gyro_bias_rad_s);
+      state_.gyro_bias_rad_s += rest_bias_gain_(dt) * (state_.rest.gyro_lowpass() - state_.gyro_bias_rad_s);
       rate = gyro - state_.gyro_bias_rad_s;
     }
   }
@@ -177,18 +182,24 @@ void Afckf::update(const MargSample& sample) {
   // makes q_∇ = q_{t−1} with R_t = 0: the "measurement" is the previous estimate itself.
   // The paper's K = I would then return q_{t−1} (= q_ω at rest) and collapse P to 0; we
   // skip the update instead, which gives the same attitude and keeps P meaningful.
-  const double mu = parts::gradient_step_size(rate, dt, params_.beta, params_.mu_min);
+  const double mu = use_acc ? parts::gradient_step_size(rate, dt, params_.beta, params_.mu_min) : 0.0;
   last.step_size = mu;
-  if (use_acc && mu > 0.0) {
+  if (mu > 0.0) {
     const parts::GradientStep step = parts::gradient_descent_step(q_prev, acc_measured, mu);
-    if (step.valid) {
+    if (step.valid && params_.tilt_only_update != 0.0) {
+      // Extension: the update in the two tilt directions (ekf_update_tilt); R_t of eq. 33
+      // enters through J_g and its scale.
+      const double r_scale = mu * acc_sigma_g_ / step.gradient_norm;
+      if (std::isfinite(r_scale))
+        last.accelerometer_used =
+            parts::ekf_update_tilt(state_.q, state_.covariance, step.quaternion, step.jacobian, r_scale);
+    } else if (step.valid) {
       const Mat4 r = parts::measurement_noise(step.jacobian, mu, step.gradient_norm,
                                               acc_sigma_g_);
       // H = I: q_∇ keeps q_{t−1}'s yaw; turn it onto q_ω's (see align_measurement_yaw).
       const Vec4 measured = parts::align_measurement_yaw(step.quaternion, state_.q);
       if (r.allFinite())
-        last.accelerometer_used = parts::ekf_update(state_.q, state_.covariance, measured, r,
-                                                    params_.tilt_only_update != 0.0);
+        last.accelerometer_used = parts::ekf_update(state_.q, state_.covariance, measured, r);
     }
   }
 
@@ -253,15 +264,21 @@ void Afckf::update(const MargSample& sample) {
   // valid through θ = ±90°, where the Z-Y-X yaw ψ_C itself jumps and an average of yaws
   // from both sides would be meaningless (it produced 136° single-sample glitches).
   state_.yaw_window.push_direction(state_.yaw_offset_dir);
-  const double yaw_rate = parts::euler_yaw_rate_from_gravity(rate, parts::gravity_direction_body(q_c));
-  const int window = window_(yaw_rate);
-  last.yaw_rate_rad_s = yaw_rate;
+  const parts::YawRateFraction yaw_rate = parts::euler_yaw_rate_fraction(rate, parts::gravity_direction_body(q_c));
+  const int window = window_(yaw_rate.numerator, yaw_rate.denominator);
+  last.yaw_rate = yaw_rate;
   last.window = window;
   const parts::Vec2 mean_offset_dir = state_.yaw_window.mean_direction(window);
 
   // Output: roll/pitch from C with the yaw of E, quat_from_euler(φ_C, θ_C, ψ_C + δ̄) =
-  // R_z(δ̄) ⊗ q_C, kept in the previous output's hemisphere so it is continuous.
-  Vec4 out = parts::turn_about_vertical(q_c, mean_offset_dir);
+  // R_z(δ̄) ⊗ q_C (turn_about_vertical), kept in the previous output's hemisphere so it is
+  // continuous. δ̄ changes only with a magnetometer update or a changing window, so its half
+  // angle is kept for the next step.
+  if (mean_offset_dir != state_.output_turn) {
+    state_.output_turn = mean_offset_dir;
+    state_.output_half_turn = parts::half_turn(mean_offset_dir);
+  }
+  Vec4 out = parts::apply_half_turn(q_c, state_.output_half_turn);
   if (out.dot(to_wxyz(state_.attitude)) < 0.0) out = -out;
   state_.attitude = from_wxyz(out);
 }
@@ -273,7 +290,7 @@ constexpr DiagnosticSignal kAfckfSignals[] = {
     {"accelerometer_used", "1", "1 when the EKF update (eq. 32-35) was made at this sample"},
     {"norm_error", "g", "xi = |a_cor| - 1 (eq. 36)"},
     {"tilt_error_rad", "rad", "angle between the accelerometer vector B and D used (a_cor or its low-pass) and the up direction of q_{t-1}; 0 when gated out"},
-    {"step_size", "1", "mu_t of eq. 24 (with the mu_min floor)"},
+    {"step_size", "1", "mu_t of eq. 24 (with the mu_min floor); 0 when the gate was closed (not computed)"},
     {"gyro_bias_x_rad_s", "rad/s", "b_omega of eq. 40, body x"},
     {"gyro_bias_y_rad_s", "rad/s", "b_omega of eq. 40, body y"},
     {"gyro_bias_z_rad_s", "rad/s", "b_omega of eq. 40, body z"},
@@ -313,7 +330,7 @@ void Afckf::read_diagnostics(std::span<double> out) const {
       about_x.dot(p * about_x) + about_y.dot(p * about_y), about_z.dot(p * about_z),
       s.magnetometer_used ? 1.0 : 0.0,
       s.field_error, s.field_membership, s.rate_membership, s.yaw_gain, s.yaw_innovation_rad,
-      state_.yaw_offset_rad, s.yaw_rate_rad_s, static_cast<double>(s.window)};
+      state_.yaw_offset_rad, s.yaw_rate.value(), static_cast<double>(s.window)};
   static_assert(std::size(values) == std::size(kAfckfSignals));
   std::copy_n(values, std::min(out.size(), std::size(values)), out.begin());
 }

@@ -183,14 +183,14 @@ struct AfckfStepSignals {
   Vec4 q_previous = Vec4(1, 0, 0, 0);  ///< q_{t−1}, whose up direction the step compares
   Vec3 acc_measured = Vec3::Zero();  ///< what B and D used: â_cor or its low-pass; 0 without
   bool at_rest = false;           ///< RestDetector: at rest, the bias follows the gyro
-  double step_size = 0.0;         ///< μ_t (eq. 24)
+  double step_size = 0.0;         ///< μ_t (eq. 24); 0 when the gate was closed
   bool magnetometer_used = false; ///< a fresh magnetometer sample entered eq. 46
   double field_error = 0.0;       ///< |‖m_t‖ − ‖b_e‖| before the clip of eq. 50, mag unit
   double field_membership = 0.0;  ///< y(ρ_|m|) of eq. 47
   double rate_membership = 0.0;   ///< y(ω_ψ) of eq. 48
   double yaw_gain = 0.0;          ///< κ of eq. 51 (0 when no magnetometer update)
   double yaw_innovation_rad = 0.0;  ///< wrap(ψ_m − ψ_ω) entering eq. 46
-  double yaw_rate_rad_s = 0.0;    ///< ψ̇ of eq. 43/53
+  afckf_parts::YawRateFraction yaw_rate;  ///< ψ̇ of eq. 43/53, rad/s, as a fraction
   int window = 1;                 ///< i of eq. 53, samples
 };
 
@@ -209,6 +209,8 @@ struct AfckfState {
   double t_mag_prev = std::numeric_limits<double>::quiet_NaN();  ///< last fresh magnetometer sample, s
   double field_norm = 0.0;       ///< ‖b_e‖ in use (eq. 50); 0 until known
   Quat attitude = Quat::Identity();  ///< output, body → ENU
+  afckf_parts::Vec2 output_turn = afckf_parts::Vec2(1.0, 0.0);       ///< (cos δ̄, sin δ̄) of the output
+  afckf_parts::Vec2 output_half_turn = afckf_parts::Vec2(1.0, 0.0);  ///< its half angle
   double t_prev = std::numeric_limits<double>::quiet_NaN();
   double gate_open_s = 0.0;      ///< time |‖â_cor‖ − 1| ≤ λ_a has held without a break, s
   AfckfStepSignals last;         ///< what the last update computed (the diagnostics)
@@ -243,10 +245,14 @@ class Afckf final : public Estimator {
   // Derived coefficients (constant after construction).
   double nominal_dt_;
   double gravity_m_s2_;
+  double inv_gravity_m_s2_;    ///< 1 / |g|
   double acc_sigma_g_;         ///< σ_a / |g|
   double gate_width_;          ///< λ_a, eq. 38 as read
+  afckf_parts::AccelerometerGate gate_;  ///< eq. 35–36 with λ_a
   double rho_;                 ///< eq. 42
   double windup_limit_;        ///< bias_windup_limit · λ_a (0: off)
+  afckf_parts::LowPassGain acc_lowpass_gain_;  ///< Δt/(τ_acc + Δt)
+  afckf_parts::LowPassGain rest_bias_gain_;    ///< Δt/(τ_rest + Δt)
   double field_error_limit_;   ///< λ_m, eq. 49
   double inv_field_error_limit_;  ///< 1/λ_m
   double inv_gyro_saturation_;    ///< 1/ω_ψ,sat

@@ -56,12 +56,12 @@ inline Vec3 centrifugal_acceleration(double yaw_rate_rad_s, double omega_1_m, do
   return {w2 * omega_1_m, w2 * omega_2_m, 0.0};
 }
 
-/// Eq. 14–15: a_cor = (a_measured − a_C) / |g|, dimensionless (1 = one g). Not
-/// re-normalised to unit length: its norm feeds the gate of eq. 35–36.
+/// Eq. 14–15: a_cor = (a_measured − a_C) / |g|, dimensionless (1 = one g), with 1/|g| given
+/// (the filter divides once, at construction). Not re-normalised to unit length: its norm
+/// feeds the gate of eq. 35–36.
 inline Vec3 corrected_accelerometer(const Vec3& acc_m_s2, double yaw_rate_rad_s,
-                                    double omega_1_m, double omega_2_m, double gravity_m_s2) {
-  return (acc_m_s2 - centrifugal_acceleration(yaw_rate_rad_s, omega_1_m, omega_2_m)) *
-         (1.0 / gravity_m_s2);
+                                    double omega_1_m, double omega_2_m, double inv_gravity_m_s2) {
+  return (acc_m_s2 - centrifugal_acceleration(yaw_rate_rad_s, omega_1_m, omega_2_m)) * inv_gravity_m_s2;
 }
 
 /// A body-frame vector fixed in the earth frame, carried over one step of the body's rotation:
@@ -89,6 +89,25 @@ inline Vec3 transported_lowpass_step(const Vec3& state, const Vec3& sample, cons
   const Vec3 carried = transport_body_vector(state, rate_rad_s, dt);
   return carried + (dt / (tau_s + dt)) * (sample - carried);
 }
+
+/// The factor Δt/(τ + Δt) of a first-order low-pass, kept for the last Δt: time steps are
+/// almost always the nominal one, so the division is made once instead of every sample.
+class LowPassGain {
+ public:
+  explicit LowPassGain(double tau_s = 0.0) : tau_s_(tau_s) {}
+  double operator()(double dt) {
+    if (dt != dt_) {
+      dt_ = dt;
+      gain_ = dt / (tau_s_ + dt);
+    }
+    return gain_;
+  }
+
+ private:
+  double tau_s_;
+  double dt_ = -1.0;
+  double gain_ = 0.0;
+};
 
 // =========================================================================================
 // B. Attitude from the accelerometer: one gradient-descent step per sample (eq. 16–24)
@@ -181,9 +200,16 @@ inline Vec4 quaternion_rate(const Vec4& q, const Vec3& rate_rad_s) {
 
 /// Eq. 26/31 and the first AEKF step: q_ω,t = q_{t−1} + ½ q_{t−1} ⊗ [0, ω_cor,t] Δt, then
 /// normalised. Returns q_prev when the result has no direction.
+/// The normalisation is 1/‖q‖ = (1 + x)^(−1/2) with x = ‖q‖² − 1, which for a unit q_prev is
+/// (‖ω‖Δt/2)² (the increment is orthogonal to q_prev): for |x| ≤ 1e-3 (‖ω‖Δt ≤ 0.063 rad)
+/// the series 1 − x/2 + 3x²/8, whose error 5x³/16 ≤ 3e-10 is far below the 1e-6 the contract
+/// allows, and which has no square root or division on the filter's critical path; the exact
+/// 1/√ otherwise.
 inline Vec4 predict_quaternion(const Vec4& q_prev, const Vec3& rate_rad_s, double dt) {
   const Vec4 q = q_prev + quaternion_rate(q_prev, rate_rad_s) * dt;
-  const double n = q.norm();
+  const double x = q.squaredNorm() - 1.0;
+  if (std::abs(x) <= 1e-3) return q * (1.0 + x * (-0.5 + 0.375 * x));
+  const double n = std::sqrt(x + 1.0);
   if (!(n > 1e-12) || !std::isfinite(n)) return q_prev;
   return q * (1.0 / n);
 }
@@ -221,6 +247,21 @@ inline bool accelerometer_gate_open(const Vec3& a_cor, double gate_width) {
   return std::abs(xi) <= gate_width;
 }
 
+/// accelerometer_gate_open without the square root: |‖â‖ − 1| ≤ λ ⇔ (max(1 − λ, 0))² ≤ ‖â‖²
+/// ≤ (1 + λ)², bounds computed once (equal to it up to rounding at the bounds).
+struct AccelerometerGate {
+  double lower_squared = 1.0, upper_squared = 1.0;
+  explicit AccelerometerGate(double gate_width = 0.0) {
+    const double lo = std::max(1.0 - gate_width, 0.0), hi = 1.0 + gate_width;
+    lower_squared = lo * lo;
+    upper_squared = hi * hi;
+  }
+  bool open(const Vec3& a_cor) const {
+    const double n2 = a_cor.squaredNorm();
+    return n2 >= lower_squared && n2 <= upper_squared;
+  }
+};
+
 /// Innovation covariance floor: S = P + R + ε I with ε = kInnovationFloorRelative ·
 /// tr(P + R)/4 + kInnovationFloorAbsolute. P and R are both (nearly) singular along q
 /// (no process noise there and, level, no measurement noise), and R alone is singular
@@ -243,6 +284,20 @@ inline void ekf_predict(Vec4& q, Mat4& covariance, const Vec3& rate_rad_s, doubl
                         double gyro_sigma_rad_s) {
   covariance += process_noise(q, dt, gyro_sigma_rad_s);
   q = predict_quaternion(q, rate_rad_s, dt);
+}
+
+/// P carried with the prediction to first order: P + (Δt/2)(Ω P + (Ω P)ᵀ), where q ⊗ [0, ω] =
+/// Ω(ω) q, i.e. Φ = I + (Δt/2) Ω(ω), the Jacobian of eq. 31.
+inline void transport_covariance(Mat4& covariance, const Vec3& rate_rad_s, double dt) {
+  const double a = 0.5 * dt * rate_rad_s.x(), b = 0.5 * dt * rate_rad_s.y(), c = 0.5 * dt * rate_rad_s.z();
+  // (Δt/2) Ω(ω) for right multiplication by [0, ω]: rows of q ⊗ [0, ω] in q.
+  Mat4 omega;
+  omega << 0.0, -a, -b, -c,  //
+      a, 0.0, c, -b,         //
+      b, -c, 0.0, a,         //
+      c, b, -a, 0.0;
+  const Mat4 op = omega * covariance;
+  covariance += op + op.transpose();
 }
 
 /// The measurement q_∇,t turned about the earth vertical onto the prediction's heading:
@@ -338,27 +393,11 @@ inline Mat4 kalman_gain(const Mat4& covariance, const Mat4& ldlt) {
 /// One fixed-size 4×4 LDLᵀ solve; P is kept exactly symmetric and its diagonal floored.
 /// Returns false (and changes nothing) when S is not positive definite or the result is
 /// not finite.
-///
-/// `tilt_only` (extension, AfckfParams::tilt_only_update; false is eq. 32–33 as printed): the
-/// measurement is also given no weight along the rotation about the earth vertical,
-/// y = [0, 0, 0, 1] ⊗ q_ω (S gains tr(P + R) y yᵀ), and the updated quaternion is turned back
-/// onto the prediction's heading, so the update is a pure swing. Why: eq. 33's R_t is zero
-/// along y (J_g annihilates it), so every update treats the heading as perfectly measured and
-/// collapses P along y; with Φ = I P does not turn with q, and once the body has rotated, part
-/// of that collapsed direction is tilt: the filter then believes it knows the tilt and stops
-/// correcting it (BROAD's fast-rotation trials). Gravity says nothing about heading, which
-/// part E owns; freeing y lets P carry cross-covariances into heading, hence the swing.
-inline bool ekf_update(Vec4& q, Mat4& covariance, const Vec4& q_measured, const Mat4& r,
-                       bool tilt_only = false) {
+inline bool ekf_update(Vec4& q, Mat4& covariance, const Vec4& q_measured, const Mat4& r) {
   const Vec4 z = q.dot(q_measured) < 0.0 ? Vec4(-q_measured) : q_measured;
   // No weight along q itself (see the comment above): S = P + R + tr(P + R) q qᵀ + ε I.
   Mat4 s = covariance + r;
-  const double free_variance = s.trace();
-  s.noalias() += free_variance * (q * q.transpose());
-  if (tilt_only) {
-    const Vec4 y(-q[3], -q[2], q[1], q[0]);  // [0, 0, 0, 1] ⊗ q: unit, orthogonal to q
-    s.noalias() += free_variance * (y * y.transpose());
-  }
+  s.noalias() += s.trace() * (q * q.transpose());
   s.diagonal().array() += kInnovationFloorRelative * 0.25 * s.trace() + kInnovationFloorAbsolute;
   Mat4 factor;
   if (!ldlt_factor(s, &factor)) return false;
@@ -379,9 +418,82 @@ inline bool ekf_update(Vec4& q, Mat4& covariance, const Vec4& q_measured, const 
     for (int i = j + 1; i < 4; ++i) p_new(j, i) = p_new(i, j);
   }
   covariance = p_new;
-  const Vec4 q_pred = q;
   q = q_new * (1.0 / n);
-  if (tilt_only) q = align_measurement_yaw(q, q_pred);  // a swing: part E owns the heading
+  return true;
+}
+
+/// Extension of part C (AfckfParams::tilt_only_update; ekf_update is eq. 32–33 as printed):
+/// the update of the AEKF in the two directions gravity informs, B = [e_x, e_y], the tangents
+/// of q_ω for rotations about the earth's x and y axes ([0, 1, 0, 0] ⊗ q and [0, 0, 1, 0] ⊗ q,
+/// orthonormal and orthogonal to q):
+///   ν = Bᵀ (q_∇ − q_ω),  S = Bᵀ P B + Bᵀ R B + ε I₂,  K = P B S⁻¹,
+///   q = normalise(q_ω + K ν less its component along e_h = [0, 0, 0, 1] ⊗ q_ω),
+///   P = P − K Bᵀ P,  then  P = P − P e_h e_hᵀ P / (e_hᵀ P e_h + tr(P + R)).
+/// R = (μ σ_a / ‖∇f‖)² J_gᵀ J_g of eq. 33 enters as `jacobian` and `r_scale` = μ σ_a / ‖∇f‖:
+/// Bᵀ R B = r_scale² (J_g B)ᵀ (J_g B), without forming R.
+/// Why: eq. 33's R_t is zero along the heading direction e_h (J_g annihilates it), so the update
+/// as printed treats the heading as perfectly measured and collapses P along e_h; with Φ = I P
+/// does not turn with q, and once the body has rotated part of that collapsed direction is tilt:
+/// the filter then believes it knows the tilt and stops correcting it (BROAD's fast-rotation
+/// trials). Here gravity informs only the tilt; the heading correction is removed, which makes
+/// the update a swing to first order (part E owns the heading); and the heading direction gets
+/// a zero-innovation pseudo-measurement of variance tr(P + R), large against the tilt
+/// variances, so no heading information enters but P's heading variance stays of the order of
+/// the rest of P instead of growing without bound, which Φ = I would turn into tilt variance
+/// when the body rotates (measured: without it the stationary-magnet trials lose 1.4°).
+/// A 2×2 solve instead of 4×4, and q_∇ needs no yaw alignment (Bᵀ drops its heading).
+/// Returns false (and changes nothing) when S is not positive definite or the result is not
+/// finite.
+inline bool ekf_update_tilt(Vec4& q, Mat4& covariance, const Vec4& q_measured, const Mat34& jacobian,
+                            double r_scale) {
+  const double w = q[0], x = q[1], y = q[2], z = q[3];
+  const Vec4 e_x(-x, w, -z, y), e_y(-y, z, w, -x), e_heading(-z, -y, x, w);
+  const Vec4 meas = q.dot(q_measured) < 0.0 ? Vec4(-q_measured) : q_measured;
+  const Vec4 d = meas - q;
+  const double nu_x = e_x.dot(d), nu_y = e_y.dot(d);
+  const Vec4 p_x = covariance * e_x, p_y = covariance * e_y;  // P B
+  const Vec3 j_x = jacobian * e_x, j_y = jacobian * e_y;       // J_g B
+  const double r2 = r_scale * r_scale;
+  double s_xx = e_x.dot(p_x) + r2 * j_x.squaredNorm();
+  double s_yy = e_y.dot(p_y) + r2 * j_y.squaredNorm();
+  const double s_xy = 0.5 * (e_x.dot(p_y) + e_y.dot(p_x)) + r2 * j_x.dot(j_y);
+  const double floor = kInnovationFloorRelative * 0.5 * (s_xx + s_yy) + kInnovationFloorAbsolute;
+  s_xx += floor;
+  s_yy += floor;
+  const double det = s_xx * s_yy - s_xy * s_xy;
+  if (!(s_xx > 0.0) || !(det > 0.0) || !std::isfinite(det)) return false;
+  const double inv_det = 1.0 / det;
+  // S⁻¹ = [s_yy, −s_xy; −s_xy, s_xx] / det; K = [p_x p_y] S⁻¹.
+  const Vec4 k_x = (s_yy * p_x - s_xy * p_y) * inv_det;
+  const Vec4 k_y = (s_xx * p_y - s_xy * p_x) * inv_det;
+  Vec4 dq = k_x * nu_x + k_y * nu_y;
+  dq -= e_heading.dot(dq) * e_heading;
+  const Vec4 q_new = q + dq;
+  const double n = q_new.norm();
+  if (!(n > 1e-12) || !std::isfinite(n) || !k_x.allFinite() || !k_y.allFinite()) return false;
+  // P = P − K Bᵀ P = P − k_x p_xᵀ − k_y p_yᵀ (symmetric: P B S⁻¹ Bᵀ P); lower triangle
+  // computed, mirrored, diagonal floored.
+  // The heading pseudo-measurement's variance, fixed before P changes.
+  const double heading_variance = covariance.trace() + r2 * (j_x.squaredNorm() + j_y.squaredNorm());
+  for (int j = 0; j < 4; ++j)
+    for (int i = j; i < 4; ++i) {
+      double v = covariance(i, j) - k_x[i] * p_x[j] - k_y[i] * p_y[j];
+      if (i == j) v = std::max(v, kCovarianceFloor);
+      covariance(i, j) = v;
+      covariance(j, i) = v;
+    }
+  {
+    const Vec4 p_h = covariance * e_heading;
+    const double g_h = 1.0 / (e_heading.dot(p_h) + heading_variance);
+    for (int j = 0; j < 4; ++j)
+      for (int i = j; i < 4; ++i) {
+        double v = covariance(i, j) - g_h * p_h[i] * p_h[j];
+        if (i == j) v = std::max(v, kCovarianceFloor);
+        covariance(i, j) = v;
+        covariance(j, i) = v;
+      }
+  }
+  q = q_new * (1.0 / n);
   return true;
 }
 
@@ -466,7 +578,7 @@ class RestDetector {
       acc_fast_ = acc_ref_ = acc;
       initialised_ = true;
     }
-    const double k_fast = dt / (kVibrationTau + dt), k_ref = dt / (kReferenceTau + dt);
+    const double k_fast = fast_gain_(dt), k_ref = reference_gain_(dt);
     gyro_fast_ += k_fast * (gyro - gyro_fast_);
     acc_fast_ += k_fast * (acc - acc_fast_);
     gyro_ref_ += k_ref * (gyro_fast_ - gyro_ref_);
@@ -487,6 +599,7 @@ class RestDetector {
   Vec3 acc_fast_ = Vec3::Zero(), acc_ref_ = Vec3::Zero();
   double still_s_ = 0.0;
   bool initialised_ = false;
+  LowPassGain fast_gain_{kVibrationTau}, reference_gain_{kReferenceTau};
 };
 
 // =========================================================================================
@@ -532,6 +645,17 @@ inline double euler_yaw_rate_from_gravity(const Vec3& rate_rad_s, const Vec3& up
   const double c2 = std::max(up_body.y() * up_body.y() + up_body.z() * up_body.z(),
                              kMinCosPitch * kMinCosPitch);
   return (rate_rad_s.y() * up_body.y() + rate_rad_s.z() * up_body.z()) / c2;
+}
+
+/// euler_yaw_rate_from_gravity as numerator / denominator (denominator > 0), for callers
+/// that only compare the rate (MovingAverageWindow) and so need not divide.
+struct YawRateFraction {
+  double numerator = 0.0, denominator = 1.0;
+  double value() const { return numerator / denominator; }
+};
+inline YawRateFraction euler_yaw_rate_fraction(const Vec3& rate_rad_s, const Vec3& up_body) {
+  return {rate_rad_s.y() * up_body.y() + rate_rad_s.z() * up_body.z(),
+          std::max(up_body.y() * up_body.y() + up_body.z() * up_body.z(), kMinCosPitch * kMinCosPitch)};
 }
 
 /// Eq. 44, corrected (the printed matrix is garbled, DESIGN §5): the magnetometer
@@ -672,17 +796,26 @@ class MovingAverageWindow {
       threshold_[k - 2] = ratio >= 1.0 ? std::log(ratio) : -1.0;  // −1: never reached
     }
   }
-  int operator()(double yaw_rate_rad_s) const {
-    const double r = std::abs(yaw_rate_rad_s);
-    if (!(r <= threshold_[0])) return 1;  // also NaN
+  int operator()(double yaw_rate_rad_s) const { return window_for(std::abs(yaw_rate_rad_s), 1.0); }
+  /// The window for the rate |numerator| / denominator (denominator > 0), without dividing:
+  /// r ≤ threshold ⇔ |numerator| ≤ threshold · denominator.
+  int operator()(double numerator, double denominator) const {
+    return window_for(std::abs(numerator), denominator);
+  }
+
+ private:
+  int window_for(double n, double d) const {
+    if (!(n <= threshold_[0] * d)) return 1;  // also NaN
     // Thresholds fall with k: binary search for the last k with r ≤ threshold.
     int lo = 0, hi = kMaxYawWindow - 2;  // threshold_[lo] ≥ r
     while (lo < hi) {
       const int mid = (lo + hi + 1) / 2;
-      if (r <= threshold_[mid]) lo = mid; else hi = mid - 1;
+      if (n <= threshold_[mid] * d) lo = mid; else hi = mid - 1;
     }
     return lo + 2;
   }
+
+ public:
 
  private:
   std::array<double, kMaxYawWindow - 1> threshold_{};
@@ -755,7 +888,9 @@ inline Vec2 yaw_direction(const Vec4& q) {
 /// R_z(δ) ⊗ q for the rotation δ about the earth vertical given by its unit vector
 /// (cos δ, sin δ): changes only the Z-Y-X yaw of q, by δ. The half angle is found without
 /// trigonometric calls, with cos(δ/2) ≥ 0 so the result stays in q's hemisphere.
-inline Vec4 turn_about_vertical(const Vec4& q, const Vec2& turn_dir) {
+/// (cos δ/2, sin δ/2) of the turn δ given by its unit vector (cos δ, sin δ), with
+/// cos(δ/2) ≥ 0; (1, 0) when the vector has no direction.
+inline Vec2 half_turn(const Vec2& turn_dir) {
   const double c = turn_dir.x(), s = turn_dir.y();
   // (cos δ/2, sin δ/2) ∝ (1 + c, s), or, away from c = −1, ∝ (|s|, sgn(s)(1 − c)).
   double hc, hs;
@@ -767,14 +902,22 @@ inline Vec4 turn_about_vertical(const Vec4& q, const Vec2& turn_dir) {
     hs = s >= 0.0 ? 1.0 - c : c - 1.0;
   }
   const double hn = std::sqrt(hc * hc + hs * hs);
-  if (!(hn > 0.0)) return q;
+  if (!(hn > 0.0)) return {1.0, 0.0};
   const double inv = 1.0 / hn;
-  hc *= inv;
-  hs *= inv;
+  return {hc * inv, hs * inv};
+}
+
+/// [cos δ/2, 0, 0, sin δ/2] ⊗ q for the half angle of half_turn: unit to rounding when q is
+/// (the filter rebuilds its output from the normalised q_C every step, so rounding cannot
+/// accumulate).
+inline Vec4 apply_half_turn(const Vec4& q, const Vec2& half) {
+  const double hc = half.x(), hs = half.y();
   const double w = q[0], x = q[1], y = q[2], z = q[3];
-  // [hc, 0, 0, hs] ⊗ q: unit to rounding when q is (the filter rebuilds its output from
-  // the normalised q_C every step, so rounding cannot accumulate).
   return Vec4(hc * w - hs * z, hc * x - hs * y, hc * y + hs * x, hc * z + hs * w);
+}
+
+inline Vec4 turn_about_vertical(const Vec4& q, const Vec2& turn_dir) {
+  return apply_half_turn(q, half_turn(turn_dir));
 }
 
 /// q with its Z-Y-X yaw replaced: quat_from_euler(φ(q), θ(q), ψ) for the yaw whose unit
