@@ -278,9 +278,14 @@ void Afckf::update(const MargSample& sample) {
     state_.output_turn = mean_offset_dir;
     state_.output_half_turn = parts::half_turn(mean_offset_dir);
   }
-  Vec4 out = parts::apply_half_turn(q_c, state_.output_half_turn);
-  if (out.dot(to_wxyz(state_.attitude)) < 0.0) out = -out;
-  state_.attitude = from_wxyz(out);
+  // apply_half_turn written out in scalars: built as a vector, its components went through
+  // separate stores that the dot product's wide loads could not forward from.
+  const double hc = state_.output_half_turn.x(), hs = state_.output_half_turn.y();
+  const double w = q_c[0], x = q_c[1], y = q_c[2], z = q_c[3];
+  const double ow = hc * w - hs * z, ox = hc * x - hs * y, oy = hc * y + hs * x, oz = hc * z + hs * w;
+  const Quat& prev = state_.attitude;
+  const double sign = ow * prev.w() + ox * prev.x() + oy * prev.y() + oz * prev.z() < 0.0 ? -1.0 : 1.0;
+  state_.attitude = Quat(sign * ow, sign * ox, sign * oy, sign * oz);
 }
 
 namespace {

@@ -471,28 +471,22 @@ inline bool ekf_update_tilt(Vec4& q, Mat4& covariance, const Vec4& q_measured, c
   const Vec4 q_new = q + dq;
   const double n = q_new.norm();
   if (!(n > 1e-12) || !std::isfinite(n) || !k_x.allFinite() || !k_y.allFinite()) return false;
-  // P = P − K Bᵀ P = P − k_x p_xᵀ − k_y p_yᵀ (symmetric: P B S⁻¹ Bᵀ P); lower triangle
-  // computed, mirrored, diagonal floored.
-  // The heading pseudo-measurement's variance, fixed before P changes.
+  // P₁ = P − K Bᵀ P = P − k_x p_xᵀ − k_y p_yᵀ (symmetric: P B S⁻¹ Bᵀ P), then the heading
+  // pseudo-measurement P₁ − h hᵀ / (e_hᵀ h + v_h) with h = P₁ e_h = p_h − k_x (p_x·e_h) −
+  // k_y (p_y·e_h), in one pass; v_h = tr(P + R) of the P before the update. The lower
+  // triangle is computed and mirrored, the diagonal floored.
   const double heading_variance = covariance.trace() + r2 * (j_x.squaredNorm() + j_y.squaredNorm());
+  const Vec4 p_h = covariance * e_heading;
+  const Vec4 h = p_h - k_x * p_x.dot(e_heading) - k_y * p_y.dot(e_heading);
+  const double g_h = 1.0 / (e_heading.dot(h) + heading_variance);
+  const Vec4 g_h_h = g_h * h;
   for (int j = 0; j < 4; ++j)
     for (int i = j; i < 4; ++i) {
-      double v = covariance(i, j) - k_x[i] * p_x[j] - k_y[i] * p_y[j];
+      double v = covariance(i, j) - k_x[i] * p_x[j] - k_y[i] * p_y[j] - g_h_h[i] * h[j];
       if (i == j) v = std::max(v, kCovarianceFloor);
       covariance(i, j) = v;
       covariance(j, i) = v;
     }
-  {
-    const Vec4 p_h = covariance * e_heading;
-    const double g_h = 1.0 / (e_heading.dot(p_h) + heading_variance);
-    for (int j = 0; j < 4; ++j)
-      for (int i = j; i < 4; ++i) {
-        double v = covariance(i, j) - g_h * p_h[i] * p_h[j];
-        if (i == j) v = std::max(v, kCovarianceFloor);
-        covariance(i, j) = v;
-        covariance(j, i) = v;
-      }
-  }
   q = q_new * (1.0 / n);
   return true;
 }
