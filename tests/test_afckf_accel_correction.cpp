@@ -88,3 +88,75 @@ TEST_CASE("afckf A: spinning at 15.5 rad/s the corrected filter holds roll/pitch
   // Roll/pitch of C itself (its quaternion) agree with the output's inclination.
   CHECK(inclination_error_deg(with_model.roll_pitch_quaternion(), trial.truth.back()) < 0.5);
 }
+
+TEST_CASE("afckf A ext: the transported low-pass carries an earth-fixed vector through rotation "
+          "without lag",
+          "[afckf]") {
+  // A body turning at up to 3 rad/s about a wandering axis; the samples are the true
+  // body-frame up direction, so the low-pass of a vector fixed in the earth must equal it.
+  SyntheticOptions o;
+  o.duration_s = 5.0;
+  o.rate_hz = 500.0;
+  o.body_rate_rad_s = [](double t) { return Vec3(2.0 * std::sin(1.3 * t), 1.5 * std::cos(0.8 * t), 2.5); };
+  const Trial trial = make_synthetic_trial(o);
+  Vec3 lowpass = trial.samples[0].acc / kStandardGravity;
+  double worst_deg = 0.0;
+  for (std::size_t i = 1; i < trial.size(); ++i) {
+    const Vec3 up = trial.samples[i].acc / kStandardGravity;  // noise-free: exactly R^T e_z
+    lowpass = transported_lowpass_step(lowpass, up, trial.samples[i].gyr, 1.0 / o.rate_hz, 1.0);
+    worst_deg = std::max(worst_deg, std::atan2(lowpass.cross(up).norm(), lowpass.dot(up)) * kDegPerRad);
+  }
+  CHECK(worst_deg < 0.01);
+}
+
+TEST_CASE("afckf A ext: the transported low-pass attenuates an acceleration that averages out",
+          "[afckf]") {
+  // Level and still, with a horizontal acceleration of 0.3 g at 1 Hz: the raw direction is
+  // up to 16.7 deg off; a first-order low-pass with tau = 1 s passes 1/sqrt(1 + (2 pi)^2) of it.
+  const double rate_hz = 500.0, dt = 1.0 / rate_hz;
+  Vec3 lowpass(0.0, 0.0, 1.0);
+  double worst_raw = 0.0, worst_lowpass = 0.0;
+  for (int i = 1; i < 10 * 500; ++i) {
+    const double t = i * dt;
+    const Vec3 sample(0.3 * std::sin(2.0 * kPi * t), 0.0, 1.0);
+    lowpass = transported_lowpass_step(lowpass, sample, Vec3::Zero(), dt, 1.0);
+    if (t < 5.0) continue;  // past the start
+    worst_raw = std::max(worst_raw, std::atan2(std::abs(sample.x()), sample.z()) * kDegPerRad);
+    worst_lowpass = std::max(worst_lowpass, std::atan2(std::abs(lowpass.x()), lowpass.z()) * kDegPerRad);
+  }
+  INFO("worst direction error: raw " << worst_raw << " deg, low-passed " << worst_lowpass << " deg");
+  CHECK(worst_raw > 16.0);
+  CHECK(worst_lowpass < 3.0);
+}
+
+TEST_CASE("afckf A ext: under hand-held accelerations whose norm crosses 1 g the low-pass keeps "
+          "the tilt, the paper's raw a_cor does not",
+          "[afckf]") {
+  // Zero-mean accelerations of 0.3-0.6 g on three axes (hand-held fast translation): the
+  // norm of the specific force passes 1 g many times a second and eq. 35-36 accept those
+  // samples, whose direction is up to tens of degrees off the vertical.
+  SyntheticOptions o;
+  o.duration_s = 40.0;
+  o.rate_hz = 286.0;
+  o.body_rate_rad_s = [](double t) { return Vec3(0.3 * std::sin(0.9 * t), 0.25 * std::cos(0.6 * t), 0.2); };
+  o.linear_acc_enu_m_s2 = [](double t) -> Vec3 {
+    return Vec3(0.6 * std::sin(2.0 * kPi * 0.7 * t), 0.4 * std::sin(2.0 * kPi * 1.1 * t + 1.0),
+                0.3 * std::sin(2.0 * kPi * 0.9 * t + 2.0)) *
+           kStandardGravity;
+  };
+  afckf::test::realistic_noise(o);
+  const Trial trial = make_synthetic_trial(o);
+  auto inclination_rms = [&](double tau_s) {
+    AfckfParams p;
+    p.acc_lowpass_tau_s = tau_s;
+    Afckf filter(p, trial.sensor);
+    const auto est = afckf::test::run_afckf(filter, trial, trial.truth[0]);
+    double sum2 = 0.0;
+    for (std::size_t i = 0; i < est.size(); ++i) sum2 += std::pow(inclination_error_deg(est[i], trial.truth[i]), 2);
+    return std::sqrt(sum2 / static_cast<double>(est.size()));
+  };
+  const double raw = inclination_rms(0.0), lowpassed = inclination_rms(AfckfParams{}.acc_lowpass_tau_s);
+  INFO("inclination RMS: raw a_cor " << raw << " deg, low-passed " << lowpassed << " deg");
+  CHECK(lowpassed < 0.5 * raw);
+  CHECK(lowpassed < 1.0);
+}

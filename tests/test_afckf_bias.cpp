@@ -100,3 +100,125 @@ TEST_CASE("afckf D: anti-windup clips the integrated gravity error at the gate w
   CHECK(false_bias_deg_s < 0.5);
   CHECK(afckf::test::inclination_error_deg(est.back(), trial.truth.back()) < 1.0);
 }
+
+namespace {
+
+/// Still, level, with rotor-like vibration: 0.5 m/s² on the accelerometer and 0.01 rad/s on
+/// the gyro at 150 Hz (a multicopter hovering), sampled at 1 kHz; gyro bias `bias`.
+std::vector<MargSample> vibrating_still(double seconds, const Vec3& bias, const Vec3& rate = Vec3::Zero()) {
+  std::vector<MargSample> out;
+  for (int i = 0; i < static_cast<int>(seconds * 1000.0); ++i) {
+    MargSample s;
+    s.t = i * 1e-3;
+    const double v = std::sin(2.0 * kPi * 150.0 * s.t);
+    s.gyr = bias + rate + Vec3(0.01, -0.01, 0.005) * v;
+    s.acc = Vec3(0.3, -0.3, kStandardGravity + 0.3) * v + Vec3(0.0, 0.0, kStandardGravity);
+    out.push_back(s);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("afckf D ext: rest is detected through rotor vibration, not while turning, not with a bias "
+          "beyond the threshold",
+          "[afckf]") {
+  const RestThresholds th{AfckfParams{}.rest_gyro_threshold_rad_s, AfckfParams{}.rest_acc_threshold_m_s2,
+                          AfckfParams{}.rest_min_s};
+  auto rest_seconds = [&](const std::vector<MargSample>& samples, const Vec3& bias_estimate) {
+    RestDetector d;
+    double at_rest = 0.0;
+    for (const MargSample& s : samples)
+      if (d.update(s.gyr, s.acc, bias_estimate, 1e-3, th)) at_rest += 1e-3;
+    return at_rest;
+  };
+  const Vec3 bias(0.005, -0.004, 0.006);  // 0.5 °/s, a calibration residual
+  // 5 s still: at rest from 1.5 s (rest_min_s) on, give or take the filters' settling.
+  CHECK(rest_seconds(vibrating_still(5.0, bias), Vec3::Zero()) > 3.0);
+  // Turning at 0.2 rad/s (11 °/s): never.
+  CHECK(rest_seconds(vibrating_still(5.0, bias, Vec3(0.0, 0.0, 0.2)), Vec3::Zero()) == 0.0);
+  // A bias of 5 °/s not yet estimated is more than the 2 °/s threshold: not at rest ...
+  CHECK(rest_seconds(vibrating_still(5.0, Vec3(0.0, 0.0, 5.0 * kRadPerDeg)), Vec3::Zero()) == 0.0);
+  // ... until the estimate is near it.
+  CHECK(rest_seconds(vibrating_still(5.0, Vec3(0.0, 0.0, 5.0 * kRadPerDeg)), Vec3(0.0, 0.0, 4.5 * kRadPerDeg)) > 3.0);
+}
+
+TEST_CASE("afckf D ext: at rest the bias is learnt within seconds; eq. 40 alone takes tens of seconds",
+          "[afckf]") {
+  SyntheticOptions o;
+  o.duration_s = 6.0;
+  o.rate_hz = 200.0;
+  o.initial_attitude = quat_from_euler(0.05, -0.04, 0.3);
+  o.gyro_bias_rad_s = Vec3(0.5, -0.5, 0.4) * kRadPerDeg;
+  afckf::test::realistic_noise(o);
+  const Trial trial = make_synthetic_trial(o);
+  Afckf with_rest(AfckfParams{}, trial.sensor);
+  afckf::test::run_afckf(with_rest, trial, trial.truth[0]);
+  AfckfParams integral_only;
+  integral_only.rest_bias_tau_s = 0.0;
+  integral_only.heading_bias_gain = 0.0;
+  Afckf without(integral_only, trial.sensor);
+  afckf::test::run_afckf(without, trial, trial.truth[0]);
+  const double err_rest = (with_rest.gyro_bias_rad_s() - o.gyro_bias_rad_s).norm() * kDegPerRad;
+  const double err_integral = (without.gyro_bias_rad_s() - o.gyro_bias_rad_s).norm() * kDegPerRad;
+  INFO("bias error after 6 s: rest " << err_rest << " °/s, eq. 40 alone " << err_integral << " °/s");
+  CHECK(err_rest < 0.05);
+  CHECK(err_integral > 0.3);  // and it cannot see the vertical component at all
+}
+
+TEST_CASE("afckf D ext: the heading innovation learns the bias about the vertical, with the right sign",
+          "[afckf]") {
+  // heading_bias_step: ψ_ω ahead of ψ_m (innovation < 0) raises the bias along up.
+  const Vec3 up(0.0, 0.0, 1.0);
+  CHECK(heading_bias_step(Vec3::Zero(), -0.1, 1.0, 0.01, 0.01, up).z() > 0.0);
+  CHECK(heading_bias_step(Vec3::Zero(), 0.1, 0.0, 0.01, 0.01, up) == Vec3::Zero());  // distrusted field
+  // In the filter: level, turning slowly about the vertical (not at rest), with a 0.5 °/s
+  // bias on z that gravity cannot see.
+  SyntheticOptions o;
+  o.duration_s = 120.0;
+  o.rate_hz = 100.0;
+  o.body_rate_rad_s = [](double t) { return Vec3(0.0, 0.0, 0.3 * std::sin(0.2 * t)); };
+  o.gyro_bias_rad_s = Vec3(0.0, 0.0, 0.5 * kRadPerDeg);
+  afckf::test::realistic_noise(o);
+  const Trial trial = make_synthetic_trial(o);
+  AfckfParams fast;
+  fast.heading_bias_gain = 0.01;  // the critically damped gain, to finish within the trial
+  Afckf learns(fast, trial.sensor);
+  afckf::test::run_afckf(learns, trial, trial.truth[0]);
+  AfckfParams off;
+  off.heading_bias_gain = 0.0;
+  Afckf blind(off, trial.sensor);
+  afckf::test::run_afckf(blind, trial, trial.truth[0]);
+  INFO("z bias after 120 s: learnt " << learns.gyro_bias_rad_s().z() * kDegPerRad << " °/s, without "
+                                     << blind.gyro_bias_rad_s().z() * kDegPerRad << " °/s");
+  CHECK(std::abs(learns.gyro_bias_rad_s().z() * kDegPerRad - 0.5) < 0.05);
+  CHECK(std::abs(blind.gyro_bias_rad_s().z() * kDegPerRad) < 0.05);
+}
+
+TEST_CASE("afckf D ext: beyond the windup limit a large gravity error is not integrated", "[afckf]") {
+  // 30° wrong start under gentle motion (not at rest), no gyro bias: any bias learnt is false.
+  SyntheticOptions o;
+  o.duration_s = 15.0;
+  o.rate_hz = 200.0;
+  o.body_rate_rad_s = [](double t) {
+    return Vec3(0.3 * std::sin(0.9 * t), 0.25 * std::cos(0.6 * t), 0.2 * std::sin(0.3 * t));
+  };
+  afckf::test::realistic_noise(o);
+  const Trial trial = make_synthetic_trial(o);
+  auto largest_false_bias_deg_s = [&](double limit) {
+    AfckfParams p;
+    p.bias_windup_limit = limit;
+    Afckf filter(p, trial.sensor);
+    filter.reset(quat_from_euler(30.0 * kRadPerDeg, 0.0, 0.0));
+    double largest = 0.0;
+    for (const MargSample& s : trial.samples) {
+      filter.update(s);
+      largest = std::max(largest, filter.gyro_bias_rad_s().norm() * kDegPerRad);
+    }
+    return largest;
+  };
+  const double limited = largest_false_bias_deg_s(AfckfParams{}.bias_windup_limit);
+  const double clip_only = largest_false_bias_deg_s(0.0);
+  INFO("largest false bias: windup limit " << limited << " °/s, clip only " << clip_only << " °/s");
+  CHECK(limited < 0.8 * clip_only);
+}

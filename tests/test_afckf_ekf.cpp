@@ -304,3 +304,72 @@ TEST_CASE("afckf C: the LDLt factor reproduces S, rejects non-SPD; the gain is P
   with_nan(3, 1) = with_nan(1, 3) = std::numeric_limits<double>::quiet_NaN();
   CHECK_FALSE(ldlt_factor(with_nan, &factor));
 }
+
+TEST_CASE("afckf C ext: the tilt-only update is a swing and keeps P's heading variance; the printed "
+          "one collapses it",
+          "[afckf]") {
+  const Vec4 q = to_wxyz(quat_from_euler(0.2, -0.1, 0.7));
+  // A measurement off in tilt and in heading, and a P with tilt-heading cross terms.
+  const Vec4 meas = to_wxyz(quat_multiply(quat_from_euler(0.03, -0.02, 0.05), from_wxyz(q)));
+  const Vec4 e_h(-q[3], -q[2], q[1], q[0]);
+  Mat4 p = 1e-4 * (Mat4::Identity() - q * q.transpose());
+  p += 3e-5 * (e_h * Vec4(-q[1], q[0], -q[3], q[2]).transpose() + Vec4(-q[1], q[0], -q[3], q[2]) * e_h.transpose());
+  const GradientStep step = gradient_descent_step(q, Vec3(0.02, -0.03, 1.0).normalized(), 0.01);
+  REQUIRE(step.valid);
+  const double r_scale = 0.01 * 0.005 / step.gradient_norm;
+  const Mat4 r = measurement_noise(step.jacobian, 0.01, step.gradient_norm, 0.005);
+
+  Vec4 q_tilt = q;
+  Mat4 p_tilt = p;
+  REQUIRE(ekf_update_tilt(q_tilt, p_tilt, meas, step.jacobian, r_scale));
+  Vec4 q_paper = q;
+  Mat4 p_paper = p;
+  REQUIRE(ekf_update(q_paper, p_paper, align_measurement_yaw(meas, q), r));
+
+  // The update as a rotation in the earth frame, q_new ⊗ q*: its component about the vertical.
+  auto twist = [&](const Vec4& q_new) { return std::abs(quat_multiply_wxyz(q_new, Vec4(q[0], -q[1], -q[2], -q[3]))[3]); };
+  auto heading_variance = [&](const Vec4& qq, const Mat4& pp) {
+    const Vec4 h(-qq[3], -qq[2], qq[1], qq[0]);
+    return h.dot(pp * h);
+  };
+  CHECK(afckf::test::inclination_error_deg(from_wxyz(q_tilt), from_wxyz(q)) > 1.0);
+  // Both are swings (the printed one because R_t, zero along the heading, pins it to the
+  // aligned measurement's); the printed one pays for that by treating the heading as
+  // measured: its P along the heading collapses.
+  INFO("twist about the vertical: tilt-only " << twist(q_tilt) << ", printed " << twist(q_paper));
+  CHECK(twist(q_tilt) < 1e-12);
+  CHECK(twist(q_paper) < 1e-12);
+  const double before = heading_variance(q, p);
+  CHECK(heading_variance(q_tilt, p_tilt) > 0.5 * before);
+  CHECK(heading_variance(q_paper, p_paper) < 1e-3 * before);
+  // P stays symmetric positive semi-definite (it has no variance along q itself).
+  CHECK((p_tilt - p_tilt.transpose()).norm() == 0.0);
+  CHECK(Eigen::SelfAdjointEigenSolver<Mat4>(p_tilt).eigenvalues().minCoeff() > -1e-15);
+}
+
+TEST_CASE("afckf C ext: while the body keeps turning the printed update stops correcting the tilt, "
+          "the tilt-only update does not",
+          "[afckf]") {
+  // A 10 deg tilt error while turning at 2-4 rad/s about a wandering axis (fast rotation).
+  SyntheticOptions o;
+  o.duration_s = 30.0;
+  o.rate_hz = 286.0;
+  o.body_rate_rad_s = [](double t) {
+    return Vec3(2.5 * std::sin(0.9 * t), 2.0 * std::cos(0.7 * t + 1.0), 1.5 * std::sin(0.5 * t + 2.0));
+  };
+  afckf::test::realistic_noise(o);
+  const Trial trial = make_synthetic_trial(o);
+  const Quat start = quat_multiply(quat_from_euler(7.0 * kRadPerDeg, -7.0 * kRadPerDeg, 0.0), trial.truth[0]);
+  auto late_inclination = [&](double tilt_only) {
+    AfckfParams p;
+    p.tilt_only_update = tilt_only;
+    Afckf filter(p, trial.sensor);
+    const auto est = afckf::test::run_afckf(filter, trial, start);
+    return afckf::test::max_inclination_error_deg(est, trial, est.size() / 2);  // the last 15 s
+  };
+  const double printed = late_inclination(0.0), tilt_only = late_inclination(1.0);
+  INFO("largest inclination error over the last 15 s: printed update " << printed << " deg, tilt-only " << tilt_only
+                                                                        << " deg");
+  CHECK(tilt_only < 1.0);
+  CHECK(printed > 2.0 * tilt_only);
+}

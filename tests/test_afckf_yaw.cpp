@@ -343,3 +343,56 @@ TEST_CASE("afckf E: the output stays continuous through pitch +-90 deg (gimbal l
   CHECK(worst_excess * kDegPerRad < 0.5);
   CHECK(worst_error * kDegPerRad < 3.0);
 }
+
+TEST_CASE("afckf E ext: kappa per sample of a reference rate gives one time constant at any rate",
+          "[afckf]") {
+  // Unchanged at the reference rate, off (unchanged) without one; elsewhere the per-second
+  // decay (1 - kappa)^f is that of the reference.
+  CHECK(rate_normalised_gain(0.002, 100.0, 100.0) == Approx(0.002).epsilon(1e-14));
+  CHECK(rate_normalised_gain(0.002, 0.0, 286.0) == 0.002);
+  CHECK(rate_normalised_gain(1.0, 100.0, 286.0) == 1.0);
+  CHECK(rate_normalised_gain(0.0, 100.0, 286.0) == 0.0);
+  for (double f : {25.0, 286.0, 1000.0}) {
+    const double k = rate_normalised_gain(0.002, 100.0, f);
+    CHECK(std::pow(1.0 - k, f) == Approx(std::pow(1.0 - 0.002, 100.0)).epsilon(1e-12));
+  }
+  // In the filter: the heading settles onto a rotated field at the same speed with the
+  // magnetometer at 100 Hz and at 300 Hz.
+  auto heading_after_1s_deg = [](double rate_hz, double reference_hz) {
+    SyntheticOptions o;
+    o.duration_s = 1.0;
+    o.rate_hz = rate_hz;
+    o.initial_attitude = quat_from_euler(0.0, 0.0, 0.5);
+    const Trial trial = make_synthetic_trial(o);
+    AfckfParams p;
+    p.kappa_reference_rate_hz = reference_hz;
+    p.heading_bias_gain = 0.0;
+    Afckf filter(p, trial.sensor);
+    // Start 20° off in heading: the magnetometer pulls it back.
+    const auto est = afckf::test::run_afckf(filter, trial, quat_from_euler(0.0, 0.0, 0.5 + 20.0 * kRadPerDeg));
+    return afckf::test::heading_error_deg(est.back(), trial.truth.back());
+  };
+  CHECK(heading_after_1s_deg(300.0, 100.0) == Approx(heading_after_1s_deg(100.0, 100.0)).epsilon(0.02));
+  CHECK(heading_after_1s_deg(300.0, 0.0) < 0.8 * heading_after_1s_deg(100.0, 0.0));  // per sample: faster
+}
+
+TEST_CASE("afckf E: the yaw-rate membership saturates at the sensor's gyro range when it is known",
+          "[afckf]") {
+  // Turning at 15 rad/s: near saturation for the Bebop's 1000 °/s (the default), not for 2000 °/s.
+  auto gain_at_15_rad_s = [](double range_rad_s) {
+    SyntheticOptions o;
+    o.duration_s = 0.5;
+    o.rate_hz = 500.0;
+    o.body_rate_rad_s = [](double) { return Vec3(0.0, 0.0, 15.0); };
+    Trial trial = make_synthetic_trial(o);
+    trial.sensor.gyro_range_rad_s = range_rad_s;
+    Afckf filter(AfckfParams{}, trial.sensor);
+    afckf::test::run_afckf(filter, trial, trial.truth[0]);
+    return filter.yaw_gain();
+  };
+  const double unknown = gain_at_15_rad_s(0.0), bebop = gain_at_15_rad_s(AfckfParams{}.gyro_saturation_rad_s);
+  const double wide = gain_at_15_rad_s(2000.0 * kRadPerDeg);
+  CHECK(unknown == bebop);
+  CHECK(wide < 0.5 * bebop);
+  CHECK(wide > rate_normalised_gain(AfckfParams{}.kappa_4, 100.0, 500.0) * 0.99);
+}

@@ -1,10 +1,17 @@
 // The afckf command line, end to end through the built binary.
 #include <catch2/catch.hpp>
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "afckf/core/io.hpp"
 #include "afckf/core/synthetic.hpp"
+#include "afckf/filters/builtin.hpp"
 #include "test_support.hpp"
 
 using namespace afckf;
@@ -15,7 +22,7 @@ Run cli(const std::string& args) { return test::run_cli(args); }
 }  // namespace
 
 TEST_CASE("cli: every subcommand has --help", "[cli]") {
-  for (const std::string sub : {"filters", "eval"}) {
+  for (const std::string sub : {"filters", "eval", "plot", "ablate"}) {
     INFO(sub);
     const Run r = cli(sub + " --help");
     CHECK(r.code == 0);
@@ -69,4 +76,139 @@ TEST_CASE("cli: filters lists parameters and writes an INI template that eval re
   const Run e = cli("eval --filter gyro --params gyro=" + ini);
   CHECK(e.code == 0);
   std::filesystem::remove_all(dir);
+}
+
+namespace {
+
+/// Header fields and data rows of a CSV file (no quoting: the trace and ablation files
+/// quote nothing but labels, which these tests do not split).
+struct Csv {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+};
+std::vector<std::string> split_commas(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  for (std::string f; std::getline(ss, f, ',');) out.push_back(f);
+  return out;
+}
+Csv read_csv(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  Csv csv;
+  std::string line;
+  if (std::getline(in, line)) csv.header = split_commas(line);
+  while (std::getline(in, line)) csv.rows.push_back(split_commas(line));
+  return csv;
+}
+
+}  // namespace
+
+TEST_CASE("cli: eval --trace writes the estimates, the errors and each filter's signals", "[cli]") {
+  const auto dir = test::scratch_dir("cli_trace");
+  SyntheticOptions o;
+  o.duration_s = 3;
+  o.body_rate_rad_s = [](double t) { return Vec3(0.2, 0.1 * t, 0.3); };
+  const Trial trial = make_synthetic_trial(o);
+  const std::string path = (dir / "trial.csv").string();
+  write_csv_trial(trial, path);
+  const Run r = cli("eval --data " + path + " --filter afckf,madgwick,gyro --trace " + (dir / "trace").string() +
+                    " --threads 1");
+  REQUIRE(r.code == 0);
+  const std::vector<std::string> fixed = {"t", "eval", "q_w", "q_x", "q_y", "q_z", "roll_deg", "pitch_deg", "yaw_deg",
+                                          "err_roll_deg", "err_pitch_deg", "err_yaw_deg", "err_total_deg",
+                                          "err_heading_deg", "err_inclination_deg"};
+  for (const std::string filter : {"afckf", "madgwick", "gyro"}) {
+    INFO(filter);
+    const Csv csv = read_csv(dir / "trace" / ("trial." + filter + ".trace.csv"));
+    REQUIRE(csv.header.size() >= fixed.size());
+    CHECK(std::vector<std::string>(csv.header.begin(), csv.header.begin() + fixed.size()) == fixed);
+    CHECK(csv.rows.size() == trial.size());
+    for (const auto& row : csv.rows) REQUIRE(row.size() == csv.header.size());
+    // The signal columns are the filter's, in its order.
+    const auto& info = builtin_registry().get(filter);
+    const auto signals = info.make(info.defaults(), trial.sensor)->diagnostic_signals();
+    REQUIRE(csv.header.size() == fixed.size() + signals.size());
+    for (std::size_t k = 0; k < signals.size(); ++k) CHECK(csv.header[fixed.size() + k] == signals[k].name);
+  }
+  // The AFCKF's flags are 0/1, its window at least 1, and it did use the accelerometer.
+  const Csv a = read_csv(dir / "trace" / "trial.afckf.trace.csv");
+  auto column = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(a.header.begin(), a.header.end(), name) - a.header.begin());
+  };
+  std::size_t used = 0;
+  for (const auto& row : a.rows) {
+    const double flag = std::stod(row[column("accelerometer_used")]);
+    CHECK((flag == 0.0 || flag == 1.0));
+    CHECK(std::stod(row[column("window")]) >= 1.0);
+    used += flag == 1.0;
+  }
+  CHECK(used > a.rows.size() / 2);
+  // The errors in the trace are those eval reports: the RMS of err_total_deg over the rows.
+  double sum2 = 0.0;
+  for (const auto& row : a.rows) sum2 += std::pow(std::stod(row[column("err_total_deg")]), 2);
+  const Run json = cli("eval --data " + path + " --filter afckf --format json --threads 1");
+  const std::string key = "\"broad_rmse_deg\":{\"total\":";
+  const auto at = json.out.find(key);
+  REQUIRE(at != std::string::npos);
+  CHECK(std::sqrt(sum2 / a.rows.size()) == Approx(std::stod(json.out.substr(at + key.size()))).epsilon(1e-9));
+  // --plot without --trace is an error that says so.
+  const Run bad = cli("eval --data " + path + " --filter afckf --plot");
+  CHECK(bad.code == 1);
+  CHECK(bad.out.find("--plot needs --trace") != std::string::npos);
+}
+
+TEST_CASE("cli: plot renders a trace, and names the columns when asked for one it lacks", "[cli]") {
+  const auto dir = test::scratch_dir("cli_plot");
+  SyntheticOptions o;
+  o.duration_s = 2;
+  const std::string path = (dir / "trial.csv").string();
+  write_csv_trial(make_synthetic_trial(o), path);
+  REQUIRE(cli("eval --data " + path + " --filter afckf --trace " + dir.string() + " --threads 1").code == 0);
+  const std::string trace = (dir / "trial.afckf.trace.csv").string();
+  const Run missing = cli("plot " + trace + " --signals no_such_signal --out " + (dir / "x").string());
+  if (missing.out.find("gnuplot is not installed") != std::string::npos) {
+    WARN("gnuplot is absent: plot rendering not tested");
+    return;
+  }
+  CHECK(missing.code == 1);
+  CHECK(missing.out.find("no column 'no_such_signal'") != std::string::npos);
+  CHECK(missing.out.find("kappa") != std::string::npos);  // the list of what it has
+  const Run ok = cli("plot " + trace + " --signals kappa,field_membership accelerometer_used --from 0.5 --to 1.5 --out " +
+                     (dir / "chart").string());
+  CHECK(ok.code == 0);
+  CHECK(std::filesystem::file_size(dir / "chart.png") > 1000);
+  const Run not_trace = cli("plot " + path);
+  CHECK(not_trace.code == 1);
+  CHECK(not_trace.out.find("not a trace") != std::string::npos);
+}
+
+TEST_CASE("cli: ablate writes one row per variant, and switching off the magnetometer costs yaw in the "
+          "spin",
+          "[cli][sim]") {
+  const auto dir = test::scratch_dir("cli_ablate");
+  const Run r = cli("ablate --filter afckf --seeds 1 --duration 20 --threads 2 --out " + dir.string());
+  REQUIRE(r.code == 0);
+  const Csv csv = read_csv(dir / "ablation.csv");
+  const auto& info = builtin_registry().get("afckf");
+  CHECK(csv.header == std::vector<std::string>{"variant", "damaged_roll_deg", "damaged_pitch_deg", "damaged_yaw_deg",
+                                               "healthy_roll_deg", "healthy_pitch_deg", "healthy_yaw_deg"});
+  REQUIRE(csv.rows.size() == 1 + info.ablations.size());
+  CHECK(csv.rows[0][0] == "defaults");
+  auto row_of = [&](const std::string& label) {
+    for (const auto& row : csv.rows)
+      if (row[0] == label) return row;
+    FAIL("no row " << label);
+    return std::vector<std::string>{};
+  };
+  // Known in sign: without the magnetometer the gyro's scale error at 15.5 rad/s integrates
+  // into the heading, with no correction.
+  const double with_mag = std::stod(row_of("defaults")[3]), gyro_only = std::stod(row_of("E: yaw from the gyro only")[3]);
+  INFO("damaged-rotor yaw RMS: defaults " << with_mag << ", gyro only " << gyro_only);
+  CHECK(gyro_only > 2.0 * with_mag);
+  CHECK(std::filesystem::exists(dir / "ablation.md"));
+  CHECK(read_csv(dir / "ablation_trials.csv").rows.size() == 2 * (1 + info.ablations.size()));
+  // A filter that lists no ablations is an error that says so.
+  const Run none = cli("ablate --filter madgwick --seeds 1 --duration 2 --out " + dir.string());
+  CHECK(none.code == 1);
+  CHECK(none.out.find("lists no ablations") != std::string::npos);
 }

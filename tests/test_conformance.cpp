@@ -1,7 +1,11 @@
 // The conformance suite: every registered filter, whatever its kind, must satisfy the
 // estimator contract (DESIGN §3) on random and adversarial input.
 #include <catch2/catch.hpp>
+#include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <set>
+#include <string>
 
 #include "afckf/core/runner.hpp"
 #include "afckf/core/synthetic.hpp"
@@ -166,4 +170,59 @@ TEST_CASE("conformance: every parameter outside its bounds is rejected", "[confo
       CHECK_FALSE(info.validate(p).empty());
     }
   }
+}
+
+TEST_CASE("conformance: diagnostics are named once, in snake_case, and finite on adversarial input",
+          "[conformance]") {
+  const Registry& registry = builtin_registry();
+  const std::string name = GENERATE_COPY(from_range(registry.names()));
+  const bool with_mag = GENERATE(true, false);
+  INFO("filter " << name << (with_mag ? " (MARG input)" : " (6D input)"));
+  const auto& info = registry.get(name);
+  auto est = info.make(info.defaults(), sensor_for(with_mag));
+  const auto signals = est->diagnostic_signals();
+  std::set<std::string> names;
+  for (const DiagnosticSignal& s : signals) {
+    const std::string n = s.name;
+    INFO("signal '" << n << "'");
+    CHECK(!n.empty());
+    CHECK(std::all_of(n.begin(), n.end(), [](char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_'; }));
+    CHECK(names.insert(n).second);
+    CHECK(std::string(s.unit).size() > 0);
+    CHECK(std::string(s.meaning).size() > 0);
+  }
+  // The same list whatever the sensor (a trace's columns depend on the filter only).
+  CHECK(info.make(info.defaults(), sensor_for(!with_mag))->diagnostic_signals().size() == signals.size());
+  est->reset(quat_from_euler(0.1, 0.2, 0.3));
+  std::vector<double> values(signals.size(), 0.0);
+  std::size_t bad = 0, first_bad = kSamples;
+  std::string first_signal;
+  const auto samples = adversarial_samples(with_mag ? 21 : 22, with_mag);
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    est->update(samples[i]);
+    est->read_diagnostics(values);
+    for (std::size_t k = 0; k < values.size(); ++k)
+      if (!std::isfinite(values[k]) && bad++ == 0) {
+        first_bad = i;
+        first_signal = signals[k].name;
+      }
+  }
+  INFO("first non-finite diagnostic: " << first_signal << " at sample " << first_bad << " (case "
+                                       << first_bad % 97 << ")");
+  CHECK(bad == 0);
+}
+
+TEST_CASE("conformance: tracing changes no estimate", "[conformance]") {
+  const Registry& registry = builtin_registry();
+  const std::string name = GENERATE_COPY(from_range(registry.names()));
+  INFO("filter " << name);
+  const auto& info = registry.get(name);
+  const Trial trial = smooth_trial();
+  const auto plain = run_filter(info, info.defaults(), trial, InitMode::kTruth);
+  auto est = info.make(info.defaults(), trial.sensor);
+  DiagnosticTrace trace;
+  const auto traced = run_estimator(*est, trial, trial.truth.front(), trace);
+  CHECK(bitwise_equal(plain, traced));
+  CHECK(trace.rows() == (trace.signals.empty() ? 0 : trial.size()));
+  CHECK(trace.values.size() == trace.signals.size() * trial.size());
 }

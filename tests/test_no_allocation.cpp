@@ -263,8 +263,10 @@ Trial adversarial_trial() {
   return trial;
 }
 
-/// Allocations while `estimator` consumes every sample of `trial` (and its attitude is read).
-AllocationCounts count_update_allocations(Estimator& estimator, const Trial& trial) {
+/// Allocations while `estimator` consumes every sample of `trial` (and its attitude is read,
+/// and, when `diagnostics` is given, its signals: a buffer of their count, made beforehand).
+AllocationCounts count_update_allocations(Estimator& estimator, const Trial& trial,
+                                          std::vector<double>* diagnostics = nullptr) {
   double checksum = 0.0;
   AllocationCounts counts;
   {
@@ -272,6 +274,10 @@ AllocationCounts count_update_allocations(Estimator& estimator, const Trial& tri
     for (const MargSample& s : trial.samples) {
       estimator.update(s);
       checksum += estimator.attitude().w();
+      if (diagnostics != nullptr) {
+        estimator.read_diagnostics(*diagnostics);
+        checksum += estimator.diagnostic_signals().size();
+      }
     }
     counts = CountingScope::counts();
   }
@@ -377,5 +383,19 @@ TEST_CASE("Every registered filter updates without heap allocation on MARG and 6
       CHECK(counts.c_alloc == 0);
       CHECK(counts.deallocations() == 0);
     }
+  }
+}
+
+TEST_CASE("Every registered filter lists and reads its diagnostics without heap allocation", "[alloc]") {
+  const Trial marg = motion_trial(true);
+  for (const FilterInfo& info : builtin_registry().all()) {
+    INFO("filter " << info.name);
+    const std::unique_ptr<Estimator> estimator = info.make(info.defaults(), marg.sensor);
+    estimator->reset(marg.truth.front());
+    std::vector<double> diagnostics(estimator->diagnostic_signals().size());
+    const AllocationCounts counts = count_update_allocations(*estimator, marg, &diagnostics);
+    CHECK(counts.operator_new == 0);
+    CHECK(counts.c_alloc == 0);
+    CHECK(counts.deallocations() == 0);
   }
 }

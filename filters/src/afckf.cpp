@@ -240,13 +240,15 @@ void Afckf::update(const MargSample& sample) {
       last.yaw_innovation_rad = parts::wrap_angle(mag_offset - state_.yaw_offset_rad);
       // Extension (heading_bias_gain): the innovation, trusted as the field is, into the
       // bias along the body's up direction.
-      if (params_.heading_bias_gain > 0.0 && !std::isnan(state_.t_mag_prev)) {
-        const double dt_mag = std::clamp(sample.t - state_.t_mag_prev, 0.0, kMaxMagnetometerGap);
+      // The time since the last fresh sample; an unusable time stamp (NaN, repeated,
+      // backwards) gives no step.
+      const double gap = sample.t - state_.t_mag_prev;
+      if (params_.heading_bias_gain > 0.0 && gap > 0.0) {
         state_.gyro_bias_rad_s = parts::heading_bias_step(
             state_.gyro_bias_rad_s, last.yaw_innovation_rad, 1.0 - y_field, params_.heading_bias_gain,
-            dt_mag, parts::gravity_direction_body(q_c));
+            std::min(gap, kMaxMagnetometerGap), parts::gravity_direction_body(q_c));
       }
-      state_.t_mag_prev = sample.t;
+      if (std::isfinite(sample.t)) state_.t_mag_prev = sample.t;
       // Eq. 46 on the circle, ψ = ψ_ω + κ wrap(ψ_m − ψ_ω), minus ψ_C on both sides.
       state_.yaw_offset_rad = parts::blend_yaw(state_.yaw_offset_rad, mag_offset, kappa);
       state_.yaw_offset_dir = parts::Vec2(std::cos(state_.yaw_offset_rad),
