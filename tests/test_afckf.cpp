@@ -59,14 +59,14 @@ MeanRmse sim_means(const std::string& filter, const std::string& scenario) {
 }  // namespace
 
 TEST_CASE("afckf: BROAD regression with default parameters", "[afckf][broad]") {
-  // Measured with the defaults of docs/afckf.md (2026-12): a slow rotation, a fast rotation
-  // (the tilt-only update), a fast translation (the low-passed accelerometer), a stationary
-  // magnet under vigorous motion and a magnet attached 2 cm from the sensor.
+  // Measured with the defaults of docs/afckf.md when they were set: a slow rotation, a fast
+  // rotation (the tilt-only update), a fast translation (the low-passed accelerometer), a
+  // stationary magnet under vigorous motion and a magnet attached 2 cm from the sensor.
   test::check_broad_regression("afckf", {{"02_undisturbed_slow_rotation_B", 1.32, 1.26, 0.38},
-                                         {"07_undisturbed_fast_rotation_B", 2.46, 2.18, 1.14},
-                                         {"15_undisturbed_fast_translation_A", 2.20, 1.81, 1.25},
-                                         {"30_disturbed_stationary_magnet_C", 5.99, 4.48, 3.98},
-                                         {"33_disturbed_attached_magnet_2cm", 4.38, 4.17, 1.34}});
+                                         {"07_undisturbed_fast_rotation_B", 2.49, 2.21, 1.14},
+                                         {"15_undisturbed_fast_translation_A", 4.32, 4.14, 1.26},
+                                         {"30_disturbed_stationary_magnet_C", 5.87, 4.37, 3.92},
+                                         {"33_disturbed_attached_magnet_2cm", 6.74, 6.60, 1.37}});
 }
 
 TEST_CASE("afckf: the defaults meet their targets on all BROAD trials and the simulated flights",
@@ -126,9 +126,16 @@ TEST_CASE("afckf_paper: the registered filter is presets/afckf_paper.ini over th
           "[afckf]") {
   const auto& ours = builtin_registry().get("afckf");
   const auto& paper = builtin_registry().get("afckf_paper");
+  const std::string file = (std::filesystem::path(AFCKF_SOURCE_DIR) / "presets" / "afckf_paper.ini").string();
   ParamSet from_file = ours.defaults();
-  from_file.apply_ini_file((std::filesystem::path(AFCKF_SOURCE_DIR) / "presets" / "afckf_paper.ini").string());
+  from_file.apply_ini_file(file);
   CHECK(from_file.values() == paper.defaults().values());
+  // It lists every parameter, so that a change of the afckf defaults cannot change it.
+  const std::string text = read_file(file);
+  for (const ParamSpec& spec : ours.schema) {
+    INFO(spec.name);
+    CHECK(text.find("\n" + spec.name + " = ") != std::string::npos);
+  }
   // Every extension is off in it, and on (or at its documented value) in the defaults.
   const AfckfParams p = afckf_paper_params(), d{};
   CHECK(p.mu_min == 0.0);
@@ -141,8 +148,9 @@ TEST_CASE("afckf_paper: the registered filter is presets/afckf_paper.ini over th
   CHECK(p.kappa_reference_rate_hz == 0.0);
   CHECK(d.acc_lowpass_tau_s > 0.0);
   CHECK(d.tilt_only_update == 1.0);
-  // The paper's own constants are shared.
+  // The paper's own constants are mostly shared; alpha_mag is ours at 5 (docs/afckf.md).
   CHECK(p.beta == d.beta);
   CHECK(p.kappa_4 == d.kappa_4);
   CHECK(p.omega_d == d.omega_d);
+  CHECK(p.alpha_mag == 3.0);
 }

@@ -36,7 +36,9 @@ TEST_CASE("paper: one short seed writes every table, figure and the index", "[ex
   CHECK(contains(readme, "commit"));
   CHECK(contains(readme, "as published"));
   const std::string table1 = read_file((dir / "table_I.md").string());
-  CHECK(contains(table1, "afckf (AFCKF)"));
+  // Both AFCKFs, labelled: the paper's as printed and this project's.
+  CHECK(contains(table1, "afckf (AFCKF, extended)"));
+  CHECK(contains(table1, "afckf_paper (AFCKF as printed)"));
   CHECK(contains(table1, "9.8865"));  // the paper's AFCKF yaw RMS beside ours
   const std::string json = read_file((dir / "results.json").string());
   CHECK(contains(json, "\"damaged-rotor\""));

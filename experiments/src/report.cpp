@@ -54,7 +54,8 @@ std::string paper_label(const std::string& filter) {
   if (filter == "madgwick") return "Madgwick";
   if (filter == "valenti") return "Complementary";
   if (filter == "roetenberg") return "Kalman";
-  if (filter == "afckf") return "AFCKF";
+  if (filter == "afckf") return "AFCKF, extended";
+  if (filter == "afckf_paper") return "AFCKF as printed";
   return {};
 }
 
@@ -159,7 +160,7 @@ double paper_time_s(const std::string& filter) {
   if (filter == "madgwick") return 0.7080e-4;
   if (filter == "valenti") return 5.973e-4;
   if (filter == "roetenberg") return 4.862e-4;
-  if (filter == "afckf") return 1.110e-4;
+  if (filter == "afckf" || filter == "afckf_paper") return 1.110e-4;
   return 0.0;
 }
 }  // namespace

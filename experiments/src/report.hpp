@@ -34,7 +34,8 @@ struct PaperTable {
 /// Tables I–IV of Solanki & de Visser 2022 (real Bebop 2 flights). Throws on other ids.
 const PaperTable& paper_table(const std::string& id);
 /// The paper's labels for our registry names (madgwick → Madgwick, valenti →
-/// Complementary, roetenberg → Kalman, afckf → AFCKF); empty for others.
+/// Complementary, roetenberg → Kalman), and for the two AFCKFs ("AFCKF as printed" for
+/// afckf_paper, "AFCKF, extended" for afckf, this project's defaults); empty for others.
 std::string paper_label(const std::string& filter);
 
 std::string table_markdown(const AxisTable& table, int digits);

@@ -85,8 +85,16 @@ struct AfckfParams {
   /// Default 0.5: AK8963 class (0.15 µT/LSB, a few LSB of noise).
   double mag_sigma_uT = 0.5;
   /// α_m (1), eq. 49: λ_m = α_m √3 σ_m is the field-norm error at which the magnetometer
-  /// counts as fully disturbed. Default 3 (3σ, like α).
-  double alpha_mag = 3.0;
+  /// counts as fully disturbed. Default 5 (λ_m = 4.3 µT, 9 % of a 49 µT field): the norm
+  /// error must pass what the vehicle's own uncalibrated fields cause — the residual hard iron
+  /// of a ground calibration and the motor-current field, which a calibration with the motors
+  /// off cannot see (a few µT). Below that tolerance the membership varies with heading as
+  /// such an offset turns with the body, and it weights most the headings where the offset is
+  /// perpendicular to the field: where the norm changes least and the heading error is
+  /// largest. In a spin that biases the heading (a 3σ-of-noise tolerance, 2.6 µT, left 4–8°
+  /// of yaw error on half of the simulated damaged-rotor flights). Larger disturbances —
+  /// magnets — still count fully.
+  double alpha_mag = 5.0;
   /// ϑ_m (1), eq. 47 curvature of the field-error membership. Default 10 (convex: errors
   /// of the order of the noise barely count, errors near λ_m count fully).
   double vartheta_mag = 10.0;
