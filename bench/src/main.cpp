@@ -5,7 +5,8 @@
 //               --benchmark_min_time=0.2 --benchmark_format=json
 //
 // Benchmarks (registered at run time from the registry, so a new filter needs nothing here):
-//   BM_Step/<filter>/damaged          simulated damaged-rotor flight, 10 s (needs afckf_sim)
+//   BM_Step/<filter>/damaged          simulated damaged-rotor flight of seed 1, the scenario's
+//                                     60 s: the flight of `afckf paper`'s Table V (needs afckf_sim)
 //   BM_Step/<filter>/damaged_nomag    the same flight as a 6D trial
 //   BM_Step/<filter>/broadlike        BROAD-like hand-held trial, 286 Hz, 20 s
 //   BM_Step/<filter>/broadlike_nomag  the same as a 6D trial

@@ -227,7 +227,7 @@ void Afckf::update(const MargSample& sample) {
     double mag_offset = 0.0;  // ψ_m − ψ_C (eq. 44–45 via magnetometer_heading_offset)
     if (std::isfinite(mag_norm) &&
         parts::magnetometer_heading_offset(sample.mag, q_c, params_.declination_rad, &mag_offset)) {
-      // Eq. 50 (DESIGN §5): ρ_|m| = |‖m_t‖ − ‖b_e‖| clipped at λ_m; eq. 47 membership.
+      // Eq. 50 (docs/afckf.md): ρ_|m| = |‖m_t‖ − ‖b_e‖| clipped at λ_m; eq. 47 membership.
       const double field_error = std::abs(mag_norm - state_.field_norm);
       const double y_field = field_membership_(field_error * inv_field_error_limit_);
       // Eq. 48: |ω_ψ| is the gyro's z reading (what saturates), clipped at saturation.

@@ -21,7 +21,7 @@
 //     more than a step) and add their own noise to every pass;
 //   - a reset costs less than one step (callgrind: AFCKF ≈ 390 instructions per reset
 //     against ≈ 1600 per step, Madgwick ≈ 70 against ≈ 400) and happens once per trial
-//     length (2860–5120 samples here), i.e. it adds under 0.05 % to the per-sample time.
+//     length (5720–30720 samples here), i.e. it adds under 0.05 % to the per-sample time.
 // Estimator construction and the first reset happen before the timed loop.
 //
 // Time is CPU time of the benchmark thread (Google Benchmark's default): on a shared

@@ -1,5 +1,5 @@
 #pragma once
-// The estimator contract (DESIGN §3).
+// The estimator contract: what every registered filter implements.
 //
 // An estimator is built by its registry factory from a ParamSet (validated there) and the
 // trial's SensorDescription. `reset(q0)` puts it at attitude q0 with all other state at its

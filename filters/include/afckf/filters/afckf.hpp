@@ -1,6 +1,6 @@
 #pragma once
 // `afckf`: the Adaptive Fuzzy Complementary Kalman Filter of Solanki & de Visser,
-// AIAA SciTech 2022 (paper/afckf-solanki-devisser-2022.md, §III). Five parts per sample:
+// AIAA SciTech 2022 (§III). Five parts per sample:
 //
 //   A. accelerometer corrected for a crude centrifugal model (eq. 13–15);
 //   B. one normalised gradient-descent step towards the accelerometer's tilt (eq. 16–24);
@@ -91,9 +91,9 @@ struct AfckfParams {
   /// off cannot see (a few µT). Below that tolerance the membership varies with heading as
   /// such an offset turns with the body, and it weights most the headings where the offset is
   /// perpendicular to the field: where the norm changes least and the heading error is
-  /// largest. In a spin that biases the heading (a 3σ-of-noise tolerance, 2.6 µT, left 4–8°
-  /// of yaw error on half of the simulated damaged-rotor flights). Larger disturbances —
-  /// magnets — still count fully.
+  /// largest. In a spin that biases the heading (docs/afckf.md has the 3σ-of-noise
+  /// tolerance of 2.6 µT measured against this one). Larger disturbances — magnets — still
+  /// count fully.
   double alpha_mag = 5.0;
   /// ϑ_m (1), eq. 47 curvature of the field-error membership. Default 10 (convex: errors
   /// of the order of the noise barely count, errors near λ_m count fully).
@@ -105,12 +105,11 @@ struct AfckfParams {
   /// description gives no gyro range (SensorDescription::gyro_range_rad_s, which is the
   /// saturation itself and wins). Default 17.45 (±1000 °/s, the Bebop 2's MPU-6050 range).
   double gyro_saturation_rad_s = 17.45;
-  // The rule gains are per fresh magnetometer sample, as eq. 46 is written, so the time
-  // constant they give is 1/(κ f_mag): at 100 Hz (the Bebop's AK8963) and 286 Hz (BROAD)
-  // κ₄ = 0.002 is 5 s and 1.7 s. A calibrated gyro drifts < 0.1 °/s, so a heading time
-  // constant of seconds costs little drift and averages the magnetometer's noise
-  // (0.5 µT on 45 µT ≈ 0.6° per sample) and short disturbances; 0.01 (0.35 s at 286 Hz,
-  // an earlier default) let every disturbance through: BROAD heading RMSE 13.4° → 8.0°.
+  // The rule gains are per fresh magnetometer sample, as eq. 46 is written, of a magnetometer
+  // at kappa_reference_rate_hz (below): the time constant they give is 1/(κ f_ref), so
+  // κ₄ = 0.002 is 5 s. A calibrated gyro drifts < 0.1 °/s, so a heading time constant of
+  // seconds costs little drift and averages the magnetometer's noise (0.5 µT on 45 µT ≈ 0.6°
+  // per sample) and short disturbances.
   /// κ₁ (1), eq. 51 gain when the field norm is off and the gyro is near saturation.
   /// Default 5e-4: both sources are doubtful; the clipped gyro is surely wrong, so lean on
   /// the magnetometer more than κ₂, less than κ₃.
@@ -148,8 +147,8 @@ struct AfckfParams {
   /// still clipped at λ_a below it). Off: 0 (clip only). Default 3: a bias shows as a small
   /// steady error; a larger one is an attitude error — a wrong start, or drift while the
   /// gate was closed — that the gradient step removes within seconds, and integrating it,
-  /// even clipped, winds up a false bias (0.5 °/s from a 30° wrong start) that the
-  /// low-pass of acc_lowpass_tau_s then carries for τ.
+  /// even clipped, winds up a false bias that the low-pass of acc_lowpass_tau_s then
+  /// carries for τ.
   double bias_windup_limit = 3.0;
   /// D: ρ_ψ (1/s²), integral gain of the yaw innovation into the bias along the body's up
   /// direction (heading_bias_step). Off: 0. Default 0.001: with the heading time constant

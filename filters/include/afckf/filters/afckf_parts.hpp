@@ -1,11 +1,11 @@
 #pragma once
 // The separable pieces of the Adaptive Fuzzy Complementary Kalman Filter (AFCKF) of
 // Solanki & de Visser, "Attitude Estimation of a Quadcopter with one fully damaged rotor
-// using on-board MARG Sensors", AIAA SciTech 2022 (paper/afckf-solanki-devisser-2022.md),
+// using on-board MARG Sensors", AIAA SciTech 2022, doi:10.2514/6.2022-0857,
 // §III, written as free functions so each can be unit-tested and benchmarked alone.
 // The filter itself (afckf.hpp) is these pieces called in order.
 //
-// Conventions (DESIGN §2, core/rotation.hpp): Hamilton quaternions as 4-vectors
+// Conventions (core/rotation.hpp, README "Conventions"): Hamilton quaternions as 4-vectors
 // [w, x, y, z] = the paper's [q1, q2, q3, q4]; q maps body → earth (v_E = q ⊗ v_B ⊗ q*);
 // earth frame ENU (z up); Euler angles Z-Y-X. The paper writes its gradient step in the
 // form f = q* ⊗ v̂ ⊗ q − ŝ (eq. 16); with our convention q* ⊗ [0, e_z] ⊗ q is exactly the
@@ -126,7 +126,7 @@ inline Vec3 gravity_residual(const Vec4& q, const Vec3& a_cor) {
 }
 
 /// Eq. 22: the 3×4 Jacobian J_g = ∂f_g/∂q of eq. 21 (the paper prints it as "J_gᵀ",
-/// DESIGN §5; the gradient of eq. 18/23 is ∇f = J_gᵀ f_g).
+/// docs/afckf.md; the gradient of eq. 18/23 is ∇f = J_gᵀ f_g).
 inline Mat34 gravity_jacobian(const Vec4& q) {
   const double w = q[0], x = q[1], y = q[2], z = q[3];
   Mat34 j;
@@ -214,7 +214,7 @@ inline Vec4 predict_quaternion(const Vec4& q_prev, const Vec3& rate_rad_s, doubl
   return q * (1.0 / n);
 }
 
-/// Eq. 31, process noise, read as (DESIGN §5) Q_t = (Δt²/4) Ξ(q) diag(σ_ω²) Ξ(q)ᵀ: the
+/// Eq. 31, process noise, read as (docs/afckf.md) Q_t = (Δt²/4) Ξ(q) diag(σ_ω²) Ξ(q)ᵀ: the
 /// covariance of e_q,ω = ½ q ⊗ [0, e_ω] Δt (eq. 30). With the same σ on all three axes
 /// (eq. 27 with σ_x = σ_y = σ_z) this is (Δt² σ²/4)(I₄ − q qᵀ) for a unit q, which is
 /// what is computed (tests compare it with the explicit product).
@@ -232,7 +232,7 @@ inline Mat4 measurement_noise(const Mat34& jacobian, double step, double gradien
   return (scale * scale) * (jacobian.transpose() * jacobian);
 }
 
-/// Eq. 37–38, read as the gate width (DESIGN §5): λ_a = α ‖Σ_a [1 1 1]ᵀ‖ / |g|, a
+/// Eq. 37–38, read as the gate width (docs/afckf.md): λ_a = α ‖Σ_a [1 1 1]ᵀ‖ / |g|, a
 /// tolerance on |‖â_cor‖ − 1| in units of g. (Printed, eq. 38 has a leading "‖g/‖g‖‖ +",
 /// i.e. λ_a ≈ 1 + …, which compared with |ξ| of eq. 36 would almost never gate.) With
 /// the same σ on all axes ‖Σ_a [1 1 1]ᵀ‖ = √3 σ.
@@ -440,7 +440,7 @@ inline bool ekf_update(Vec4& q, Mat4& covariance, const Vec4& q_measured, const 
 /// a zero-innovation pseudo-measurement of variance tr(P + R), large against the tilt
 /// variances, so no heading information enters but P's heading variance stays of the order of
 /// the rest of P instead of growing without bound, which Φ = I would turn into tilt variance
-/// when the body rotates (measured: without it the stationary-magnet trials lose 1.4°).
+/// when the body rotates (docs/afckf.md).
 /// A 2×2 solve instead of 4×4, and q_∇ needs no yaw alignment (Bᵀ drops its heading).
 /// Returns false (and changes nothing) when S is not positive definite or the result is not
 /// finite.
@@ -557,8 +557,7 @@ struct RestThresholds {
 /// compares a short low-pass (kVibrationTau, against rotor vibration at ≈ 150 Hz, which is not
 /// motion) with the reference low-pass (kReferenceTau, VQF's 0.5 s), so a hovering multicopter
 /// counts as still. Why: eq. 40 learns a bias only through the tilt error it has already
-/// caused (a 0.5 °/s bias costs ≈ 1.3° before the loop has learnt it, tens of seconds); at
-/// rest the gyro reads the bias itself.
+/// caused, over tens of seconds; at rest the gyro reads the bias itself.
 class RestDetector {
  public:
   static constexpr double kVibrationTau = 0.05;  ///< s
@@ -652,7 +651,7 @@ inline YawRateFraction euler_yaw_rate_fraction(const Vec3& rate_rad_s, const Vec
           std::max(up_body.y() * up_body.y() + up_body.z() * up_body.z(), kMinCosPitch * kMinCosPitch)};
 }
 
-/// Eq. 44, corrected (the printed matrix is garbled, DESIGN §5): the magnetometer
+/// Eq. 44, corrected (the printed matrix is garbled, docs/afckf.md): the magnetometer
 /// reading levelled by roll and pitch, m_h = R_y(θ) R_x(φ) m_B, i.e. the field in the
 /// frame that has the body's yaw but no tilt. (With m_E = R_z(ψ) m_h, m_h = R_z(−ψ) m_E.)
 inline Vec3 tilt_compensated_field(const Vec3& mag, const TiltTrig& t) {
