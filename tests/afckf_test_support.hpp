@@ -44,4 +44,17 @@ inline void realistic_noise(SyntheticOptions& o) {
   o.mag_noise_uT = 0.5;
 }
 
+/// 15 s at 200 Hz of gentle hand-held-like rotation (0.2-0.3 rad/s about every axis) with
+/// realistic noise, starting level at identity: the set-up of the convergence tests.
+inline Trial gentle_motion_trial() {
+  SyntheticOptions o;
+  o.duration_s = 15.0;
+  o.rate_hz = 200.0;
+  o.body_rate_rad_s = [](double t) {
+    return Vec3(0.3 * std::sin(0.9 * t), 0.25 * std::cos(0.6 * t), 0.2 * std::sin(0.3 * t));
+  };
+  realistic_noise(o);
+  return make_synthetic_trial(o);
+}
+
 }  // namespace afckf::test

@@ -197,14 +197,7 @@ TEST_CASE("afckf D ext: the heading innovation learns the bias about the vertica
 
 TEST_CASE("afckf D ext: beyond the windup limit a large gravity error is not integrated", "[afckf]") {
   // 30° wrong start under gentle motion (not at rest), no gyro bias: any bias learnt is false.
-  SyntheticOptions o;
-  o.duration_s = 15.0;
-  o.rate_hz = 200.0;
-  o.body_rate_rad_s = [](double t) {
-    return Vec3(0.3 * std::sin(0.9 * t), 0.25 * std::cos(0.6 * t), 0.2 * std::sin(0.3 * t));
-  };
-  afckf::test::realistic_noise(o);
-  const Trial trial = make_synthetic_trial(o);
+  const Trial trial = afckf::test::gentle_motion_trial();
   auto largest_false_bias_deg_s = [&](double limit) {
     AfckfParams p;
     p.bias_windup_limit = limit;

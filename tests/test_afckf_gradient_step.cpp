@@ -89,14 +89,7 @@ TEST_CASE("afckf B: eq. 24 step grows with the gyro rate, mu_min is a floor on m
 TEST_CASE("afckf B: from a 30 deg wrong start under gentle motion the tilt converges to the "
           "accelerometer's",
           "[afckf]") {
-  SyntheticOptions o;
-  o.duration_s = 15.0;
-  o.rate_hz = 200.0;
-  o.body_rate_rad_s = [](double t) {
-    return Vec3(0.3 * std::sin(0.9 * t), 0.25 * std::cos(0.6 * t), 0.2 * std::sin(0.3 * t));
-  };
-  afckf::test::realistic_noise(o);
-  const Trial trial = make_synthetic_trial(o);
+  const Trial trial = afckf::test::gentle_motion_trial();
   const Quat wrong = quat_from_euler(30.0 * kRadPerDeg, 0.0, 0.0);  // truth starts at identity
   for (double mu_min : {0.0, AfckfParams{}.mu_min}) {
     INFO("mu_min = " << mu_min);

@@ -1,4 +1,4 @@
-// afckf_bench: per-step execution time of every registered filter (issue 9, the paper's
+// afckf_bench: per-step execution time of every registered filter (the paper's
 // Table V) and of the AFCKF's separable pieces, with Google Benchmark.
 //
 //   afckf_bench --benchmark_filter=BM_Step --benchmark_repetitions=5

@@ -48,7 +48,7 @@ struct FilterOptions {
   std::vector<std::string> params;       ///< --params NAME=FILE.ini
   std::string params_dir;                ///< --params-dir DIR of NAME.ini files
   std::vector<std::string> sets;         ///< --set FILTER.param=value
-  std::vector<std::string> calibration;  ///< --calibration FILE... (issue 7)
+  std::vector<std::string> calibration;  ///< --calibration FILE...
 
   /// Adds --filter, --params, --params-dir, --set and --calibration to `opts`;
   /// `calibration_note` ends the --calibration help with what it applies to in this command.

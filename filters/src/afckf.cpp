@@ -328,7 +328,7 @@ void Afckf::read_diagnostics(std::span<double> out) const {
   const Vec4 about_x(-q[1], q[0], -q[3], q[2]), about_y(-q[2], q[3], q[0], -q[1]);
   const Vec4 about_z(-q[3], -q[2], q[1], q[0]);
   const Mat4& p = state_.covariance;
-  const double values[] = {
+  write_diagnostics(out, kAfckfSignals,
       s.norm_test_passed ? 1.0 : 0.0, s.accelerometer_used ? 1.0 : 0.0,
       have_acc ? s.acc_corrected.norm() - 1.0 : 0.0,
       have_used ? parts::tilt_angle(s.acc_measured, parts::gravity_direction_body(s.q_previous)) : 0.0,
@@ -337,9 +337,7 @@ void Afckf::read_diagnostics(std::span<double> out) const {
       about_x.dot(p * about_x) + about_y.dot(p * about_y), about_z.dot(p * about_z),
       s.magnetometer_used ? 1.0 : 0.0,
       s.field_error, s.field_membership, s.rate_membership, s.yaw_gain, s.yaw_innovation_rad,
-      state_.yaw_offset_rad, s.yaw_rate.value(), static_cast<double>(s.window)};
-  static_assert(std::size(values) == std::size(kAfckfSignals));
-  std::copy_n(values, std::min(out.size(), std::size(values)), out.begin());
+      state_.yaw_offset_rad, s.yaw_rate.value(), static_cast<double>(s.window));
 }
 
 namespace {

@@ -107,16 +107,14 @@ void Madgwick::read_diagnostics(std::span<double> out) const {
   if (have_mag)
     field_residual =
         madgwick_objective_marg(s.last_q_prev, s.last_field, s.last_acc_unit, s.last_mag_unit).tail<3>().norm();
-  const double values[] = {
+  write_diagnostics(out, kMadgwickSignals,
       have_acc ? s.last_acc_norm_m_s2 / kStandardGravity - 1.0 : 0.0,
       have_acc ? madgwick_objective_gravity(s.last_q_prev, s.last_acc_unit).norm() : 0.0,
       have_mag ? 1.0 : 0.0,
       field_residual,
       s.gyro_bias_rad_s.x(),
       s.gyro_bias_rad_s.y(),
-      s.gyro_bias_rad_s.z()};
-  static_assert(std::size(values) == std::size(kMadgwickSignals));
-  std::copy_n(values, std::min(out.size(), std::size(values)), out.begin());
+      s.gyro_bias_rad_s.z());
 }
 
 FilterInfo madgwick_info() {

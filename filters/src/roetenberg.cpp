@@ -280,7 +280,7 @@ std::span<const DiagnosticSignal> Roetenberg::diagnostic_signals() const { retur
 void Roetenberg::read_diagnostics(std::span<double> out) const {
   const RoetenbergState& s = state_;
   const Mat9& p = s.covariance;
-  const double values[] = {std::sqrt(s.last_inclination_variance),
+  write_diagnostics(out, kRoetenbergSignals,std::sqrt(s.last_inclination_variance),
                            s.last_inclination_innovation.norm(),
                            s.last_magnetometer_used ? 1.0 : 0.0,
                            s.last_magnetic_innovation.norm(),
@@ -289,9 +289,7 @@ void Roetenberg::read_diagnostics(std::span<double> out) const {
                            std::sqrt(std::max(0.5 * (p(0, 0) + p(1, 1)), 0.0)),
                            s.gyro_bias_rad_s.x(),
                            s.gyro_bias_rad_s.y(),
-                           s.gyro_bias_rad_s.z()};
-  static_assert(std::size(values) == std::size(kRoetenbergSignals));
-  std::copy_n(values, std::min(out.size(), std::size(values)), out.begin());
+                           s.gyro_bias_rad_s.z());
 }
 
 FilterInfo roetenberg_info() {

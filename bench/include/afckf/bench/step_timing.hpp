@@ -1,5 +1,5 @@
 #pragma once
-// Per-step execution time of the registered filters (issue 9; the paper's Table V), with
+// Per-step execution time of the registered filters (the paper's Table V), with
 // Google Benchmark. Header-only so that `afckf_bench` and `afckf paper` (Table V) run the
 // same measurement code:
 //

@@ -8,6 +8,7 @@
 // or zero-norm readings is ignored for that step; see step_seconds for time steps).
 
 #include <cmath>
+#include <cstddef>
 #include <memory>
 #include <span>
 
@@ -44,6 +45,16 @@ class Estimator {
   /// values are those of the reset state. No allocation, no exceptions.
   virtual void read_diagnostics(std::span<double> out) const { (void)out; }
 };
+
+/// For read_diagnostics: writes `values`, one per signal of `table` (checked at compile time),
+/// into `out` (as many as fit).
+template <std::size_t N, class... Values>
+inline void write_diagnostics(std::span<double> out, const DiagnosticSignal (&table)[N], Values... values) {
+  static_assert(sizeof...(Values) == N, "one value per diagnostic signal");
+  (void)table;
+  const double v[N] = {static_cast<double>(values)...};
+  for (std::size_t i = 0; i < N && i < out.size(); ++i) out[i] = v[i];
+}
 
 /// Time step for a sample: 0 for the first sample after reset (`t_prev` NaN: the attitude
 /// given to reset is the attitude at that sample, so there is nothing to integrate yet);
