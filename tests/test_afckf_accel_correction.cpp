@@ -103,7 +103,8 @@ TEST_CASE("afckf A ext: the transported low-pass carries an earth-fixed vector t
   double worst_deg = 0.0;
   for (std::size_t i = 1; i < trial.size(); ++i) {
     const Vec3 up = trial.samples[i].acc / kStandardGravity;  // noise-free: exactly R^T e_z
-    lowpass = transported_lowpass_step(lowpass, up, trial.samples[i].gyr, 1.0 / o.rate_hz, 1.0);
+    const double dt = 1.0 / o.rate_hz;
+    lowpass = transported_lowpass_step(lowpass, up, trial.samples[i].gyr, dt, dt / (1.0 + dt));
     worst_deg = std::max(worst_deg, std::atan2(lowpass.cross(up).norm(), lowpass.dot(up)) * kDegPerRad);
   }
   CHECK(worst_deg < 0.01);
@@ -119,7 +120,7 @@ TEST_CASE("afckf A ext: the transported low-pass attenuates an acceleration that
   for (int i = 1; i < 10 * 500; ++i) {
     const double t = i * dt;
     const Vec3 sample(0.3 * std::sin(2.0 * kPi * t), 0.0, 1.0);
-    lowpass = transported_lowpass_step(lowpass, sample, Vec3::Zero(), dt, 1.0);
+    lowpass = transported_lowpass_step(lowpass, sample, Vec3::Zero(), dt, LowPassGain(1.0)(dt));
     if (t < 5.0) continue;  // past the start
     worst_raw = std::max(worst_raw, std::atan2(std::abs(sample.x()), sample.z()) * kDegPerRad);
     worst_lowpass = std::max(worst_lowpass, std::atan2(std::abs(lowpass.x()), lowpass.z()) * kDegPerRad);

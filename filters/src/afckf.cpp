@@ -133,12 +133,10 @@ void Afckf::update(const MargSample& sample) {
     // Extension: B and D use the low-pass, which sees every sample (the gate's rejects too:
     // it averages accelerations out rather than picking the samples whose norm is ≈ 1).
     if (params_.acc_lowpass_tau_s > 0.0 && a_cor.allFinite()) {
-      if (state_.acc_lowpass_valid) {
-        const Vec3 carried = parts::transport_body_vector(state_.acc_lowpass, rate, dt);
-        state_.acc_lowpass = carried + acc_lowpass_gain_(dt) * (a_cor - carried);  // transported_lowpass_step
-      } else {
-        state_.acc_lowpass = a_cor;
-      }
+      state_.acc_lowpass = state_.acc_lowpass_valid
+                               ? parts::transported_lowpass_step(state_.acc_lowpass, a_cor, rate, dt,
+                                                                 acc_lowpass_gain_(dt))
+                               : a_cor;
       state_.acc_lowpass_valid = true;
     }
   } else if (state_.acc_lowpass_valid) {

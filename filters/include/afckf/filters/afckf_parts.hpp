@@ -77,7 +77,7 @@ inline Vec3 transport_body_vector(const Vec3& v, const Vec3& rate_rad_s, double 
 /// the gyro carries, the almost-inertial frame of Laidig & Seel, "VQF", Information Fusion 91
 /// (2023), §4.2 (there τ_acc): the state, a body-frame vector, is first carried over the step
 /// by the bias-corrected gyro (so a real rotation does not lag), then moved towards the new
-/// sample by the first-order factor Δt/(τ + Δt). Gravity is fixed in the earth frame and
+/// sample by the first-order factor `gain` = Δt/(τ + Δt) (LowPassGain). Gravity is fixed in the earth frame and
 /// passes; accelerations that average out over τ — hand-held translation, a multicopter's
 /// manoeuvres, and in a spin about body z the centrifugal term and the rotor vibration, both
 /// fixed in the rotating body — are attenuated. Why: eq. 35–36 test only the norm of â_cor,
@@ -85,9 +85,9 @@ inline Vec3 transport_body_vector(const Vec3& v, const Vec3& rate_rad_s, double 
 /// (α = 3, σ_a = 0.05 m/s²) pass the gate and each accepted sample steps the tilt towards a
 /// wrong vertical.
 inline Vec3 transported_lowpass_step(const Vec3& state, const Vec3& sample, const Vec3& rate_rad_s,
-                                     double dt, double tau_s) {
+                                     double dt, double gain) {
   const Vec3 carried = transport_body_vector(state, rate_rad_s, dt);
-  return carried + (dt / (tau_s + dt)) * (sample - carried);
+  return carried + gain * (sample - carried);
 }
 
 /// The factor Δt/(τ + Δt) of a first-order low-pass, kept for the last Δt: time steps are
