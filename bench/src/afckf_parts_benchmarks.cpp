@@ -191,7 +191,7 @@ void register_afckf_part_benchmarks(const Trial& trial, const std::string& label
     benchmark::DoNotOptimize(covariance);
   });
 
-  // C. eq. 32–35 update (4×4 Cholesky), same copy of q and P as above.
+  // C. eq. 32–35 update (4×4 LDLᵀ), same copy of q and P as above.
   add("C_ekf_update", label, steps, [](const RecordedStep& s) {
     Vec4 q = s.q_pred;
     Mat4 covariance = s.covariance_pred;
@@ -199,6 +199,31 @@ void register_afckf_part_benchmarks(const Trial& trial, const std::string& label
     benchmark::DoNotOptimize(ok);
     benchmark::DoNotOptimize(q);
     benchmark::DoNotOptimize(covariance);
+  });
+
+  // C extension (tilt_only_update): the update in the two tilt directions (2×2 solve).
+  add("C_ekf_update_tilt", label, steps, [d](const RecordedStep& s) {
+    Vec4 q = s.q_pred;
+    Mat4 covariance = s.covariance_pred;
+    const double r_scale = s.mu * d.acc_sigma_g / s.gradient.gradient_norm;
+    bool ok = s.gradient.valid &&
+              parts::ekf_update_tilt(q, covariance, s.gradient.quaternion, s.gradient.jacobian, r_scale);
+    benchmark::DoNotOptimize(ok);
+    benchmark::DoNotOptimize(q);
+    benchmark::DoNotOptimize(covariance);
+  });
+
+  // A extension (acc_lowpass_tau_s): one step of the low-pass in the gyro-carried frame.
+  add("A_transported_lowpass", label, steps, [](const RecordedStep& s) {
+    Vec3 lowpass = parts::transported_lowpass_step(s.a_cor, s.a_cor, s.rate, s.dt, 0.005);
+    benchmark::DoNotOptimize(lowpass);
+  });
+
+  // D extension (rest_bias_tau_s): one step of the rest detector.
+  add("D_rest_detector", label, steps, [p, detector = parts::RestDetector{}](const RecordedStep& s) mutable {
+    const parts::RestThresholds th{p.rest_gyro_threshold_rad_s, p.rest_acc_threshold_m_s2, p.rest_min_s};
+    bool rest = detector.update(s.gyro, s.acc, s.bias, s.dt, th);
+    benchmark::DoNotOptimize(rest);
   });
 
   // C. the measurement's heading turned onto the prediction's (H = I, eq. 32).
