@@ -1,4 +1,4 @@
-// Calibration files and their application (core/calibration.hpp, issue 7).
+// Calibration files and their application (core/calibration.hpp).
 #include <catch2/catch.hpp>
 
 #include "afckf/core/calibration.hpp"

@@ -1,5 +1,5 @@
 // The conformance suite: every registered filter, whatever its kind, must satisfy the
-// estimator contract (DESIGN §3) on random and adversarial input.
+// estimator contract (core/estimator.hpp) on random and adversarial input.
 #include <catch2/catch.hpp>
 #include <algorithm>
 #include <cmath>

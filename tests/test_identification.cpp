@@ -1,4 +1,4 @@
-// System identification with Ceres (identification/, issue 7).
+// System identification with Ceres (identification/).
 //
 // Data: simulated damaged-rotor flights (afckf::sim::simulate, the "uncalibrated" sensor
 // preset so every error is large) for the spin problems, the gyro and the magnetometer;

@@ -1,4 +1,4 @@
-// The estimator contract (DESIGN §3): `update` performs no heap allocation, for every
+// The estimator contract (core/estimator.hpp): `update` performs no heap allocation, for every
 // registered filter, on MARG and 6D input.
 //
 // How: this file replaces the global allocation functions of the test binary — every form

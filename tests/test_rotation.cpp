@@ -1,4 +1,4 @@
-// Conventions of core/rotation.hpp (DESIGN §2), including the singular cases.
+// Conventions of core/rotation.hpp (README, "Conventions"), including the singular cases.
 #include <catch2/catch.hpp>
 
 #include "afckf/core/rotation.hpp"

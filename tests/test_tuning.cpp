@@ -1,4 +1,4 @@
-// Tuning with NLopt (issue 8): objective, search space, optimiser runs, reports, CLI.
+// Tuning with NLopt: objective, search space, optimiser runs, reports, CLI.
 #include <catch2/catch.hpp>
 
 #include <cmath>

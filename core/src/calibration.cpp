@@ -1,4 +1,4 @@
-// Calibration files and their application to trials (issue 7; see calibration.hpp).
+// Calibration files and their application to trials (see calibration.hpp).
 #include "afckf/core/calibration.hpp"
 
 #include <algorithm>

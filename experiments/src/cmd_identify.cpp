@@ -1,5 +1,5 @@
 // afckf identify: sensor calibration and the AFCKF's centrifugal constants from data
-// (issue 7; identification/), written as an INI that `--calibration` applies anywhere.
+// (identification/), written as an INI that `--calibration` applies anywhere.
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 #include <boost/program_options.hpp>

@@ -1,4 +1,4 @@
-// afckf simulate: a simulated flight (issue 5; sim/) written as the project's CSV, with the
+// afckf simulate: a simulated flight (sim/) written as the project's CSV, with the
 // true sensor constants and flight statistics in FILE.truth.ini next to it.
 #include <boost/program_options.hpp>
 #include <chrono>

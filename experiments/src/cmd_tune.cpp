@@ -1,4 +1,4 @@
-// afckf tune: tune filter parameters against ground truth with NLopt (issue 8).
+// afckf tune: tune filter parameters against ground truth with NLopt.
 #include <unistd.h>
 
 #include <boost/program_options.hpp>

@@ -1,5 +1,5 @@
 #pragma once
-// The sensor calibration model, one function for every user (issue 7): the simulator's
+// The sensor calibration model, one function for every user: the simulator's
 // error model distorts with its inverse, the readers and `--calibration` correct with it,
 // and identification/ fits its constants with Ceres (templated on the scalar).
 //
@@ -50,7 +50,7 @@ struct AxisCalibration {
 
 }  // namespace afckf
 
-// ---- Calibration files (issue 7) ----------------------------------------------------------
+// ---- Calibration files ----------------------------------------------------------
 // What `afckf identify` writes and `--calibration` applies: one file that corrects a trial
 // anywhere (eval, paper, broad), with the same keys as the simulator's truth file, so a
 // truth file is itself a valid calibration (the perfect one).

@@ -1,5 +1,5 @@
 #pragma once
-// Parameter schema and values (DESIGN §3): every tunable constant of a filter is a named
+// Parameter schema and values: every tunable constant of a filter is a named
 // double with default, bounds, scale, unit and meaning. Values are read and written as
 // INI `name = value` lines; what tuning writes, `eval --params` reads back.
 

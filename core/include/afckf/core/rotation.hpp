@@ -1,5 +1,5 @@
 #pragma once
-// The project's one rotation convention (DESIGN §2), written once and tested in
+// The project's one rotation convention (README, "Conventions"), written once and tested in
 // tests/test_rotation.cpp.
 //
 // - Quaternions are Hamilton, scalar first [w, x, y, z], unit norm. We use
@@ -115,7 +115,7 @@ struct EulerZYX {
   double yaw = 0.0;    ///< ψ, rad, about earth z (first applied), in (−π, π]
 };
 
-/// q = R_z(ψ) R_y(θ) R_x(φ).  (Replaces the paper's inconsistent eq. 9, DESIGN §5.)
+/// q = R_z(ψ) R_y(θ) R_x(φ).  (Replaces the paper's eq. 9, whose formulas contradict its eq. 8.)
 inline Quat quat_from_euler(double roll, double pitch, double yaw) {
   const double cr = std::cos(0.5 * roll), sr = std::sin(0.5 * roll);
   const double cp = std::cos(0.5 * pitch), sp = std::sin(0.5 * pitch);

@@ -1,5 +1,5 @@
 #pragma once
-// Data types shared by every part (DESIGN §4).
+// Data types shared by every part.
 
 #include <cstdint>
 #include <optional>

@@ -1,5 +1,5 @@
 #pragma once
-// System identification with Ceres (issue 7): sensor calibration constants and the AFCKF's
+// System identification with Ceres: sensor calibration constants and the AFCKF's
 // centrifugal constants from recorded data, the way a user would on their own logs.
 //
 // Every problem is a Ceres least-squares problem with automatic differentiation (the

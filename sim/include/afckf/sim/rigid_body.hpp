@@ -1,5 +1,5 @@
 #pragma once
-// Rigid-body dynamics and the fixed-step RK4 integrator of the simulator (issue 5).
+// Rigid-body dynamics and the fixed-step RK4 integrator of the simulator.
 //
 // State: position and velocity of the centre of mass in ENU (m, m/s), attitude q (body →
 // ENU, Hamilton, the project convention of core/rotation.hpp) and the body angular rate ω

@@ -120,7 +120,7 @@ struct AccelErrorParams {
   bool lever_arm_on = true;
   /// IMU offset from the centre of mass, body frame, m. Not published for the Bebop 2;
   /// (0.01, −0.006, 0.002) m gives the ~2.4 m/s² per cm of centrifugal acceleration at
-  /// 15.5 rad/s that makes the damaged flight hard (issue 5 default).
+  /// 15.5 rad/s that makes the damaged flight hard (the default).
   Vec3 lever_arm_m = Vec3(0.01, -0.006, 0.002);
 };
 

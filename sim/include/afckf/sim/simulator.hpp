@@ -1,5 +1,5 @@
 #pragma once
-// Flight and sensor simulator (issue 5): the framework's stand-in for the paper's
+// Flight and sensor simulator: the framework's stand-in for the paper's
 // (unpublished) Bebop 2 flight logs.
 //
 //   SimulationOutput out = afckf::sim::simulate("damaged-rotor", 1);

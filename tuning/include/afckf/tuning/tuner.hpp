@@ -1,5 +1,5 @@
 #pragma once
-// Tuning of any registered filter's parameters against ground truth with NLopt (issue 8).
+// Tuning of any registered filter's parameters against ground truth with NLopt.
 //
 // The paper tunes β, ρ, α, ϑ and the fuzzy gains by hand; here every filter, the AFCKF
 // and each baseline, is tuned the same way so the comparison is fair:
