@@ -39,7 +39,7 @@ TEST_CASE("unknown parameter names are rejected with the valid list", "[params]"
   }
   CHECK_THROWS_WITH(p.apply_ini("beta = abc\n", "g.ini"), Catch::Contains("g.ini:1") && Catch::Contains("abc"));
   CHECK_THROWS_WITH(p.apply_ini("beta 0.3\n", "h.ini"), Catch::Contains("h.ini:1"));
-  CHECK_THROWS_WITH(p.apply_ini("beta = nan\n", "h.ini"), Catch::Contains("not a finite number"));
+  CHECK_THROWS_WITH(p.apply_ini("beta = nan\n", "h.ini"), Catch::Contains("is not finite"));
   CHECK_THROWS_AS(p.get("nope"), std::invalid_argument);
 }
 

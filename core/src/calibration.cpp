@@ -1,5 +1,6 @@
 // Calibration files and their application to trials (see calibration.hpp).
 #include "afckf/core/calibration.hpp"
+#include "afckf/core/text.hpp"
 
 #include <algorithm>
 #include <array>
@@ -51,13 +52,6 @@ bool is_statistic_key(const std::string& key) {
     return key.size() > suffix.size() && key.compare(key.size() - suffix.size(), suffix.size(), suffix) == 0;
   };
   return ends_with("_std") || ends_with("_residual_rms") || ends_with("_samples");
-}
-
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r\n");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r\n");
-  return s.substr(b, e - b + 1);
 }
 
 }  // namespace
@@ -154,20 +148,18 @@ Calibration parse_calibration_ini(const std::string& text, const std::string& wh
   std::istringstream in(text);
   std::string line;
   for (int line_no = 1; std::getline(in, line); ++line_no) {
-    const std::string t = trim(line);
+    const std::string t(trim(line));
     if (t.empty() || t[0] == '#' || t[0] == ';') continue;
     if (t.front() == '[' && t.back() == ']') continue;
     const std::string at = where + ":" + std::to_string(line_no);
     const auto eq = t.find('=');
     if (eq == std::string::npos) throw std::runtime_error(at + ": expected 'key = value', got '" + t + "'");
-    const std::string key = trim(t.substr(0, eq));
-    const std::string text_value = trim(t.substr(eq + 1));
+    const std::string key(trim(std::string_view(t).substr(0, eq)));
+    const std::string text_value(trim(std::string_view(t).substr(eq + 1)));
     if (key.empty()) throw std::runtime_error(at + ": empty key");
-    char* end = nullptr;
-    const double v = std::strtod(text_value.c_str(), &end);
-    if (text_value.empty() || end == text_value.c_str() || *end != '\0')
-      throw std::runtime_error(at + ": '" + key + "': '" + text_value + "' is not a number");
-    if (!std::isfinite(v)) throw std::runtime_error(at + ": '" + key + "' is not finite");
+    const std::optional<double> parsed = parse_real(text_value);
+    if (!parsed) throw std::runtime_error(at + ": '" + key + "': " + number_error(text_value));
+    const double v = *parsed;
     if (values.count(key)) throw std::runtime_error(at + ": '" + key + "' given twice (first on line " +
                                                     std::to_string(line_of[key]) + ")");
     values[key] = v;

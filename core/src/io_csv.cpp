@@ -9,18 +9,12 @@
 
 #include "afckf/core/io.hpp"
 #include "afckf/core/params.hpp"
+#include "afckf/core/text.hpp"
 #include "io_internal.hpp"
 
 namespace afckf {
 
 namespace {
-
-std::string trim(std::string_view s) {
-  const auto b = s.find_first_not_of(" \t\r\n");
-  if (b == std::string_view::npos) return {};
-  const auto e = s.find_last_not_of(" \t\r\n");
-  return std::string(s.substr(b, e - b + 1));
-}
 
 enum Column : int {
   kT, kGyrX, kGyrY, kGyrZ, kAccX, kAccY, kAccZ, kMagX, kMagY, kMagZ, kMagFresh,
@@ -65,25 +59,15 @@ constexpr SensorKey kSensorKeys[] = {
                    column + "': " + what);
 }
 
-bool parse_number(std::string_view text, double& out) {
-  const char* first = text.data();
-  const char* last = first + text.size();
-  while (first < last && (*first == ' ' || *first == '\t')) ++first;
-  while (last > first && (last[-1] == ' ' || last[-1] == '\t' || last[-1] == '\r')) --last;
-  if (first < last && *first == '+') ++first;
-  auto [ptr, ec] = std::from_chars(first, last, out);
-  return ec == std::errc() && ptr == last && first != last;
-}
-
 void apply_sensor_key(SensorDescription& s, const std::string& key, const std::string& value,
                       const std::string& where, std::size_t line, bool& rate_given) {
   if (key == "mag_unit") {
     s.mag_unit = value;
     return;
   }
-  double v = 0.0;
-  if (!parse_number(value, v) || !std::isfinite(v))
-    fail(where, line, "header key '" + key + "': '" + value + "' is not a finite number");
+  const std::optional<double> parsed = parse_real(value);
+  if (!parsed) fail(where, line, "header key '" + key + "': " + number_error(value));
+  const double v = *parsed;
   if (key == "imu_rate_hz") {
     if (v <= 0) fail(where, line, "header key 'imu_rate_hz' must be positive");
     s.imu_rate_hz = v;
@@ -135,15 +119,15 @@ Trial parse_csv_trial(const std::string& text, const std::string& where) {
     pos = end + 1;
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    const std::string trimmed = trim(line);
+    const std::string trimmed = std::string(trim(line));
     if (trimmed.empty()) continue;
     if (trimmed[0] == '#') {
       if (have_header) fail(where, line_no, "comment lines are only allowed before the header");
-      const std::string body = trim(std::string_view(trimmed).substr(1));
+      const std::string body = std::string(trim(std::string_view(trimmed).substr(1)));
       const auto eq = body.find('=');
       if (eq == std::string::npos) continue;  // a free comment
-      const std::string key = trim(std::string_view(body).substr(0, eq));
-      const std::string value = trim(std::string_view(body).substr(eq + 1));
+      const std::string key = std::string(trim(std::string_view(body).substr(0, eq)));
+      const std::string value = std::string(trim(std::string_view(body).substr(eq + 1)));
       if (is_sensor_key(key)) apply_sensor_key(trial.sensor, key, value, where, line_no, rate_given);
       else trial.metadata.emplace_back(key, value);
       continue;
@@ -161,7 +145,7 @@ Trial parse_csv_trial(const std::string& text, const std::string& where) {
       have_header = true;
       n_columns = fields.size();
       for (std::size_t c = 0; c < fields.size(); ++c) {
-        const std::string name = trim(fields[c]);
+        const std::string name = std::string(trim(fields[c]));
         int found = -1;
         for (int k = 0; k < kColumnCount; ++k)
           if (name == kColumnNames[k]) found = k;
@@ -195,9 +179,10 @@ Trial parse_csv_trial(const std::string& text, const std::string& where) {
     for (int k = 0; k < kColumnCount; ++k) {
       if (index[k] < 0) continue;
       const std::size_t c = static_cast<std::size_t>(index[k]);
-      if (!parse_number(fields[c], v[k]))
-        fail_col(where, line_no, c + 1, kColumnNames[k], "'" + trim(fields[c]) + "' is not a number");
-      if (!std::isfinite(v[k])) fail_col(where, line_no, c + 1, kColumnNames[k], "value is not finite");
+      const std::optional<double> parsed = parse_real(fields[c]);
+      if (!parsed)
+        fail_col(where, line_no, c + 1, kColumnNames[k], number_error(fields[c]));
+      v[k] = *parsed;
     }
     auto flag = [&](int k) {
       if (v[k] != 0.0 && v[k] != 1.0)

@@ -9,29 +9,6 @@
 
 namespace afckf {
 
-namespace {
-
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r\n");
-  if (b == std::string::npos) return {};
-  const auto e = s.find_last_not_of(" \t\r\n");
-  return s.substr(b, e - b + 1);
-}
-
-bool parse_double(const std::string& text, double& out) {
-  const char* first = text.data();
-  const char* last = first + text.size();
-  auto [ptr, ec] = std::from_chars(first, last, out);
-  return ec == std::errc() && ptr == last;
-}
-
-}  // namespace
-
-std::string format_exact(double v) {
-  char buf[64];
-  auto [ptr, ec] = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip form
-  return ec == std::errc() ? std::string(buf, ptr) : std::string("nan");
-}
 
 ParamSet::ParamSet(const std::vector<ParamSpec>& schema) : schema_(schema) {
   for (const auto& s : schema_) values_[s.name] = s.default_value;
@@ -94,22 +71,21 @@ void ParamSet::apply_assignment(const std::string& assignment, const std::string
   const auto eq = assignment.find('=');
   if (eq == std::string::npos)
     throw std::runtime_error(where + ": expected 'name = value', got '" + assignment + "'");
-  const std::string name = trim(assignment.substr(0, eq));
-  const std::string value_text = trim(assignment.substr(eq + 1));
+  const std::string name(trim(std::string_view(assignment).substr(0, eq)));
+  const std::string value_text(trim(std::string_view(assignment).substr(eq + 1)));
   if (!contains(name))
     throw std::runtime_error(where + ": unknown parameter '" + name + "'; valid: " + valid_names());
-  double value = 0.0;
-  if (!parse_double(value_text, value) || !std::isfinite(value))
-    throw std::runtime_error(where + ": parameter '" + name + "': '" + value_text +
-                             "' is not a finite number");
-  set(name, value);
+  const std::optional<double> value = parse_real(value_text);
+  if (!value)
+    throw std::runtime_error(where + ": parameter '" + name + "': " + number_error(value_text));
+  set(name, *value);
 }
 
 void ParamSet::apply_ini(const std::string& text, const std::string& where) {
   std::istringstream in(text);
   std::string line;
   for (int line_no = 1; std::getline(in, line); ++line_no) {
-    const std::string t = trim(line);
+    const std::string t(trim(line));
     if (t.empty() || t[0] == '#' || t[0] == ';') continue;
     if (t.front() == '[' && t.back() == ']') continue;  // sections are allowed and ignored
     apply_assignment(t, where + ":" + std::to_string(line_no));

@@ -13,6 +13,7 @@
 
 #include "afckf/core/calibration.hpp"
 #include "afckf/core/metrics.hpp"
+#include "afckf/core/parallel.hpp"
 #include "afckf/core/registry.hpp"
 #include "afckf/core/runner.hpp"
 
@@ -82,14 +83,6 @@ void apply_calibration_option(const FilterOptions& given, const Registry& regist
 
 /// `pattern` with every `placeholder` (e.g. "{seed}") replaced by `value`.
 std::string expand_placeholder(const std::string& pattern, const std::string& placeholder, const std::string& value);
-
-/// Runs body(i) for i in [0, n) on `threads` workers (0: hardware concurrency). Results
-/// must be written to slot i only, so output does not depend on the thread count. The
-/// first exception is rethrown after all workers stop.
-void parallel_for(std::size_t n, unsigned threads, const std::function<void(std::size_t)>& body);
-
-/// Number of worker threads to use for `requested` (0 → all cores).
-unsigned thread_count(unsigned requested);
 
 struct EvalRow {
   std::string trial;

@@ -60,25 +60,4 @@ std::string utc_timestamp() {
   return buf;
 }
 
-bool stderr_is_terminal() { return isatty(STDERR_FILENO) == 1; }
-
-Progress::Progress(std::string prefix) : prefix_(std::move(prefix)), active_(stderr_is_terminal()) {}
-Progress::~Progress() { done(); }
-
-void Progress::update(const std::string& message) {
-  if (!active_) return;
-  std::lock_guard<std::mutex> lock(mutex_);
-  const std::string line = prefix_ + message;
-  std::cerr << "\r" << line;
-  if (line.size() < last_length_) std::cerr << std::string(last_length_ - line.size(), ' ');
-  std::cerr << std::flush;
-  last_length_ = line.size();
-}
-
-void Progress::done() {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (active_ && last_length_ > 0) std::cerr << "\r" << std::string(last_length_, ' ') << "\r" << std::flush;
-  last_length_ = 0;
-}
-
 }  // namespace afckf::cli

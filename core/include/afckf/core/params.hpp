@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "afckf/core/text.hpp"
+
 namespace afckf {
 
 enum class ParamScale { kLinear, kLog };
@@ -59,8 +61,5 @@ class ParamSet {
   std::vector<ParamSpec> schema_;
   std::map<std::string, double> values_;
 };
-
-/// Formats a double so that reading it back gives the same bits.
-std::string format_exact(double v);
 
 }  // namespace afckf

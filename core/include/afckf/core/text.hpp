@@ -1,0 +1,38 @@
+#pragma once
+// Text helpers shared by every reader and writer: one number parser (one set of rules for
+// parameter files, CSV headers, calibration files, simulator keys and command-line values),
+// trimming, joining and exact formatting.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace afckf {
+
+/// `text` without leading and trailing spaces, tabs, carriage returns and newlines.
+std::string_view trim(std::string_view text);
+
+/// The number `text` holds, or nullopt. The rules, the same everywhere: surrounding white
+/// space is ignored, an optional leading '+', then a decimal number (std::from_chars, general
+/// format: "12", "-0.5", "1e-3"); the whole text must be used; the value must be finite
+/// ("inf", "nan", hexadecimal and an empty text are not numbers).
+std::optional<double> parse_real(std::string_view text);
+
+/// Why parse_real rejected `text`, for a message: "'<text>' is not finite" when it reads as
+/// an infinity or a NaN, otherwise "'<text>' is not a number" (the text shortened to 40
+/// characters).
+std::string number_error(std::string_view text);
+
+/// A whole number in [minimum, maximum] written in decimal digits (optional sign, white space
+/// around allowed), or nullopt: "3" is, "3.0", "1e3", "0x10" and out-of-range values are not.
+std::optional<std::int64_t> parse_integer(std::string_view text, std::int64_t minimum, std::int64_t maximum);
+
+/// The items separated by `separator`.
+std::string join(const std::vector<std::string>& items, std::string_view separator);
+
+/// Shortest decimal form that reads back to the same bits ("nan" for NaN).
+std::string format_exact(double value);
+
+}  // namespace afckf

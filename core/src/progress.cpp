@@ -1,0 +1,59 @@
+#include "afckf/core/progress.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+namespace afckf {
+
+namespace {
+
+std::string minutes_seconds(double seconds) {
+  const long total = static_cast<long>(seconds + 0.5);
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%ld:%02ld", total / 60, total % 60);
+  return buffer;
+}
+
+}  // namespace
+
+bool stderr_is_terminal() { return ::isatty(STDERR_FILENO) == 1; }
+
+Progress::Progress(std::string prefix, bool enabled)
+    : prefix_(std::move(prefix)), enabled_(enabled), start_(std::chrono::steady_clock::now()) {}
+
+Progress::~Progress() { done(); }
+
+void Progress::show(const std::string& line) {
+  std::cerr << "\r" << line;
+  if (line.size() < last_length_) std::cerr << std::string(last_length_ - line.size(), ' ');
+  std::cerr << std::flush;
+  last_length_ = line.size();
+}
+
+void Progress::update(const std::string& message) {
+  if (!enabled_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  show(prefix_ + message);
+}
+
+void Progress::update(std::size_t done, std::size_t total, const std::string& message) {
+  if (!enabled_) return;
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  std::string line = prefix_ + std::to_string(done) + "/" + std::to_string(total);
+  if (!message.empty()) line += " " + message;
+  line += " (" + minutes_seconds(elapsed);
+  if (done > 0 && total >= done) line += ", ETA " + minutes_seconds(elapsed / double(done) * double(total - done));
+  line += ")";
+  std::lock_guard<std::mutex> lock(mutex_);
+  show(line);
+}
+
+void Progress::done() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (enabled_ && last_length_ > 0) std::cerr << "\r" << std::string(last_length_, ' ') << "\r" << std::flush;
+  last_length_ = 0;
+}
+
+}  // namespace afckf
