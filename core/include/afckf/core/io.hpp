@@ -12,15 +12,11 @@
 #include <string>
 #include <vector>
 
+#include "afckf/core/error.hpp"
 #include "afckf/core/runner.hpp"
 #include "afckf/core/types.hpp"
 
 namespace afckf {
-
-class InputError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 /// Reads a trial, choosing the format by extension: .csv, or .hdf5/.h5 (BROAD).
 Trial read_trial(const std::string& path);

@@ -28,14 +28,15 @@
 #include <vector>
 
 #include "afckf/core/calibration.hpp"
+#include "afckf/core/error.hpp"
 #include "afckf/core/types.hpp"
 
 namespace afckf::identification {
 
 /// Insufficient or bad data: the message names the file(s) and what is missing.
-class IdentificationError : public std::runtime_error {
+class IdentificationError : public Error {
  public:
-  using std::runtime_error::runtime_error;
+  using Error::Error;
 };
 
 /// One identified constant with its standard deviation from the Ceres covariance.
