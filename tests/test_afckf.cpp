@@ -42,13 +42,25 @@ MeanRmse broad_means(const std::string& filter) {
   return m;
 }
 
-/// Mean roll/pitch/yaw RMS of `filter` (defaults, --init truth) over seeds 1..5 of a scenario.
-MeanRmse sim_means(const std::string& filter, const std::string& scenario) {
+/// The filter's defaults with its noise sigmas held at the schema's values instead of the
+/// trial's sensor description (as if a parameter file gave them).
+ParamSet defaults_with_own_sigmas(const FilterInfo& info) {
+  ParamSet p = info.defaults();
+  for (const FilterInput& input : info.inputs)
+    if (input.quantity != SensorQuantity::kGyroRange && !from_calibration(input.quantity))
+      p.set(input.param, p.get(input.param), {ParamSource::kProgram, "test"});
+  return p;
+}
+
+/// Mean roll/pitch/yaw RMS of `filter` (defaults, --init truth) over seeds 1..5 of a scenario;
+/// with `own_sigmas` the filter's noise sigmas are its schema defaults, not the sensor's.
+MeanRmse sim_means(const std::string& filter, const std::string& scenario, bool own_sigmas = false) {
   const auto& info = builtin_registry().get(filter);
+  const ParamSet values = own_sigmas ? defaults_with_own_sigmas(info) : info.defaults();
   MeanRmse m;
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
     const Trial t = sim::simulate(scenario, seed).trial;
-    const ErrorMetrics r = compute_metrics(t, run_filter(info, info.defaults(), t, InitMode::kTruth));
+    const ErrorMetrics r = compute_metrics(t, run_filter(info, values, t, InitMode::kTruth));
     m.a += r.euler_rms_deg.roll / 5.0;
     m.b += r.euler_rms_deg.pitch / 5.0;
     m.c += r.euler_rms_deg.yaw / 5.0;
@@ -103,15 +115,25 @@ TEST_CASE("afckf_paper: the paper preset reproduces the paper-faithful numbers",
   // BROAD trials 10.30 / 8.85 / 5.05 mean total / heading / inclination. The preset gives the
   // same except where our reading changed for every configuration: on BROAD the yaw-rate
   // membership of eq. 48 now saturates at the trial's gyro range (2000 deg/s) instead of the
-  // Bebop's 1000 deg/s: 10.09 / 8.60 / 5.05.
-  const MeanRmse d = sim_means("afckf_paper", "damaged-rotor");
+  // Bebop's 1000 deg/s: 10.09 / 8.60 / 5.05. Those sim numbers hold with the preset's own
+  // noise sigmas; the registered filter takes the simulated sensor's sigmas from the trial
+  // (pinned below, docs/estimator-contract.md).
+  const MeanRmse d = sim_means("afckf_paper", "damaged-rotor", true);
   CHECK(d.a == Approx(0.32).margin(0.005));
   CHECK(d.b == Approx(0.34).margin(0.005));
   CHECK(d.c == Approx(1.49).margin(0.005));
-  const MeanRmse h = sim_means("afckf_paper", "healthy");
+  const MeanRmse h = sim_means("afckf_paper", "healthy", true);
   CHECK(h.a == Approx(1.26).margin(0.005));
   CHECK(h.b == Approx(1.09).margin(0.005));
   CHECK(h.c == Approx(7.44).margin(0.005));
+  const MeanRmse ds = sim_means("afckf_paper", "damaged-rotor");
+  CHECK(ds.a == Approx(0.258).margin(0.0005));
+  CHECK(ds.b == Approx(0.271).margin(0.0005));
+  CHECK(ds.c == Approx(1.754).margin(0.0005));
+  const MeanRmse hs = sim_means("afckf_paper", "healthy");
+  CHECK(hs.a == Approx(1.227).margin(0.0005));
+  CHECK(hs.b == Approx(1.122).margin(0.0005));
+  CHECK(hs.c == Approx(7.475).margin(0.0005));
   if (test::shared_data_dir().empty()) {
     WARN("../shared/data/broad is absent: BROAD part skipped");
     return;

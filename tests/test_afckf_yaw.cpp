@@ -3,6 +3,7 @@
 
 #include <limits>
 
+#include "afckf/filters/builtin.hpp"
 #include "afckf_test_support.hpp"
 
 using namespace afckf;
@@ -386,7 +387,10 @@ TEST_CASE("afckf E: the yaw-rate membership saturates at the sensor's gyro range
     o.body_rate_rad_s = [](double) { return Vec3(0.0, 0.0, 15.0); };
     Trial trial = make_synthetic_trial(o);
     trial.sensor.gyro_range_rad_s = range_rad_s;
-    Afckf filter(AfckfParams{}, trial.sensor);
+    // Through the registry, which gives gyro_saturation_rad_s the sensor's range.
+    const FilterInfo& info = builtin_registry().get("afckf");
+    const auto estimator = info.make(info.defaults(), trial.sensor);
+    auto& filter = dynamic_cast<Afckf&>(*estimator);
     afckf::test::run_afckf(filter, trial, trial.truth[0]);
     return filter.yaw_gain();
   };

@@ -163,11 +163,13 @@ TEST_CASE("conformance: every parameter outside its bounds is rejected", "[confo
     for (const auto& spec : info.schema) {
       INFO(info.name << "." << spec.name);
       ParamSet p = info.defaults();
-      p.set(spec.name, spec.upper + (std::abs(spec.upper) + 1.0));
-      CHECK_FALSE(info.validate(p).empty());
-      CHECK_THROWS_AS(info.make(p, sensor_for(true)), std::invalid_argument);
-      p.set(spec.name, std::numeric_limits<double>::quiet_NaN());
-      CHECK_FALSE(info.validate(p).empty());
+      const std::string qualified = info.name + "." + spec.name + " = ";
+      CHECK_THROWS_WITH(p.set(spec.name, spec.upper + (std::abs(spec.upper) + 1.0)), Catch::Contains(qualified));
+      CHECK_THROWS_WITH(p.set(spec.name, spec.lower - (std::abs(spec.lower) + 1.0)), Catch::Contains(qualified));
+      CHECK_THROWS_WITH(p.set(spec.name, std::numeric_limits<double>::quiet_NaN()), Catch::Contains("not finite"));
+      if (spec.discrete()) CHECK_THROWS_WITH(p.set(spec.name, spec.lower + 0.5), Catch::Contains(qualified));
+      CHECK(p.values() == info.defaults().values());  // nothing rejected was stored
+      CHECK_NOTHROW(info.make(p, sensor_for(true)));
     }
   }
 }

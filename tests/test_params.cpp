@@ -1,59 +1,158 @@
-// Parameter schema, INI round trip and registry look-ups.
+// Parameter schema, kinds, bounds enforced for every source, origins, INI round trip, the
+// inputs a filter takes from the sensor description and the calibration, and registry look-ups.
 #include <catch2/catch.hpp>
 
+#include "afckf/core/error.hpp"
 #include "afckf/core/params.hpp"
 #include "afckf/filters/builtin.hpp"
 
 using namespace afckf;
 
 namespace {
+
 std::vector<ParamSpec> schema() {
-  return {{"beta", 0.1, 0.001, 10, ParamScale::kLog, "1", "gain", false, true},
-          {"window", 8, 1, 64, ParamScale::kLinear, "samples", "window", true, true}};
+  return {{.name = "beta",
+           .default_value = 0.1,
+           .lower = 0.001,
+           .upper = 10,
+           .scale = ParamScale::kLog,
+           .unit = "1/s",
+           .meaning = "gain"},
+          {.name = "window",
+           .kind = ParamKind::kInteger,
+           .default_value = 8,
+           .lower = 1,
+           .upper = 64,
+           .unit = "samples",
+           .meaning = "window"},
+          {.name = "enabled", .kind = ParamKind::kBoolean, .default_value = 1, .lower = 0, .upper = 1, .meaning = "switch"},
+          {.name = "mode",
+           .kind = ParamKind::kChoice,
+           .default_value = 0,
+           .lower = 0,
+           .upper = 2,
+           .meaning = "mode",
+           .choices = {"fast", "slow", "off"}}};
 }
+
 }  // namespace
 
-TEST_CASE("INI round trip gives the same bits", "[params]") {
+TEST_CASE("INI round trip gives the same bits for every kind", "[params]") {
   ParamSet p(schema());
-  p.set("beta", 0.1 + 1e-17 * 3);
-  p.set("window", 12);
   p.set("beta", 0.123456789012345678);
+  p.set("window", 12);
+  p.set("enabled", 0);
+  p.set("mode", 2);
+  const std::string ini = p.to_ini("header\nsecond line");
+  CHECK_THAT(ini, Catch::Contains("enabled = false") && Catch::Contains("mode = off") &&
+                      Catch::Contains("# header\n# second line\n"));
   ParamSet q(schema());
-  q.apply_ini(p.to_ini("header\nsecond line"), "mem");
+  q.apply_ini(ini, "mem");
   CHECK(q.values() == p.values());
   CHECK(format_exact(0.1) == "0.1");
-  for (double v : {1.0 / 3.0, 1e-300, 6.02214076e23, -0.0})
-    CHECK(std::stod(format_exact(v)) == v);
+  for (double v : {1.0 / 3.0, 1e-300, 6.02214076e23, -0.0}) CHECK(std::stod(format_exact(v)) == v);
 }
 
-TEST_CASE("unknown parameter names are rejected with the valid list", "[params]") {
+TEST_CASE("values are read by kind: booleans as true/false or 1/0, choices by label or index", "[params]") {
+  ParamSet p(schema());
+  p.apply_ini("enabled = false\nmode = slow\n", "a.ini");
+  CHECK_FALSE(p.get_bool("enabled"));
+  CHECK(p.get_int("mode") == 1);
+  p.apply_ini("enabled = 1\nmode = 2\nwindow = 3\n", "b.ini");
+  CHECK(p.get_bool("enabled"));
+  CHECK(p.get_int("mode") == 2);
+  CHECK(p.get_int("window") == 3);
+  CHECK_THROWS_WITH(p.apply_ini("enabled = yes\n", "c.ini"), Catch::Contains("c.ini:1") && Catch::Contains("true or false"));
+  CHECK_THROWS_WITH(p.apply_ini("enabled = 2\n", "c.ini"), Catch::Contains("true or false"));
+  CHECK_THROWS_WITH(p.apply_ini("mode = medium\n", "d.ini"), Catch::Contains("one of fast, slow, off"));
+  CHECK_THROWS_WITH(p.apply_ini("window = 2.5\n", "e.ini"), Catch::Contains("whole number"));
+}
+
+TEST_CASE("unknown, repeated and malformed entries are rejected with file and line", "[params]") {
   ParamSet p(schema());
   try {
     p.apply_ini("# comment\n\nbeta = 0.2\nbetta = 3\n", "f.ini");
     FAIL("no exception");
-  } catch (const std::runtime_error& e) {
+  } catch (const Error& e) {
     const std::string msg = e.what();
     CHECK(msg.find("f.ini:4") != std::string::npos);
     CHECK(msg.find("betta") != std::string::npos);
-    CHECK(msg.find("beta, window") != std::string::npos);
+    CHECK(msg.find("beta, window, enabled, mode") != std::string::npos);
   }
+  CHECK_THROWS_WITH(p.apply_ini("beta = 0.2\nwindow = 3\nbeta = 0.3\n", "g.ini"),
+                    Catch::Contains("g.ini:3") && Catch::Contains("given twice (first on line 1)"));
   CHECK_THROWS_WITH(p.apply_ini("beta = abc\n", "g.ini"), Catch::Contains("g.ini:1") && Catch::Contains("abc"));
   CHECK_THROWS_WITH(p.apply_ini("beta 0.3\n", "h.ini"), Catch::Contains("h.ini:1"));
   CHECK_THROWS_WITH(p.apply_ini("beta = nan\n", "h.ini"), Catch::Contains("is not finite"));
-  CHECK_THROWS_AS(p.get("nope"), std::invalid_argument);
+  CHECK_THROWS_AS(p.get("nope"), Error);
 }
 
-TEST_CASE("bounds and integrality are checked", "[params]") {
+TEST_CASE("bounds are enforced for every source with one message naming source, filter and unit", "[params]") {
+  ParamSet p(schema(), "demo");
+  CHECK_THROWS_WITH(p.set("beta", 20.0, {ParamSource::kTuner, "tuner"}),
+                    Catch::Equals("tuner: demo.beta = 20 is outside [0.001, 10] 1/s"));
+  CHECK_THROWS_WITH(p.apply_ini("beta = 20\n", "x.ini"), Catch::Equals("x.ini:1: demo.beta = 20 is outside [0.001, 10] 1/s"));
+  CHECK_THROWS_WITH(p.apply_assignment("beta=-1", "--set demo.beta=-1"),
+                    Catch::StartsWith("--set demo.beta=-1: demo.beta = -1 is outside"));
+  CHECK_THROWS_WITH(p.set("window", 2.5), Catch::Contains("demo.window = 2.5 must be a whole number"));
+  CHECK_THROWS_WITH(p.set("mode", 3), Catch::Contains("is not one of fast, slow, off"));
+  CHECK(p.get("beta") == 0.1);  // a rejected value changes nothing
+  CHECK(p.origin("beta").source == ParamSource::kDefault);
+}
+
+TEST_CASE("each value remembers where it came from", "[params]") {
   ParamSet p(schema());
-  CHECK(p.check_bounds().empty());
-  p.set("beta", 20);
-  CHECK_THAT(p.check_bounds(), Catch::Contains("beta") && Catch::Contains("outside"));
-  p.set("beta", 1);
-  p.set("window", 2.5);
-  CHECK_THAT(p.check_bounds(), Catch::Contains("window") && Catch::Contains("whole"));
+  p.apply_ini("beta = 0.5\n", "tuned.ini");
+  p.apply_assignment("window=4", "--set");
+  CHECK(p.origin("beta").source == ParamSource::kFile);
+  CHECK(p.origin("beta").where == "tuned.ini:1");
+  CHECK(p.origin("window").source == ParamSource::kCommandLine);
+  CHECK(p.origin("enabled").source == ParamSource::kDefault);
+  CHECK(std::string(to_string(ParamSource::kSensor)) == "sensor");
 }
 
-TEST_CASE("registry lists filters and rejects unknown names", "[params][registry]") {
+TEST_CASE("sensor inputs replace defaults only: default < sensor < file < command line", "[params][registry]") {
+  const FilterInfo& info = builtin_registry().get("afckf");
+  SensorDescription sensor;
+  sensor.gyro_noise_rad_s = 0.004;
+  sensor.acc_noise_m_s2 = 0.08;
+  sensor.gyro_range_rad_s = 34.9;
+  ParamSet given = info.defaults();
+  const double default_mag_sigma = given.get("mag_sigma_uT");
+  given.apply_assignment("acc_sigma_m_s2=0.2", "--set afckf.acc_sigma_m_s2=0.2");
+  const ParamSet resolved = info.resolve(given, sensor);
+  CHECK(resolved.get("gyro_sigma_rad_s") == 0.004);
+  CHECK(resolved.origin("gyro_sigma_rad_s").source == ParamSource::kSensor);
+  CHECK_THAT(resolved.origin("gyro_sigma_rad_s").where, Catch::Contains("gyro_noise_rad_s"));
+  CHECK(resolved.get("gyro_saturation_rad_s") == 34.9);
+  CHECK(resolved.get("acc_sigma_m_s2") == 0.2);  // the command line wins over the sensor
+  CHECK(resolved.get("mag_sigma_uT") == default_mag_sigma);  // the sensor does not know it
+  CHECK(resolved.origin("mag_sigma_uT").source == ParamSource::kDefault);
+  // A sensor value the schema does not allow is an error naming its source.
+  sensor.gyro_noise_rad_s = 5.0;
+  CHECK_THROWS_WITH(info.make(info.defaults(), sensor),
+                    Catch::Contains("sensor description gyro_noise_rad_s") && Catch::Contains("afckf.gyro_sigma_rad_s = 5"));
+}
+
+TEST_CASE("calibration inputs fill the centrifugal constants unless a file or --set gives them", "[params][registry]") {
+  const FilterInfo& info = builtin_registry().get("afckf");
+  Calibration calibration;
+  calibration.omega1_m = 0.012;
+  calibration.omega2_m = -0.004;
+  ParamSet values = info.defaults();
+  values.apply_assignment("omega_2_m=0.001", "--set");
+  const std::vector<std::string> set = info.apply_calibration(values, calibration, "cal.ini");
+  CHECK(set == std::vector<std::string>{"omega_1_m"});
+  CHECK(values.get("omega_1_m") == 0.012);
+  CHECK(values.origin("omega_1_m").source == ParamSource::kCalibration);
+  CHECK(values.origin("omega_1_m").where == "cal.ini");
+  CHECK(values.get("omega_2_m") == 0.001);
+  // Filters without the constants take nothing from it.
+  ParamSet madgwick = builtin_registry().get("madgwick").defaults();
+  CHECK(builtin_registry().get("madgwick").apply_calibration(madgwick, calibration, "cal.ini").empty());
+}
+
+TEST_CASE("registry lists filters and rejects unknown names and broken registrations", "[params][registry]") {
   const Registry& r = builtin_registry();
   CHECK(r.contains("gyro"));
   CHECK(r.contains("accmag"));
@@ -61,24 +160,40 @@ TEST_CASE("registry lists filters and rejects unknown names", "[params][registry
   Registry local;
   register_builtin_filters(local);
   CHECK_THROWS_AS(register_builtin_filters(local), std::logic_error);  // duplicates
+  FilterInfo bad_input = r.get("gyro");
+  bad_input.name = "gyro_with_bad_input";
+  bad_input.inputs = {{.param = "no_such_parameter", .quantity = SensorQuantity::kGyroNoise}};
+  CHECK_THROWS_WITH(local.add(bad_input), Catch::Contains("no_such_parameter"));
+  FilterInfo bad_default = r.get("gyro");
+  bad_default.name = "gyro_with_bad_default";
+  bad_default.schema[0].default_value = 7.0;
+  CHECK_THROWS_WITH(local.add(bad_default), Catch::Contains("default of gyro_bias_x_rad_s"));
   for (const auto& f : r.all()) {
     INFO(f.name);
     const ParamSet d = f.defaults();
     CHECK(f.validate(d).empty());  // defaults are valid
     for (const auto& s : f.schema) {
-      CHECK(s.lower <= s.default_value);
-      CHECK(s.default_value <= s.upper);
+      INFO(s.name);
+      CHECK(s.check(s.default_value).empty());
       if (s.scale == ParamScale::kLog) CHECK(s.lower > 0);
-      CHECK_FALSE(s.unit.empty());
+      if (s.kind == ParamKind::kReal || s.kind == ParamKind::kInteger) CHECK_FALSE(s.unit.empty());
       CHECK_FALSE(s.meaning.empty());
     }
+    // The magnetometer switch is the parameter, not a second flag.
+    CHECK(f.uses_magnetometer() == (d.contains("use_magnetometer") && d.get_bool("use_magnetometer")));
   }
+  CHECK_FALSE(r.get("gyro").uses_magnetometer());
+  CHECK(r.get("madgwick").uses_magnetometer());
 }
 
-TEST_CASE("a filter's factory rejects invalid parameters", "[params][registry]") {
-  const auto& info = builtin_registry().get("gyro");
-  ParamSet p = info.defaults();
-  p.set("gyro_bias_x_rad_s", 5.0);  // outside bounds
-  CHECK_FALSE(info.validate(p).empty());
-  CHECK_THROWS_WITH(info.make(p, SensorDescription{}), Catch::Contains("gyro_bias_x_rad_s"));
+TEST_CASE("a filter's factory rejects values of another schema and relations its validate() forbids",
+          "[params][registry]") {
+  const auto& valenti = builtin_registry().get("valenti");
+  ParamSet p = valenti.defaults();
+  p.set("gain_threshold_low", 0.5);
+  p.set("gain_threshold_high", 0.3);
+  CHECK_THAT(valenti.validate(p), Catch::Contains("gain_threshold_high"));
+  CHECK_THROWS_WITH(valenti.make(p, SensorDescription{}), Catch::StartsWith("valenti: "));
+  const auto& gyro = builtin_registry().get("gyro");
+  CHECK_THAT(gyro.validate(valenti.defaults()), Catch::Contains("not of this filter's schema"));
 }

@@ -75,7 +75,7 @@ TEST_CASE("measure_step_times returns the median time per sample of each filter"
     }
   }
   CHECK_THROWS_AS(bench::measure_step_times(registry, {"no_such_filter"}, trial, 0.01, 1),
-                  std::invalid_argument);
+                  afckf::Error);
   CHECK_THROWS_AS(bench::measure_step_times(registry, filters, trial, 0.0, 1), std::invalid_argument);
   CHECK_THROWS_AS(bench::measure_step_times(registry, filters, trial, 0.01, 0), std::invalid_argument);
 }

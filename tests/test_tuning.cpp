@@ -155,8 +155,8 @@ TEST_CASE("tuning: unknown names and invalid bounds are clear errors", "[tuning]
                     Catch::Contains("--free: unknown parameter 'gamma'") && Catch::Contains("beta"));
   CHECK_THROWS_WITH(SearchSpace(base, {}, {"gamma=1"}, {}), Catch::Contains("--fix: unknown parameter 'gamma'"));
   CHECK_THROWS_WITH(SearchSpace(base, {}, {"beta"}, {}), Catch::Contains("expected name=value"));
-  CHECK_THROWS_WITH(SearchSpace(base, {}, {"beta=abc"}, {}), Catch::Contains("not a finite number"));
-  CHECK_THROWS_WITH(SearchSpace(base, {}, {"beta=100"}, {}), Catch::Contains("outside the bounds"));
+  CHECK_THROWS_WITH(SearchSpace(base, {}, {"beta=abc"}, {}), Catch::Contains("is not a number"));
+  CHECK_THROWS_WITH(SearchSpace(base, {}, {"beta=100"}, {}), Catch::Contains("madgwick.beta = 100 is outside [1e-04, 2] 1/s"));
   CHECK_THROWS_WITH(SearchSpace(base, {"beta"}, {"beta=0.1"}, {}), Catch::Contains("both in --fix and --free"));
   CHECK_THROWS_WITH(SearchSpace(base, {"beta"}, {}, {"beta=0.5:0.1"}),
                     Catch::Contains("invalid bounds") && Catch::Contains("lower must be below upper"));
@@ -196,7 +196,7 @@ TEST_CASE("tuning: an invalid parameter combination gets the finite penalty", "[
   ParamSet bad = valenti.defaults();
   bad.set("gain_threshold_low", 0.5);
   bad.set("gain_threshold_high", 0.2);
-  REQUIRE(bad.check_bounds().empty());  // each value is within its bounds
+  // (each value is within its bounds, or set() would have thrown)
   const Evaluation e = objective.evaluate(bad, 0.25);
   CHECK_FALSE(e.valid);
   CHECK(std::isfinite(e.value));
@@ -214,9 +214,8 @@ TEST_CASE("tuning: an invalid parameter combination gets the finite penalty", "[
   };
   FilterInfo nan_filter;
   nan_filter.name = "nan";
-  nan_filter.schema = {ParamSpec{"x", 0.5, 0.0, 1.0, ParamScale::kLinear, "1", "unused"}};
-  nan_filter.validate = [](const ParamSet& p) { return p.check_bounds(); };
-  nan_filter.make = [](const ParamSet&, const SensorDescription&) -> std::unique_ptr<Estimator> {
+  nan_filter.schema = {ParamSpec{.name = "x", .default_value = 0.5, .lower = 0.0, .upper = 1.0, .unit = "1", .meaning = "unused"}};
+  nan_filter.build = [](const ParamSet&, const SensorDescription&) -> std::unique_ptr<Estimator> {
     return std::make_unique<NanEstimator>();
   };
   const Objective nan_objective(nan_filter, pointers(trials), oo);

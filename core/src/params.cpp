@@ -1,57 +1,129 @@
 #include "afckf/core/params.hpp"
 
-#include <charconv>
 #include <cmath>
-#include <fstream>
+#include <map>
 #include <sstream>
 
+#include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
 
 namespace afckf {
 
-
-ParamSet::ParamSet(const std::vector<ParamSpec>& schema) : schema_(schema) {
-  for (const auto& s : schema_) values_[s.name] = s.default_value;
-}
-
-std::string ParamSet::valid_names() const {
-  std::string out;
-  for (const auto& s : schema_) out += (out.empty() ? "" : ", ") + s.name;
-  return out.empty() ? "(none)" : out;
-}
-
-double ParamSet::get(const std::string& name) const {
-  auto it = values_.find(name);
-  if (it == values_.end())
-    throw std::invalid_argument("unknown parameter '" + name + "'; valid: " + valid_names());
-  return it->second;
-}
-
-void ParamSet::set(const std::string& name, double value) {
-  auto it = values_.find(name);
-  if (it == values_.end())
-    throw std::invalid_argument("unknown parameter '" + name + "'; valid: " + valid_names());
-  it->second = value;
-}
-
-std::vector<double> ParamSet::values() const {
-  std::vector<double> out;
-  out.reserve(schema_.size());
-  for (const auto& s : schema_) out.push_back(values_.at(s.name));
-  return out;
-}
-
-std::string ParamSet::check_bounds() const {
-  for (const auto& s : schema_) {
-    const double v = values_.at(s.name);
-    if (!std::isfinite(v)) return s.name + " = " + format_exact(v) + " is not finite";
-    if (v < s.lower || v > s.upper)
-      return s.name + " = " + format_exact(v) + " is outside [" + format_exact(s.lower) + ", " +
-             format_exact(s.upper) + "]";
-    if (s.integer && v != std::round(v)) return s.name + " = " + format_exact(v) + " must be a whole number";
+std::string ParamSpec::check(double value) const {
+  if (!std::isfinite(value)) return "is not finite";
+  if (discrete() && value != std::round(value)) {
+    return kind == ParamKind::kBoolean ? "must be true or false (1 or 0)" : "must be a whole number";
+  }
+  if (value < lower || value > upper) {
+    if (kind == ParamKind::kChoice) {
+      return "is not one of " + join(choices, ", ") + " (0 to " + format_exact(upper) + ")";
+    }
+    std::string range = "is outside [" + format_exact(lower) + ", " + format_exact(upper) + "]";
+    if (!unit.empty() && unit != "1") range += " " + unit;
+    return range;
   }
   return {};
 }
+
+std::string ParamSpec::format(double value) const {
+  if (kind == ParamKind::kBoolean && (value == 0.0 || value == 1.0)) return value != 0.0 ? "true" : "false";
+  if (kind == ParamKind::kChoice && value == std::round(value) && value >= 0.0 &&
+      value < static_cast<double>(choices.size())) {
+    return choices[static_cast<std::size_t>(value)];
+  }
+  return format_exact(value);
+}
+
+std::optional<double> ParamSpec::parse(std::string_view text) const {
+  text = trim(text);
+  switch (kind) {
+    case ParamKind::kBoolean:
+      if (text == "true") return 1.0;
+      if (text == "false") return 0.0;
+      if (const auto v = parse_integer(text, 0, 1)) return static_cast<double>(*v);
+      return std::nullopt;
+    case ParamKind::kChoice:
+      for (std::size_t i = 0; i < choices.size(); ++i)
+        if (text == choices[i]) return static_cast<double>(i);
+      if (const auto v = parse_integer(text, 0, static_cast<std::int64_t>(choices.size()) - 1))
+        return static_cast<double>(*v);
+      return std::nullopt;
+    case ParamKind::kInteger:
+      // Whole numbers written as such; "3.0" and "1e3" are accepted as well when whole, since
+      // the tuner and older files write integers in exact decimal form.
+      if (const auto v = parse_real(text); v && *v == std::round(*v)) return *v;
+      return std::nullopt;
+    case ParamKind::kReal:
+      return parse_real(text);
+  }
+  return std::nullopt;
+}
+
+const char* to_string(ParamSource source) {
+  switch (source) {
+    case ParamSource::kDefault: return "default";
+    case ParamSource::kSensor: return "sensor";
+    case ParamSource::kCalibration: return "calibration";
+    case ParamSource::kFile: return "file";
+    case ParamSource::kCommandLine: return "command line";
+    case ParamSource::kTuner: return "tuner";
+    case ParamSource::kProgram: return "program";
+  }
+  return "unknown";
+}
+
+ParamSet::ParamSet(std::vector<ParamSpec> schema, std::string owner)
+    : schema_(std::move(schema)), owner_(std::move(owner)) {
+  values_.reserve(schema_.size());
+  for (const auto& s : schema_) values_.push_back(s.default_value);
+  origins_.assign(schema_.size(), ParamOrigin{});
+}
+
+std::string ParamSet::valid_names() const {
+  std::vector<std::string> names;
+  for (const auto& s : schema_) names.push_back(s.name);
+  return names.empty() ? "(none)" : join(names, ", ");
+}
+
+int ParamSet::index_of(const std::string& name) const {
+  for (std::size_t i = 0; i < schema_.size(); ++i)
+    if (schema_[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+int ParamSet::require(const std::string& name) const {
+  const int i = index_of(name);
+  if (i < 0) {
+    throw Error("unknown parameter '" + name + "'" + (owner_.empty() ? "" : " of '" + owner_ + "'") +
+                "; valid: " + valid_names());
+  }
+  return i;
+}
+
+double ParamSet::get(const std::string& name) const { return values_[static_cast<std::size_t>(require(name))]; }
+
+const ParamOrigin& ParamSet::origin(const std::string& name) const {
+  return origins_[static_cast<std::size_t>(require(name))];
+}
+
+const ParamSpec& ParamSet::spec(const std::string& name) const {
+  return schema_[static_cast<std::size_t>(require(name))];
+}
+
+void ParamSet::set(const std::string& name, double value, ParamOrigin origin) {
+  const auto i = static_cast<std::size_t>(require(name));
+  const ParamSpec& s = schema_[i];
+  const std::string why = s.check(value);
+  if (!why.empty()) {
+    const std::string where = origin.where.empty() ? "" : origin.where + ": ";
+    const std::string who = owner_.empty() ? name : owner_ + "." + name;
+    throw Error(where + who + " = " + s.format(value) + " " + why);
+  }
+  values_[i] = value;
+  origins_[i] = std::move(origin);
+}
+
+std::vector<double> ParamSet::values() const { return values_; }
 
 std::string ParamSet::to_ini(const std::string& header_comment) const {
   std::ostringstream os;
@@ -59,39 +131,60 @@ std::string ParamSet::to_ini(const std::string& header_comment) const {
     std::istringstream lines(header_comment);
     for (std::string line; std::getline(lines, line);) os << "# " << line << "\n";
   }
-  for (const auto& s : schema_) {
-    os << "# " << s.meaning << " [" << s.unit << "], default " << format_exact(s.default_value)
-       << ", range [" << format_exact(s.lower) << ", " << format_exact(s.upper) << "]\n";
-    os << s.name << " = " << format_exact(values_.at(s.name)) << "\n";
+  for (std::size_t i = 0; i < schema_.size(); ++i) {
+    const ParamSpec& s = schema_[i];
+    os << "# " << s.meaning << " [" << s.unit << "], default " << s.format(s.default_value);
+    if (s.kind == ParamKind::kChoice) {
+      os << ", one of " << join(s.choices, ", ") << "\n";
+    } else if (s.kind == ParamKind::kBoolean) {
+      os << ", true or false\n";
+    } else {
+      os << ", range [" << format_exact(s.lower) << ", " << format_exact(s.upper) << "]\n";
+    }
+    os << s.name << " = " << s.format(values_[i]) << "\n";
   }
   return os.str();
 }
 
-void ParamSet::apply_assignment(const std::string& assignment, const std::string& where) {
+void ParamSet::apply_assignment(const std::string& assignment, const std::string& where, ParamSource source) {
   const auto eq = assignment.find('=');
-  if (eq == std::string::npos)
-    throw std::runtime_error(where + ": expected 'name = value', got '" + assignment + "'");
+  if (eq == std::string::npos) throw Error(where + ": expected 'name = value', got '" + assignment + "'");
   const std::string name(trim(std::string_view(assignment).substr(0, eq)));
   const std::string value_text(trim(std::string_view(assignment).substr(eq + 1)));
-  if (!contains(name))
-    throw std::runtime_error(where + ": unknown parameter '" + name + "'; valid: " + valid_names());
-  const std::optional<double> value = parse_real(value_text);
-  if (!value)
-    throw std::runtime_error(where + ": parameter '" + name + "': " + number_error(value_text));
-  set(name, *value);
+  const int i = index_of(name);
+  if (i < 0) throw Error(where + ": unknown parameter '" + name + "'; valid: " + valid_names());
+  const ParamSpec& s = schema_[static_cast<std::size_t>(i)];
+  const std::optional<double> value = s.parse(value_text);
+  if (!value) {
+    if (s.kind == ParamKind::kReal) throw Error(where + ": parameter '" + name + "': " + number_error(value_text));
+    const std::string expected = s.kind == ParamKind::kBoolean  ? "true or false"
+                                 : s.kind == ParamKind::kChoice ? "one of " + join(s.choices, ", ")
+                                                                : "a whole number";
+    throw Error(where + ": parameter '" + name + "': '" + value_text + "' is not " + expected);
+  }
+  set(name, *value, ParamOrigin{source, where});
 }
 
-void ParamSet::apply_ini(const std::string& text, const std::string& where) {
+void ParamSet::apply_ini(const std::string& text, const std::string& where, ParamSource source) {
   std::istringstream in(text);
+  std::map<std::string, int> first_line;
   std::string line;
   for (int line_no = 1; std::getline(in, line); ++line_no) {
     const std::string t(trim(line));
     if (t.empty() || t[0] == '#' || t[0] == ';') continue;
     if (t.front() == '[' && t.back() == ']') continue;  // sections are allowed and ignored
-    apply_assignment(t, where + ":" + std::to_string(line_no));
+    const std::string at = where + ":" + std::to_string(line_no);
+    const auto eq = t.find('=');
+    const std::string name(trim(std::string_view(t).substr(0, eq == std::string::npos ? t.size() : eq)));
+    if (eq != std::string::npos) {
+      const auto [it, inserted] = first_line.emplace(name, line_no);
+      if (!inserted)
+        throw Error(at + ": parameter '" + name + "' given twice (first on line " + std::to_string(it->second) + ")");
+    }
+    apply_assignment(t, at, source);
   }
 }
 
-void ParamSet::apply_ini_file(const std::string& path) { apply_ini(read_file(path), path); }
+void ParamSet::apply_ini_file(const std::string& path, ParamSource source) { apply_ini(read_file(path), path, source); }
 
 }  // namespace afckf

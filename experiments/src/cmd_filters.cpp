@@ -29,13 +29,25 @@ int cmd_filters(int argc, char** argv) {
       continue;
     }
     std::cout << f.name << " — " << f.description << "\n  reference: " << f.reference
-              << "\n  magnetometer: " << (f.uses_magnetometer ? "yes" : "no") << "\n";
+              << "\n  magnetometer: " << (f.uses_magnetometer() ? "yes" : "no") << "\n";
     if (f.schema.empty()) std::cout << "  (no parameters)\n";
     for (const auto& p : f.schema) {
-      std::cout << "  " << p.name << " = " << format_exact(p.default_value) << " [" << p.unit << "]  range ["
-                << format_exact(p.lower) << ", " << format_exact(p.upper) << "]"
-                << (p.scale == ParamScale::kLog ? " log" : "") << (p.integer ? " integer" : "")
-                << (p.tunable ? "" : " fixed") << "\n      " << p.meaning << "\n";
+      std::cout << "  " << p.name << " = " << p.format(p.default_value);
+      if (!p.unit.empty()) std::cout << " [" << p.unit << "]";
+      if (p.kind == ParamKind::kBoolean) {
+        std::cout << "  boolean";
+      } else if (p.kind == ParamKind::kChoice) {
+        std::cout << "  one of " << join(p.choices, ", ");
+      } else {
+        std::cout << "  range [" << format_exact(p.lower) << ", " << format_exact(p.upper) << "]"
+                  << (p.scale == ParamScale::kLog ? " log" : "") << (p.kind == ParamKind::kInteger ? " integer" : "");
+      }
+      std::cout << (p.tunable ? "" : " fixed");
+      for (const auto& input : f.inputs)
+        if (input.param == p.name)
+          std::cout << " (from the " << (from_calibration(input.quantity) ? "calibration" : "sensor description") << "'s "
+                    << to_string(input.quantity) << " when given)";
+      std::cout << "\n      " << p.meaning << "\n";
     }
     // The signals `eval --trace` records (an instance on a MARG sensor lists them).
     SensorDescription marg;

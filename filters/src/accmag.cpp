@@ -4,27 +4,17 @@
 
 namespace afckf {
 
-std::string AccMagParams::validate() const {
-  if (use_magnetometer != 0.0 && use_magnetometer != 1.0) return "use_magnetometer must be 0 or 1";
-  return {};
-}
-
-AccMag::AccMag(const AccMagParams& params, const SensorDescription&) : params_(params) {
+AccMag::AccMag(const AccMagParams& params, const SensorDescription& sensor) : FilterBase(params, sensor) {
   reset(Quat::Identity());
 }
 
-void AccMag::reset(const Quat& q0) {
-  state_ = AccMagState{};
-  state_.attitude = safe_normalized(q0, Quat::Identity());
-}
-
-void AccMag::update(const MargSample& sample) {
+void AccMag::step(const MargSample& sample, double /*dt: each sample stands alone*/) {
   if (sample.mag_fresh && usable_vector(sample.mag)) {
     state_.last_mag = sample.mag;
     state_.have_mag = true;
   }
   if (!usable_vector(sample.acc)) return;  // no gravity direction: hold the last attitude
-  const bool use_mag = params_.use_magnetometer != 0.0 && state_.have_mag;
+  const bool use_mag = params_.use_magnetometer && state_.have_mag;
   state_.attitude = attitude_from_acc_mag(sample.acc, state_.last_mag, use_mag);
 }
 
@@ -32,10 +22,10 @@ FilterInfo accmag_info() {
   using P = AccMagParams;
   return make_filter_info<P, AccMag>(
       "accmag", "attitude from each accelerometer/magnetometer sample alone (TRIAD)",
-      "reference estimator", true,
-      {{&P::use_magnetometer,
-        {"use_magnetometer", 1, 0, 1, ParamScale::kLinear, "flag",
-         "1: heading from the magnetometer; 0: tilt only", true, false}}});
+      "reference estimator",
+      {param(&P::use_magnetometer, {.name = "use_magnetometer",
+                                    .meaning = "true: heading from the magnetometer; false: tilt only",
+                                    .tunable = false})});
 }
 
 }  // namespace afckf

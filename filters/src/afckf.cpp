@@ -17,49 +17,8 @@ namespace {
 constexpr double kMaxMagnetometerGap = 0.1;
 }  // namespace
 
-std::string AfckfParams::validate() const {
-  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  if (!std::isfinite(beta) || beta < 1.0) return "beta must be >= 1 (eq. 24: beta > 1)";
-  if (!std::isfinite(mu_min) || mu_min < 0.0) return "mu_min must be finite and >= 0";
-  if (!positive(alpha_acc)) return "alpha_acc must be > 0";
-  if (!std::isfinite(gate_hold_s) || gate_hold_s < 0.0) return "gate_hold_s must be finite and >= 0";
-  if (!positive(acc_sigma_m_s2)) return "acc_sigma_m_s2 must be > 0";
-  if (!positive(gyro_sigma_rad_s)) return "gyro_sigma_rad_s must be > 0";
-  if (!positive(p0)) return "p0 must be > 0 (P0 must be positive definite)";
-  if (!std::isfinite(omega_d) || omega_d < 0.0) return "omega_d must be finite and >= 0";
-  if (!std::isfinite(omega_1_m)) return "omega_1_m must be finite";
-  if (!std::isfinite(omega_2_m)) return "omega_2_m must be finite";
-  if (!std::isfinite(declination_rad)) return "declination_rad must be finite";
-  if (!positive(mag_sigma_uT)) return "mag_sigma_uT must be > 0";
-  if (!positive(alpha_mag)) return "alpha_mag must be > 0";
-  if (!positive(vartheta_mag)) return "vartheta_mag must be > 0";
-  if (!positive(vartheta_rate)) return "vartheta_rate must be > 0";
-  if (!positive(gyro_saturation_rad_s)) return "gyro_saturation_rad_s must be > 0";
-  for (auto [name, k] : {std::pair{"kappa_1", kappa_1}, std::pair{"kappa_2", kappa_2},
-                         std::pair{"kappa_3", kappa_3}, std::pair{"kappa_4", kappa_4}})
-    if (!std::isfinite(k) || k < 0.0 || k > 1.0) return std::string(name) + " must be in [0, 1]";
-  if (!std::isfinite(window_scale_s) || window_scale_s < 0.0)
-    return "window_scale_s must be finite and >= 0";
-  if (!std::isfinite(acc_lowpass_tau_s) || acc_lowpass_tau_s < 0.0)
-    return "acc_lowpass_tau_s must be finite and >= 0 (0: off, the paper)";
-  if (tilt_only_update != 0.0 && tilt_only_update != 1.0) return "tilt_only_update must be 0 or 1";
-  if (!std::isfinite(bias_windup_limit) || bias_windup_limit < 0.0)
-    return "bias_windup_limit must be finite and >= 0 (0: off, the paper)";
-  if (!std::isfinite(heading_bias_gain) || heading_bias_gain < 0.0)
-    return "heading_bias_gain must be finite and >= 0 (0: off, the paper)";
-  if (!std::isfinite(rest_bias_tau_s) || rest_bias_tau_s < 0.0)
-    return "rest_bias_tau_s must be finite and >= 0 (0: off, the paper)";
-  if (!positive(rest_gyro_threshold_rad_s)) return "rest_gyro_threshold_rad_s must be > 0";
-  if (!positive(rest_acc_threshold_m_s2)) return "rest_acc_threshold_m_s2 must be > 0";
-  if (!std::isfinite(rest_min_s) || rest_min_s < 0.0) return "rest_min_s must be finite and >= 0";
-  if (!std::isfinite(kappa_reference_rate_hz) || kappa_reference_rate_hz < 0.0)
-    return "kappa_reference_rate_hz must be finite and >= 0 (0: off, the paper)";
-  return {};
-}
-
 Afckf::Afckf(const AfckfParams& params, const SensorDescription& sensor)
-    : params_(params),
-      nominal_dt_(nominal_step_seconds(sensor)),
+    : FilterBase(params, sensor),
       gravity_m_s2_(sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2)
                         ? sensor.gravity_m_s2
                         : kStandardGravity),
@@ -76,14 +35,12 @@ Afckf::Afckf(const AfckfParams& params, const SensorDescription& sensor)
       field_error_limit_(params.alpha_mag * std::sqrt(3.0) * params.mag_sigma_uT),
       inv_field_error_limit_(1.0 / field_error_limit_),
       // ω_ψ,sat is the gyro's range when the sensor description knows it (eq. 48).
-      inv_gyro_saturation_(1.0 / (sensor.gyro_range_rad_s > 0.0 && std::isfinite(sensor.gyro_range_rad_s)
-                                      ? sensor.gyro_range_rad_s
-                                      : params.gyro_saturation_rad_s)),
+      inv_gyro_saturation_(1.0 / params.gyro_saturation_rad_s),
       sensor_field_norm_(sensor.field_norm > 0.0 && std::isfinite(sensor.field_norm)
                              ? sensor.field_norm
                              : 0.0),
-      use_magnetometer_(sensor.has_mag),
-      window_(params.window_scale_s / nominal_dt_),
+      use_magnetometer_(params.use_magnetometer && sensor.has_mag),
+      window_(params.window_scale_s / nominal_dt()),
       field_membership_(params.vartheta_mag),
       rate_membership_(params.vartheta_rate),
       rest_thresholds_{params.rest_gyro_threshold_rad_s, params.rest_acc_threshold_m_s2, params.rest_min_s} {
@@ -97,18 +54,15 @@ Afckf::Afckf(const AfckfParams& params, const SensorDescription& sensor)
   reset(Quat::Identity());
 }
 
-void Afckf::reset(const Quat& q0) {
-  state_ = AfckfState{};
-  const Quat q = safe_normalized(q0, Quat::Identity());
+void Afckf::start(const Quat& q0) {
+  const Quat q = q0;
   state_.q = to_wxyz(q);
   state_.covariance = params_.p0 * (Mat4::Identity() - state_.q * state_.q.transpose());  // AEKF: P₀ "large"
   state_.field_norm = sensor_field_norm_;
   state_.attitude = q;
 }
 
-void Afckf::update(const MargSample& sample) {
-  const double dt = step_seconds(sample.t, state_.t_prev, nominal_dt_);
-  state_.t_prev = sample.t;
+void Afckf::step(const MargSample& sample, double dt) {
   AfckfStepSignals& last = state_.last;
   last = AfckfStepSignals{};
 
@@ -184,7 +138,7 @@ void Afckf::update(const MargSample& sample) {
   last.step_size = mu;
   if (mu > 0.0) {
     const parts::GradientStep step = parts::gradient_descent_step(q_prev, acc_measured, mu);
-    if (step.valid && params_.tilt_only_update != 0.0) {
+    if (step.valid && params_.tilt_only_update) {
       // Extension: the update in the two tilt directions (ekf_update_tilt); R_t of eq. 33
       // enters through J_g and its scale.
       const double r_scale = mu * acc_sigma_g_ / step.gradient_norm;
@@ -344,85 +298,104 @@ namespace {
 std::vector<ParamField<AfckfParams>> afckf_fields() {
   using P = AfckfParams;
   using S = ParamScale;
-  auto spec = [](const char* name, double lower, double upper, S scale, const char* unit,
+  auto spec = [](double P::*member, const char* name, double lower, double upper, S scale, const char* unit,
                  const char* meaning, bool tunable = true) {
-    return ParamSpec{name, 0.0, lower, upper, scale, unit, meaning, false, tunable};
+    return param(member, {.name = name,
+                          .lower = lower,
+                          .upper = upper,
+                          .scale = scale,
+                          .unit = unit,
+                          .meaning = meaning,
+                          .tunable = tunable});
   };
-  auto flag = [](const char* name, const char* meaning) {
-    return ParamSpec{name, 0.0, 0.0, 1.0, S::kLinear, "flag", meaning, true, false};
+  auto flag = [](bool P::*member, const char* name, const char* meaning) {
+    return param(member, {.name = name, .meaning = meaning, .tunable = false});
   };
   return {
-          {&P::beta, spec("beta", 1.0, 20.0, S::kLog, "1",
-                          "eq. 24 gradient step scale: mu = beta |q_dot| dt")},
-          {&P::mu_min, spec("mu_min", 0.0, 2.0, S::kLinear, "1/s",
-                            "floor on mu/dt so the accelerometer corrects at rest (0: paper)")},
-          {&P::alpha_acc, spec("alpha_acc", 0.5, 50.0, S::kLog, "1",
-                               "eq. 38 accelerometer gate width in sigmas")},
-          {&P::gate_hold_s, spec("gate_hold_s", 0.0, 2.0, S::kLinear, "s",
-                                 "time the eq. 35-36 norm test must hold before the gate opens (0: paper)")},
-          {&P::acc_sigma_m_s2, spec("acc_sigma_m_s2", 1e-3, 2.0, S::kLog, "m/s^2",
-                                    "accelerometer noise sigma per axis (eq. 12, 33, 38)")},
-          {&P::gyro_sigma_rad_s, spec("gyro_sigma_rad_s", 1e-5, 0.5, S::kLog, "rad/s",
-                                      "gyro noise sigma per axis (eq. 27, 31)")},
-          {&P::p0, spec("p0", 1e-8, 10.0, S::kLog, "1",
-                        "initial EKF covariance P0 = p0 I (AEKF: large)")},
-          {&P::omega_d, spec("omega_d", 1e-5, 1.0, S::kLog, "rad/s^2",
-                             "eq. 41-42 bias drift rate; integral gain rho = sqrt(3/4) omega_d")},
-          {&P::omega_1_m, spec("omega_1_m", -0.1, 0.1, S::kLinear, "m",
-                               "eq. 13 centrifugal constant x (= -lever arm x)", false)},
-          {&P::omega_2_m, spec("omega_2_m", -0.1, 0.1, S::kLinear, "m",
-                               "eq. 13 centrifugal constant y (= -lever arm y)", false)},
-          {&P::declination_rad, spec("declination_rad", -kPi, kPi, S::kLinear, "rad",
-                                     "eq. 45 magnetic declination, east positive", false)},
-          {&P::mag_sigma_uT, spec("mag_sigma_uT", 1e-3, 20.0, S::kLog, "uT",
-                                  "magnetometer noise sigma per axis (eq. 49)")},
-          {&P::alpha_mag, spec("alpha_mag", 0.5, 100.0, S::kLog, "1",
-                               "eq. 49 field-norm error limit lambda_m in sigmas")},
-          {&P::vartheta_mag, spec("vartheta_mag", 1e-3, 1e3, S::kLog, "1",
-                                  "eq. 47 field-error membership curvature")},
-          {&P::vartheta_rate, spec("vartheta_rate", 1e-3, 1e3, S::kLog, "1",
-                                   "eq. 48 yaw-rate membership curvature")},
-          {&P::gyro_saturation_rad_s, spec("gyro_saturation_rad_s", 1.0, 100.0, S::kLog, "rad/s",
-                                           "eq. 48 gyro saturation rate", false)},
-          {&P::kappa_1, spec("kappa_1", 1e-5, 1.0, S::kLog, "1",
-                             "eq. 51 yaw gain: field norm off, gyro near saturation")},
-          {&P::kappa_2, spec("kappa_2", 1e-5, 1.0, S::kLog, "1",
-                             "eq. 51 yaw gain: field norm off, gyro rate low")},
-          {&P::kappa_3, spec("kappa_3", 1e-5, 1.0, S::kLog, "1",
-                             "eq. 51 yaw gain: field norm good, gyro near saturation")},
-          {&P::kappa_4, spec("kappa_4", 1e-5, 1.0, S::kLog, "1",
-                             "eq. 51 yaw gain: field norm good, gyro rate low")},
-          {&P::window_scale_s, spec("window_scale_s", 1e-3, 1.0, S::kLog, "s",
-                                    "eq. 53 moving-average window scale t (x IMU rate)")},
-          {&P::acc_lowpass_tau_s, spec("acc_lowpass_tau_s", 0.0, 10.0, S::kLinear, "s",
-                                       "extension A: low-pass of a_cor in the gyro-carried frame for B and D (0: paper)")},
-          {&P::tilt_only_update, flag("tilt_only_update",
-                                      "extension C: EKF update with no weight along heading, applied as a swing (0: paper)")},
-          {&P::bias_windup_limit, spec("bias_windup_limit", 0.0, 100.0, S::kLinear, "1",
-                                       "extension D: gravity errors beyond this many lambda_a are not integrated (0: paper)")},
-          {&P::heading_bias_gain, spec("heading_bias_gain", 0.0, 1.0, S::kLinear, "1/s^2",
-                                       "extension D: yaw innovation into the bias along up (0: paper)")},
-          {&P::rest_bias_tau_s, spec("rest_bias_tau_s", 0.0, 10.0, S::kLinear, "s",
-                                     "extension D: at rest the bias follows the gyro with this time constant (0: paper)")},
-          {&P::rest_gyro_threshold_rad_s, spec("rest_gyro_threshold_rad_s", 1e-3, 0.5, S::kLog, "rad/s",
-                                               "rest detection: gyro threshold")},
-          {&P::rest_acc_threshold_m_s2, spec("rest_acc_threshold_m_s2", 0.01, 5.0, S::kLog, "m/s^2",
-                                             "rest detection: accelerometer threshold")},
-          {&P::rest_min_s, spec("rest_min_s", 0.0, 10.0, S::kLinear, "s", "rest detection: minimum time")},
-          {&P::kappa_reference_rate_hz, spec("kappa_reference_rate_hz", 0.0, 1000.0, S::kLinear, "Hz",
-                                             "extension E: magnetometer rate the kappa_i are per sample of (0: paper, any rate)", false)},
+          spec(&P::beta, "beta", 1.0, 20.0, S::kLog, "1",
+                          "eq. 24 gradient step scale: mu = beta |q_dot| dt"),
+          spec(&P::mu_min, "mu_min", 0.0, 2.0, S::kLinear, "1/s",
+                            "floor on mu/dt so the accelerometer corrects at rest (0: paper)"),
+          spec(&P::alpha_acc, "alpha_acc", 0.5, 50.0, S::kLog, "1",
+                               "eq. 38 accelerometer gate width in sigmas"),
+          spec(&P::gate_hold_s, "gate_hold_s", 0.0, 2.0, S::kLinear, "s",
+                                 "time the eq. 35-36 norm test must hold before the gate opens (0: paper)"),
+          spec(&P::acc_sigma_m_s2, "acc_sigma_m_s2", 1e-3, 2.0, S::kLog, "m/s^2",
+                                    "accelerometer noise sigma per axis (eq. 12, 33, 38)"),
+          spec(&P::gyro_sigma_rad_s, "gyro_sigma_rad_s", 1e-5, 0.5, S::kLog, "rad/s",
+                                      "gyro noise sigma per axis (eq. 27, 31)"),
+          spec(&P::p0, "p0", 1e-8, 10.0, S::kLog, "1",
+                        "initial EKF covariance P0 = p0 I (AEKF: large)"),
+          spec(&P::omega_d, "omega_d", 1e-5, 1.0, S::kLog, "rad/s^2",
+                             "eq. 41-42 bias drift rate; integral gain rho = sqrt(3/4) omega_d"),
+          spec(&P::omega_1_m, "omega_1_m", -0.1, 0.1, S::kLinear, "m",
+                               "eq. 13 centrifugal constant x (= -lever arm x)", false),
+          spec(&P::omega_2_m, "omega_2_m", -0.1, 0.1, S::kLinear, "m",
+                               "eq. 13 centrifugal constant y (= -lever arm y)", false),
+          spec(&P::declination_rad, "declination_rad", -kPi, kPi, S::kLinear, "rad",
+                                     "eq. 45 magnetic declination, east positive", false),
+          spec(&P::mag_sigma_uT, "mag_sigma_uT", 1e-3, 20.0, S::kLog, "uT",
+                                  "magnetometer noise sigma per axis (eq. 49)"),
+          spec(&P::alpha_mag, "alpha_mag", 0.5, 100.0, S::kLog, "1",
+                               "eq. 49 field-norm error limit lambda_m in sigmas"),
+          spec(&P::vartheta_mag, "vartheta_mag", 1e-3, 1e3, S::kLog, "1",
+                                  "eq. 47 field-error membership curvature"),
+          spec(&P::vartheta_rate, "vartheta_rate", 1e-3, 1e3, S::kLog, "1",
+                                   "eq. 48 yaw-rate membership curvature"),
+          spec(&P::gyro_saturation_rad_s, "gyro_saturation_rad_s", 1.0, 100.0, S::kLog, "rad/s",
+                                           "eq. 48 gyro saturation rate", false),
+          spec(&P::kappa_1, "kappa_1", 1e-5, 1.0, S::kLog, "1",
+                             "eq. 51 yaw gain: field norm off, gyro near saturation"),
+          spec(&P::kappa_2, "kappa_2", 1e-5, 1.0, S::kLog, "1",
+                             "eq. 51 yaw gain: field norm off, gyro rate low"),
+          spec(&P::kappa_3, "kappa_3", 1e-5, 1.0, S::kLog, "1",
+                             "eq. 51 yaw gain: field norm good, gyro near saturation"),
+          spec(&P::kappa_4, "kappa_4", 1e-5, 1.0, S::kLog, "1",
+                             "eq. 51 yaw gain: field norm good, gyro rate low"),
+          spec(&P::window_scale_s, "window_scale_s", 1e-3, 1.0, S::kLog, "s",
+                                    "eq. 53 moving-average window scale t (x IMU rate)"),
+          spec(&P::acc_lowpass_tau_s, "acc_lowpass_tau_s", 0.0, 10.0, S::kLinear, "s",
+                                       "extension A: low-pass of a_cor in the gyro-carried frame for B and D (0: paper)"),
+          flag(&P::tilt_only_update, "tilt_only_update",
+                                      "extension C: EKF update with no weight along heading, applied as a swing (0: paper)"),
+          spec(&P::bias_windup_limit, "bias_windup_limit", 0.0, 100.0, S::kLinear, "1",
+                                       "extension D: gravity errors beyond this many lambda_a are not integrated (0: paper)"),
+          spec(&P::heading_bias_gain, "heading_bias_gain", 0.0, 1.0, S::kLinear, "1/s^2",
+                                       "extension D: yaw innovation into the bias along up (0: paper)"),
+          spec(&P::rest_bias_tau_s, "rest_bias_tau_s", 0.0, 10.0, S::kLinear, "s",
+                                     "extension D: at rest the bias follows the gyro with this time constant (0: paper)"),
+          spec(&P::rest_gyro_threshold_rad_s, "rest_gyro_threshold_rad_s", 1e-3, 0.5, S::kLog, "rad/s",
+                                               "rest detection: gyro threshold"),
+          spec(&P::rest_acc_threshold_m_s2, "rest_acc_threshold_m_s2", 0.01, 5.0, S::kLog, "m/s^2",
+                                             "rest detection: accelerometer threshold"),
+          spec(&P::rest_min_s, "rest_min_s", 0.0, 10.0, S::kLinear, "s", "rest detection: minimum time"),
+          spec(&P::kappa_reference_rate_hz, "kappa_reference_rate_hz", 0.0, 1000.0, S::kLinear, "Hz",
+                                             "extension E: magnetometer rate the kappa_i are per sample of (0: paper, any rate)", false),
+          flag(&P::use_magnetometer, "use_magnetometer",
+               "false: yaw from the gyro alone, as without a magnetometer"),
       };
+}
+
+/// The noise sigmas, the gyro range and the centrifugal constants come from the trial's
+/// sensor description and the calibration unless a parameter file or --set gives them.
+std::vector<FilterInput> afckf_inputs() {
+  return {{.param = "acc_sigma_m_s2", .quantity = SensorQuantity::kAccNoise},
+          {.param = "gyro_sigma_rad_s", .quantity = SensorQuantity::kGyroNoise},
+          {.param = "mag_sigma_uT", .quantity = SensorQuantity::kMagNoise},
+          {.param = "gyro_saturation_rad_s", .quantity = SensorQuantity::kGyroRange},
+          {.param = "omega_1_m", .quantity = SensorQuantity::kCentrifugalOmega1},
+          {.param = "omega_2_m", .quantity = SensorQuantity::kCentrifugalOmega2}};
 }
 
 FilterInfo make_afckf_info(std::string name, std::string description) {
   return make_filter_info<AfckfParams, Afckf>(std::move(name), std::move(description),
                                               "Solanki & de Visser, AIAA SciTech 2022, doi:10.2514/6.2022-0857",
-                                              true, afckf_fields());
+                                              afckf_fields(), afckf_inputs());
 }
 
 ParamSet paper_preset_values() {
-  ParamSet preset(make_afckf_info("afckf", "").schema);
-  preset.apply_ini(afckf_paper_preset(), "presets/afckf_paper.ini");
+  ParamSet preset(make_afckf_info("afckf", "").schema, "afckf_paper");
+  preset.apply_ini(afckf_paper_preset(), "presets/afckf_paper.ini", ParamSource::kDefault);
   return preset;
 }
 
@@ -484,9 +457,7 @@ FilterInfo afckf_paper_info() {
 
 AfckfParams afckf_paper_params() {
   const ParamSet preset = paper_preset_values();
-  AfckfParams p;
-  for (const ParamField<AfckfParams>& f : afckf_fields()) p.*(f.member) = preset.get(f.spec.name);
-  return p;
+  return to_params(afckf_fields(), preset);
 }
 
 }  // namespace afckf

@@ -6,23 +6,14 @@
 
 namespace afckf {
 
-std::string MadgwickParams::validate() const {
-  if (!std::isfinite(beta) || beta < 0.0) return "beta must be finite and >= 0 (1/s)";
-  if (!std::isfinite(zeta) || zeta < 0.0) return "zeta must be finite and >= 0 (rad/s^2)";
-  if (use_magnetometer != 0.0 && use_magnetometer != 1.0) return "use_magnetometer must be 0 or 1";
-  return {};
-}
-
 Madgwick::Madgwick(const MadgwickParams& params, const SensorDescription& sensor)
-    : params_(params),
-      nominal_dt_(nominal_step_seconds(sensor)) {
+    : FilterBase(params, sensor) {
   reset(Quat::Identity());
 }
 
-void Madgwick::reset(const Quat& q0) {
-  state_ = MadgwickState{};
+void Madgwick::start(const Quat& q0) {
   // The one ENU → NWU conversion on the way in (see the header): relabel the earth frame.
-  state_.attitude_nwu = to_wxyz(attitude_enu_to_nwu(safe_normalized(q0, Quat::Identity())));
+  state_.attitude_nwu = to_wxyz(attitude_enu_to_nwu(q0));
 }
 
 Quat Madgwick::attitude() const {
@@ -30,9 +21,7 @@ Quat Madgwick::attitude() const {
   return attitude_nwu_to_enu(from_wxyz(state_.attitude_nwu));
 }
 
-void Madgwick::update(const MargSample& sample) {
-  const double dt = step_seconds(sample.t, state_.t_prev, nominal_dt_);
-  state_.t_prev = sample.t;
+void Madgwick::step(const MargSample& sample, double dt) {
   if (!sample.gyr.allFinite()) return;  // no usable rate: hold the attitude and the bias
 
   const Vec4& q = state_.attitude_nwu;  // q̂_est,t−1
@@ -48,7 +37,7 @@ void Madgwick::update(const MargSample& sample) {
     state_.last_acc_unit = acc_unit;
     Vec4 gradient;
     Vec3 mag_unit;
-    const bool use_mag = params_.use_magnetometer != 0.0 && sample.mag_fresh &&
+    const bool use_mag = params_.use_magnetometer && sample.mag_fresh &&
                          unit_direction(sample.mag, mag_unit);
     if (use_mag) {
       // Magnetic distortion compensation, eqs. 45, 46: the reference field b is re-derived
@@ -122,17 +111,22 @@ FilterInfo madgwick_info() {
   return make_filter_info<P, Madgwick>(
       "madgwick",
       "gradient-descent MARG filter with magnetic distortion and gyro bias drift compensation",
-      "Madgwick, Harrison, Vaidyanathan, ICORR 2011; Madgwick, Univ. Bristol report 2010", true,
-      {{&P::beta,
-        {"beta", 0, 1e-4, 2.0, ParamScale::kLog, "1/s",
-         "gradient-step gain (eq. 43): sqrt(3/4) x mean gyro error", false, true}},
-       {&P::zeta,
-        {"zeta", 0, 0.0, 0.1, ParamScale::kLinear, "rad/s^2",
-         "gyro bias integrator gain (eq. 48): sqrt(3/4) x bias drift rate; 0 disables", false,
-         true}},
-       {&P::use_magnetometer,
-        {"use_magnetometer", 0, 0, 1, ParamScale::kLinear, "flag",
-         "1: MARG form on fresh magnetometer samples; 0: IMU (gravity-only) form", true, false}}});
+      "Madgwick, Harrison, Vaidyanathan, ICORR 2011; Madgwick, Univ. Bristol report 2010",
+      {param(&P::beta, {.name = "beta",
+                        .lower = 1e-4,
+                        .upper = 2.0,
+                        .scale = ParamScale::kLog,
+                        .unit = "1/s",
+                        .meaning = "gradient-step gain (eq. 43): sqrt(3/4) x mean gyro error"}),
+       param(&P::zeta, {.name = "zeta",
+                        .lower = 0.0,
+                        .upper = 0.1,
+                        .unit = "rad/s^2",
+                        .meaning = "gyro bias integrator gain (eq. 48): sqrt(3/4) x bias drift rate; 0 disables"}),
+       param(&P::use_magnetometer,
+             {.name = "use_magnetometer",
+              .meaning = "true: MARG form on fresh magnetometer samples; false: IMU (gravity-only) form",
+              .tunable = false})});
 }
 
 }  // namespace afckf

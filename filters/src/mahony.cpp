@@ -29,35 +29,22 @@ Vec3 mahony_innovation(const Quat& q, const Vec3& acc_unit, const Vec3& mag, boo
   return innovation;
 }
 
-std::string MahonyParams::validate() const {
-  if (!std::isfinite(k_p) || k_p < 0.0) return "k_p must be finite and >= 0 (1/s)";
-  if (!std::isfinite(k_i) || k_i < 0.0) return "k_i must be finite and >= 0 (1/s^2)";
-  if (!std::isfinite(k_acc) || k_acc < 0.0) return "k_acc must be finite and >= 0";
-  if (!std::isfinite(k_mag) || k_mag < 0.0) return "k_mag must be finite and >= 0";
-  if (use_magnetometer != 0.0 && use_magnetometer != 1.0) return "use_magnetometer must be 0 or 1";
-  return {};
-}
-
 Mahony::Mahony(const MahonyParams& params, const SensorDescription& sensor)
-    : params_(params),
-      nominal_dt_(nominal_step_seconds(sensor)) {
+    : FilterBase(params, sensor) {
   reset(Quat::Identity());
 }
 
-void Mahony::reset(const Quat& q0) {
-  state_ = MahonyState{};
-  state_.attitude = safe_normalized(q0, Quat::Identity());
+void Mahony::start(const Quat& q0) {
+  state_.attitude = q0;
 }
 
-void Mahony::update(const MargSample& sample) {
-  const double dt = step_seconds(sample.t, state_.t_prev, nominal_dt_);
-  state_.t_prev = sample.t;
+void Mahony::step(const MargSample& sample, double dt) {
   if (!sample.gyr.allFinite()) return;  // no usable rate: hold the attitude and the bias
 
   Vec3 innovation = Vec3::Zero();  // ω_mes, eq. 32c / 48a
   Vec3 acc_unit;
   if (unit_direction(sample.acc, acc_unit)) {
-    const bool use_mag = params_.use_magnetometer != 0.0 && sample.mag_fresh;
+    const bool use_mag = params_.use_magnetometer && sample.mag_fresh;
     innovation = mahony_innovation(state_.attitude, acc_unit, sample.mag, use_mag,
                                    params_.k_acc, params_.k_mag);
   }
@@ -74,23 +61,31 @@ FilterInfo mahony_info() {
   using P = MahonyParams;
   return make_filter_info<P, Mahony>(
       "mahony", "explicit complementary filter on SO(3) with gyro bias correction",
-      "Mahony, Hamel, Pflimlin, IEEE TAC 53(5) 2008, eq. 32/48", true,
-      {{&P::k_p,
-        {"k_p", 0, 1e-3, 20.0, ParamScale::kLog, "1/s",
-         "proportional gain on the vector-measurement innovation (eq. 32a)", false, true}},
-       {&P::k_i,
-        {"k_i", 0, 0.0, 5.0, ParamScale::kLinear, "1/s^2",
-         "integral gain of the gyro bias estimate (eq. 32b); 0 disables", false, true}},
-       {&P::k_acc,
-        {"k_acc", 0, 0.0, 10.0, ParamScale::kLinear, "1",
-         "weight of the gravity direction in the innovation (eq. 32c)", false, true}},
-       {&P::k_mag,
-        {"k_mag", 0, 0.0, 10.0, ParamScale::kLinear, "1",
-         "weight of the horizontal magnetic direction in the innovation (eq. 32c)", false,
-         true}},
-       {&P::use_magnetometer,
-        {"use_magnetometer", 0, 0, 1, ParamScale::kLinear, "flag",
-         "1: use fresh magnetometer samples for heading; 0: gravity only", true, false}}});
+      "Mahony, Hamel, Pflimlin, IEEE TAC 53(5) 2008, eq. 32/48",
+      {param(&P::k_p, {.name = "k_p",
+                       .lower = 1e-3,
+                       .upper = 20.0,
+                       .scale = ParamScale::kLog,
+                       .unit = "1/s",
+                       .meaning = "proportional gain on the vector-measurement innovation (eq. 32a)"}),
+       param(&P::k_i, {.name = "k_i",
+                       .lower = 0.0,
+                       .upper = 5.0,
+                       .unit = "1/s^2",
+                       .meaning = "integral gain of the gyro bias estimate (eq. 32b); 0 disables"}),
+       param(&P::k_acc, {.name = "k_acc",
+                         .lower = 0.0,
+                         .upper = 10.0,
+                         .unit = "1",
+                         .meaning = "weight of the gravity direction in the innovation (eq. 32c)"}),
+       param(&P::k_mag, {.name = "k_mag",
+                         .lower = 0.0,
+                         .upper = 10.0,
+                         .unit = "1",
+                         .meaning = "weight of the horizontal magnetic direction in the innovation (eq. 32c)"}),
+       param(&P::use_magnetometer, {.name = "use_magnetometer",
+                                    .meaning = "true: use fresh magnetometer samples for heading; false: gravity only",
+                                    .tunable = false})});
 }
 
 }  // namespace afckf

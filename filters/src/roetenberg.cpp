@@ -60,26 +60,6 @@ Mat3 skew(const Vec3& v) {
 
 }  // namespace
 
-std::string RoetenbergParams::validate() const {
-  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  if (!positive(gyro_noise_density)) return "gyro_noise_density must be > 0";
-  if (!positive(gyro_bias_walk)) return "gyro_bias_walk must be > 0";
-  if (!positive(disturbance_time_constant_s)) return "disturbance_time_constant_s must be > 0";
-  if (!positive(disturbance_sigma)) return "disturbance_sigma must be > 0";
-  if (!positive(mag_noise)) return "mag_noise must be > 0";
-  if (!positive(acc_noise)) return "acc_noise must be > 0";
-  if (!std::isfinite(acc_magnitude_noise_gain) || acc_magnitude_noise_gain < 0.0)
-    return "acc_magnitude_noise_gain must be >= 0";
-  if (!positive(initial_attitude_sigma_rad)) return "initial_attitude_sigma_rad must be > 0";
-  if (!positive(initial_bias_sigma_rad_s)) return "initial_bias_sigma_rad_s must be > 0";
-  if (!std::isfinite(initial_disturbance_sigma) || initial_disturbance_sigma < 0.0)
-    return "initial_disturbance_sigma must be >= 0";
-  if (!std::isfinite(field_learning_samples) || field_learning_samples < 1.0 ||
-      field_learning_samples > 1e6 || field_learning_samples != std::floor(field_learning_samples))
-    return "field_learning_samples must be a whole number in [1, 1e6]";
-  return {};
-}
-
 double roetenberg_inclination_variance(double acc_norm_m_s2, double gravity_m_s2,
                                        double acc_noise, double magnitude_gain) {
   const double relative_magnitude_error = (acc_norm_m_s2 - gravity_m_s2) / gravity_m_s2;
@@ -88,8 +68,7 @@ double roetenberg_inclination_variance(double acc_norm_m_s2, double gravity_m_s2
 }
 
 Roetenberg::Roetenberg(const RoetenbergParams& params, const SensorDescription& sensor)
-    : params_(params),
-      nominal_dt_(nominal_step_seconds(sensor)),
+    : FilterBase(params, sensor),
       gravity_m_s2_(sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2)
                         ? sensor.gravity_m_s2
                         : kStandardGravity),
@@ -100,9 +79,8 @@ Roetenberg::Roetenberg(const RoetenbergParams& params, const SensorDescription& 
   reset(Quat::Identity());
 }
 
-void Roetenberg::reset(const Quat& q0) {
-  state_ = RoetenbergState{};
-  state_.attitude = safe_normalized(q0, Quat::Identity());
+void Roetenberg::start(const Quat& q0) {
+  state_.attitude = q0;
   if (sensor_field_enu_.norm() > 1e-9) {
     state_.reference_field_enu = sensor_field_enu_;
     state_.have_reference = true;
@@ -196,9 +174,7 @@ void Roetenberg::correct(const Vec3& innovation, const Mat3& h_attitude, bool wi
   state_.disturbance_body += dx.segment<3>(6);
 }
 
-void Roetenberg::update(const MargSample& sample) {
-  const double dt = step_seconds(sample.t, state_.t_prev, nominal_dt_);
-  state_.t_prev = sample.t;
+void Roetenberg::step(const MargSample& sample, double dt) {
 
   predict(sample.gyr, sample.gyr.allFinite(), dt);
   state_.last_inclination_variance = 0.0;
@@ -224,11 +200,11 @@ void Roetenberg::update(const MargSample& sample) {
   // ---- Magnetic field: z_mag = y_M − (R̂ᵀ m_ref + d̂) ----
   Vec3 mag_unit;
   double mag_norm = 0.0;
-  if (sample.mag_fresh && unit_direction(sample.mag, mag_unit, mag_norm)) {
+  if (params_.use_magnetometer && sample.mag_fresh && unit_direction(sample.mag, mag_unit, mag_norm)) {
     const Mat3 r = state_.attitude.toRotationMatrix();
     if (!state_.have_reference) {
       state_.learning_sum_enu += r * sample.mag;
-      if (++state_.learning_count >= static_cast<int>(params_.field_learning_samples)) {
+      if (++state_.learning_count >= params_.field_learning_samples) {
         Vec3 mean = state_.learning_sum_enu / static_cast<double>(state_.learning_count);
         if (field_norm_ > 0.0 && mean.norm() > 1e-9) mean *= field_norm_ / mean.norm();
         if (mean.allFinite() && mean.norm() > 1e-9) {
@@ -294,27 +270,45 @@ void Roetenberg::read_diagnostics(std::span<double> out) const {
 
 FilterInfo roetenberg_info() {
   using P = RoetenbergParams;
-  auto logp = [](const char* name, double lo, double hi, const char* unit, const char* meaning) {
-    return ParamSpec{name, 0.0, lo, hi, ParamScale::kLog, unit, meaning, false, true};
+  auto real = [](double P::*member, const char* name, double lo, double hi, ParamScale scale, const char* unit,
+                 const char* meaning) {
+    return param(member, {.name = name, .lower = lo, .upper = hi, .scale = scale, .unit = unit, .meaning = meaning});
   };
+  constexpr ParamScale kLin = ParamScale::kLinear;
+  constexpr ParamScale kLog = ParamScale::kLog;
   return make_filter_info<P, Roetenberg>(
       "roetenberg",
       "complementary error-state Kalman filter with gyro offset and Gauss-Markov magnetic "
       "disturbance states (Roetenberg et al. 2005)",
       "D. Roetenberg, H. Luinge, C. Baten, P. Veltink, IEEE TNSRE 13(3):395-405, 2005 "
       "(AFCKF ref. [21])",
-      true,
-      {{&P::gyro_noise_density, logp("gyro_noise_density", 1e-5, 1.0, "rad/s/sqrt(Hz)", "gyro white noise density (orientation process noise)")},
-       {&P::gyro_bias_walk, logp("gyro_bias_walk", 1e-7, 1e-1, "rad/s/sqrt(s)", "gyro offset random walk")},
-       {&P::disturbance_time_constant_s, logp("disturbance_time_constant_s", 0.1, 1000.0, "s", "time constant of the Gauss-Markov magnetic disturbance")},
-       {&P::disturbance_sigma, logp("disturbance_sigma", 1e-3, 10.0, "1", "stationary std of the disturbance / field norm")},
-       {&P::mag_noise, logp("mag_noise", 1e-4, 1.0, "1", "magnetometer noise std / field norm")},
-       {&P::acc_noise, logp("acc_noise", 1e-4, 1.0, "rad", "static noise of the accelerometer gravity direction")},
-       {&P::acc_magnitude_noise_gain, ParamSpec{"acc_magnitude_noise_gain", 0.0, 0.0, 100.0, ParamScale::kLinear, "1", "gravity-direction noise per relative |a|-g error", false, true}},
-       {&P::initial_attitude_sigma_rad, logp("initial_attitude_sigma_rad", 1e-3, 3.2, "rad", "initial orientation error std")},
-       {&P::initial_bias_sigma_rad_s, logp("initial_bias_sigma_rad_s", 1e-5, 1.0, "rad/s", "initial gyro offset std")},
-       {&P::initial_disturbance_sigma, ParamSpec{"initial_disturbance_sigma", 0.0, 0.0, 10.0, ParamScale::kLinear, "1", "initial disturbance std / field norm (0: start undisturbed)", false, true}},
-       {&P::field_learning_samples, ParamSpec{"field_learning_samples", 0.0, 1.0, 10000.0, ParamScale::kLog, "samples", "fresh magnetometer samples averaged to learn the reference field", true, false}}});
+      {real(&P::gyro_noise_density, "gyro_noise_density", 1e-5, 1.0, kLog, "rad/s/sqrt(Hz)",
+            "gyro white noise density (orientation process noise)"),
+       real(&P::gyro_bias_walk, "gyro_bias_walk", 1e-7, 1e-1, kLog, "rad/s/sqrt(s)", "gyro offset random walk"),
+       real(&P::disturbance_time_constant_s, "disturbance_time_constant_s", 0.1, 1000.0, kLog, "s",
+            "time constant of the Gauss-Markov magnetic disturbance"),
+       real(&P::disturbance_sigma, "disturbance_sigma", 1e-3, 10.0, kLog, "1",
+            "stationary std of the disturbance / field norm"),
+       real(&P::mag_noise, "mag_noise", 1e-4, 1.0, kLog, "1", "magnetometer noise std / field norm"),
+       real(&P::acc_noise, "acc_noise", 1e-4, 1.0, kLog, "rad", "static noise of the accelerometer gravity direction"),
+       real(&P::acc_magnitude_noise_gain, "acc_magnitude_noise_gain", 0.0, 100.0, kLin, "1",
+            "gravity-direction noise per relative |a|-g error"),
+       real(&P::initial_attitude_sigma_rad, "initial_attitude_sigma_rad", 1e-3, 3.2, kLog, "rad",
+            "initial orientation error std"),
+       real(&P::initial_bias_sigma_rad_s, "initial_bias_sigma_rad_s", 1e-5, 1.0, kLog, "rad/s", "initial gyro offset std"),
+       real(&P::initial_disturbance_sigma, "initial_disturbance_sigma", 0.0, 10.0, kLin, "1",
+            "initial disturbance std / field norm (0: start undisturbed)"),
+       param(&P::field_learning_samples, {.name = "field_learning_samples",
+                                          .lower = 1.0,
+                                          .upper = 10000.0,
+                                          .scale = ParamScale::kLog,
+                                          .unit = "samples",
+                                          .meaning = "fresh magnetometer samples averaged to learn the reference field",
+                                          .tunable = false}),
+       param(&P::use_magnetometer, {.name = "use_magnetometer",
+                                    .meaning = "true: fresh magnetometer samples update heading; false: gravity only",
+                                    .tunable = false})},
+      {{.param = "mag_noise", .quantity = SensorQuantity::kMagNoiseOverFieldNorm}});
 }
 
 }  // namespace afckf

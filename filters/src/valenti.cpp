@@ -23,26 +23,13 @@ Quat normalized_or(const Quat& q, const Quat& fallback) {
   return Quat(q.w() * inv, q.x() * inv, q.y() * inv, q.z() * inv);
 }
 
-bool is_flag(double v) { return v == 0.0 || v == 1.0; }
 
 }  // namespace
 
 std::string ValentiParams::validate() const {
-  auto in = [](double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; };
-  if (!in(acc_gain, 0.0, 1.0) || acc_gain == 0.0) return "acc_gain must be in (0, 1]";
-  if (!in(mag_gain, 0.0, 1.0)) return "mag_gain must be in [0, 1]";
-  if (!in(interpolation_threshold, 0.0, 1.0) || interpolation_threshold >= 1.0)
-    return "interpolation_threshold must be in [0, 1)";
-  if (!is_flag(adaptive_gain)) return "adaptive_gain must be 0 or 1";
-  if (!in(gain_threshold_low, 0.0, 10.0)) return "gain_threshold_low must be in [0, 10]";
-  if (!in(gain_threshold_high, 0.0, 10.0) || gain_threshold_high <= gain_threshold_low)
-    return "gain_threshold_high must be finite and greater than gain_threshold_low";
-  if (!is_flag(bias_estimation)) return "bias_estimation must be 0 or 1";
-  if (!in(bias_gain, 0.0, 1.0) || bias_gain == 0.0) return "bias_gain must be in (0, 1]";
-  if (!in(steady_acc_threshold_m_s2, 0.0, 1e3)) return "steady_acc_threshold_m_s2 must be >= 0";
-  if (!in(steady_rate_threshold_rad_s, 0.0, 1e3)) return "steady_rate_threshold_rad_s must be >= 0";
-  if (!in(steady_rate_change_threshold_rad_s, 0.0, 1e3))
-    return "steady_rate_change_threshold_rad_s must be >= 0";
+  if (!(gain_threshold_high > gain_threshold_low))
+    return "gain_threshold_high = " + format_exact(gain_threshold_high) + " must be greater than gain_threshold_low = " +
+           format_exact(gain_threshold_low);
   return {};
 }
 
@@ -138,8 +125,7 @@ Quat valenti_scale_delta(const Quat& delta_in, double gain, double threshold) {
 // ---- Filter --------------------------------------------------------------------------------
 
 Valenti::Valenti(const ValentiParams& params, const SensorDescription& sensor)
-    : params_(params),
-      nominal_dt_(nominal_step_seconds(sensor)),
+    : FilterBase(params, sensor),
       gravity_m_s2_(sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2)
                         ? sensor.gravity_m_s2
                         : kStandardGravity),
@@ -154,10 +140,9 @@ Valenti::Valenti(const ValentiParams& params, const SensorDescription& sensor)
   reset(Quat::Identity());
 }
 
-void Valenti::reset(const Quat& q0) {
-  state_ = ValentiState{};
+void Valenti::start(const Quat& q0) {
   // The one frame conversion in: body→ENU  →  body→NWU  →  body→G  →  conjugate (^L_G q).
-  const Quat body_to_nwu = attitude_enu_to_nwu(safe_normalized(q0, Quat::Identity()));
+  const Quat body_to_nwu = attitude_enu_to_nwu(q0);
   const Quat body_to_global = quat_multiply(quat_conjugate(nwu_from_global_), body_to_nwu);
   state_.global_in_local = safe_normalized(quat_conjugate(body_to_global), Quat::Identity());
   state_.current_acc_gain = params_.acc_gain;
@@ -169,9 +154,7 @@ Quat Valenti::attitude() const {
   return safe_normalized(attitude_nwu_to_enu(body_to_nwu), Quat::Identity());
 }
 
-void Valenti::update(const MargSample& sample) {
-  const double dt = step_seconds(sample.t, state_.t_prev, nominal_dt_);
-  state_.t_prev = sample.t;
+void Valenti::step(const MargSample& sample, double dt) {
 
   Vec3 acc_unit;
   double acc_norm = 0.0;
@@ -181,7 +164,7 @@ void Valenti::update(const MargSample& sample) {
   state_.steady_state = false;
   if (sample.gyr.allFinite()) {
     const Vec3& rate = sample.gyr;
-    if (params_.bias_estimation != 0.0) {
+    if (params_.bias_estimation) {
       // Bias estimation (paper §5): in steady state the gyro reads its bias. Steady state:
       // |‖a‖ − g| small, and on every axis the rate is close to the bias and barely changing.
       const bool steady =
@@ -213,7 +196,7 @@ void Valenti::update(const MargSample& sample) {
     double g_norm = 0.0;
     if (unit_direction(local_to_global(state_.global_in_local, acc_unit), g_pred, g_norm)) {
       double alpha = params_.acc_gain;
-      if (params_.adaptive_gain != 0.0) {
+      if (params_.adaptive_gain) {
         const double e_m = valenti_magnitude_error(acc_norm, gravity_m_s2_);  // eq. 60
         alpha *= valenti_gain_factor(e_m, params_.gain_threshold_low,
                                      params_.gain_threshold_high);  // eq. 61
@@ -233,7 +216,7 @@ void Valenti::update(const MargSample& sample) {
   // ---- 3. Magnetometer correction, heading only (eqs. 54–59) ----
   Vec3 mag_unit;
   double mag_norm = 0.0;
-  if (sample.mag_fresh && params_.mag_gain > 0.0 && unit_direction(sample.mag, mag_unit, mag_norm)) {
+  if (params_.use_magnetometer && sample.mag_fresh && params_.mag_gain > 0.0 && unit_direction(sample.mag, mag_unit, mag_norm)) {
     const Vec3 l = local_to_global(state_.global_in_local, mag_unit);  // eq. 54
     const Quat dq_mag = valenti_mag_delta_quaternion(l);               // eqs. 28, 58 / 35
     const Quat dq_scaled =
@@ -246,35 +229,39 @@ void Valenti::update(const MargSample& sample) {
 
 FilterInfo valenti_info() {
   using P = ValentiParams;
-  auto lin = [](const char* name, double lo, double hi, const char* unit, const char* meaning,
-                bool integer = false, bool tunable = true) {
-    return ParamSpec{name, 0.0, lo, hi, ParamScale::kLinear, unit, meaning, integer, tunable};
+  auto real = [](double P::*member, const char* name, double lo, double hi, ParamScale scale, const char* unit,
+                 const char* meaning) {
+    return param(member, {.name = name, .lower = lo, .upper = hi, .scale = scale, .unit = unit, .meaning = meaning});
   };
-  auto logp = [](const char* name, double lo, double hi, const char* unit, const char* meaning) {
-    return ParamSpec{name, 0.0, lo, hi, ParamScale::kLog, unit, meaning, false, true};
+  auto flag = [](bool P::*member, const char* name, const char* meaning) {
+    return param(member, {.name = name, .meaning = meaning, .tunable = false});
   };
+  constexpr ParamScale kLin = ParamScale::kLinear;
+  constexpr ParamScale kLog = ParamScale::kLog;
   return make_filter_info<P, Valenti>(
       "valenti",
       "quaternion complementary filter with algebraic delta quaternions, adaptive gain and "
       "steady-state gyro bias (Valenti et al. 2015)",
       "R. G. Valenti, I. Dryanovski, J. Xiao, Sensors 15(8):19302-19330, 2015 (AFCKF ref. [20])",
-      true,
-      {{&P::acc_gain, logp("acc_gain", 1e-4, 1.0, "1", "accelerometer interpolation gain per sample (eqs. 50-52)")},
-       {&P::mag_gain, logp("mag_gain", 1e-5, 1.0, "1", "magnetometer interpolation gain per fresh sample")},
-       {&P::interpolation_threshold,
-        lin("interpolation_threshold", 0.0, 0.999, "1", "LERP above, SLERP below this scalar part of dq")},
-       {&P::adaptive_gain, lin("adaptive_gain", 0, 1, "flag", "1: accelerometer gain falls with |a|-g (eqs. 60-61)", true, false)},
-       {&P::gain_threshold_low, lin("gain_threshold_low", 0.0, 1.0, "1", "t1: magnitude error where the gain starts to fall")},
-       {&P::gain_threshold_high, lin("gain_threshold_high", 0.01, 2.0, "1", "t2: magnitude error where the gain reaches 0")},
-       {&P::bias_estimation, lin("bias_estimation", 0, 1, "flag", "1: estimate the gyro bias in steady state", true, false)},
-       {&P::bias_gain, logp("bias_gain", 1e-5, 1.0, "1", "low-pass gain of the steady-state bias update per sample")},
-       {&P::steady_acc_threshold_m_s2,
-        logp("steady_acc_threshold_m_s2", 1e-3, 5.0, "m/s^2", "steady state: |a|-g below this")},
-       {&P::steady_rate_threshold_rad_s,
-        logp("steady_rate_threshold_rad_s", 1e-3, 2.0, "rad/s", "steady state: |w-b| below this on every axis")},
-       {&P::steady_rate_change_threshold_rad_s,
-        logp("steady_rate_change_threshold_rad_s", 1e-4, 1.0, "rad/s",
-            "steady state: sample-to-sample rate change below this on every axis")}});
+      {real(&P::acc_gain, "acc_gain", 1e-4, 1.0, kLog, "1", "accelerometer interpolation gain per sample (eqs. 50-52)"),
+       real(&P::mag_gain, "mag_gain", 1e-5, 1.0, kLog, "1", "magnetometer interpolation gain per fresh sample"),
+       real(&P::interpolation_threshold, "interpolation_threshold", 0.0, 0.999, kLin, "1",
+            "LERP above, SLERP below this scalar part of dq"),
+       flag(&P::adaptive_gain, "adaptive_gain", "true: accelerometer gain falls with |a|-g (eqs. 60-61)"),
+       real(&P::gain_threshold_low, "gain_threshold_low", 0.0, 1.0, kLin, "1",
+            "t1: magnitude error where the gain starts to fall"),
+       real(&P::gain_threshold_high, "gain_threshold_high", 0.01, 2.0, kLin, "1",
+            "t2: magnitude error where the gain reaches 0"),
+       flag(&P::bias_estimation, "bias_estimation", "true: estimate the gyro bias in steady state"),
+       real(&P::bias_gain, "bias_gain", 1e-5, 1.0, kLog, "1", "low-pass gain of the steady-state bias update per sample"),
+       real(&P::steady_acc_threshold_m_s2, "steady_acc_threshold_m_s2", 1e-3, 5.0, kLog, "m/s^2",
+            "steady state: |a|-g below this"),
+       real(&P::steady_rate_threshold_rad_s, "steady_rate_threshold_rad_s", 1e-3, 2.0, kLog, "rad/s",
+            "steady state: |w-b| below this on every axis"),
+       real(&P::steady_rate_change_threshold_rad_s, "steady_rate_change_threshold_rad_s", 1e-4, 1.0, kLog, "rad/s",
+            "steady state: sample-to-sample rate change below this on every axis"),
+       flag(&P::use_magnetometer, "use_magnetometer",
+            "true: fresh magnetometer samples correct heading; false: gravity only")});
 }
 
 }  // namespace afckf

@@ -327,7 +327,7 @@ Evaluation Objective::evaluate(const ParamSet& params, double distance_outside) 
     out.per_trial.clear();
     return out;
   };
-  const std::string reason = filter_.validate ? filter_.validate(params) : params.check_bounds();
+  const std::string reason = filter_.validate(params);
   if (!reason.empty()) return penalty(reason);
 
   std::vector<double> errors(trials_.size(), 0.0);
@@ -374,14 +374,9 @@ SearchSpace::SearchSpace(const ParamSet& base, const std::vector<std::string>& f
   for (const auto& entry : fixes) {
     const auto [name, value_text] = split_assignment(entry, "--fix", "name=value");
     const ParamSpec& spec = require_known(name, "--fix");
-    const auto value = parse_number(value_text);
-    if (!value) throw std::invalid_argument("--fix " + name + ": '" + value_text + "' is not a finite number");
-    if (*value < spec.lower || *value > spec.upper)
-      throw std::invalid_argument("--fix " + name + "=" + value_text + ": outside the bounds [" +
-                                  format_exact(spec.lower) + ", " + format_exact(spec.upper) + "]");
-    if (spec.integer && *value != std::round(*value))
-      throw std::invalid_argument("--fix " + name + "=" + value_text + ": must be a whole number");
-    base_.set(name, *value);
+    const auto value = spec.parse(value_text);
+    if (!value) throw std::invalid_argument("--fix " + name + ": " + number_error(value_text));
+    base_.set(name, *value, ParamOrigin{ParamSource::kCommandLine, "--fix " + entry});  // checks the bounds
     fixed_names.push_back(name);
   }
 
@@ -398,7 +393,7 @@ SearchSpace::SearchSpace(const ParamSet& base, const std::vector<std::string>& f
     const bool is_free = wanted.empty() ? (spec.tunable && !is_fixed)
                                         : std::find(wanted.begin(), wanted.end(), spec.name) != wanted.end();
     if (!is_free) continue;
-    dims_.push_back(SearchDimension{spec.name, spec.lower, spec.upper, spec.scale, spec.integer});
+    dims_.push_back(SearchDimension{spec.name, spec.lower, spec.upper, spec.scale, spec.discrete()});
   }
 
   for (const auto& entry : bounds) {
@@ -463,7 +458,7 @@ ParamSet SearchSpace::params_at(const std::vector<double>& u) const {
     throw std::invalid_argument("search point has " + std::to_string(u.size()) + " coordinates, space has " +
                                 std::to_string(dims_.size()));
   ParamSet p = base_;
-  for (std::size_t k = 0; k < dims_.size(); ++k) p.set(dims_[k].name, value_at(k, u[k]));
+  for (std::size_t k = 0; k < dims_.size(); ++k) p.set(dims_[k].name, value_at(k, u[k]), ParamOrigin{ParamSource::kTuner, "tuner"});
   return p;
 }
 
@@ -834,7 +829,7 @@ std::string Summary::FullReport() const {
     os << "| " << spec.name << " | " << (is_free ? "yes" : "no") << " | " << format_exact(initial.get(spec.name))
        << " | " << format_exact(best.get(spec.name)) << " | "
        << (is_free ? "[" + format_exact(it->lower) + ", " + format_exact(it->upper) + "]" : std::string("fixed"))
-       << " | " << (spec.scale == ParamScale::kLog ? "log" : "linear") << (spec.integer ? ", integer" : "")
+       << " | " << (spec.scale == ParamScale::kLog ? "log" : "linear") << (spec.discrete() ? ", integer" : "")
        << " | " << spec.unit << " |\n";
   }
   return os.str();

@@ -133,10 +133,10 @@ inline std::vector<benchmark::internal::Benchmark*> register_step_benchmarks(
   for (const std::string& name : filters) {
     const FilterInfo& info = registry.get(name);
     const auto given = params.find(name);
-    auto body = [make = info.make, set = given != params.end() ? given->second : info.defaults(), trial,
+    auto body = [info, set = given != params.end() ? given->second : info.defaults(), trial,
                  q0](benchmark::State& state) {
       // Untimed: construction and the initial reset (the timer starts with the loop).
-      const std::unique_ptr<Estimator> estimator = make(set, trial->sensor);
+      const std::unique_ptr<Estimator> estimator = info.make(set, trial->sensor);
       estimator->reset(q0);
       const MargSample* const samples = trial->samples.data();
       const std::size_t count = trial->samples.size();

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <memory>
 #include <span>
 
@@ -100,5 +101,41 @@ inline bool unit_direction(const Vec3& v, Vec3& unit) {
   double norm = 0.0;
   return unit_direction(v, unit, norm);
 }
+
+/// The bookkeeping every filter shares, so a filter writes only its equations: Params and
+/// State kept apart (reset() restores State{} and then calls the filter's `start(q0)` with
+/// q0 normalised, identity when unusable), and the time step of each sample (step_seconds:
+/// 0 for the first sample after reset, the nominal step for an unusable stamp) passed to the
+/// filter's `step(sample, dt)`. CRTP, so the calls are inlined into the one virtual update.
+/// A filter's constructor ends with `reset(Quat::Identity())`.
+template <class Derived, class Params, class State>
+class FilterBase : public Estimator {
+ public:
+  void reset(const Quat& q0) final {
+    state_ = State{};
+    t_prev_s_ = std::numeric_limits<double>::quiet_NaN();
+    static_cast<Derived*>(this)->start(safe_normalized(q0, Quat::Identity()));
+  }
+  void update(const MargSample& sample) final {
+    const double dt = step_seconds(sample.t, t_prev_s_, nominal_dt_s_);
+    t_prev_s_ = sample.t;
+    static_cast<Derived*>(this)->step(sample, dt);
+  }
+  const Params& params() const { return params_; }
+  const State& state() const { return state_; }
+
+ protected:
+  FilterBase(const Params& params, const SensorDescription& sensor)
+      : params_(params), nominal_dt_s_(nominal_step_seconds(sensor)) {}
+  /// The step assumed for unusable time stamps (nominal_step_seconds), s.
+  double nominal_dt() const { return nominal_dt_s_; }
+
+  Params params_;
+  State state_;
+
+ private:
+  double nominal_dt_s_;
+  double t_prev_s_ = std::numeric_limits<double>::quiet_NaN();
+};
 
 }  // namespace afckf

@@ -9,9 +9,10 @@
 namespace afckf {
 
 struct AccMagParams {
-  /// 1 uses the magnetometer for heading, 0 gives heading 0 (tilt only). Default 1.
-  double use_magnetometer = 1.0;
-  std::string validate() const;
+  /// true uses the magnetometer for heading, false gives heading 0 (tilt only). Default true.
+  bool use_magnetometer = true;
+  /// Relations between fields (none).
+  std::string validate() const { return {}; }
 };
 
 struct AccMagState {
@@ -20,16 +21,15 @@ struct AccMagState {
   bool have_mag = false;
 };
 
-class AccMag final : public Estimator {
+class AccMag final : public FilterBase<AccMag, AccMagParams, AccMagState> {
  public:
   AccMag(const AccMagParams& params, const SensorDescription& sensor);
-  void reset(const Quat& q0) override;
-  void update(const MargSample& sample) override;
   Quat attitude() const override { return state_.attitude; }
 
  private:
-  AccMagParams params_;
-  AccMagState state_;
+  friend FilterBase;
+  void start(const Quat& q0) { state_.attitude = q0; }
+  void step(const MargSample& sample, double dt);
 };
 
 FilterInfo accmag_info();

@@ -53,11 +53,12 @@ struct AfckfParams {
   /// towards the accelerometer; under sustained manoeuvres ‖a‖ crosses 1 g now and then, and
   /// those crossings are as disturbed as their neighbours. 0 reproduces the paper.
   double gate_hold_s = 0.0;
-  /// σ_a (m/s²), accelerometer white noise per axis (eq. 12/34; the same on every axis).
+  /// σ_a (m/s²), accelerometer white noise per axis (eq. 12/34; the same on every axis); the
+  /// sensor description's acc_noise_m_s2 where it gives one.
   /// Default 0.05: MPU-6050 class, 400 µg/√Hz over 50–250 Hz bandwidth ≈ 0.03–0.06 m/s².
   double acc_sigma_m_s2 = 0.05;
   /// σ_ω (rad/s), gyro white noise per axis (eq. 27; the same on every axis), for Q_t of
-  /// eq. 31. Default 0.002: 0.005–0.01 °/s/√Hz over 50–250 Hz ≈ 0.001 rad/s, doubled to
+  /// eq. 31; the sensor description's gyro_noise_rad_s where it gives one. Default 0.002: 0.005–0.01 °/s/√Hz over 50–250 Hz ≈ 0.001 rad/s, doubled to
   /// cover scale and residual-bias errors that the process model ignores.
   double gyro_sigma_rad_s = 0.002;
   /// Initial EKF covariance P₀ = p0 · I₄ (quaternion-component variance). The paper says
@@ -81,7 +82,8 @@ struct AfckfParams {
   // ---- E: yaw channel (eq. 43–53) ----
   /// ν (rad), magnetic declination, east positive (eq. 45). Default 0 (location unknown).
   double declination_rad = 0.0;
-  /// σ_m (µT, or the trial's magnetometer unit), magnetometer noise per axis (eq. 49).
+  /// σ_m (µT, or the trial's magnetometer unit), magnetometer noise per axis (eq. 49); the
+  /// sensor description's mag_noise where it gives one.
   /// Default 0.5: AK8963 class (0.15 µT/LSB, a few LSB of noise).
   double mag_sigma_uT = 0.5;
   /// α_m (1), eq. 49: λ_m = α_m √3 σ_m is the field-norm error at which the magnetometer
@@ -101,9 +103,9 @@ struct AfckfParams {
   /// ϑ_ω (1), eq. 48 curvature of the yaw-rate membership. Default 10 (convex: only rates
   /// close to saturation count).
   double vartheta_rate = 10.0;
-  /// ω_ψ,sat (rad/s), gyro saturation rate (eq. 48), used only when the trial's sensor
-  /// description gives no gyro range (SensorDescription::gyro_range_rad_s, which is the
-  /// saturation itself and wins). Default 17.45 (±1000 °/s, the Bebop 2's MPU-6050 range).
+  /// ω_ψ,sat (rad/s), gyro saturation rate (eq. 48). The trial's sensor description gives it
+  /// as gyro_range_rad_s (the saturation itself) where it knows one; this default stands for
+  /// a sensor it does not describe: 17.45 (±1000 °/s, the Bebop 2's MPU-6050 range).
   double gyro_saturation_rad_s = 17.45;
   // The rule gains are per fresh magnetometer sample, as eq. 46 is written, of a magnetometer
   // at kappa_reference_rate_hz (below): the time constant they give is 1/(κ f_ref), so
@@ -140,9 +142,9 @@ struct AfckfParams {
   /// sign within a second or two; a longer τ lets the gyro's scale and misalignment errors
   /// (0.3 % of 15.5 rad/s in the damaged-rotor spin) rotate the low-passed vector further.
   double acc_lowpass_tau_s = 1.0;
-  /// C: 1 makes the EKF update tilt-only (ekf_update's tilt_only): no weight along the
-  /// rotation about the vertical, and the update is a swing. Off: 0. Default 1.
-  double tilt_only_update = 1.0;
+  /// C: true makes the EKF update tilt-only (ekf_update's tilt_only): no weight along the
+  /// rotation about the vertical, and the update is a swing. Off: false. Default true.
+  bool tilt_only_update = true;
   /// D: gravity errors |ω_e| above this many λ_a are not integrated by eq. 40 (they are
   /// still clipped at λ_a below it). Off: 0 (clip only). Default 3: a bias shows as a small
   /// steady error; a larger one is an attitude error — a wrong start, or drift while the
@@ -176,9 +178,12 @@ struct AfckfParams {
   /// they are converted to the same time constant (rate_normalised_gain). Off: 0 (per sample
   /// at any rate, eq. 46 as printed). Default 100 Hz, the Bebop 2's AK8963, the paper's.
   double kappa_reference_rate_hz = 100.0;
+  /// E: false runs the yaw channel on the gyro alone (eq. 44–51 never run), as on a trial
+  /// without a magnetometer. Default true.
+  bool use_magnetometer = true;
 
-  /// "" when valid, else a message naming the field.
-  std::string validate() const;
+  /// Relations between fields (none; the schema holds the bounds).
+  std::string validate() const { return {}; }
 };
 
 /// What one update computed, kept for the diagnostics (Estimator::read_diagnostics) and
@@ -218,16 +223,13 @@ struct AfckfState {
   Quat attitude = Quat::Identity();  ///< output, body → ENU
   afckf_parts::Vec2 output_turn = afckf_parts::Vec2(1.0, 0.0);       ///< (cos δ̄, sin δ̄) of the output
   afckf_parts::Vec2 output_half_turn = afckf_parts::Vec2(1.0, 0.0);  ///< its half angle
-  double t_prev = std::numeric_limits<double>::quiet_NaN();
   double gate_open_s = 0.0;      ///< time |‖â_cor‖ − 1| ≤ λ_a has held without a break, s
   AfckfStepSignals last;         ///< what the last update computed (the diagnostics)
 };
 
-class Afckf final : public Estimator {
+class Afckf final : public FilterBase<Afckf, AfckfParams, AfckfState> {
  public:
   Afckf(const AfckfParams& params, const SensorDescription& sensor);
-  void reset(const Quat& q0) override;
-  void update(const MargSample& sample) override;
   Quat attitude() const override { return state_.attitude; }
 
   /// Estimated gyro bias drift b_ω (eq. 40), rad/s, body frame.
@@ -248,9 +250,10 @@ class Afckf final : public Estimator {
   double field_error_limit() const { return field_error_limit_; }
 
  private:
-  AfckfParams params_;
+  friend FilterBase;
+  void start(const Quat& q0);
+  void step(const MargSample& sample, double dt);
   // Derived coefficients (constant after construction).
-  double nominal_dt_;
   double gravity_m_s2_;
   double inv_gravity_m_s2_;    ///< 1 / |g|
   double acc_sigma_g_;         ///< σ_a / |g|
@@ -270,7 +273,6 @@ class Afckf final : public Estimator {
   afckf_parts::FuzzyMembership rate_membership_;
   afckf_parts::FuzzyRuleGains rule_gains_;  ///< κ₁..κ₄ per sample at this trial's magnetometer rate
   afckf_parts::RestThresholds rest_thresholds_;
-  AfckfState state_;
 };
 
 /// The registered `afckf`: this project's defaults (every extension on as documented).

@@ -3,7 +3,6 @@
 // applies the exact rotation of the (bias-corrected) rate held over dt:
 //   q_t = q_{t−1} ⊗ exp(½ (ω − b) Δt)       (exact for a constant body rate).
 
-#include <limits>
 #include <string>
 
 #include "afckf/core/registry.hpp"
@@ -14,26 +13,26 @@ struct GyroIntegrationParams {
   double gyro_bias_x_rad_s = 0.0;  ///< constant bias removed from gyr x, rad/s (default 0)
   double gyro_bias_y_rad_s = 0.0;  ///< rad/s (default 0)
   double gyro_bias_z_rad_s = 0.0;  ///< rad/s (default 0)
-  std::string validate() const;
+  /// Relations between fields (none; the schema holds the bounds).
+  std::string validate() const { return {}; }
 };
 
 struct GyroIntegrationState {
   Quat attitude = Quat::Identity();
-  double t_prev = std::numeric_limits<double>::quiet_NaN();
 };
 
-class GyroIntegration final : public Estimator {
+class GyroIntegration final
+    : public FilterBase<GyroIntegration, GyroIntegrationParams, GyroIntegrationState> {
  public:
   GyroIntegration(const GyroIntegrationParams& params, const SensorDescription& sensor);
-  void reset(const Quat& q0) override;
-  void update(const MargSample& sample) override;
   Quat attitude() const override { return state_.attitude; }
 
  private:
-  GyroIntegrationParams params_;
-  double nominal_dt_;
+  friend FilterBase;
+  void start(const Quat& q0) { state_.attitude = q0; }
+  void step(const MargSample& sample, double dt);
+
   Vec3 bias_rad_s_;
-  GyroIntegrationState state_;
 };
 
 FilterInfo gyro_integration_info();

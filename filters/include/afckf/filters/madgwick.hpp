@@ -162,12 +162,12 @@ struct MadgwickParams {
   /// RMSE from 4.9° to 8.3° (22 trials, β = 0.1). Use it when the gyro bias is not
   /// calibrated out (tests/test_madgwick.cpp learns a 1 °/s bias with it).
   double zeta = 0.0;
-  /// 1 uses fresh magnetometer samples (MARG form), 0 always uses the gravity-only (IMU)
-  /// form. Default 1.
-  double use_magnetometer = 1.0;
+  /// true uses fresh magnetometer samples (MARG form), false always uses the gravity-only
+  /// (IMU) form. Default true.
+  bool use_magnetometer = true;
 
-  /// "" when valid, else a message naming the field.
-  std::string validate() const;
+  /// Relations between fields (none; the schema holds the bounds).
+  std::string validate() const { return {}; }
 };
 
 struct MadgwickState {
@@ -175,7 +175,6 @@ struct MadgwickState {
   Vec4 attitude_nwu = Vec4(1.0, 0.0, 0.0, 0.0);
   /// ω_b of eq. 48, rad/s, body frame: the estimated gyro bias (gyro reads ω + ω_b).
   Vec3 gyro_bias_rad_s = Vec3::Zero();
-  double t_prev = std::numeric_limits<double>::quiet_NaN();  ///< s; NaN before the first sample
   // What the last update used, kept for the diagnostics (read_diagnostics derives the
   // residuals from them; update itself computes nothing extra).
   Vec4 last_q_prev = Vec4(1.0, 0.0, 0.0, 0.0);  ///< q̂_est,t−1 the objective was evaluated at
@@ -185,11 +184,9 @@ struct MadgwickState {
   double last_acc_norm_m_s2 = 0.0;               ///< ‖a‖, m/s²; 0 when unusable
 };
 
-class Madgwick final : public Estimator {
+class Madgwick final : public FilterBase<Madgwick, MadgwickParams, MadgwickState> {
  public:
   Madgwick(const MadgwickParams& params, const SensorDescription& sensor);
-  void reset(const Quat& q0) override;
-  void update(const MargSample& sample) override;
   /// Body → ENU (converted from the NWU state here, the one place it is converted back).
   Quat attitude() const override;
   /// The bias estimate ω_b (eq. 48), rad/s, body frame.
@@ -199,9 +196,9 @@ class Madgwick final : public Estimator {
   void read_diagnostics(std::span<double> out) const override;
 
  private:
-  MadgwickParams params_;
-  double nominal_dt_;  ///< s, 1 / imu_rate_hz
-  MadgwickState state_;
+  friend FilterBase;
+  void start(const Quat& q0);
+  void step(const MargSample& sample, double dt);
 };
 
 FilterInfo madgwick_info();

@@ -66,32 +66,29 @@ struct MahonyParams {
   /// k_m, 1: weight of the horizontal magnetic direction in ω_mes (eq. 32c). Default 1
   /// (equal trust in both directions, as in the paper's examples).
   double k_mag = 1.0;
-  /// 1 uses fresh magnetometer samples, 0 is gravity-only. Default 1.
-  double use_magnetometer = 1.0;
+  /// true uses fresh magnetometer samples, false is gravity-only. Default true.
+  bool use_magnetometer = true;
 
-  /// "" when valid, else a message naming the field.
-  std::string validate() const;
+  /// Relations between fields (none; the schema holds the bounds).
+  std::string validate() const { return {}; }
 };
 
 struct MahonyState {
   Quat attitude = Quat::Identity();    ///< q̂, body → ENU
   Vec3 gyro_bias_rad_s = Vec3::Zero(); ///< b̂, rad/s, body frame (gyro reads ω + b)
-  double t_prev = std::numeric_limits<double>::quiet_NaN();  ///< s; NaN before the first sample
 };
 
-class Mahony final : public Estimator {
+class Mahony final : public FilterBase<Mahony, MahonyParams, MahonyState> {
  public:
   Mahony(const MahonyParams& params, const SensorDescription& sensor);
-  void reset(const Quat& q0) override;
-  void update(const MargSample& sample) override;
   Quat attitude() const override { return state_.attitude; }
   /// The bias estimate b̂ (eq. 32b), rad/s, body frame.
   Vec3 gyro_bias_rad_s() const { return state_.gyro_bias_rad_s; }
 
  private:
-  MahonyParams params_;
-  double nominal_dt_;  ///< s, 1 / imu_rate_hz
-  MahonyState state_;
+  friend FilterBase;
+  void start(const Quat& q0);
+  void step(const MargSample& sample, double dt);
 };
 
 FilterInfo mahony_info();

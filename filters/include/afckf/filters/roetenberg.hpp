@@ -59,7 +59,9 @@ struct RoetenbergParams {
   /// field norm. Unitless. Default 0.3 (about 14 µT for a 48 µT field): larger absorbs
   /// larger disturbances, at the same cost as a longer τ_d.
   double disturbance_sigma = 0.3;
-  /// Magnetometer white noise as a fraction of the reference field norm. Unitless. Default 0.02.
+  /// Magnetometer white noise as a fraction of the reference field norm. Unitless. Default
+  /// 0.02; the trial's sensor description (mag_noise / field_norm) replaces it when it
+  /// gives both.
   double mag_noise = 0.02;
   /// Static noise of the accelerometer's gravity direction, rad (unitless direction error).
   /// Default 0.2: it stands for the body accelerations of human motion, not sensor noise,
@@ -80,9 +82,13 @@ struct RoetenbergParams {
   double initial_disturbance_sigma = 0.0;
   /// Fresh magnetometer samples averaged to learn the reference field when the sensor
   /// description has none. Integer ≥ 1. Default 20.
-  double field_learning_samples = 20.0;
+  int field_learning_samples = 20;
+  /// true: fresh magnetometer samples update heading and disturbance; false: gravity only.
+  /// Default true.
+  bool use_magnetometer = true;
 
-  std::string validate() const;
+  /// Relations between fields (none; the schema holds the bounds).
+  std::string validate() const { return {}; }
 };
 
 struct RoetenbergState {
@@ -95,7 +101,6 @@ struct RoetenbergState {
   bool have_reference = false;
   int learning_count = 0;
   Vec3 learning_sum_enu = Vec3::Zero();
-  double t_prev = std::numeric_limits<double>::quiet_NaN();
   double decay_dt = 0.0;           ///< step length c_d was computed for, s (0: none yet)
   double disturbance_decay = 1.0;  ///< c_d = exp(−decay_dt/τ_d)
   // What the last update used, kept for the diagnostics.
@@ -105,11 +110,9 @@ struct RoetenbergState {
   bool last_magnetometer_used = false;
 };
 
-class Roetenberg final : public Estimator {
+class Roetenberg final : public FilterBase<Roetenberg, RoetenbergParams, RoetenbergState> {
  public:
   Roetenberg(const RoetenbergParams& params, const SensorDescription& sensor);
-  void reset(const Quat& q0) override;
-  void update(const MargSample& sample) override;
   Quat attitude() const override { return state_.attitude; }
 
   /// Current gyro offset estimate, body frame, rad/s.
@@ -127,17 +130,17 @@ class Roetenberg final : public Estimator {
   void read_diagnostics(std::span<double> out) const override;
 
  private:
+  friend FilterBase;
+  void start(const Quat& q0);
+  void step(const MargSample& sample, double dt);
   void predict(const Vec3& gyr, bool gyro_ok, double dt);
   /// One 3-D measurement update z = H δx + v with H = [h_attitude, 0, h_disturbance].
   void correct(const Vec3& innovation, const Mat3& h_attitude, bool with_disturbance,
                double noise_variance);
 
-  RoetenbergParams params_;
-  double nominal_dt_;
   double gravity_m_s2_;
   double field_norm_;              ///< from SensorDescription, 0 when unknown
   Vec3 sensor_field_enu_;          ///< earth_field_enu from SensorDescription (may be zero)
-  RoetenbergState state_;
 };
 
 /// Gravity-direction noise variance of the acceleration magnitude model, rad²:

@@ -49,14 +49,14 @@ struct ValentiParams {
   /// ε: LERP when the scalar part of Δq exceeds ε, SLERP otherwise (eqs. 50–52). Unitless
   /// in [0, 1). Default 0.9 (the authors' value).
   double interpolation_threshold = 0.9;
-  /// 1: adaptive accelerometer gain α = ᾱ f(e_m) (eqs. 60–61); 0: α = ᾱ. Default 1.
-  double adaptive_gain = 1.0;
+  /// true: adaptive accelerometer gain α = ᾱ f(e_m) (eqs. 60–61); false: α = ᾱ. Default true.
+  bool adaptive_gain = true;
   /// t1: magnitude error e_m below which f = 1. Unitless (fraction of g). Default 0.1 (paper).
   double gain_threshold_low = 0.1;
   /// t2: magnitude error above which f = 0 (linear in between). Unitless. Default 0.2 (paper).
   double gain_threshold_high = 0.2;
-  /// 1: estimate the gyro bias in steady state; 0: bias stays zero. Default 1.
-  double bias_estimation = 1.0;
+  /// true: estimate the gyro bias in steady state; false: bias stays zero. Default true.
+  bool bias_estimation = true;
   /// Low-pass gain of the bias update b ← b + k (ω − b) in steady state, per sample.
   /// Unitless in (0, 1]. Default 0.01 (the authors' value).
   double bias_gain = 0.01;
@@ -67,7 +67,11 @@ struct ValentiParams {
   /// Steady state needs |ω_i(k) − ω_i(k−1)| below this on every axis, rad/s. Default 0.01
   /// (the authors' value).
   double steady_rate_change_threshold_rad_s = 0.01;
+  /// true: fresh magnetometer samples correct heading (MARG); false: gravity only (IMU).
+  /// Default true.
+  bool use_magnetometer = true;
 
+  /// Relations between fields: gain_threshold_high > gain_threshold_low.
   std::string validate() const;
 };
 
@@ -79,14 +83,11 @@ struct ValentiState {
   bool have_previous_gyro = false;
   double current_acc_gain = 0.0;  ///< α of the last accelerometer correction (eq. 61)
   bool steady_state = false;      ///< result of the last steady-state test
-  double t_prev = std::numeric_limits<double>::quiet_NaN();
 };
 
-class Valenti final : public Estimator {
+class Valenti final : public FilterBase<Valenti, ValentiParams, ValentiState> {
  public:
   Valenti(const ValentiParams& params, const SensorDescription& sensor);
-  void reset(const Quat& q0) override;
-  void update(const MargSample& sample) override;
   Quat attitude() const override;
 
   /// Current gyro bias estimate, body frame, rad/s (subtracted from the gyro reading).
@@ -97,11 +98,11 @@ class Valenti final : public Estimator {
   bool steady_state() const { return state_.steady_state; }
 
  private:
-  ValentiParams params_;
-  double nominal_dt_;
+  friend FilterBase;
+  void start(const Quat& q0);
+  void step(const MargSample& sample, double dt);
   double gravity_m_s2_;
   Quat nwu_from_global_;  ///< rotation about up by the magnetic declination (G → NWU)
-  ValentiState state_;
 };
 
 // ---- Separable pieces of the paper, exposed for tests -------------------------------------
