@@ -67,3 +67,50 @@ TEST_CASE("only samples marked for evaluation count", "[metrics]") {
   no_truth.samples.resize(1);
   CHECK_THROWS_WITH(compute_metrics(no_truth, {Quat::Identity()}), Catch::Contains("no ground truth"));
 }
+
+TEST_CASE("the streaming accumulator on hand-computed errors", "[metrics]") {
+  // Yaw errors 1° and 3° about identity truth: RMS sqrt((1 + 9)/2) = sqrt(5), mean 2,
+  // variance ((1−2)² + (3−2)²)/2 = 1; a yaw-only error is all heading (BROAD), no inclination.
+  MetricsAccumulator all;
+  all.add(quat_from_euler(0, 0, 1 * kRadPerDeg), Quat::Identity());
+  all.add(quat_from_euler(0, 0, 3 * kRadPerDeg), Quat::Identity());
+  const ErrorMetrics m = all.result();
+  CHECK(m.samples == 2);
+  CHECK(m.euler_rms_deg.yaw == Approx(std::sqrt(5.0)).epsilon(1e-12));
+  CHECK(m.euler_var_deg2.yaw == Approx(1.0).epsilon(1e-9));
+  CHECK(m.euler_rms_deg.roll == 0.0);
+  CHECK(m.heading_rmse_deg == Approx(std::sqrt(5.0)).epsilon(1e-9));
+  CHECK(m.total_rmse_deg == Approx(std::sqrt(5.0)).epsilon(1e-9));
+  CHECK(m.inclination_rmse_deg == Approx(0.0).margin(1e-6));
+
+  // The trial form honours the evaluation mask: sample 0 (a 90° error) is skipped.
+  Trial t = trial_with_truth(std::vector<Quat>(3, Quat::Identity()));
+  t.eval = {0, 1, 1};
+  const std::vector<Quat> est{quat_from_euler(0, 0, 90 * kRadPerDeg), quat_from_euler(2 * kRadPerDeg, 0, 0),
+                              quat_from_euler(-2 * kRadPerDeg, 0, 0)};
+  MetricsAccumulator masked;
+  for (std::size_t i = 0; i < t.size(); ++i) masked.add(t, i, est[i]);
+  const ErrorMetrics r = masked.result();
+  CHECK(r.samples == 2);
+  CHECK(r.euler_rms_deg.roll == Approx(2.0).epsilon(1e-9));  // ±2°: RMS 2, mean 0, variance 4
+  CHECK(r.euler_var_deg2.roll == Approx(4.0).epsilon(1e-9));
+  CHECK(r.euler_rms_deg.yaw == Approx(0.0).margin(1e-9));
+  CHECK(r.inclination_rmse_deg == Approx(2.0).epsilon(1e-9));
+  // compute_metrics is the accumulator over the trial, to the bit.
+  const ErrorMetrics c = compute_metrics(t, est);
+  CHECK(c.euler_rms_deg.roll == r.euler_rms_deg.roll);
+  CHECK(c.euler_var_deg2.roll == r.euler_var_deg2.roll);
+  CHECK(c.inclination_rmse_deg == r.inclination_rmse_deg);
+
+  // A selection computes only its group; the others stay 0.
+  MetricSelection broad_only;
+  broad_only.euler_rms = broad_only.euler_variance = false;
+  MetricsAccumulator some(broad_only);
+  for (std::size_t i = 0; i < t.size(); ++i) some.add(t, i, est[i]);
+  const ErrorMetrics s = some.result();
+  CHECK(s.euler_rms_deg.roll == 0.0);
+  CHECK(s.euler_var_deg2.roll == 0.0);
+  CHECK(s.inclination_rmse_deg == r.inclination_rmse_deg);
+
+  CHECK_THROWS_WITH(MetricsAccumulator().result(), Catch::Contains("no samples"));
+}

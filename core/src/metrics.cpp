@@ -24,49 +24,61 @@ AxisTriple euler_errors(const Quat& estimate, const Quat& reference) {
   return {wrap_pi(a.roll - b.roll), wrap_pi(a.pitch - b.pitch), wrap_pi(a.yaw - b.yaw)};
 }
 
+MetricsAccumulator::MetricsAccumulator(MetricSelection selection) : selection_(selection) {}
+
+void MetricsAccumulator::add(const Quat& estimate, const Quat& truth) {
+  if (selection_.euler_rms || selection_.euler_variance) {
+    const AxisTriple e = euler_errors(estimate, truth);
+    const std::array<double, 3> deg = {e.roll * kDegPerRad, e.pitch * kDegPerRad, e.yaw * kDegPerRad};
+    for (int k = 0; k < 3; ++k) {
+      sum_[k] += deg[k];
+      sum_sq_[k] += deg[k] * deg[k];
+    }
+    if (selection_.euler_variance) euler_deg_.push_back(deg);
+  }
+  if (selection_.broad) {
+    const BroadErrors b = broad_errors(estimate, truth);
+    total_sq_ += b.total * b.total;
+    heading_sq_ += b.heading * b.heading;
+    inclination_sq_ += b.inclination * b.inclination;
+  }
+  ++n_;
+}
+
+ErrorMetrics MetricsAccumulator::result() const {
+  if (n_ == 0) throw std::invalid_argument("no samples marked for evaluation");
+  ErrorMetrics m;
+  m.samples = n_;
+  const double inv = 1.0 / static_cast<double>(n_);
+  if (selection_.euler_rms)
+    m.euler_rms_deg = {std::sqrt(sum_sq_[0] * inv), std::sqrt(sum_sq_[1] * inv), std::sqrt(sum_sq_[2] * inv)};
+  if (selection_.euler_variance) {
+    // Second pass of the two-pass variance (numerically safe), in sample order.
+    double mean[3];
+    for (int k = 0; k < 3; ++k) mean[k] = sum_[k] * inv;
+    double var[3] = {0, 0, 0};
+    for (const auto& deg : euler_deg_)
+      for (int k = 0; k < 3; ++k) var[k] += (deg[k] - mean[k]) * (deg[k] - mean[k]);
+    m.euler_var_deg2 = {var[0] * inv, var[1] * inv, var[2] * inv};
+  }
+  if (selection_.broad) {
+    m.total_rmse_deg = std::sqrt(total_sq_ * inv) * kDegPerRad;
+    m.heading_rmse_deg = std::sqrt(heading_sq_ * inv) * kDegPerRad;
+    m.inclination_rmse_deg = std::sqrt(inclination_sq_ * inv) * kDegPerRad;
+  }
+  return m;
+}
+
 ErrorMetrics compute_metrics(const Trial& trial, const std::vector<Quat>& estimates) {
   if (!trial.has_truth())
     throw std::invalid_argument(trial.name + ": no ground truth, cannot compute errors");
   if (estimates.size() != trial.size())
     throw std::invalid_argument(trial.name + ": " + std::to_string(estimates.size()) +
                                 " estimates for " + std::to_string(trial.size()) + " samples");
-  // Two passes for the variance (numerically safe); sums in a fixed order.
-  double sum[3] = {0, 0, 0}, sum_sq[3] = {0, 0, 0};
-  double tot = 0, head = 0, incl = 0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < trial.size(); ++i) {
-    if (!trial.evaluated(i)) continue;
-    const AxisTriple e = euler_errors(estimates[i], trial.truth[i]);
-    const double deg[3] = {e.roll * kDegPerRad, e.pitch * kDegPerRad, e.yaw * kDegPerRad};
-    for (int k = 0; k < 3; ++k) {
-      sum[k] += deg[k];
-      sum_sq[k] += deg[k] * deg[k];
-    }
-    const BroadErrors b = broad_errors(estimates[i], trial.truth[i]);
-    tot += b.total * b.total;
-    head += b.heading * b.heading;
-    incl += b.inclination * b.inclination;
-    ++n;
-  }
-  ErrorMetrics m;
-  m.samples = n;
-  if (n == 0) throw std::invalid_argument(trial.name + ": no samples marked for evaluation");
-  const double inv = 1.0 / static_cast<double>(n);
-  double mean[3];
-  for (int k = 0; k < 3; ++k) mean[k] = sum[k] * inv;
-  double var[3] = {0, 0, 0};
-  for (std::size_t i = 0; i < trial.size(); ++i) {
-    if (!trial.evaluated(i)) continue;
-    const AxisTriple e = euler_errors(estimates[i], trial.truth[i]);
-    const double deg[3] = {e.roll * kDegPerRad, e.pitch * kDegPerRad, e.yaw * kDegPerRad};
-    for (int k = 0; k < 3; ++k) var[k] += (deg[k] - mean[k]) * (deg[k] - mean[k]);
-  }
-  m.euler_rms_deg = {std::sqrt(sum_sq[0] * inv), std::sqrt(sum_sq[1] * inv), std::sqrt(sum_sq[2] * inv)};
-  m.euler_var_deg2 = {var[0] * inv, var[1] * inv, var[2] * inv};
-  m.total_rmse_deg = std::sqrt(tot * inv) * kDegPerRad;
-  m.heading_rmse_deg = std::sqrt(head * inv) * kDegPerRad;
-  m.inclination_rmse_deg = std::sqrt(incl * inv) * kDegPerRad;
-  return m;
+  MetricsAccumulator accumulator;
+  for (std::size_t i = 0; i < trial.size(); ++i) accumulator.add(trial, i, estimates[i]);
+  if (accumulator.samples() == 0) throw std::invalid_argument(trial.name + ": no samples marked for evaluation");
+  return accumulator.result();
 }
 
 }  // namespace afckf

@@ -6,6 +6,7 @@
 // BROAD: q_err = q_est ⊗ q_ref* (earth frame); total 2·acos|w|, heading 2·atan(|z|/|w|),
 // inclination 2·acos(sqrt(w² + z²)); RMSE of each, degrees.
 
+#include <array>
 #include <cstddef>
 #include <vector>
 
@@ -34,6 +35,43 @@ BroadErrors broad_errors(const Quat& estimate, const Quat& reference);
 
 /// Euler errors of one sample (est − ref, wrapped), radians.
 AxisTriple euler_errors(const Quat& estimate, const Quat& reference);
+
+/// Which groups of ErrorMetrics a MetricsAccumulator computes; the others stay 0. A caller
+/// that needs one number (the tuner's objective) skips the work of the rest.
+struct MetricSelection {
+  bool euler_rms = true;       ///< euler_rms_deg
+  bool euler_variance = true;  ///< euler_var_deg2 (keeps 3 doubles per sample, see below)
+  bool broad = true;           ///< total, heading and inclination RMSE
+};
+
+/// The metrics of a stream of (estimate, truth) pairs, fed one sample at a time, so a run
+/// need not keep its estimates. compute_metrics is this class over a trial's samples, so
+/// every command and the tuner share one arithmetic: each sum is taken in sample order,
+/// and the variance is the two-pass one, mean (e − mean e)², over the Euler errors kept
+/// from the first pass (the same values a second pass would recompute).
+class MetricsAccumulator {
+ public:
+  explicit MetricsAccumulator(MetricSelection selection = {});
+
+  /// Adds one evaluated sample.
+  void add(const Quat& estimate, const Quat& truth);
+  /// Adds sample i of `trial` when its evaluation mask marks it (trial.evaluated(i)).
+  void add(const Trial& trial, std::size_t i, const Quat& estimate) {
+    if (trial.evaluated(i)) add(estimate, trial.truth[i]);
+  }
+
+  /// Samples added so far.
+  std::size_t samples() const { return n_; }
+  /// The metrics of the samples added so far. Throws std::invalid_argument when none was.
+  ErrorMetrics result() const;
+
+ private:
+  MetricSelection selection_;
+  double sum_[3] = {0, 0, 0}, sum_sq_[3] = {0, 0, 0};
+  double total_sq_ = 0, heading_sq_ = 0, inclination_sq_ = 0;
+  std::vector<std::array<double, 3>> euler_deg_;  // for the variance's second pass
+  std::size_t n_ = 0;
+};
 
 /// Metrics of `estimates` against the trial's truth over its evaluation mask. Throws
 /// std::invalid_argument when the trial has no truth or the sizes differ.
