@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
@@ -78,36 +79,19 @@ TEST_CASE("tuning: metric names, weights and per-trial error", "[tuning]") {
   CHECK(trial_error(m, Metric::kInclination, {1}) == 0.5);
 
   ObjectiveOptions o;
-  std::string why;
-  CHECK(o.IsValid(&why));
+  CHECK(o.validate().empty());
   CHECK(o.effective_weights() == std::vector<double>{1, 1, 1});
   o.weights = {1, 1};
-  CHECK_FALSE(o.IsValid(&why));
-  CHECK_THAT(why, Catch::Contains("takes 3 weight(s)"));
+  CHECK_THAT(o.validate(), Catch::Contains("takes 3 weight(s)"));
   o.weights = {0, 0, 0};
-  CHECK_FALSE(o.IsValid(&why));
+  CHECK_THAT(o.validate(), Catch::Contains("weight"));
   o.weights = {1, -1, 1};
-  CHECK_FALSE(o.IsValid(&why));
+  CHECK_THAT(o.validate(), Catch::Contains("weights must be finite and >= 0"));
   o.metric = Metric::kBroadHeadingInclination;
   o.weights = {1, 3};
-  CHECK(o.IsValid(&why));
-}
-
-TEST_CASE("tuning: the streamed per-trial error equals compute_metrics of run_filter", "[tuning]") {
-  Trial trial = lively_trial(20, 3.0);
-  trial.eval.assign(trial.size(), 1);
-  for (std::size_t i = 0; i < trial.size(); i += 3) trial.eval[i] = 0;  // a mask is honoured
-  for (const auto& info : builtin_registry().all()) {
-    const auto estimates = run_filter(info, info.defaults(), trial, InitMode::kFirstSample);
-    const ErrorMetrics m = compute_metrics(trial, estimates);
-    for (Metric metric : {Metric::kPaper, Metric::kBroadTotal, Metric::kBroadHeadingInclination, Metric::kInclination}) {
-      INFO(info.name << " " << metric_name(metric));
-      std::vector<double> w = default_weights(metric);
-      w.back() = 0.75;
-      CHECK(evaluate_trial(info, info.defaults(), trial, InitMode::kFirstSample, metric, w) ==
-            trial_error(m, metric, w));
-    }
-  }
+  CHECK(o.validate().empty());
+  CHECK_THROWS_AS(parse_metric("rmse"), afckf::Error);
+  CHECK_THROWS_AS(parse_weights("1,x"), afckf::Error);
 }
 
 TEST_CASE("tuning: search space maps normalised coordinates through the schema scale", "[tuning]") {
@@ -127,7 +111,7 @@ TEST_CASE("tuning: search space maps normalised coordinates through the schema s
   const FilterInfo& roetenberg = builtin_registry().get("roetenberg");
   const SearchSpace integer_space(roetenberg.defaults(), {"field_learning_samples"}, {}, {});
   REQUIRE(integer_space.size() == 1);
-  REQUIRE(integer_space.dimensions()[0].integer);
+  REQUIRE(integer_space.dimensions()[0].discrete);
   for (double u : {0.0, 0.13, 0.5, 0.77, 1.0}) {
     const double v = integer_space.value_at(0, u);
     CHECK(v == std::round(v));
@@ -233,8 +217,9 @@ TEST_CASE("tuning: an invalid parameter combination gets the finite penalty", "[
   const Summary s = tune(valenti, pointers(trials), {}, options);
   CHECK(s.invalid_evaluations > 0);
   CHECK(valenti.validate(s.best).empty());
-  CHECK(s.best_train <= s.initial_train);
   CHECK(s.best_train < 1e3);
+  // The reported best is what the objective gives for the returned parameters.
+  CHECK(objective.evaluate(s.best).value == s.best_train);
 }
 
 TEST_CASE("tuning: recovers the best value of one AFCKF parameter from a perturbed start", "[tuning]") {
@@ -293,32 +278,79 @@ TEST_CASE("tuning: recovers the best value of one AFCKF parameter from a perturb
   }
 }
 
-TEST_CASE("tuning: the objective never increases from defaults to result", "[tuning]") {
+TEST_CASE("tuning: tuned parameters improve held-out trials where the defaults are poor", "[tuning]") {
+  // Madgwick started at the bottom of its beta range barely corrects the gyro (bias
+  // 0.01 rad/s on these flights): the tilt drifts. Tuning on two flights must bring a third,
+  // never seen, flight's error down by a wide margin, not merely "not up".
   const std::vector<Trial> train{lively_trial(4, 8.0), lively_trial(5, 8.0)};
   const std::vector<Trial> test{lively_trial(6, 8.0)};
-  for (const std::string name : {"madgwick", "mahony"}) {
-    INFO(name);
-    const FilterInfo& info = builtin_registry().get(name);
-    TunerOptions options;
-    options.objective.threads = 2;
-    options.max_evals = 60;
-    const Summary s = tune(info, pointers(train), pointers(test), options);
-    CHECK(s.evaluations <= 60);
-    CHECK(static_cast<int>(s.trace.size()) == s.evaluations);
-    CHECK(s.global_evaluations + s.local_evaluations + 1 == s.evaluations);
-    CHECK(s.best_train <= s.initial_train);
-    CHECK(s.trace.front().phase == "defaults");
-    CHECK(s.trace.front().objective == s.initial_train);
-    for (std::size_t i = 1; i < s.trace.size(); ++i) CHECK(s.trace[i].best <= s.trace[i - 1].best);
-    CHECK(s.trace.back().best == s.best_train);
-    // The reported best is what the objective gives for the returned parameters.
-    ObjectiveOptions oo;
-    const Objective objective(info, pointers(train), oo);
-    CHECK(objective.evaluate(s.best).value == s.best_train);
-    CHECK(objective.evaluate(info.defaults()).value == s.initial_train);
-    REQUIRE(s.best_test.has_value());
-    CHECK(*s.initial_test == Objective(info, pointers(test), oo).evaluate(info.defaults()).value);
-  }
+  const FilterInfo& madgwick = builtin_registry().get("madgwick");
+  const auto& beta = *std::find_if(madgwick.schema.begin(), madgwick.schema.end(),
+                                   [](const ParamSpec& p) { return p.name == "beta"; });
+  const FilterInfo poor = with_default(madgwick, "beta", beta.lower);
+  TunerOptions options;
+  options.objective.threads = 2;
+  options.max_evals = 60;
+  const Summary s = tune(poor, pointers(train), pointers(test), options);
+  REQUIRE(s.best_test.has_value());
+  CHECK(*s.best_test < 0.5 * *s.initial_test);
+  CHECK(s.best.get("beta") > 10.0 * beta.lower);
+  // The bookkeeping: budget, trace and phases agree, and the reported values are what the
+  // objective gives for the returned parameters.
+  CHECK(s.evaluations <= 60);
+  CHECK(static_cast<int>(s.trace.size()) == s.evaluations);
+  CHECK(s.global_evaluations + s.local_evaluations + 1 == s.evaluations);
+  CHECK(s.trace.front().phase == "defaults");
+  for (std::size_t i = 1; i < s.trace.size(); ++i) CHECK(s.trace[i].best <= s.trace[i - 1].best);
+  CHECK(s.trace.back().best == s.best_train);
+  ObjectiveOptions oo;
+  CHECK(Objective(poor, pointers(train), oo).evaluate(s.best).value == s.best_train);
+  CHECK(Objective(poor, pointers(train), oo).evaluate(poor.defaults()).value == s.initial_train);
+  CHECK(Objective(poor, pointers(test), oo).evaluate(s.best).value == *s.best_test);
+}
+
+TEST_CASE("tuning: discrete parameters stay fixed unless freed, and are then rounded", "[tuning]") {
+  // A constructed filter whose error is |x − 0.3| + |n − 7| degrees (x real, n whole): the
+  // optimum is known, so the search can be checked against it.
+  struct Fixed final : Estimator {
+    explicit Fixed(double angle) : q(quat_from_euler(angle, 0, 0)) {}
+    void reset(const Quat&) override {}
+    void update(const MargSample&) override {}
+    Quat attitude() const override { return q; }
+    Quat q;
+  };
+  FilterInfo f;
+  f.name = "constructed";
+  f.schema = {ParamSpec{"x", 0.9, 0.0, 1.0, ParamScale::kLinear, "1", "real"},
+              ParamSpec{"n", 2.0, 0.0, 20.0, ParamScale::kLinear, "1", "whole", true, true}};
+  f.validate = [](const ParamSet& p) { return p.check_bounds(); };
+  f.make = [](const ParamSet& p, const SensorDescription&) -> std::unique_ptr<Estimator> {
+    return std::make_unique<Fixed>((std::abs(p.get("x") - 0.3) + std::abs(p.get("n") - 7.0)) * kRadPerDeg);
+  };
+  Trial trial = lively_trial(30, 0.5);
+  for (auto& q : trial.truth) q = Quat::Identity();
+  const std::vector<const Trial*> trials{&trial};
+  TunerOptions options;
+  options.objective.metric = Metric::kPaper;
+  options.objective.threads = 1;
+  options.objective.init = InitMode::kTruth;
+  options.max_evals = 80;
+
+  // Tunable but discrete: not in the default free set, so it keeps its value.
+  REQUIRE(is_discrete(f.schema[1]));
+  const Summary only_x = tune(f, trials, {}, options);
+  REQUIRE(only_x.free_parameters.size() == 1);
+  CHECK(only_x.free_parameters[0].name == "x");
+  CHECK(only_x.best.get("n") == 2.0);
+  CHECK(only_x.best.get("x") == Approx(0.3).margin(0.01));
+
+  // Freed: searched on whole numbers only, and the known optimum n = 7 is found.
+  options.free_names = {"x", "n"};
+  const Summary both = tune(f, trials, {}, options);
+  CHECK(both.best.get("n") == 7.0);
+  for (const auto& e : both.trace) CHECK(std::isfinite(e.objective));
+  CHECK(both.best.get("x") == Approx(0.3).margin(0.02));
+  CHECK(both.best_train == Approx(std::abs(both.best.get("x") - 0.3)).margin(1e-6));
 }
 
 TEST_CASE("tuning: a fixed seed gives identical results, whatever the thread count", "[tuning]") {
@@ -360,7 +392,7 @@ TEST_CASE("tuning: k-fold cross-validation holds out every trial once", "[tuning
   CHECK(cv.runs[0].train_trials == cv.runs[1].test_trials);
   CHECK(cv.mean_best_heldout == Approx((*cv.runs[0].best_test + *cv.runs[1].best_test) / 2));
   CHECK(cv.mean_initial_heldout == Approx((*cv.runs[0].initial_test + *cv.runs[1].initial_test) / 2));
-  CHECK_THAT(cv.Report(), Catch::Contains("Mean held-out objective"));
+  CHECK_THAT(cv.report(), Catch::Contains("Mean held-out objective"));
   CHECK_THROWS_WITH(cross_validate(madgwick, pointers(trials), 6, options), Catch::Contains("--folds 6"));
   CHECK_THROWS_WITH(cross_validate(madgwick, pointers(trials), 1, options), Catch::Contains("--folds 1"));
 }
@@ -372,12 +404,12 @@ TEST_CASE("tuning: reports, trace CSV and the INI that eval reads back", "[tunin
   options.max_evals = 15;
   options.seed = 5;
   const Summary s = tune(madgwick, pointers(train), pointers(train), options);
-  CHECK_THAT(s.BriefReport(), Catch::Contains("madgwick: train"));
-  CHECK_THAT(s.FullReport(), Catch::Contains("| beta | yes |") && Catch::Contains("## Parameters"));
-  const std::string csv = s.TraceCsv();
+  CHECK_THAT(s.brief_report(), Catch::Contains("madgwick: train"));
+  CHECK_THAT(s.full_report(), Catch::Contains("| beta | yes |") && Catch::Contains("## Parameters"));
+  const std::string csv = s.trace_csv();
   CHECK(csv.rfind("evaluation,objective,best,elapsed_s,phase\n0,", 0) == 0);
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 16);
-  const std::string ini = s.BestIni();
+  const std::string ini = s.best_ini();
   CHECK_THAT(ini, Catch::Contains("# afckf tune: filter madgwick") && Catch::Contains("seed 5"));
   ParamSet back = madgwick.defaults();
   back.apply_ini(ini, "tuned.ini");

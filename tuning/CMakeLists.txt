@@ -1,5 +1,11 @@
-# Tuning with NLopt (issue 8): any registered filter's parameters against ground truth.
+# Tuning with NLopt: any registered filter's parameters against ground truth.
 add_library(afckf_tuning
+  src/format.cpp
+  src/metric.cpp
+  src/nlopt_phase.cpp
+  src/objective.cpp
+  src/report.cpp
+  src/search_space.cpp
   src/tuner.cpp
 )
 target_include_directories(afckf_tuning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,0 +1,141 @@
+// The reports of a tuning run: one line, Markdown, the trace CSV and the INI eval reads back.
+#include <algorithm>
+#include <sstream>
+
+#include "afckf/core/text.hpp"
+#include "afckf/tuning/tuner.hpp"
+#include "format.hpp"
+
+namespace afckf::tuning {
+
+using detail::fixed;
+using detail::join_numbers;
+using detail::percent;
+
+double Summary::train_improvement() const {
+  return initial_train != 0.0 ? (initial_train - best_train) / initial_train : 0.0;
+}
+
+std::optional<double> Summary::test_improvement() const {
+  if (!initial_test || !best_test) return std::nullopt;
+  return *initial_test != 0.0 ? (*initial_test - *best_test) / *initial_test : 0.0;
+}
+
+std::string Summary::brief_report() const {
+  std::ostringstream os;
+  os << filter << ": train " << fixed(initial_train, 4) << " -> " << fixed(best_train, 4) << " (improvement "
+     << percent(train_improvement()) << ")";
+  if (best_test)
+    os << ", test " << fixed(*initial_test, 4) << " -> " << fixed(*best_test, 4) << " (improvement "
+       << percent(*test_improvement()) << ")";
+  os << "; " << evaluations << " evaluations in " << fixed(elapsed_s, 1) << " s (" << algorithm << ", metric "
+     << metric << ")";
+  return os.str();
+}
+
+namespace {
+
+void settings_table(const Summary& s, std::ostream& os) {
+  os << "| setting | value |\n|---|---|\n";
+  os << "| metric | " << s.metric << " (weights " << join_numbers(s.weights) << "; mean over trials, degrees) |\n";
+  os << "| algorithm | " << s.algorithm << " |\n";
+  os << "| initial attitude | " << s.init << " |\n";
+  os << "| seed | " << s.seed << " |\n";
+  os << "| evaluation budget | " << s.max_evals << " |\n";
+  os << "| time budget | " << fixed(s.max_time_s, 1) << " s |\n";
+  os << "| evaluations | " << s.evaluations << " (global " << s.global_evaluations << ", local "
+     << s.local_evaluations << ", invalid " << s.invalid_evaluations << ") |\n";
+  os << "| elapsed | " << fixed(s.elapsed_s, 2) << " s |\n";
+  if (!s.global_termination.empty()) os << "| global phase ended | " << s.global_termination << " |\n";
+  if (!s.local_termination.empty()) os << "| local phase ended | " << s.local_termination << " |\n";
+  os << "| train trials | " << join(s.train_trials, ", ") << " |\n";
+  if (!s.test_trials.empty()) os << "| test trials | " << join(s.test_trials, ", ") << " |\n";
+}
+
+void objective_tables(const Summary& s, std::ostream& os) {
+  os << "\n## Objective\n\n| set | defaults | tuned | improvement |\n|---|---:|---:|---:|\n";
+  os << "| train | " << fixed(s.initial_train, 6) << " | " << fixed(s.best_train, 6) << " | "
+     << percent(s.train_improvement()) << " |\n";
+  if (s.best_test)
+    os << "| test | " << fixed(*s.initial_test, 6) << " | " << fixed(*s.best_test, 6) << " | "
+       << percent(*s.test_improvement()) << " |\n";
+
+  os << "\n## Per trial\n\n| set | trial | defaults | tuned |\n|---|---|---:|---:|\n";
+  auto rows = [&](const char* set, const std::vector<std::string>& names, const std::vector<double>& a,
+                  const std::vector<double>& b) {
+    for (std::size_t i = 0; i < names.size(); ++i)
+      os << "| " << set << " | " << names[i] << " | " << (i < a.size() ? fixed(a[i], 4) : "invalid") << " | "
+         << (i < b.size() ? fixed(b[i], 4) : "invalid") << " |\n";
+  };
+  rows("train", s.train_trials, s.initial_train_per_trial, s.best_train_per_trial);
+  rows("test", s.test_trials, s.initial_test_per_trial, s.best_test_per_trial);
+}
+
+void parameter_table(const Summary& s, std::ostream& os) {
+  os << "\n## Parameters\n\n| parameter | free | default | tuned | search range | scale | unit |\n"
+        "|---|---|---:|---:|---|---|---|\n";
+  for (const auto& spec : s.best.schema()) {
+    const auto it = std::find_if(s.free_parameters.begin(), s.free_parameters.end(),
+                                 [&](const SearchDimension& d) { return d.name == spec.name; });
+    const bool is_free = it != s.free_parameters.end();
+    os << "| " << spec.name << " | " << (is_free ? "yes" : "no") << " | " << format_exact(s.initial.get(spec.name))
+       << " | " << format_exact(s.best.get(spec.name)) << " | "
+       << (is_free ? detail::range_text(it->lower, it->upper) : std::string("fixed"))
+       << " | " << (spec.scale == ParamScale::kLog ? "log" : "linear") << (is_discrete(spec) ? ", integer" : "")
+       << " | " << spec.unit << " |\n";
+  }
+}
+
+}  // namespace
+
+std::string Summary::full_report() const {
+  std::ostringstream os;
+  os << "# Tuning report: " << filter << "\n\n" << brief_report() << "\n\n";
+  settings_table(*this, os);
+  objective_tables(*this, os);
+  parameter_table(*this, os);
+  return os.str();
+}
+
+std::string Summary::trace_csv() const {
+  std::ostringstream os;
+  os << "evaluation,objective,best,elapsed_s,phase\n";
+  for (const auto& e : trace)
+    os << e.evaluation << "," << format_exact(e.objective) << "," << format_exact(e.best) << ","
+       << fixed(e.elapsed_s, 4) << "," << e.phase << "\n";
+  return os.str();
+}
+
+std::string Summary::best_ini() const {
+  std::ostringstream os;
+  os << "afckf tune: filter " << filter << ", metric " << metric << " (weights " << join_numbers(weights)
+     << "), init " << init << "\n";
+  os << "algorithm " << algorithm << ", max evals " << max_evals << ", max time " << fixed(max_time_s, 1)
+     << " s, seed " << seed << "\n";
+  os << "train objective: defaults " << format_exact(initial_train) << ", tuned " << format_exact(best_train) << " ("
+     << train_trials.size() << " trials: " << join(train_trials, " ") << ")\n";
+  if (best_test)
+    os << "test objective: defaults " << format_exact(*initial_test) << ", tuned " << format_exact(*best_test)
+       << " (" << test_trials.size() << " trials: " << join(test_trials, " ") << ")\n";
+  os << evaluations << " evaluations in " << fixed(elapsed_s, 1) << " s";
+  return best.to_ini(os.str());
+}
+
+std::string CrossValidationSummary::report() const {
+  std::ostringstream os;
+  os << "## " << folds << "-fold cross-validation over trials (trial i in fold i mod " << folds << ")\n\n";
+  os << "| fold | held-out trials | train defaults | train tuned | held-out defaults | held-out tuned |\n"
+        "|---:|---|---:|---:|---:|---:|\n";
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const Summary& r = runs[k];
+    os << "| " << k + 1 << " | " << join(r.test_trials, ", ") << " | " << fixed(r.initial_train, 4) << " | "
+       << fixed(r.best_train, 4) << " | " << fixed(*r.initial_test, 4) << " | " << fixed(*r.best_test, 4) << " |\n";
+  }
+  const double gain = mean_initial_heldout != 0.0 ? (mean_initial_heldout - mean_best_heldout) / mean_initial_heldout
+                                                  : 0.0;
+  os << "\nMean held-out objective: defaults " << fixed(mean_initial_heldout, 4) << ", tuned "
+     << fixed(mean_best_heldout, 4) << " (improvement " << percent(gain) << ")\n";
+  return os.str();
+}
+
+}  // namespace afckf::tuning
