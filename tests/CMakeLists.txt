@@ -16,6 +16,7 @@ add_executable(afckf_tests
   test_roetenberg.cpp
   test_madgwick.cpp
   test_mahony.cpp
+  test_filter_scenarios.cpp
   test_afckf.cpp
   test_afckf_accel_correction.cpp
   test_afckf_gradient_step.cpp

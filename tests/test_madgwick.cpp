@@ -1,7 +1,7 @@
 // The Madgwick gradient-descent MARG filter (filters/madgwick.hpp): the printed objective
-// and its gradient (and the `_2bx` defect of widely copied code), the frame convention,
-// convergence, bias drift compensation, heading, magnetic disturbance, IMU fallback and a
-// BROAD regression.
+// and its gradient (and the `_2bx` defect of widely copied code), the frame convention, the
+// bias drift integrator, the IMU form and a BROAD regression. The scenarios every filter
+// runs (wrong start, bias, turn, disturbance, no magnetometer) are in test_filter_scenarios.cpp.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -53,22 +53,7 @@ Vec4 numerical_gradient(const F& half_squared_norm, const Vec4& q) {
 
 MadgwickParams defaults() { return MadgwickParams{}; }
 
-/// Heading error (rad) of each estimate against the trial's truth.
-std::vector<double> heading_errors(const Trial& t, const std::vector<Quat>& est) {
-  std::vector<double> out(t.size());
-  for (std::size_t i = 0; i < t.size(); ++i) out[i] = broad_errors(est[i], t.truth[i]).heading;
-  return out;
-}
-
 std::vector<Quat> run(Madgwick& f, const Trial& t, const Quat& q0) { return run_estimator(f, t, q0); }
-
-double max_total_error_deg(const Trial& t, const std::vector<Quat>& est, double from_s, double to_s) {
-  double worst = 0.0;
-  for (std::size_t i = 0; i < t.size(); ++i)
-    if (t.samples[i].t >= from_s && t.samples[i].t <= to_s)
-      worst = std::max(worst, broad_errors(est[i], t.truth[i]).total);
-  return worst * kDegPerRad;
-}
 
 SyntheticOptions base_options(double duration_s) {
   SyntheticOptions o;
@@ -143,25 +128,10 @@ TEST_CASE("madgwick: gradient and Jacobians match numerical derivatives of the p
   }
 }
 
-TEST_CASE("madgwick: converges from a 30 degree wrong start at rest", "[madgwick]") {
-  SyntheticOptions o = base_options(20.0);
-  o.initial_attitude = quat_from_euler(10 * kRadPerDeg, -5 * kRadPerDeg, 40 * kRadPerDeg);
-  SECTION("clean sensors") {}
-  SECTION("noisy sensors") {
-    o.gyro_noise_rad_s = 0.003;
-    o.acc_noise_m_s2 = 0.05;
-    o.mag_noise_uT = 0.3;
-  }
-  const Trial t = make_synthetic_trial(o);
-  const Quat wrong = quat_multiply(t.truth.front(), quat_exp(Vec3(1, 1, 1).normalized() * 30 * kRadPerDeg));
-  Madgwick f(defaults(), t.sensor);
-  const auto est = run(f, t, wrong);
-  CHECK(broad_errors(est.front(), t.truth.front()).total * kDegPerRad > 29.0);
-  // β = 0.1 turns the estimate at about 2β = 0.2 rad/s (11°/s): 30° takes about 3 s.
-  CHECK(max_total_error_deg(t, est, 10.0, 20.0) < (o.gyro_noise_rad_s > 0 ? 1.0 : 0.2));
-}
-
-TEST_CASE("madgwick: bias drift compensation learns a constant 1 deg/s gyro bias", "[madgwick]") {
+TEST_CASE("madgwick: the zeta integrator learns a constant 1 deg/s gyro bias, and zeta = 0 disables it",
+          "[madgwick]") {
+  // The attitude error under this bias is bounded for every filter in test_filter_scenarios.cpp;
+  // here the bias estimate itself.
   SyntheticOptions o = base_options(120.0);
   o.initial_attitude = quat_from_euler(0.1, 0.2, 1.0);
   o.body_rate_rad_s = [](double t) { return Vec3(0.2 * std::sin(0.3 * t), 0.15 * std::cos(0.2 * t), 0.1); };
@@ -178,15 +148,13 @@ TEST_CASE("madgwick: bias drift compensation learns a constant 1 deg/s gyro bias
   f.reset(t.truth.front());
   // The estimate approaches the bias roughly exponentially (time constant ~35 s here: once
   // the attitude error is at noise level only part of each unit step ω_ε points at it).
-  double worst_error = 0.0, bias_error_at_30s = 0.0, worst_late_bias_error = 0.0;
+  double bias_error_at_30s = 0.0, worst_late_bias_error = 0.0;
   for (std::size_t i = 0; i < t.size(); ++i) {
     f.update(t.samples[i]);
     const double ti = t.samples[i].t;
-    if (ti >= 5.0) worst_error = std::max(worst_error, broad_errors(f.attitude(), t.truth[i]).total);
     if (ti <= 30.0) bias_error_at_30s = (f.gyro_bias_rad_s() - bias).norm();
     if (ti >= 100.0) worst_late_bias_error = std::max(worst_late_bias_error, (f.gyro_bias_rad_s() - bias).norm());
   }
-  CHECK(worst_error * kDegPerRad < 1.0);
   CHECK(bias_error_at_30s * kDegPerRad < 0.6);        // of 1 °/s: moving towards it
   CHECK(worst_late_bias_error * kDegPerRad < 0.1);    // and within a tenth of it after 100 s
 
@@ -198,86 +166,26 @@ TEST_CASE("madgwick: bias drift compensation learns a constant 1 deg/s gyro bias
   CHECK(g.gyro_bias_rad_s().norm() == 0.0);
 }
 
-TEST_CASE("madgwick: heading follows a 90 degree turn with a clean magnetometer", "[madgwick]") {
-  SyntheticOptions o = base_options(30.0);
-  o.initial_attitude = quat_from_euler(0.05, -0.05, 0.3);
-  // 90° about the vertical in 10 s (t = 5..15 s), then rest.
-  o.body_rate_rad_s = [](double t) { return (t > 5.0 && t <= 15.0) ? Vec3(0, 0, kPi / 20) : Vec3::Zero(); };
-  Trial t = make_synthetic_trial(o);
-  // The body is nearly level, so body z is nearly vertical: a 5% gyro z scale error makes
-  // plain gyro integration end about 4.5° short of the magnetometer's heading.
-  for (auto& s : t.samples) s.gyr.z() *= 0.95;
-  Madgwick f(defaults(), t.sensor);
-  const auto est = run(f, t, t.truth.front());
-  const auto heading = heading_errors(t, est);
-  const double truth_turn = rotation_angle(quat_multiply(quat_conjugate(t.truth.front()), t.truth.back()));
-  CHECK(truth_turn * kDegPerRad == Approx(90.0).margin(0.01));
-  CHECK(heading.back() * kDegPerRad < 0.3);
-  CHECK(*std::max_element(heading.begin(), heading.end()) * kDegPerRad < 5.0);
-}
-
-TEST_CASE("madgwick: is pulled by a 20 s magnetic disturbance (field rotated 30 degrees)", "[madgwick]") {
-  // Contrast case: Madgwick has no disturbance rejection, so it follows the disturbed field.
-  SyntheticOptions o = base_options(60.0);
-  o.initial_attitude = quat_from_euler(0.1, 0.05, 0.7);
-  o.body_rate_rad_s = [](double t) { return Vec3(0.1 * std::sin(0.5 * t), 0.1 * std::cos(0.4 * t), 0.0); };
-  const Vec3 rotated = quat_from_euler(0, 0, 30 * kRadPerDeg).toRotationMatrix() * kFieldEnu;
-  o.mag_disturbance_enu = [rotated](double t) {
-    return (t >= 10.0 && t < 30.0) ? Vec3(rotated - kFieldEnu) : Vec3::Zero();
-  };
-  const Trial t = make_synthetic_trial(o);
-  Madgwick f(defaults(), t.sensor);
-  const auto est = run(f, t, t.truth.front());
-  const auto heading = heading_errors(t, est);
-  double worst_before = 0.0, worst_during = 0.0;
-  for (std::size_t i = 0; i < t.size(); ++i) {
-    const double ti = t.samples[i].t;
-    if (ti < 10.0) worst_before = std::max(worst_before, heading[i]);
-    if (ti >= 10.0 && ti < 30.0) worst_during = std::max(worst_during, heading[i]);
-  }
-  CHECK(worst_before * kDegPerRad < 0.5);
-  CHECK(worst_during * kDegPerRad > 10.0);
-  CHECK(worst_during * kDegPerRad < 31.0);  // it follows the field, it does not diverge
-  CHECK(heading.back() * kDegPerRad < 0.5);  // and returns once the field is clean
-}
-
-TEST_CASE("madgwick: without a fresh usable magnetometer sample it is the IMU (gravity-only) form",
+TEST_CASE("madgwick: the IMU form leaves the heading alone; a magnetometer on every 10th sample corrects it",
           "[madgwick]") {
+  // That held or missing readings are ignored, and the 6D tilt accuracy, are checked for
+  // every filter in test_filter_scenarios.cpp.
   SyntheticOptions o = base_options(20.0);
   o.body_rate_rad_s = [](double t) { return Vec3(0.3 * std::sin(t), 0.2 * std::cos(0.7 * t), 0.4); };
   o.gyro_noise_rad_s = 0.003;
   o.acc_noise_m_s2 = 0.05;
-  const Trial marg = make_synthetic_trial(o);
-  Trial six = marg, stale = marg, unusable = marg;
-  for (auto& s : six.samples) {
-    s.mag.setZero();
-    s.mag_fresh = false;
-  }
-  // A stale (not fresh) reading pointing anywhere must be ignored.
-  for (auto& s : stale.samples) {
-    s.mag = Vec3(40, -10, 5);
-    s.mag_fresh = false;
-  }
-  for (auto& s : unusable.samples) s.mag = Vec3(std::numeric_limits<double>::quiet_NaN(), 0, 0);
-  const Quat q0 = quat_multiply(marg.truth.front(), quat_exp(Vec3(0.2, -0.1, 0.3)));
-  Madgwick f(defaults(), marg.sensor);
-  const auto ref = run(f, six, q0);
-  CHECK(run(f, stale, q0) == ref);
-  CHECK(run(f, unusable, q0) == ref);
-  MadgwickParams no_mag;
-  no_mag.use_magnetometer = 0.0;
-  Madgwick g(no_mag, marg.sensor);
-  CHECK(run(g, marg, q0) == ref);
-  // The IMU form corrects tilt but leaves the initial heading error alone.
-  const BroadErrors end = broad_errors(ref.back(), marg.truth.back());
-  CHECK(end.inclination * kDegPerRad < 1.0);
+  const Trial six = without_magnetometer(make_synthetic_trial(o));
+  const Quat q0 = quat_multiply(six.truth.front(), quat_exp(Vec3(0.2, -0.1, 0.3)));
+  Madgwick f(defaults(), six.sensor);
+  const BroadErrors end = broad_errors(run(f, six, q0).back(), six.truth.back());
   CHECK(end.heading * kDegPerRad > 10.0);
-  // With a magnetometer every 10th sample the heading is corrected too (about ten times
-  // more slowly: only one step in ten carries the magnetic gradient).
+  // About ten times more slowly than with every sample: only one step in ten carries the
+  // magnetic gradient.
   o.mag_every = 10;
   o.duration_s = 60.0;
   const Trial slow_mag = make_synthetic_trial(o);
-  CHECK(broad_errors(run(f, slow_mag, q0).back(), slow_mag.truth.back()).total * kDegPerRad < 1.0);
+  Madgwick g(defaults(), slow_mag.sensor);
+  CHECK(broad_errors(run(g, slow_mag, q0).back(), slow_mag.truth.back()).total * kDegPerRad < 1.0);
 }
 
 TEST_CASE("madgwick: BROAD regression with default parameters", "[madgwick][broad]") {

@@ -1,6 +1,7 @@
 // The Mahony explicit complementary filter (filters/mahony.hpp): the innovation's sign and
-// heading-only magnetometer term, convergence, bias estimation, heading, gravity-only
-// fallback and a BROAD regression.
+// heading-only magnetometer term, the integral (bias) term, the gravity-only form and a
+// BROAD regression. The scenarios every filter runs (wrong start, bias, turn, disturbance,
+// no magnetometer) are in test_filter_scenarios.cpp.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -92,28 +93,8 @@ TEST_CASE("mahony: the magnetometer term corrects heading only, whatever the til
   }
 }
 
-TEST_CASE("mahony: converges from a 30 degree wrong start at rest", "[mahony]") {
-  SyntheticOptions o = base_options(30.0);
-  o.initial_attitude = quat_from_euler(10 * kRadPerDeg, -5 * kRadPerDeg, 40 * kRadPerDeg);
-  SECTION("clean sensors") {}
-  SECTION("noisy sensors") {
-    o.gyro_noise_rad_s = 0.003;
-    o.acc_noise_m_s2 = 0.05;
-    o.mag_noise_uT = 0.3;
-  }
-  const Trial t = make_synthetic_trial(o);
-  const Quat wrong = quat_multiply(t.truth.front(), quat_exp(Vec3(1, 1, 1).normalized() * 30 * kRadPerDeg));
-  Mahony f(MahonyParams{}, t.sensor);
-  const auto est = run(f, t, wrong);
-  CHECK(broad_errors(est.front(), t.truth.front()).total * kDegPerRad > 29.0);
-  // k_P = 1 rad/s brings the error to a few degrees within 2 s, but the large initial
-  // innovation winds the bias estimate up (k_I = 0.3: ~8 °/s after 1 s), which takes
-  // ~20 s to unwind.
-  CHECK(max_total_error_deg(t, est, 3.0, 30.0) < 10.0);
-  CHECK(max_total_error_deg(t, est, 25.0, 30.0) < (o.gyro_noise_rad_s > 0 ? 0.5 : 0.05));
-}
-
-TEST_CASE("mahony: the integral term learns a constant 1 deg/s gyro bias", "[mahony]") {
+TEST_CASE("mahony: the integral term learns a constant 1 deg/s gyro bias; without it the bias stays as an error",
+          "[mahony]") {
   SyntheticOptions o = base_options(60.0);
   o.initial_attitude = quat_from_euler(0.1, 0.2, 1.0);
   o.body_rate_rad_s = [](double t) { return Vec3(0.2 * std::sin(0.3 * t), 0.15 * std::cos(0.2 * t), 0.1); };
@@ -125,15 +106,12 @@ TEST_CASE("mahony: the integral term learns a constant 1 deg/s gyro bias", "[mah
   const Trial t = make_synthetic_trial(o);
   Mahony f(MahonyParams{}, t.sensor);
   f.reset(t.truth.front());
-  double worst_late_error = 0.0, worst_late_bias_error = 0.0;
+  double worst_late_bias_error = 0.0;
   for (std::size_t i = 0; i < t.size(); ++i) {
     f.update(t.samples[i]);
-    if (t.samples[i].t >= 30.0) {
-      worst_late_error = std::max(worst_late_error, broad_errors(f.attitude(), t.truth[i]).total);
+    if (t.samples[i].t >= 30.0)
       worst_late_bias_error = std::max(worst_late_bias_error, (f.gyro_bias_rad_s() - bias).norm());
-    }
   }
-  CHECK(worst_late_error * kDegPerRad < 0.5);
   CHECK(worst_late_bias_error * kDegPerRad < 0.1);  // of 1 °/s
 
   // Without the integral term the bias stays in the estimate as a steady error of about
@@ -146,54 +124,24 @@ TEST_CASE("mahony: the integral term learns a constant 1 deg/s gyro bias", "[mah
   CHECK(max_total_error_deg(t, est, 30.0, 60.0) > 0.5);
 }
 
-TEST_CASE("mahony: heading follows a 90 degree turn with a clean magnetometer", "[mahony]") {
-  SyntheticOptions o = base_options(30.0);
-  o.initial_attitude = quat_from_euler(0.05, -0.05, 0.3);
-  o.body_rate_rad_s = [](double t) { return (t > 5.0 && t <= 15.0) ? Vec3(0, 0, kPi / 20) : Vec3::Zero(); };
-  Trial t = make_synthetic_trial(o);
-  for (auto& s : t.samples) s.gyr.z() *= 0.95;  // plain integration would end ~4.5° short
-  Mahony f(MahonyParams{}, t.sensor);
-  const auto est = run(f, t, t.truth.front());
-  double worst = 0.0;
-  for (std::size_t i = 0; i < t.size(); ++i) worst = std::max(worst, broad_errors(est[i], t.truth[i]).heading);
-  CHECK(broad_errors(est.back(), t.truth.back()).heading * kDegPerRad < 0.1);
-  CHECK(worst * kDegPerRad < 2.0);
-}
-
-TEST_CASE("mahony: without a fresh usable magnetometer sample it is gravity-only", "[mahony]") {
+TEST_CASE("mahony: gravity-only leaves the heading alone; a magnetometer on every 10th sample corrects it",
+          "[mahony]") {
+  // That held or missing readings are ignored, and the 6D tilt accuracy, are checked for
+  // every filter in test_filter_scenarios.cpp.
   SyntheticOptions o = base_options(20.0);
   o.body_rate_rad_s = [](double t) { return Vec3(0.3 * std::sin(t), 0.2 * std::cos(0.7 * t), 0.4); };
   o.gyro_noise_rad_s = 0.003;
   o.acc_noise_m_s2 = 0.05;
-  const Trial marg = make_synthetic_trial(o);
-  Trial six = marg, stale = marg, unusable = marg;
-  for (auto& s : six.samples) {
-    s.mag.setZero();
-    s.mag_fresh = false;
-  }
-  for (auto& s : stale.samples) {
-    s.mag = Vec3(40, -10, 5);
-    s.mag_fresh = false;
-  }
-  for (auto& s : unusable.samples) s.mag = Vec3(std::numeric_limits<double>::infinity(), 0, 0);
-  const Quat q0 = quat_multiply(marg.truth.front(), quat_exp(Vec3(0.2, -0.1, 0.3)));
-  Mahony f(MahonyParams{}, marg.sensor);
-  const auto ref = run(f, six, q0);
-  CHECK(run(f, stale, q0) == ref);
-  CHECK(run(f, unusable, q0) == ref);
-  MahonyParams no_mag;
-  no_mag.use_magnetometer = 0.0;
-  Mahony g(no_mag, marg.sensor);
-  CHECK(run(g, marg, q0) == ref);
-  const BroadErrors end = broad_errors(ref.back(), marg.truth.back());
-  CHECK(end.inclination * kDegPerRad < 1.0);
-  CHECK(end.heading * kDegPerRad > 10.0);
-  // With a magnetometer every 10th sample the heading is corrected too (its loop gain is a
-  // tenth: only one step in ten carries the magnetic term).
+  const Trial six = without_magnetometer(make_synthetic_trial(o));
+  const Quat q0 = quat_multiply(six.truth.front(), quat_exp(Vec3(0.2, -0.1, 0.3)));
+  Mahony f(MahonyParams{}, six.sensor);
+  CHECK(broad_errors(run(f, six, q0).back(), six.truth.back()).heading * kDegPerRad > 10.0);
+  // Its loop gain is a tenth: only one step in ten carries the magnetic term.
   o.mag_every = 10;
   o.duration_s = 60.0;
   const Trial slow_mag = make_synthetic_trial(o);
-  CHECK(broad_errors(run(f, slow_mag, q0).back(), slow_mag.truth.back()).total * kDegPerRad < 1.0);
+  Mahony g(MahonyParams{}, slow_mag.sensor);
+  CHECK(broad_errors(run(g, slow_mag, q0).back(), slow_mag.truth.back()).total * kDegPerRad < 1.0);
 }
 
 TEST_CASE("mahony: BROAD regression with default parameters", "[mahony][broad]") {

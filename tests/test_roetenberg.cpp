@@ -1,5 +1,8 @@
 // `roetenberg` (Roetenberg, Luinge, Baten, Veltink 2005): complementary error-state Kalman
-// filter with gyro-offset and Gauss–Markov magnetic-disturbance states.
+// filter with gyro-offset and Gauss–Markov magnetic-disturbance states: the noise model, the
+// covariance, the offset and disturbance states and the learnt field. The scenarios every
+// filter runs (wrong start, bias, turn, disturbance, no magnetometer) are in
+// test_filter_scenarios.cpp.
 #include <catch2/catch.hpp>
 
 #include <Eigen/Eigenvalues>
@@ -99,17 +102,7 @@ TEST_CASE("roetenberg: clean data from the true start stays accurate and the cov
   CHECK(eig.eigenvalues().minCoeff() > 0.0);
 }
 
-TEST_CASE("roetenberg: converges from a 30 degree wrong start at rest", "[roetenberg]") {
-  const SyntheticOptions o = base_options(60.0);
-  const Trial t = make_synthetic_trial(o);
-  const Quat wrong = quat_multiply(quat_exp(30 * kRadPerDeg * Vec3(1, 1, 1).normalized()), o.initial_attitude);
-  CHECK(broad_errors(wrong, t.truth.front()).total * kDegPerRad == Approx(30.0));
-  const auto r = run_roetenberg(t, wrong);
-  CHECK(max_error_deg(t, r.estimates, 5.0, 1e9, &BroadErrors::inclination) < 0.5);
-  CHECK(max_error_deg(t, r.estimates, 40.0) < 1.0);
-}
-
-TEST_CASE("roetenberg: estimates a constant 1 deg/s gyro offset and stays accurate", "[roetenberg]") {
+TEST_CASE("roetenberg: the offset state learns a constant 1 deg/s gyro offset", "[roetenberg]") {
   SyntheticOptions o = base_options(120.0);
   const Vec3 bias = kRadPerDeg * Vec3(1.0, -1.0, 1.0);
   o.gyro_bias_rad_s = bias;
@@ -117,15 +110,9 @@ TEST_CASE("roetenberg: estimates a constant 1 deg/s gyro offset and stays accura
   const Trial t = make_synthetic_trial(o);
   const auto r = run_roetenberg(t, o.initial_attitude);
   CHECK((r.bias.back() - bias).norm() * kDegPerRad < 0.05);
-  // The gyro alone would be 60° off after a minute; the filter stays within a few degrees
-  // while the offset is learnt (the z offset only through the slow, disturbance-guarded
-  // heading channel, so a heading residual of 1–1.5° decays over minutes).
-  CHECK(max_error_deg(t, r.estimates, 0.0) < 5.0);
-  CHECK(max_error_deg(t, r.estimates, 60.0) < 2.0);
-  CHECK(max_error_deg(t, r.estimates, 60.0, 1e9, &BroadErrors::inclination) < 0.3);
 }
 
-TEST_CASE("roetenberg: heading follows a 90 degree turn with a clean magnetometer", "[roetenberg]") {
+TEST_CASE("roetenberg: a 90 degree turn is explained by the gyro, not taken for a disturbance", "[roetenberg]") {
   SyntheticOptions o = base_options(40.0);
   o.body_rate_rad_s = [](double t) {
     return (t >= 10.0 && t < 12.0) ? Vec3(0, 0, 0.25 * kPi * (1.0 - std::cos(kPi * (t - 10.0)))) : Vec3::Zero().eval();
@@ -134,14 +121,12 @@ TEST_CASE("roetenberg: heading follows a 90 degree turn with a clean magnetomete
   const auto r = run_roetenberg(t, o.initial_attitude);
   const Quat turned = quat_multiply(o.initial_attitude, quat_exp(Vec3(0, 0, kPi / 2)));  // body-z turn
   CHECK(rotation_angle(quat_multiply(t.truth.back(), quat_conjugate(turned))) < 2e-3);
-  CHECK(max_error_deg(t, r.estimates, 0.0, 1e9, &BroadErrors::heading) < 0.5);
-  // The turn is explained by the gyro, not taken for a disturbance.
   double largest_disturbance = 0.0;
   for (const Vec3& d : r.disturbance) largest_disturbance = std::max(largest_disturbance, d.norm());
   CHECK(largest_disturbance < 1.0);  // µT, against a 48 µT field
 }
 
-TEST_CASE("roetenberg: a 20 s magnetic disturbance (horizontal field rotated 30 deg) barely moves heading",
+TEST_CASE("roetenberg: the disturbance state takes up a 20 s magnetic disturbance (horizontal field rotated 30 deg)",
           "[roetenberg]") {
   // A slow body-segment motion throughout; from 20 s to 40 s the horizontal field is turned
   // by 30° (norm and dip unchanged, the hardest case: only the dynamics separate it from a
@@ -156,18 +141,14 @@ TEST_CASE("roetenberg: a 20 s magnetic disturbance (horizontal field rotated 30 
     const double s = t < 20 ? 0 : t < 25 ? (t - 20) / 5 : t < 35 ? 1 : t < 40 ? (40 - t) / 5 : 0;
     return horizontal_rotation_disturbance(s * 30 * kRadPerDeg);
   };
-  const auto& accmag = builtin_registry().get("accmag");
+  // The heading error under a step disturbance is bounded for every filter (against the
+  // memoryless accmag, which follows it) in test_filter_scenarios.cpp; here the state.
   for (const SyntheticOptions& o : {step, ramp}) {
     const Trial t = make_synthetic_trial(o);
     const auto r = run_roetenberg(t, o.initial_attitude);
-    CHECK(max_error_deg(t, r.estimates, 0.0, 20.0, &BroadErrors::heading) < 0.5);
     CHECK(max_error_deg(t, r.estimates, 20.0, 40.0, &BroadErrors::heading) < 5.0);
-    CHECK(max_error_deg(t, r.estimates, 0.0, 1e9, &BroadErrors::inclination) < 1.0);
     // Most of the 10.4 µT disturbance is in the disturbance estimate at its end.
     CHECK(r.disturbance[static_cast<std::size_t>(34.0 * 100)].norm() > 7.0);
-    // A naive filter (the memoryless accmag reference) takes the disturbance for heading.
-    const auto naive = run_filter(accmag, accmag.defaults(), t, InitMode::kTruth);
-    CHECK(max_error_deg(t, naive, 20.0, 40.0, &BroadErrors::heading) > 25.0);
   }
 }
 
@@ -188,24 +169,6 @@ TEST_CASE("roetenberg: learns the reference field in ENU when the sensor descrip
   CHECK((filter.reference_field_enu() - kField).norm() < 0.3);
   CHECK(filter.reference_field_enu().norm() == Approx(kField.norm()).epsilon(1e-12));  // scaled to field_norm
   CHECK(worst < 1.0);
-}
-
-TEST_CASE("roetenberg: IMU-only between fresh magnetometer samples and without a magnetometer", "[roetenberg]") {
-  SyntheticOptions o = base_options(20.0);
-  o.mag_every = 10;
-  o.body_rate_rad_s = slow_wobble;
-  const Trial t = make_synthetic_trial(o);
-  const auto r = run_roetenberg(t, o.initial_attitude);
-  CHECK(max_error_deg(t, r.estimates, 0.0) < 1.0);
-  Trial garbage = t;
-  for (auto& s : garbage.samples)
-    if (!s.mag_fresh) s.mag = Vec3(100, -300, 7);
-  const auto g = run_roetenberg(garbage, o.initial_attitude);
-  for (std::size_t i = 0; i < t.size(); ++i) REQUIRE(g.estimates[i].coeffs() == r.estimates[i].coeffs());
-  SyntheticOptions six = o;
-  six.with_mag = false;
-  const Trial t6 = make_synthetic_trial(six);
-  CHECK(max_error_deg(t6, run_roetenberg(t6, six.initial_attitude).estimates, 0.0, 1e9, &BroadErrors::inclination) < 1.0);
 }
 
 TEST_CASE("roetenberg: BROAD regression on three trials with default parameters", "[roetenberg][broad]") {

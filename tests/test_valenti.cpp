@@ -1,5 +1,7 @@
 // `valenti` (Valenti, Dryanovski, Xiao 2015): the algebraic delta quaternions, the gain law,
-// the frame conversion, and the filter on synthetic trials and BROAD.
+// the frame conversion, the bias estimator, and the filter on synthetic trials and BROAD.
+// The scenarios every filter runs (wrong start, bias, turn, disturbance, no magnetometer)
+// are in test_filter_scenarios.cpp.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -186,25 +188,20 @@ TEST_CASE("valenti: reset and attitude convert the paper's frame exactly once (r
   CHECK(max_error_deg(td, run_valenti(td, o.initial_attitude).estimates, 0.0) < 1e-6);
 }
 
-TEST_CASE("valenti: converges from a 30 degree wrong start at rest", "[valenti]") {
+TEST_CASE("valenti: converges from a start upside down (the lower-hemisphere branch of eq. 25)", "[valenti]") {
   SyntheticOptions o = base_options(30.0);
   o.initial_attitude = quat_from_euler(0.2, -0.3, 1.0);
   o.gyro_noise_rad_s = 0.002;
   o.acc_noise_m_s2 = 0.02;
   o.mag_noise_uT = 0.2;
   const Trial t = make_synthetic_trial(o);
-  // 30° about an axis with tilt and heading components.
-  const Quat wrong = quat_multiply(quat_exp(30 * kRadPerDeg * Vec3(1, 1, 1).normalized()), o.initial_attitude);
-  const auto r = run_valenti(t, wrong);
-  CHECK(broad_errors(r.estimates.front(), t.truth.front()).total * kDegPerRad > 29.0);
-  CHECK(max_error_deg(t, r.estimates, 10.0) < 1.0);
-  // Also from a start upside down (the lower-hemisphere branch of eq. 25).
   const Quat upside_down = quat_multiply(quat_exp(Vec3(kPi * 0.9, 0, 0)), o.initial_attitude);
-  const auto flipped = run_valenti(t, upside_down);
-  CHECK(max_error_deg(t, flipped.estimates, 20.0) < 1.0);
+  CHECK(broad_errors(upside_down, t.truth.front()).inclination * kDegPerRad > 150.0);
+  CHECK(max_error_deg(t, run_valenti(t, upside_down).estimates, 20.0) < 1.0);
 }
 
-TEST_CASE("valenti: estimates a constant 1 deg/s gyro bias in steady state and stays accurate", "[valenti]") {
+TEST_CASE("valenti: estimates a constant 1 deg/s gyro bias in steady state; without it the bias stays as an error",
+          "[valenti]") {
   SyntheticOptions o = base_options(60.0);
   const Vec3 bias = kRadPerDeg * Vec3(1.0, -1.0, 1.0);
   o.gyro_bias_rad_s = bias;
@@ -219,33 +216,12 @@ TEST_CASE("valenti: estimates a constant 1 deg/s gyro bias in steady state and s
   const Trial t = make_synthetic_trial(o);
   const auto with_bias = run_valenti(t, o.initial_attitude);
   CHECK((with_bias.final_bias - bias).norm() * kDegPerRad < 0.05);
-  CHECK(max_error_deg(t, with_bias.estimates, 5.0) < 0.5);
   // Without bias estimation the same trial carries the bias as a steady error.
   ValentiParams off;
   off.bias_estimation = 0;
   const auto without = run_valenti(t, o.initial_attitude, off);
   CHECK(without.final_bias.norm() == 0.0);
   CHECK(max_error_deg(t, without.estimates, 5.0) > 1.0);
-}
-
-TEST_CASE("valenti: heading follows a 90 degree turn with a clean magnetometer despite a gyro scale error",
-          "[valenti]") {
-  SyntheticOptions o = base_options(25.0);
-  // 90° about up between t = 5 s and 7 s (smooth rate profile).
-  o.body_rate_rad_s = [](double t) {
-    return (t >= 5.0 && t < 7.0) ? Vec3(0, 0, 0.25 * kPi * (1.0 - std::cos(kPi * (t - 5.0)))) : Vec3::Zero().eval();
-  };
-  Trial t = make_synthetic_trial(o);
-  for (auto& s : t.samples) s.gyr.z() *= 1.10;  // the gyro alone would end 9° off
-  const auto r = run_valenti(t, o.initial_attitude);
-  const Quat final_truth = t.truth.back();
-  CHECK(rotation_angle(quat_multiply(quat_conjugate(quat_from_euler(0, 0, kPi / 2)), final_truth)) < 1e-3);
-  CHECK(max_error_deg(t, r.estimates, 15.0, &BroadErrors::heading) < 0.5);
-  // Without the magnetometer correction the scale error stays.
-  ValentiParams no_mag;
-  no_mag.mag_gain = 0.0;
-  const auto gyro_only = run_valenti(t, o.initial_attitude, no_mag);
-  CHECK(broad_errors(gyro_only.estimates.back(), t.truth.back()).heading * kDegPerRad > 8.0);
 }
 
 TEST_CASE("valenti: the accelerometer gain drops under acceleration (|a| = 1.3 g and 1.15 g)", "[valenti]") {
@@ -289,27 +265,6 @@ TEST_CASE("valenti: a magnetic disturbance changes heading only, never the tilt"
   const auto r = run_valenti(t, o.initial_attitude);
   CHECK(max_error_deg(t, r.estimates, 0.0, &BroadErrors::inclination) < 1e-4);  // rounding only
   CHECK(max_error_deg(t, r.estimates, 0.0, &BroadErrors::heading) > 10.0);  // it does follow in heading
-}
-
-TEST_CASE("valenti: IMU-only when no fresh magnetometer sample arrives", "[valenti]") {
-  SyntheticOptions o = base_options(10.0);
-  o.mag_every = 10;  // 10 Hz magnetometer, held in between
-  o.body_rate_rad_s = [](double t) { return Vec3(0.2 * std::sin(t), 0.3, 0.5 * std::cos(t)); };
-  const Trial t = make_synthetic_trial(o);
-  const auto r = run_valenti(t, o.initial_attitude);
-  CHECK(max_error_deg(t, r.estimates, 0.0) < 0.5);
-  // A held (stale) reading must not be used: a trial whose held value is garbage between
-  // fresh samples gives exactly the same estimates.
-  Trial garbage = t;
-  for (auto& s : garbage.samples)
-    if (!s.mag_fresh) s.mag = Vec3(100, -300, 7);
-  const auto g = run_valenti(garbage, o.initial_attitude);
-  for (std::size_t i = 0; i < t.size(); ++i) REQUIRE(g.estimates[i].coeffs() == r.estimates[i].coeffs());
-  // 6D trial: no magnetometer at all.
-  SyntheticOptions six = o;
-  six.with_mag = false;
-  const Trial t6 = make_synthetic_trial(six);
-  CHECK(max_error_deg(t6, run_valenti(t6, six.initial_attitude).estimates, 0.0, &BroadErrors::inclination) < 0.5);
 }
 
 TEST_CASE("valenti: BROAD regression on three trials with default parameters", "[valenti][broad]") {

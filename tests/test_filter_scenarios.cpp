@@ -1,0 +1,348 @@
+// The scenario suite: every registered filter runs the same synthetic scenarios (wrong
+// start, gyro bias, turn with a gyro scale error, magnetic disturbance, no magnetometer),
+// each against its own row of one threshold table. A new filter gets a row here, not a copy
+// of these tests.
+//
+// The thresholds are the values each filter gave when its row was written (kept in the row
+// as `measured`) with a margin of about 1.5×, so a change that makes a filter markedly worse
+// fails. To re-measure after a deliberate change: `afckf_tests "[measure]" -s` prints them.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "afckf/core/metrics.hpp"
+#include "afckf/core/runner.hpp"
+#include "afckf/core/synthetic.hpp"
+#include "afckf/filters/builtin.hpp"
+#include "afckf_test_support.hpp"
+
+using namespace afckf;
+
+namespace {
+
+// ---------------------------------------------------------------------------------------
+// The threshold table.
+
+/// One threshold: the largest error (deg) the filter may show in a scenario, and what it
+/// showed when the row was written. A scenario the filter is not designed for is "not
+/// applicable", with the reason.
+struct Limit {
+  double max_deg = std::numeric_limits<double>::quiet_NaN();
+  double measured_deg = std::numeric_limits<double>::quiet_NaN();
+  const char* not_applicable = nullptr;  ///< why the scenario does not apply, or null
+
+  bool applies() const { return not_applicable == nullptr; }
+};
+
+constexpr Limit at_most(double max_deg, double measured_deg) { return {max_deg, measured_deg, nullptr}; }
+constexpr Limit not_applicable(const char* why) {
+  return {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(), why};
+}
+
+struct Row {
+  const char* filter;
+  Limit wrong_start;           ///< total error over the last 5 s after a 30° wrong start at rest
+  Limit gyro_bias;             ///< total error from 30 s on with a 1 °/s gyro bias
+  Limit turn;                  ///< heading error 10 s after a 90° turn, gyro z scale 0.95
+  Limit disturbance;           ///< heading error while the horizontal field is turned 30°
+  Limit after_disturbance;     ///< heading error from 15 s after the disturbance ends
+  Limit no_magnetometer_tilt;  ///< inclination error after 15 s from a 21° wrong start, 6D trial
+};
+
+// Measured when the rows were written; limit about 1.5× the measured value (at most 5° over
+// it for errors of tens of degrees). Columns: wrong start, gyro bias, turn, during the
+// disturbance, after it, tilt without magnetometer.
+const Row kRows[] = {
+    {"gyro",
+     not_applicable("integration alone has no reference to recover a wrong start from"),
+     not_applicable("no bias estimate: the error grows by 1 deg/s"),
+     at_most(6.8, 4.53),    // the 5% scale error stays: the scenario needs a reference
+     at_most(0.045, 0.029),  // ignores the magnetometer: its own noise drift only
+     at_most(0.12, 0.075),
+     not_applicable("integration alone has no reference to recover a wrong tilt from")},
+    // Memoryless: every error is that of one noisy sample, and it follows the disturbed field.
+    {"accmag", at_most(8.9, 5.90), at_most(9.3, 6.20), at_most(7.2, 4.74), at_most(41, 35.7), at_most(9.3, 6.18),
+     at_most(1.9, 1.22)},
+    // With this noise the bias is not learnt (its estimator runs only when the sensors look
+    // steady, |a| within 0.1 m/s² of g); it follows the disturbance and, with magnetometer
+    // gain 0.01, is still 26° off 15-30 s after it ends.
+    {"valenti", at_most(0.46, 0.304), at_most(28, 22.1), at_most(0.36, 0.238), at_most(44, 38.9), at_most(31, 25.9),
+     at_most(0.087, 0.058)},
+    // Heading through a slow, disturbance-guarded channel: the disturbance is mostly
+    // rejected, and the turn's scale error mostly stays 10 s after the turn.
+    {"roetenberg", at_most(1.8, 1.17), at_most(4.2, 2.75), at_most(6.7, 4.41), at_most(3.3, 2.14), at_most(2.2, 1.41),
+     at_most(0.067, 0.044)},
+    // No disturbance rejection: it follows the field and comes back.
+    {"madgwick", at_most(0.52, 0.344), at_most(1.1, 0.693), at_most(0.40, 0.266), at_most(36, 30.2), at_most(0.51, 0.338),
+     at_most(0.54, 0.356)},
+    {"mahony", at_most(0.28, 0.183), at_most(0.67, 0.446), at_most(0.30, 0.198), at_most(37, 32.0), at_most(0.41, 0.269),
+     at_most(0.20, 0.127)},
+    // Both follow a disturbance that keeps the field's norm and dip.
+    {"afckf", at_most(0.21, 0.134), at_most(0.18, 0.120), at_most(0.41, 0.273), at_most(35, 29.8), at_most(2.0, 1.32),
+     at_most(0.89, 0.590)},
+    {"afckf_paper", at_most(6.9, 4.57), at_most(3.6, 2.38), at_most(0.090, 0.060), at_most(35, 30.0), at_most(0.48, 0.314),
+     at_most(0.96, 0.638)},
+};
+
+/// The row of `filter`, or none.
+const Row* row_of(const std::string& filter) {
+  for (const Row& r : kRows)
+    if (filter == r.filter) return &r;
+  return nullptr;
+}
+
+/// Whether the filter can be told to ignore the magnetometer (a `use_magnetometer` switch).
+bool has_magnetometer_switch(const FilterInfo& info) { return info.defaults().contains("use_magnetometer"); }
+
+// ---------------------------------------------------------------------------------------
+// The scenarios. Each returns the one number its column bounds, in degrees.
+
+SyntheticOptions noisy_options(double duration_s) {
+  SyntheticOptions o;
+  o.duration_s = duration_s;
+  o.rate_hz = 200.0;
+  test::realistic_noise(o);
+  return o;
+}
+
+/// A slow body-segment wobble about every axis.
+Vec3 slow_wobble(double t) { return Vec3(0.2 * std::sin(0.7 * t), 0.15 * std::cos(0.5 * t), 0.3 * std::sin(0.3 * t)); }
+
+std::vector<Quat> run(const FilterInfo& info, const Trial& trial, const Quat& q0) {
+  auto estimator = info.make(info.defaults(), trial.sensor);
+  return run_estimator(*estimator, trial, q0);
+}
+
+/// Largest error of kind `which` over samples with from_s ≤ t < to_s, degrees.
+double max_error_deg(const Trial& t, const std::vector<Quat>& est, double from_s, double to_s,
+                     double BroadErrors::*which) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    if (t.samples[i].t >= from_s && t.samples[i].t < to_s)
+      worst = std::max(worst, broad_errors(est[i], t.truth[i]).*which);
+  return worst * kDegPerRad;
+}
+
+constexpr double kForever = 1e9;
+
+/// 30 s at rest, noisy sensors, started 30° off about an axis with tilt and heading parts.
+double wrong_start_error(const FilterInfo& info) {
+  SyntheticOptions o = noisy_options(30.0);
+  o.initial_attitude = quat_from_euler(10 * kRadPerDeg, -5 * kRadPerDeg, 40 * kRadPerDeg);
+  const Trial t = make_synthetic_trial(o);
+  const Quat wrong = quat_multiply(t.truth.front(), quat_exp(Vec3(1, 1, 1).normalized() * 30 * kRadPerDeg));
+  REQUIRE(broad_errors(wrong, t.truth.front()).total * kDegPerRad == Approx(30.0));
+  return max_error_deg(t, run(info, t, wrong), 25.0, kForever, &BroadErrors::total);
+}
+
+/// A 1 °/s gyro bias: 20 s at rest, then 40 s of slow wobble, from the true start.
+double gyro_bias_error(const FilterInfo& info) {
+  SyntheticOptions o = noisy_options(60.0);
+  o.initial_attitude = quat_from_euler(0.1, 0.05, -0.7);
+  o.gyro_bias_rad_s = Vec3(0.6, -0.48, 0.64) * kRadPerDeg;  // |bias| = 1 °/s
+  o.body_rate_rad_s = [](double t) { return t < 20.0 ? Vec3::Zero().eval() : slow_wobble(t); };
+  const Trial t = make_synthetic_trial(o);
+  return max_error_deg(t, run(info, t, t.truth.front()), 30.0, kForever, &BroadErrors::total);
+}
+
+/// 90° about the vertical in 10 s (t = 5..15 s), then rest to 30 s, nearly level; the gyro
+/// z reads 5% low, so integration alone ends about 4.5° short.
+double turn_heading_error(const FilterInfo& info) {
+  SyntheticOptions o = noisy_options(30.0);
+  o.initial_attitude = quat_from_euler(0.05, -0.05, 0.3);
+  o.body_rate_rad_s = [](double t) { return (t > 5.0 && t <= 15.0) ? Vec3(0, 0, kPi / 20) : Vec3::Zero(); };
+  Trial t = make_synthetic_trial(o);
+  for (auto& s : t.samples) s.gyr.z() *= 0.95;
+  REQUIRE(rotation_angle(quat_multiply(quat_conjugate(t.truth.front()), t.truth.back())) * kDegPerRad ==
+          Approx(90.0).margin(0.01));
+  return max_error_deg(t, run(info, t, t.truth.front()), 25.0, kForever, &BroadErrors::heading);
+}
+
+struct DisturbanceErrors {
+  double during_deg = 0.0, after_deg = 0.0;
+};
+
+/// Slow wobble for 60 s; from 10 s to 30 s the horizontal field is turned by 30° about up
+/// (norm and dip unchanged: only the dynamics tell it from a heading change).
+DisturbanceErrors disturbance_heading_errors(const FilterInfo& info) {
+  SyntheticOptions o = noisy_options(60.0);
+  o.initial_attitude = quat_from_euler(0.1, -0.05, 0.7);
+  o.body_rate_rad_s = slow_wobble;
+  const Vec3 field = o.earth_field_enu_uT;
+  const Vec3 turned = Eigen::AngleAxisd(30 * kRadPerDeg, Vec3::UnitZ()) * field;
+  o.mag_disturbance_enu = [field, turned](double t) {
+    return (t >= 10.0 && t < 30.0) ? Vec3(turned - field) : Vec3::Zero().eval();
+  };
+  const Trial t = make_synthetic_trial(o);
+  const auto est = run(info, t, t.truth.front());
+  return {max_error_deg(t, est, 10.0, 30.0, &BroadErrors::heading),
+          max_error_deg(t, est, 45.0, kForever, &BroadErrors::heading)};
+}
+
+/// A 6D trial (no magnetometer) with motion on every axis, started 21° off; the tilt must
+/// converge (the heading cannot).
+SyntheticOptions no_magnetometer_options() {
+  SyntheticOptions o = noisy_options(20.0);
+  o.body_rate_rad_s = [](double t) { return Vec3(0.3 * std::sin(t), 0.2 * std::cos(0.7 * t), 0.4); };
+  return o;
+}
+const Vec3 kNoMagStartError(0.2, -0.1, 0.3);
+
+double no_magnetometer_tilt_error(const FilterInfo& info) {
+  const Trial t = without_magnetometer(make_synthetic_trial(no_magnetometer_options()));
+  const Quat q0 = quat_multiply(t.truth.front(), quat_exp(kNoMagStartError));
+  return max_error_deg(t, run(info, t, q0), 15.0, kForever, &BroadErrors::inclination);
+}
+
+/// Checks `value` against `limit` for `filter` in `scenario`: a missing row fails with the
+/// instruction to add one.
+void check_limit(const std::string& filter, const char* scenario, Limit Row::*column, double value) {
+  const Row* row = row_of(filter);
+  if (!row) {
+    FAIL_CHECK("add a row for " << filter << " to the threshold table in tests/test_filter_scenarios.cpp");
+    return;
+  }
+  const Limit& limit = row->*column;
+  INFO(filter << ", " << scenario << ": " << value << " deg (limit " << limit.max_deg << ", measured "
+              << limit.measured_deg << " when the row was written)");
+  CHECK(std::isfinite(value));
+  if (limit.applies()) CHECK(value <= limit.max_deg);
+}
+
+bool applies(const std::string& filter, Limit Row::*column) {
+  const Row* row = row_of(filter);
+  return !row || (row->*column).applies();  // no row: run it, and fail in check_limit
+}
+
+bool bitwise_equal(const std::vector<Quat>& a, const std::vector<Quat>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Quat)) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("filter scenarios: every registered filter has one row in the threshold table", "[scenarios]") {
+  const Registry& registry = builtin_registry();
+  for (const FilterInfo& info : registry.all()) {
+    INFO("filter " << info.name);
+    if (!row_of(info.name)) FAIL_CHECK("add a row for " << info.name << " to the threshold table in tests/test_filter_scenarios.cpp");
+  }
+  for (const Row& r : kRows) {
+    INFO("row " << r.filter);
+    CHECK(registry.contains(r.filter));  // a row for a filter that no longer exists
+    CHECK(std::count_if(std::begin(kRows), std::end(kRows), [&](const Row& o) { return std::strcmp(o.filter, r.filter) == 0; }) == 1);
+    for (const Limit Row::*column : {&Row::wrong_start, &Row::gyro_bias, &Row::turn, &Row::disturbance,
+                                     &Row::after_disturbance, &Row::no_magnetometer_tilt}) {
+      const Limit& l = r.*column;
+      if (!l.applies()) {
+        CHECK(std::strlen(l.not_applicable) > 0);
+        continue;
+      }
+      // A threshold is the measured value with a margin, not a bound that cannot fail.
+      CHECK(l.max_deg >= l.measured_deg);
+      CHECK(l.max_deg <= 2.0 * l.measured_deg + 0.05);
+    }
+  }
+}
+
+TEST_CASE("filter scenarios: converges from a 30 degree wrong start at rest", "[scenarios]") {
+  for (const FilterInfo& info : builtin_registry().all())
+    if (applies(info.name, &Row::wrong_start)) check_limit(info.name, "wrong start", &Row::wrong_start, wrong_start_error(info));
+}
+
+TEST_CASE("filter scenarios: stays accurate with a constant 1 deg/s gyro bias", "[scenarios]") {
+  for (const FilterInfo& info : builtin_registry().all())
+    if (applies(info.name, &Row::gyro_bias)) check_limit(info.name, "gyro bias", &Row::gyro_bias, gyro_bias_error(info));
+}
+
+TEST_CASE("filter scenarios: heading after a 90 degree turn with a gyro scale error", "[scenarios]") {
+  for (const FilterInfo& info : builtin_registry().all())
+    if (applies(info.name, &Row::turn)) check_limit(info.name, "turn", &Row::turn, turn_heading_error(info));
+}
+
+TEST_CASE("filter scenarios: heading during and after a 20 s magnetic disturbance (field turned 30 degrees)",
+          "[scenarios]") {
+  for (const FilterInfo& info : builtin_registry().all()) {
+    if (!applies(info.name, &Row::disturbance) && !applies(info.name, &Row::after_disturbance)) continue;
+    const DisturbanceErrors e = disturbance_heading_errors(info);
+    check_limit(info.name, "during the disturbance", &Row::disturbance, e.during_deg);
+    check_limit(info.name, "after the disturbance", &Row::after_disturbance, e.after_deg);
+  }
+}
+
+TEST_CASE("filter scenarios: tilt converges without a magnetometer (6D trial)", "[scenarios]") {
+  for (const FilterInfo& info : builtin_registry().all())
+    if (applies(info.name, &Row::no_magnetometer_tilt))
+      check_limit(info.name, "no magnetometer", &Row::no_magnetometer_tilt, no_magnetometer_tilt_error(info));
+}
+
+TEST_CASE("filter scenarios: held (not fresh) magnetometer readings are ignored", "[scenarios]") {
+  // A 10 Hz magnetometer held between fresh samples; garbage in the held value between
+  // fresh samples must give exactly the same estimates.
+  SyntheticOptions o = noisy_options(10.0);
+  o.mag_every = 10;
+  o.body_rate_rad_s = slow_wobble;
+  const Trial t = make_synthetic_trial(o);
+  Trial garbage = t;
+  for (auto& s : garbage.samples)
+    if (!s.mag_fresh) s.mag = Vec3(100, -300, 7);
+  for (const FilterInfo& info : builtin_registry().all()) {
+    INFO("filter " << info.name);
+    CHECK(bitwise_equal(run(info, t, t.truth.front()), run(info, garbage, t.truth.front())));
+  }
+}
+
+TEST_CASE("filter scenarios: a fresh but non-finite magnetometer reading counts as no reading", "[scenarios]") {
+  SyntheticOptions o = noisy_options(10.0);
+  o.body_rate_rad_s = slow_wobble;
+  const Trial t = make_synthetic_trial(o);
+  Trial none = t, unusable = t;
+  for (auto& s : none.samples) {
+    s.mag.setZero();
+    s.mag_fresh = false;
+  }
+  for (std::size_t i = 0; i < unusable.size(); ++i)
+    unusable.samples[i].mag = i % 2 ? Vec3(std::numeric_limits<double>::quiet_NaN(), 0, 0)
+                                    : Vec3(std::numeric_limits<double>::infinity(), 1, 1);
+  const Quat q0 = quat_multiply(t.truth.front(), quat_exp(kNoMagStartError));
+  for (const FilterInfo& info : builtin_registry().all()) {
+    INFO("filter " << info.name);
+    CHECK(bitwise_equal(run(info, unusable, q0), run(info, none, q0)));
+  }
+}
+
+TEST_CASE("filter scenarios: use_magnetometer = 0 on a MARG trial is the 6D filter", "[scenarios]") {
+  const Trial marg = make_synthetic_trial(no_magnetometer_options());
+  const Trial six = without_magnetometer(marg);
+  const Quat q0 = quat_multiply(marg.truth.front(), quat_exp(kNoMagStartError));
+  int switches = 0;
+  for (const FilterInfo& info : builtin_registry().all()) {
+    if (!has_magnetometer_switch(info)) continue;
+    ++switches;
+    INFO("filter " << info.name);
+    ParamSet off = info.defaults();
+    off.set("use_magnetometer", 0.0);
+    const auto switched_off = run_estimator(*info.make(off, marg.sensor), marg, q0);
+    CHECK(bitwise_equal(switched_off, run(info, six, q0)));
+    // And the switch does something: with it on the heading is corrected.
+    const auto on = run(info, marg, q0);
+    CHECK(broad_errors(on.back(), marg.truth.back()).heading * kDegPerRad <
+          broad_errors(switched_off.back(), marg.truth.back()).heading * kDegPerRad - 5.0);
+  }
+  CHECK(switches > 0);
+}
+
+TEST_CASE("filter scenarios: print the measured values of every filter", "[.][measure]") {
+  for (const FilterInfo& info : builtin_registry().all()) {
+    const DisturbanceErrors d = disturbance_heading_errors(info);
+    std::printf("%-12s wrong_start %8.4f  gyro_bias %8.4f  turn %8.4f  disturbance %8.4f  after %8.4f  no_mag_tilt %8.4f\n",
+                info.name.c_str(), wrong_start_error(info), gyro_bias_error(info), turn_heading_error(info),
+                d.during_deg, d.after_deg, no_magnetometer_tilt_error(info));
+  }
+}
