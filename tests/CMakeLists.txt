@@ -49,5 +49,8 @@ target_compile_definitions(afckf_tests PRIVATE
   AFCKF_CLI_PATH="$<TARGET_FILE:afckf>")
 add_dependencies(afckf_tests afckf)
 
-# Each TEST_CASE becomes a CTest test, so `ctest -j` spreads them over the cores.
-catch_discover_tests(afckf_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+# Each TEST_CASE becomes a CTest test, so `ctest -j` spreads them over the cores. A test
+# whose BROAD data are absent exits with 77 (test_support.hpp, require_broad_data), which
+# CTest reports as skipped rather than passed.
+catch_discover_tests(afckf_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  PROPERTIES ENVIRONMENT AFCKF_SKIP_EXIT_CODE=77 SKIP_RETURN_CODE 77)

@@ -23,14 +23,12 @@ struct BroadRegressionCase {
 
 /// Runs registered filter `filter` with its defaults (`--init first`) on each trial and
 /// checks that no error exceeds its measured value by more than `margin_deg`, and that the
-/// total is not implausibly small (a filter that read the reference would be). Skips with
-/// a warning when the shared BROAD folder is absent.
+/// total is not implausibly small (a filter that read the reference would be). Without the
+/// BROAD data it is skipped (or fails) as require_broad_data says.
 inline void check_broad_regression(const std::string& filter, std::initializer_list<BroadRegressionCase> cases,
                                    double margin_deg = 0.3) {
-  if (shared_data_dir().empty()) {
-    WARN("../shared/data/broad is absent (set AFCKF_SHARED_DIR): skipping the BROAD regression of " << filter);
-    return;
-  }
+  for (const BroadRegressionCase& c : cases)
+    if (!require_broad_data({c.stem})) return;
   const auto& info = builtin_registry().get(filter);
   for (const BroadRegressionCase& c : cases) {
     INFO(filter << " on " << c.stem);

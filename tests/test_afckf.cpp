@@ -75,9 +75,7 @@ TEST_CASE("afckf: the defaults meet their targets on all BROAD trials and the si
   // <= 4.5 deg with no trial above 10 deg and mean inclination <= 2.5 deg; seeds 1-5 from the
   // true attitude: damaged rotor roll, pitch <= 0.45 and yaw <= 2 deg, healthy roll, pitch
   // <= 1 and yaw <= 6 deg.
-  if (test::shared_data_dir().empty()) {
-    WARN("../shared/data/broad is absent: BROAD part skipped");
-  } else {
+  if (test::require_broad_data()) {
     const MeanRmse b = broad_means("afckf");
     INFO("BROAD mean " << b.a << " / " << b.b << " / " << b.c << ", worst " << b.worst_total);
     CHECK(b.a <= 4.5);
@@ -112,10 +110,7 @@ TEST_CASE("afckf_paper: the paper preset reproduces the paper-faithful numbers",
   CHECK(h.a == Approx(1.26).margin(0.005));
   CHECK(h.b == Approx(1.09).margin(0.005));
   CHECK(h.c == Approx(7.44).margin(0.005));
-  if (test::shared_data_dir().empty()) {
-    WARN("../shared/data/broad is absent: BROAD part skipped");
-    return;
-  }
+  if (!test::require_broad_data()) return;
   const MeanRmse b = broad_means("afckf_paper");
   CHECK(b.a == Approx(10.09).margin(0.005));
   CHECK(b.b == Approx(8.60).margin(0.005));

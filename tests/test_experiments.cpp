@@ -57,10 +57,7 @@ TEST_CASE("paper: bad options are clear errors", "[experiments][paper]") {
 
 TEST_CASE("broad: two BROAD trials give per-trial and per-group tables and a chart", "[experiments][broad]") {
   const auto data = test::shared_data_dir();
-  if (data.empty()) {
-    WARN("../shared/data/broad is absent: skipping");
-    return;
-  }
+  if (!test::require_broad_data()) return;
   const auto dir = test::scratch_dir("broad");
   const Run r = cli("broad --dir " + data.string() +
                     " --trials 02_undisturbed_slow_rotation_B,24_disturbed_tapping_A --filter gyro,accmag --out " + dir.string());
@@ -141,10 +138,7 @@ TEST_CASE("paper: --calibration with {seed} corrects each simulated flight and s
 TEST_CASE("broad: --calibration applies one file to every trial and hands omega to the AFCKF",
           "[experiments][broad][calibration]") {
   const auto data = test::shared_data_dir();
-  if (data.empty()) {
-    WARN("../shared/data/broad is absent: skipping");
-    return;
-  }
+  if (!test::require_broad_data()) return;
   const auto dir = test::scratch_dir("broad_calibration");
   const std::string trials = " --trials 02_undisturbed_slow_rotation_B,24_disturbed_tapping_A --threads 1";
   // A wrong gyro offset of 2 deg/s on x: the gyro-only filter must get worse on both trials.

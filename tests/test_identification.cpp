@@ -477,16 +477,9 @@ TEST_CASE("AFCKF with identified constants is as accurate as with the true ones 
 }
 
 TEST_CASE("BROAD trials: the magnetometer norm spreads less after calibration", "[identification][broad]") {
-  if (test::shared_data_dir().empty()) {
-    WARN("BROAD data folder absent: skipped");
-    return;
-  }
+  if (!test::require_broad_data({"02_undisturbed_slow_rotation_B", "07_undisturbed_fast_rotation_B"})) return;
   for (const char* stem : {"02_undisturbed_slow_rotation_B", "07_undisturbed_fast_rotation_B"}) {
     const std::string path = test::broad_trial(stem);
-    if (!std::filesystem::exists(path)) {
-      WARN(path << " absent: skipped");
-      continue;
-    }
     const Trial trial = read_trial(path);
     MagOptions o;
     o.max_samples = 8000;

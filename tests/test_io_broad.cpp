@@ -47,11 +47,8 @@ std::string make_file(const std::filesystem::path& dir, const std::string& skip,
 }  // namespace
 
 TEST_CASE("BROAD reader loads a published trial", "[io][broad]") {
+  if (!test::require_broad_data({"02_undisturbed_slow_rotation_B"})) return;
   const std::string path = test::broad_trial("02_undisturbed_slow_rotation_B");
-  if (path.empty()) {
-    WARN("../shared/data/broad is absent: skipping the real-data check");
-    return;
-  }
   const Trial t = read_trial(path);
   CHECK(t.name == "02_undisturbed_slow_rotation_B");
   CHECK(t.size() > 10000);

@@ -1,21 +1,23 @@
 #pragma once
 // Helpers shared by the tests.
+#include <catch2/catch.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <initializer_list>
 #include <string>
 #include <sys/wait.h>
 #include <unistd.h>
 
 namespace afckf::test {
 
-/// ../shared next to the repository, or $AFCKF_SHARED_DIR.
+/// The `shared` folder beside the repository's folder, or $AFCKF_SHARED_DIR.
 inline std::filesystem::path shared_dir() {
   if (const char* env = std::getenv("AFCKF_SHARED_DIR")) return env;
   return std::filesystem::path(AFCKF_SOURCE_DIR).parent_path() / "shared";
 }
 
-/// The BROAD folder, or an empty path when it is absent (tests then skip with a message).
+/// The BROAD folder, or an empty path when it is absent (see require_broad_data).
 inline std::filesystem::path shared_data_dir() {
   const auto p = shared_dir() / "data" / "broad";
   return std::filesystem::is_directory(p) ? p : std::filesystem::path();
@@ -24,6 +26,39 @@ inline std::filesystem::path shared_data_dir() {
 inline std::string broad_trial(const std::string& stem) {
   const auto dir = shared_data_dir();
   return dir.empty() ? std::string() : (dir / (stem + ".hdf5")).string();
+}
+
+/// Makes the test binary exit with `code` once the running test case has ended, unless it
+/// failed (the listener in tests/main.cpp), printing `why`. Under CTest each test case runs
+/// in its own process, so this reports that one test case as skipped and hides no failure.
+void skip_test_case_at_end(int code, const std::string& why);
+
+/// Whether the BROAD data a test reads are there: the folder and, when given, the trials
+/// `stems` in it. When they are not:
+///  - with AFCKF_REQUIRE_BROAD_DATA=1 in the environment the test fails (CI has the data);
+///  - under CTest (AFCKF_SKIP_EXIT_CODE set by tests/CMakeLists.txt) the test case is
+///    reported as skipped: the process exits with that code when the test case ends, after
+///    the checks that need no BROAD data have run, unless one of them failed;
+///  - otherwise (the binary run directly) it warns.
+/// In the last two cases it returns false and the caller leaves out what needs the data.
+inline bool require_broad_data(std::initializer_list<const char*> stems = {}) {
+  const auto dir = shared_dir() / "data" / "broad";
+  std::string missing;
+  if (!std::filesystem::is_directory(dir)) {
+    missing = dir.string();
+  } else {
+    for (const char* stem : stems)
+      if (!std::filesystem::exists(dir / (std::string(stem) + ".hdf5")))
+        missing += (missing.empty() ? "" : ", ") + (dir / (std::string(stem) + ".hdf5")).string();
+  }
+  if (missing.empty()) return true;
+  const std::string why = "BROAD data absent (" + missing + "; set AFCKF_SHARED_DIR to the folder holding data/broad)";
+  const char* require = std::getenv("AFCKF_REQUIRE_BROAD_DATA");
+  if (require && std::string(require) == "1") FAIL(why << ", and AFCKF_REQUIRE_BROAD_DATA=1 requires them");
+  const char* skip_code = std::getenv("AFCKF_SKIP_EXIT_CODE");
+  if (skip_code && *skip_code) skip_test_case_at_end(std::atoi(skip_code), why);
+  WARN(why << ": skipped");
+  return false;
 }
 
 /// A fresh scratch directory under the system temp folder.
