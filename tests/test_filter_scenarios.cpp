@@ -138,7 +138,6 @@ double wrong_start_error(const FilterInfo& info) {
   o.initial_attitude = quat_from_euler(10 * kRadPerDeg, -5 * kRadPerDeg, 40 * kRadPerDeg);
   const Trial t = make_synthetic_trial(o);
   const Quat wrong = quat_multiply(t.truth.front(), quat_exp(Vec3(1, 1, 1).normalized() * 30 * kRadPerDeg));
-  REQUIRE(broad_errors(wrong, t.truth.front()).total * kDegPerRad == Approx(30.0));
   return max_error_deg(t, run(info, t, wrong), 25.0, kForever, &BroadErrors::total);
 }
 

@@ -37,7 +37,9 @@ TEST_CASE("gyro integration drifts with an uncompensated bias, and the bias para
   const Trial t = make_synthetic_trial(o);
   const auto& info = builtin_registry().get("gyro");
   const auto drift = compute_metrics(t, run_filter(info, info.defaults(), t, InitMode::kTruth));
-  CHECK(drift.inclination_rmse_deg > 2.0);  // 0.57 °/s for 10 s
+  // Level at rest, 0.01 rad/s about x: a pure tilt error of 0.01·t rad, whose RMSE over
+  // 0..10 s is 0.1/√3 rad = 3.3°.
+  CHECK(drift.inclination_rmse_deg == Approx(0.1 / std::sqrt(3.0) * kDegPerRad).epsilon(0.01));
   ParamSet p = info.defaults();
   p.set("gyro_bias_x_rad_s", 0.01);
   CHECK(compute_metrics(t, run_filter(info, p, t, InitMode::kTruth)).total_rmse_deg < 1e-5);
@@ -50,25 +52,32 @@ TEST_CASE("accmag is exact on clean data, and tilt-only without magnetometer", "
   CHECK(six.heading_rmse_deg > 10.0);  // no heading information at all
 }
 
-TEST_CASE("gyro and accmag on two BROAD trials give finite, plausible errors", "[gyro][accmag][broad]") {
-  if (test::shared_data_dir().empty()) {
-    WARN("../shared/data/broad is absent: skipping");
-    return;
-  }
-  for (const std::string stem : {"02_undisturbed_slow_rotation_B", "10_undisturbed_slow_translation_A"}) {
-    INFO(stem);
-    const Trial t = read_trial(test::broad_trial(stem));
+TEST_CASE("gyro and accmag on two BROAD trials give the errors measured when the case was written",
+          "[gyro][accmag][broad]") {
+  // The reference estimators have no parameters to tune and change only with the code, so
+  // their errors are pinned (margin 0.1 deg): accmag from the first sample, gyro from the
+  // true start (it cannot find the attitude itself).
+  struct Case {
+    const char* stem;
+    double acc_total, acc_heading, acc_inclination, gyro_total;
+  };
+  const Case cases[] = {{"02_undisturbed_slow_rotation_B", 8.92, 8.01, 3.93, 26.10},
+                        {"10_undisturbed_slow_translation_A", 27.00, 24.02, 12.55, 18.22}};
+  if (!test::require_broad_data({cases[0].stem, cases[1].stem})) return;
+  ErrorMetrics acc_of[2];
+  for (int k = 0; k < 2; ++k) {
+    const Case& c = cases[k];
+    INFO(c.stem);
+    const Trial t = read_trial(test::broad_trial(c.stem));
     const ErrorMetrics acc = run("accmag", t, InitMode::kFirstSample);
     const ErrorMetrics gyr = run("gyro", t, InitMode::kTruth);
-    for (const auto& m : {acc, gyr}) {
-      CHECK(std::isfinite(m.total_rmse_deg));
-      CHECK(m.total_rmse_deg > 0.1);  // real sensors are never exact
-      CHECK(m.inclination_rmse_deg <= m.total_rmse_deg + 1e-9);
-      CHECK(m.heading_rmse_deg <= m.total_rmse_deg + 1e-9);
-    }
-    // accmag takes every acceleration for gravity, so translations cost it 10–30°.
-    CHECK(acc.total_rmse_deg < 35.0);
-    CHECK(acc.inclination_rmse_deg < 20.0);
-    CHECK(gyr.total_rmse_deg < 90.0);
+    CHECK(acc.total_rmse_deg == Approx(c.acc_total).margin(0.1));
+    CHECK(acc.heading_rmse_deg == Approx(c.acc_heading).margin(0.1));
+    CHECK(acc.inclination_rmse_deg == Approx(c.acc_inclination).margin(0.1));
+    CHECK(gyr.total_rmse_deg == Approx(c.gyro_total).margin(0.1));  // uncompensated drift
+    acc_of[k] = acc;
   }
+  // accmag takes every acceleration for gravity: the translation trial costs it three times
+  // the inclination error of the rotation trial.
+  CHECK(acc_of[1].inclination_rmse_deg > 2.5 * acc_of[0].inclination_rmse_deg);
 }
