@@ -307,8 +307,7 @@ FilterInfo roetenberg_info() {
                                           .tunable = false}),
        param(&P::use_magnetometer, {.name = "use_magnetometer",
                                     .meaning = "true: fresh magnetometer samples update heading; false: gravity only",
-                                    .tunable = false})},
-      {{.param = "mag_noise", .quantity = SensorQuantity::kMagNoiseOverFieldNorm}});
+                                    .tunable = false})});
 }
 
 }  // namespace afckf

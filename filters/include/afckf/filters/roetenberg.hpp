@@ -59,9 +59,11 @@ struct RoetenbergParams {
   /// field norm. Unitless. Default 0.3 (about 14 µT for a 48 µT field): larger absorbs
   /// larger disturbances, at the same cost as a longer τ_d.
   double disturbance_sigma = 0.3;
-  /// Magnetometer white noise as a fraction of the reference field norm. Unitless. Default
-  /// 0.02; the trial's sensor description (mag_noise / field_norm) replaces it when it
-  /// gives both.
+  /// Magnetometer noise as a fraction of the reference field norm. Unitless. Default 0.02.
+  /// Like gyro_noise_density and acc_noise it is an effective noise of the filter's model
+  /// (it covers residual hard and soft iron and the vehicle's own fields, which the model
+  /// has no state for), not the sensor's white noise, so the filter does not take the
+  /// sensor description's mag_noise (docs/estimator-contract.md has the measurement).
   double mag_noise = 0.02;
   /// Static noise of the accelerometer's gravity direction, rad (unitless direction error).
   /// Default 0.2: it stands for the body accelerations of human motion, not sensor noise,
