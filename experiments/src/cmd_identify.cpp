@@ -8,8 +8,10 @@
 #include <map>
 #include <sstream>
 
+#include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
 #include "afckf/core/params.hpp"
+#include "afckf/core/text.hpp"
 #include "afckf/identification/identification.hpp"
 #include "cli_common.hpp"
 #include "commands.hpp"
@@ -27,19 +29,29 @@ std::map<std::string, double> read_key_values(const std::string& path) {
   std::istringstream in(read_file(path));
   std::string line;
   for (int n = 1; std::getline(in, line); ++n) {
-    const auto b = line.find_first_not_of(" \t\r");
-    if (b == std::string::npos || line[b] == '#' || line[b] == ';' || line[b] == '[') continue;
-    const auto eq = line.find('=');
-    if (eq == std::string::npos) throw std::runtime_error(path + ":" + std::to_string(n) + ": expected 'key = value'");
-    std::string key = line.substr(b, eq - b);
-    key.erase(key.find_last_not_of(" \t") + 1);
-    char* end = nullptr;
-    const std::string text = line.substr(eq + 1);
-    const double v = std::strtod(text.c_str(), &end);
-    if (end == text.c_str()) throw std::runtime_error(path + ":" + std::to_string(n) + ": '" + key + "' is not a number");
-    out[key] = v;
+    const std::string_view text = trim(line);
+    if (text.empty() || text[0] == '#' || text[0] == ';' || text[0] == '[') continue;
+    const auto eq = text.find('=');
+    const std::string where = path + ":" + std::to_string(n) + ": ";
+    if (eq == std::string_view::npos) throw InputError(where + "expected 'key = value'");
+    const std::string key(trim(text.substr(0, eq)));
+    const auto v = parse_real(text.substr(eq + 1));
+    if (!v) throw InputError(where + "'" + key + "': " + number_error(text.substr(eq + 1)));
+    out[key] = *v;
   }
   return out;
+}
+
+/// The mean accelerometer reading over every sample of `trials` (zero without samples).
+Vec3 mean_specific_force(const std::vector<Trial>& trials) {
+  Vec3 mean_acc = Vec3::Zero();
+  double n = 0;
+  for (const auto& tr : trials)
+    for (const auto& s : tr.samples) {
+      mean_acc += s.acc;
+      n += 1;
+    }
+  return mean_acc / std::max(n, 1.0);
 }
 
 std::string number(double v) {
@@ -54,6 +66,32 @@ struct TruthRow {
   double value;
   std::string note;
 };
+
+constexpr const char* kAxis[3] = {"x", "y", "z"};
+
+/// Gyro: in flight the offset also holds the g-sensitivity at the mean specific force.
+void add_gyro_offset_truth(const std::map<std::string, double>& t, const std::vector<Trial>& trials,
+                           std::map<std::string, TruthRow>& out) {
+  auto has = [&](const std::string& k) { return t.count(k) != 0; };
+  Mat3 g;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const std::string k = "gyro_g_sensitivity_" + std::to_string(i) + std::to_string(j) + "_rad_s_per_m_s2";
+      if (!has(k)) return;
+      g(i, j) = t.at(k);
+    }
+  const Vec3 mean_acc = mean_specific_force(trials);
+  for (int i = 0; i < 3; ++i) {
+    const std::string k = std::string("gyro_offset_") + kAxis[i] + "_rad_s";
+    // The calibration sweep's truth also gives the mean of the bias random walk over
+    // the recording (gyro_bias_walk_mean_*): part of the bias the data carry.
+    const std::string walk = std::string("gyro_bias_walk_mean_") + kAxis[i] + "_rad_s";
+    if (has(k) && has(walk))
+      out[k] = {t.at(k) + (g * mean_acc)[i] + t.at(walk), "offset + g-sensitivity · mean f + mean bias walk"};
+    else if (has(k))
+      out[k] = {t.at(k) + (g * mean_acc)[i], "offset + g-sensitivity · mean f"};
+  }
+}
 
 std::map<std::string, TruthRow> comparable_truth(const std::map<std::string, double>& t,
                                                  const identification::IdentifyResult& result,
@@ -70,38 +108,7 @@ std::map<std::string, TruthRow> comparable_truth(const std::map<std::string, dou
       }
     return true;
   };
-  static const char* kAxis[3] = {"x", "y", "z"};
-  // Gyro: in flight the offset also holds the g-sensitivity at the mean specific force.
-  {
-    Mat3 g;
-    bool ok = true;
-    for (int i = 0; i < 3 && ok; ++i)
-      for (int j = 0; j < 3 && ok; ++j) {
-        const std::string k = "gyro_g_sensitivity_" + std::to_string(i) + std::to_string(j) + "_rad_s_per_m_s2";
-        ok = has(k);
-        if (ok) g(i, j) = t.at(k);
-      }
-    if (ok) {
-      Vec3 mean_acc = Vec3::Zero();
-      double n = 0;
-      for (const auto& tr : trials)
-        for (const auto& s : tr.samples) {
-          mean_acc += s.acc;
-          n += 1;
-        }
-      mean_acc /= std::max(n, 1.0);
-      for (int i = 0; i < 3; ++i) {
-        const std::string k = std::string("gyro_offset_") + kAxis[i] + "_rad_s";
-        // The calibration sweep's truth also gives the mean of the bias random walk over
-        // the recording (gyro_bias_walk_mean_*): part of the bias the data carry.
-        const std::string walk = std::string("gyro_bias_walk_mean_") + kAxis[i] + "_rad_s";
-        if (has(k) && has(walk))
-          out[k] = {t.at(k) + (g * mean_acc)[i] + t.at(walk), "offset + g-sensitivity · mean f + mean bias walk"};
-        else if (has(k))
-          out[k] = {t.at(k) + (g * mean_acc)[i], "offset + g-sensitivity · mean f"};
-      }
-    }
-  }
+  add_gyro_offset_truth(t, trials, out);
   // Mag: the in-flight hard iron includes the motor-current field; without attitude M is
   // only the symmetric factor of the truth (sqrt(MᵀM)).
   for (int i = 0; i < 3; ++i) {
@@ -127,15 +134,7 @@ std::map<std::string, TruthRow> comparable_truth(const std::map<std::string, dou
       for (const auto& c : r.constants) acc_from_flight |= c.key.rfind("acc_offset", 0) == 0;
   for (const auto& r : result.reports) acc_from_flight &= r.problem != "acc";
   if (acc_from_flight && matrix("acc", &m)) {
-    Vec3 mean_acc = Vec3::Zero();
-    double n = 0;
-    for (const auto& tr : trials)
-      for (const auto& s : tr.samples) {
-        mean_acc += s.acc;
-        n += 1;
-      }
-    mean_acc /= std::max(n, 1.0);
-    const Vec3 extra = (m.inverse() - Mat3::Identity()) * mean_acc;
+    const Vec3 extra = (m.inverse() - Mat3::Identity()) * mean_specific_force(trials);
     for (int i = 0; i < 3; ++i) {
       const std::string k = std::string("acc_offset_") + kAxis[i] + "_m_s2";
       if (has(k)) out[k] = {t.at(k) + extra[i], "offset + (M⁻¹ − I) · mean f (M not fitted in flight)"};
@@ -154,6 +153,51 @@ std::map<std::string, TruthRow> comparable_truth(const std::map<std::string, dou
         out["acc_matrix_" + std::to_string(i) + std::to_string(j)] = {r(i, j), "R of QR(M): upper-triangular gauge"};
   }
   return out;
+}
+
+/// What each problem found: constants with their standard deviation, notes, skips.
+void print_reports(const identification::IdentifyResult& result, std::ostream& os) {
+  for (const auto& r : result.reports) {
+    os << "== " << r.problem << " ==\n";
+    for (const auto& b : r.brief_reports) os << "  " << b << "\n";
+    os << "  samples " << r.samples;
+    if (r.problem != "noise") os << ", residual RMS " << number(r.residual_rms) << " " << r.residual_unit;
+    os << "\n";
+    for (const auto& c : r.constants)
+      os << "  " << c.key << " = " << number(c.value) << " ± " << number(c.std) << (c.weak ? "  (WEAK)" : "") << "\n";
+    for (const auto& n : r.notes) os << "  note: " << n << "\n";
+  }
+  for (const auto& s : result.skipped) os << "== skipped ==\n  " << s << "\n";
+}
+
+/// The identified constants against the truth `table` (comparable_truth), as Markdown.
+void print_truth_comparison(const std::map<std::string, TruthRow>& table, const identification::IdentifyResult& result,
+                            std::ostream& os) {
+  os << "\n| constant | identified | std | truth | error | error/std | truth is |\n"
+        "|---|---:|---:|---:|---:|---:|---|\n";
+  for (const auto& r : result.reports)
+    for (const auto& c : r.constants) {
+      if (r.problem == "lever-arm" && c.key.rfind("acc_offset", 0) == 0 && result.calibration.statistic("acc_samples"))
+        continue;  // residual offsets after a rest calibration: no truth to compare
+      const auto it = table.find(c.key);
+      if (it == table.end()) continue;
+      const double err = c.value - it->second.value;
+      os << "| " << c.key << (r.problem == "centrifugal" ? " (direct eq. 13 fit)" : "") << " | " << number(c.value)
+         << " | " << number(c.std) << " | " << number(it->second.value) << " | " << number(err) << " | "
+         << (c.std > 0 ? number(err / c.std) : std::string("-")) << " | "
+         << (it->second.note.empty() ? "as simulated" : it->second.note) << " |\n";
+    }
+  // What the calibration file holds for eq. 13 (−r_x, −r_y when the lever arm was fitted).
+  const auto& cal = result.calibration;
+  for (const auto& [key, value] : {std::pair{"omega1_m", cal.omega1_m}, std::pair{"omega2_m", cal.omega2_m}}) {
+    const auto it = table.find(key);
+    if (!value || it == table.end()) continue;
+    const double std = cal.statistic(std::string(key) + "_std").value_or(0.0);
+    const double err = *value - it->second.value;
+    os << "| " << key << " (calibration file) | " << number(*value) << " | " << number(std) << " | "
+       << number(it->second.value) << " | " << number(err) << " | " << (std > 0 ? number(err / std) : std::string("-"))
+       << " | as simulated |\n";
+  }
 }
 
 }  // namespace
@@ -180,7 +224,7 @@ int cmd_identify(int argc, char** argv) {
       "verbose", po::bool_switch(&verbose), "Ceres progress per iteration");
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
-  if (data.empty()) throw std::invalid_argument("--data is required (the recordings to identify from)");
+  if (data.empty()) throw Error("--data is required (the recordings to identify from)");
 
   identification::IdentifyOptions options;
   options.problems = identification::parse_problems(what);
@@ -191,48 +235,8 @@ int cmd_identify(int argc, char** argv) {
   const std::vector<Trial> trials = load_trial_specs(data, threads);
   const auto result = identification::identify(trials, options);
 
-  for (const auto& r : result.reports) {
-    std::cout << "== " << r.problem << " ==\n";
-    for (const auto& b : r.brief_reports) std::cout << "  " << b << "\n";
-    std::cout << "  samples " << r.samples;
-    if (r.problem != "noise") std::cout << ", residual RMS " << number(r.residual_rms) << " " << r.residual_unit;
-    std::cout << "\n";
-    for (const auto& c : r.constants)
-      std::cout << "  " << c.key << " = " << number(c.value) << " ± " << number(c.std) << (c.weak ? "  (WEAK)" : "")
-                << "\n";
-    for (const auto& n : r.notes) std::cout << "  note: " << n << "\n";
-  }
-  for (const auto& s : result.skipped) std::cout << "== skipped ==\n  " << s << "\n";
-
-  if (!truth.empty()) {
-    const auto table = comparable_truth(read_key_values(truth), result, trials);
-    std::cout << "\n| constant | identified | std | truth | error | error/std | truth is |\n"
-                 "|---|---:|---:|---:|---:|---:|---|\n";
-    for (const auto& r : result.reports)
-      for (const auto& c : r.constants) {
-        if (r.problem == "lever-arm" && c.key.rfind("acc_offset", 0) == 0 &&
-            result.calibration.statistic("acc_samples"))
-          continue;  // residual offsets after a rest calibration: no truth to compare
-        const auto it = table.find(c.key);
-        if (it == table.end()) continue;
-        const double err = c.value - it->second.value;
-        std::cout << "| " << c.key << (r.problem == "centrifugal" ? " (direct eq. 13 fit)" : "") << " | " << number(c.value) << " | " << number(c.std) << " | "
-                  << number(it->second.value) << " | " << number(err) << " | "
-                  << (c.std > 0 ? number(err / c.std) : std::string("-")) << " | "
-                  << (it->second.note.empty() ? "as simulated" : it->second.note) << " |\n";
-      }
-    // What the calibration file holds for eq. 13 (−r_x, −r_y when the lever arm was fitted).
-    const auto& cal = result.calibration;
-    for (const auto& [key, value] : {std::pair{"omega1_m", cal.omega1_m}, std::pair{"omega2_m", cal.omega2_m}}) {
-      const auto it = table.find(key);
-      if (!value || it == table.end()) continue;
-      const double std = cal.statistic(std::string(key) + "_std").value_or(0.0);
-      const double err = *value - it->second.value;
-      std::cout << "| " << key << " (calibration file) | " << number(*value) << " | " << number(std) << " | "
-                << number(it->second.value) << " | " << number(err) << " | "
-                << (std > 0 ? number(err / std) : std::string("-")) << " | as simulated |\n";
-    }
-  }
+  print_reports(result, std::cout);
+  if (!truth.empty()) print_truth_comparison(comparable_truth(read_key_values(truth), result, trials), result, std::cout);
 
   std::string header = "afckf identify --what " + what;
   for (const auto& d : data) header += " --data " + d;

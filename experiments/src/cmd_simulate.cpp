@@ -6,8 +6,10 @@
 #include <iostream>
 #include <sstream>
 
+#include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
 #include "afckf/core/params.hpp"
+#include "afckf/core/text.hpp"
 #include "afckf/sim/simulator.hpp"
 #include "cli_common.hpp"
 #include "commands.hpp"
@@ -58,20 +60,16 @@ int cmd_simulate(int argc, char** argv) {
     print_listing(std::cout, scenario);
     return 0;
   }
-  if (out.empty()) throw std::invalid_argument("--out FILE.csv is required (or --list, --help)");
+  if (out.empty()) throw Error("--out FILE.csv is required (or --list, --help)");
 
   std::vector<std::pair<std::string, std::string>> overrides;
   if (vm.count("duration")) overrides.emplace_back("duration_s", format_exact(duration));
   for (const auto& a : assignments) {
     const auto eq = a.find('=');
     if (eq == std::string::npos || eq == 0)
-      throw std::invalid_argument("--set '" + a + "': expected key=value");
-    auto trim = [](std::string s) {
-      const auto b = s.find_first_not_of(" \t");
-      const auto e = s.find_last_not_of(" \t");
-      return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
-    };
-    overrides.emplace_back(trim(a.substr(0, eq)), trim(a.substr(eq + 1)));
+      throw Error("--set '" + a + "': expected key=value");
+    const std::string_view assignment = a;
+    overrides.emplace_back(std::string(trim(assignment.substr(0, eq))), std::string(trim(assignment.substr(eq + 1))));
   }
 
   const auto start = std::chrono::steady_clock::now();

@@ -1,11 +1,11 @@
 #include "trial_source.hpp"
 
-#include <cerrno>
-#include <cstdlib>
+#include <limits>
 #include <sstream>
-#include <stdexcept>
 
+#include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/core/text.hpp"
 #include "cli_common.hpp"
 
 #if AFCKF_HAVE_SIM
@@ -17,12 +17,9 @@ namespace afckf::cli {
 namespace {
 
 std::uint64_t parse_seed(const std::string& text, const std::string& spec) {
-  if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos)
-    throw std::invalid_argument("trial spec '" + spec + "': seed '" + text + "' is not a whole number");
-  errno = 0;
-  const unsigned long long v = std::strtoull(text.c_str(), nullptr, 10);
-  if (errno != 0) throw std::invalid_argument("trial spec '" + spec + "': seed '" + text + "' is out of range");
-  return v;
+  const auto v = parse_integer(text, 0, std::numeric_limits<std::int64_t>::max());
+  if (!v) throw Error("trial spec '" + spec + "': seed '" + text + "' is not a whole number in [0, 2^63)");
+  return static_cast<std::uint64_t>(*v);
 }
 
 std::vector<std::string> split(const std::string& text, char sep) {
@@ -39,16 +36,15 @@ bool is_sim_spec(const std::string& spec) { return spec.rfind("sim:", 0) == 0; }
 
 std::vector<SimSpec> parse_sim_spec(const std::string& spec) {
   const std::string usage = "expected sim:SCENARIO:SEED[:DURATION_S] (SEED: N, A-B or A,B,...)";
-  if (!is_sim_spec(spec)) throw std::invalid_argument("trial spec '" + spec + "': " + usage);
+  if (!is_sim_spec(spec)) throw Error("trial spec '" + spec + "': " + usage);
   const auto parts = split(spec.substr(4), ':');
   if (parts.size() < 2 || parts.size() > 3 || parts[0].empty())
-    throw std::invalid_argument("trial spec '" + spec + "': " + usage);
+    throw Error("trial spec '" + spec + "': " + usage);
   std::string duration;
   if (parts.size() == 3) {
-    char* end = nullptr;
-    const double d = std::strtod(parts[2].c_str(), &end);
-    if (parts[2].empty() || end != parts[2].c_str() + parts[2].size() || !(d > 0.0))
-      throw std::invalid_argument("trial spec '" + spec + "': duration '" + parts[2] + "' is not a positive number");
+    const auto d = parse_real(parts[2]);
+    if (!d) throw Error("trial spec '" + spec + "': duration " + number_error(parts[2]));
+    if (!(*d > 0.0)) throw Error("trial spec '" + spec + "': duration '" + parts[2] + "' is not positive");
     duration = parts[2];
   }
   std::vector<SimSpec> out;
@@ -60,9 +56,9 @@ std::vector<SimSpec> parse_sim_spec(const std::string& spec) {
     } else {
       first = parse_seed(item.substr(0, dash), spec);
       last = parse_seed(item.substr(dash + 1), spec);
-      if (last < first) throw std::invalid_argument("trial spec '" + spec + "': empty seed range '" + item + "'");
+      if (last < first) throw Error("trial spec '" + spec + "': empty seed range '" + item + "'");
       if (last - first >= 10000)
-        throw std::invalid_argument("trial spec '" + spec + "': seed range '" + item + "' is over 10000 seeds");
+        throw Error("trial spec '" + spec + "': seed range '" + item + "' is over 10000 seeds");
     }
     for (std::uint64_t s = first;; ++s) {
       out.push_back(SimSpec{parts[0], s, duration});
@@ -91,7 +87,7 @@ std::vector<Trial> load_trial_specs(const std::vector<std::string>& specs, unsig
   for (const auto& spec : specs) {
     if (is_sim_spec(spec)) {
       if (!simulator_available())
-        throw std::invalid_argument("trial spec '" + spec + "': this afckf was built without the simulator");
+        throw Error("trial spec '" + spec + "': this afckf was built without the simulator");
       for (const auto& s : parse_sim_spec(spec)) jobs.push_back(Job{spec, true, s});
     } else {
       jobs.push_back(Job{spec, false, {}});
@@ -110,7 +106,7 @@ std::vector<Trial> load_trial_specs(const std::vector<std::string>& specs, unsig
     try {
       trials[i] = sim::simulate(job.sim.scenario, job.sim.seed, overrides).trial;
     } catch (const std::exception& e) {
-      throw std::invalid_argument("trial spec '" + job.spec + "': " + e.what());
+      throw Error("trial spec '" + job.spec + "': " + e.what());
     }
     if (trials[i].source.empty()) trials[i].source = job.spec;
 #endif

@@ -23,7 +23,7 @@ struct SimSpec {
 };
 
 /// Parses "sim:SCENARIO:SEEDS[:DURATION_S]" into one SimSpec per seed. Throws
-/// std::invalid_argument naming the spec when it is malformed.
+/// afckf::Error naming the spec when it is malformed.
 std::vector<SimSpec> parse_sim_spec(const std::string& spec);
 
 /// True when the executable was built with the simulator.

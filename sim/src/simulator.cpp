@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "afckf/core/params.hpp"
+#include "afckf/core/text.hpp"
 #include "output.hpp"
 
 namespace afckf::sim {
@@ -34,13 +35,9 @@ std::string short_number(double v) {
 }
 
 double parse_number(const std::string& key, const std::string& text) {
-  const char* begin = text.c_str();
-  char* end = nullptr;
-  const double v = std::strtod(begin, &end);
-  while (end != nullptr && *end == ' ') ++end;
-  if (text.empty() || end == begin || *end != '\0' || !std::isfinite(v))
-    throw std::invalid_argument("simulation key '" + key + "': '" + text + "' is not a finite number");
-  return v;
+  const auto v = parse_real(text);
+  if (!v) throw std::invalid_argument("simulation key '" + key + "': " + number_error(text));
+  return *v;
 }
 
 bool parse_bool(const std::string& key, const std::string& text) {
