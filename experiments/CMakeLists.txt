@@ -1,3 +1,6 @@
+# Results files (results.json) and BROAD's trials.json are read and written with nlohmann/json.
+find_package(nlohmann_json 3 REQUIRED)
+
 # The subcommands live in a library so the tests can reach the table writers directly;
 # the `afckf` executable is main.cpp's dispatch table on top of it.
 add_library(afckf_experiments STATIC
@@ -8,10 +11,11 @@ add_library(afckf_experiments STATIC
   src/cmd_tune.cpp
   src/trial_source.cpp
   src/cmd_paper.cpp
+  src/paper.cpp
   src/cmd_broad.cpp
+  src/broad.cpp
   src/report.cpp
   src/plot.cpp
-  src/json.cpp
   src/run_info.cpp
   src/cmd_simulate.cpp
   src/cmd_plot.cpp
@@ -19,7 +23,7 @@ add_library(afckf_experiments STATIC
 )
 target_include_directories(afckf_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(afckf_experiments
-  PUBLIC afckf_core afckf_filters Boost::program_options Threads::Threads
+  PUBLIC afckf_core afckf_filters Boost::program_options Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE afckf_options)
 target_compile_definitions(afckf_experiments PRIVATE AFCKF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # afckf tune (issue 8); sim: trial specs simulate in memory when the simulator is built.

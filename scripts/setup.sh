@@ -3,7 +3,7 @@
 set -euo pipefail
 
 packages=(cmake g++ make libeigen3-dev libceres-dev libnlopt-cxx-dev libbenchmark-dev catch2
-          libboost-program-options-dev libhdf5-dev gnuplot-nox)
+          libboost-program-options-dev libhdf5-dev gnuplot-nox nlohmann-json3-dev)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -267,41 +267,32 @@ std::string format_eval_csv(const std::vector<EvalRow>& rows) {
   return os.str();
 }
 
-namespace {
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-      continue;
-    }
-    out += c;
-  }
-  return out + "\"";
+nlohmann::ordered_json metrics_json(const ErrorMetrics& m) {
+  using Json = nlohmann::ordered_json;
+  auto triple = [](const AxisTriple& t) { return Json{{"roll", t.roll}, {"pitch", t.pitch}, {"yaw", t.yaw}}; };
+  return Json{{"samples", m.samples},
+              {"euler_rms_deg", triple(m.euler_rms_deg)},
+              {"euler_var_deg2", triple(m.euler_var_deg2)},
+              {"broad_rmse_deg",
+               Json{{"total", m.total_rmse_deg}, {"heading", m.heading_rmse_deg}, {"inclination", m.inclination_rmse_deg}}}};
 }
-std::string json_number(double v) { return std::isfinite(v) ? format_exact(v) : "null"; }
-}  // namespace
 
 std::string format_eval_json(const std::vector<EvalRow>& rows) {
-  std::ostringstream os;
-  os << "{\"results\":[";
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const auto& r = rows[i];
-    const auto& m = r.metrics;
-    os << (i ? "," : "") << "{\"trial\":" << json_string(r.trial) << ",\"filter\":" << json_string(r.filter)
-       << ",\"samples\":" << m.samples << ",\"euler_rms_deg\":{\"roll\":" << json_number(m.euler_rms_deg.roll)
-       << ",\"pitch\":" << json_number(m.euler_rms_deg.pitch) << ",\"yaw\":" << json_number(m.euler_rms_deg.yaw)
-       << "},\"euler_var_deg2\":{\"roll\":" << json_number(m.euler_var_deg2.roll)
-       << ",\"pitch\":" << json_number(m.euler_var_deg2.pitch) << ",\"yaw\":" << json_number(m.euler_var_deg2.yaw)
-       << "},\"broad_rmse_deg\":{\"total\":" << json_number(m.total_rmse_deg)
-       << ",\"heading\":" << json_number(m.heading_rmse_deg)
-       << ",\"inclination\":" << json_number(m.inclination_rmse_deg) << "}}";
+  using Json = nlohmann::ordered_json;
+  Json results = Json::array();
+  for (const auto& r : rows) {
+    Json row{{"trial", r.trial}, {"filter", r.filter}};
+    const Json metrics = metrics_json(r.metrics);
+    for (const auto& [key, value] : metrics.items()) row[key] = value;
+    results.push_back(std::move(row));
   }
-  os << "]}\n";
-  return os.str();
+  return json_text(Json{{"results", std::move(results)}});
+}
+
+std::string json_text(const nlohmann::ordered_json& value) {
+  // Names come from files and the command line: bytes that are not UTF-8 become U+FFFD
+  // instead of failing the whole report.
+  return value.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
 }  // namespace afckf::cli

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "afckf/core/calibration.hpp"
 #include "afckf/core/metrics.hpp"
 #include "afckf/core/parallel.hpp"
@@ -92,7 +94,15 @@ struct EvalRow {
 
 std::string format_eval_markdown(const std::vector<EvalRow>& rows);
 std::string format_eval_csv(const std::vector<EvalRow>& rows);
+/// {"results":[...]}: per row the trial, the filter and metrics_json's members.
 std::string format_eval_json(const std::vector<EvalRow>& rows);
+
+/// One run's metrics as results.json holds them: samples, euler_rms_deg, euler_var_deg2 and
+/// broad_rmse_deg (a value that is not finite is null). Keys in that order.
+nlohmann::ordered_json metrics_json(const ErrorMetrics& m);
+
+/// `value` as compact JSON text with a final newline, what every results file holds.
+std::string json_text(const nlohmann::ordered_json& value);
 
 /// A number with `digits` decimals (fixed), for tables.
 std::string fixed(double v, int digits);

@@ -11,28 +11,23 @@
 #include <map>
 #include <sstream>
 
+#include "ablate.hpp"
+#include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "afckf/sim/simulator.hpp"
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "report.hpp"
-#include "run_info.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
 
 namespace afckf::cli {
 
-namespace {
+namespace ablate {
 
-/// A group of trials evaluated alike, and the three numbers the table shows for it.
-struct TrialGroup {
-  std::string name;                 ///< "broad", "damaged", "healthy"
-  std::vector<Trial> trials;
-  InitMode init = InitMode::kTruth;
-  bool broad_metrics = false;       ///< total/heading/inclination, else roll/pitch/yaw
-};
+namespace {
 
 std::array<double, 3> group_numbers(const ErrorMetrics& m, bool broad) {
   if (broad) return {m.total_rmse_deg, m.heading_rmse_deg, m.inclination_rmse_deg};
@@ -44,13 +39,6 @@ std::array<std::string, 3> group_columns(const TrialGroup& g) {
   return {g.name + "_roll_deg", g.name + "_pitch_deg", g.name + "_yaw_deg"};
 }
 
-/// The variants: the filter's defaults first, then each listed ablation.
-std::vector<Ablation> variants_of(const FilterInfo& info) {
-  std::vector<Ablation> v{{"defaults", "the registered defaults", {}, false}};
-  v.insert(v.end(), info.ablations.begin(), info.ablations.end());
-  return v;
-}
-
 std::string csv_field(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
   std::string out = "\"";
@@ -60,68 +48,55 @@ std::string csv_field(const std::string& s) {
 
 }  // namespace
 
-int cmd_ablate(int argc, char** argv) {
-  po::options_description opts(
-      "afckf ablate: run a filter with each of its parts and extensions switched to its simplest alternative, "
-      "on BROAD trials and simulated damaged-rotor and healthy flights, and write one table (Markdown and CSV) "
-      "of what each part buys where. `afckf filters` lists the filters' ablations.\n\n"
-      "BROAD trials start from the first sample (--init first), simulated flights from the true attitude, as in "
-      "the paper; the simulated flights get their true centrifugal constants omega_1, omega_2 (as a calibration "
-      "would give them) so that part A has something to switch off.\n\nOptions");
-  std::string filter = "afckf", broad_dir, out = "results/ablation";
-  unsigned seeds = 5, threads = 0;
-  double duration = 0.0;
-  opts.add_options()("help,h", "show this help")("filter", po::value(&filter)->default_value("afckf"),
-                                                 "the filter to ablate (one with ablations: afckf)")(
-      "broad", po::value(&broad_dir), "folder of BROAD .hdf5 trials (e.g. ../shared/data/broad); without it no BROAD column")(
-      "seeds", po::value(&seeds)->default_value(5), "simulated flights per scenario, seeds 1..N (0: none)")(
-      "duration", po::value(&duration)->default_value(0.0), "simulated flight length, s (0: the scenario's, 60 s)")(
-      "out", po::value(&out)->default_value("results/ablation"), "output folder: ablation.md, ablation.csv, ablation_trials.csv")(
-      "threads", po::value(&threads)->default_value(0), "worker threads (0: all cores); results do not depend on it");
-  po::variables_map vm;
-  if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
-  if (duration < 0.0 || !std::isfinite(duration)) throw std::invalid_argument("--duration must be >= 0");
-  const Registry& registry = builtin_registry();
-  const FilterInfo& info = registry.get(filter);
-  if (info.ablations.empty())
-    throw std::invalid_argument("filter '" + filter + "' lists no ablations (see afckf filters)");
-  const std::vector<Ablation> variants = variants_of(info);
+std::string Settings::validate() const {
+  if (duration < 0.0 || !std::isfinite(duration)) return "--duration must be >= 0";
+  return {};
+}
 
-  // Every variant's parameters, checked before anything runs.
-  std::vector<ParamSet> variant_params;
+std::vector<Ablation> variants_of(const FilterInfo& info) {
+  std::vector<Ablation> v{{"defaults", "the registered defaults", {}, false}};
+  v.insert(v.end(), info.ablations.begin(), info.ablations.end());
+  return v;
+}
+
+std::vector<ParamSet> variant_parameters(const FilterInfo& info, const std::vector<Ablation>& variants) {
+  std::vector<ParamSet> out;
   for (const Ablation& a : variants) {
     ParamSet p = info.defaults();
     for (const auto& [name, value] : a.values) p.set(name, value);
     const std::string why = info.validate(p);
-    if (!why.empty()) throw std::logic_error(filter + " ablation '" + a.label + "': " + why);
-    variant_params.push_back(std::move(p));
+    if (!why.empty()) throw std::logic_error(info.name + " ablation '" + a.label + "': " + why);
+    out.push_back(std::move(p));
   }
+  return out;
+}
 
-  Progress progress("afckf ablate");
+TrialGroup broad_group(const std::string& dir, unsigned threads, Progress& progress) {
+  if (!fs::is_directory(dir)) throw Error("--broad " + dir + ": not a directory");
+  std::vector<std::string> files;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".hdf5" || e.path().extension() == ".h5") files.push_back(e.path().string());
+  std::sort(files.begin(), files.end());
+  if (files.empty()) throw Error("--broad " + dir + ": no .hdf5 trials");
+  progress.update("reading " + std::to_string(files.size()) + " BROAD trials");
+  TrialGroup g{"broad", std::vector<Trial>(files.size()), InitMode::kFirstSample, true};
+  parallel_for(files.size(), threads, [&](std::size_t i) { g.trials[i] = read_trial(files[i]); });
+  return g;
+}
+
+std::vector<TrialGroup> simulated_groups(const Settings& settings, Progress& progress,
+                                         std::map<std::string, std::pair<double, double>>& omega_of) {
   std::vector<TrialGroup> groups;
-  if (!broad_dir.empty()) {
-    if (!fs::is_directory(broad_dir)) throw std::invalid_argument("--broad " + broad_dir + ": not a directory");
-    std::vector<std::string> files;
-    for (const auto& e : fs::directory_iterator(broad_dir))
-      if (e.path().extension() == ".hdf5" || e.path().extension() == ".h5") files.push_back(e.path().string());
-    std::sort(files.begin(), files.end());
-    if (files.empty()) throw std::invalid_argument("--broad " + broad_dir + ": no .hdf5 trials");
-    progress.update("reading " + std::to_string(files.size()) + " BROAD trials");
-    TrialGroup g{"broad", std::vector<Trial>(files.size()), InitMode::kFirstSample, true};
-    parallel_for(files.size(), threads, [&](std::size_t i) { g.trials[i] = read_trial(files[i]); });
-    groups.push_back(std::move(g));
-  }
-  // Simulated flights, with the truth's ω₁, ω₂ handed to the filter per trial below.
-  std::map<std::string, std::pair<double, double>> omega_of;  // trial name → (ω₁, ω₂)
+  const unsigned seeds = settings.seeds;
   for (const std::string scenario : {"damaged-rotor", "healthy"}) {
     if (seeds == 0) break;
     progress.update("simulating " + std::to_string(seeds) + " " + scenario + " flights");
     TrialGroup g{scenario == std::string("damaged-rotor") ? "damaged" : "healthy", std::vector<Trial>(seeds),
                  InitMode::kTruth, false};
     std::vector<std::pair<double, double>> omegas(seeds);
-    parallel_for(seeds, threads, [&](std::size_t i) {
+    parallel_for(seeds, settings.threads, [&](std::size_t i) {
       std::vector<std::pair<std::string, std::string>> keys;
-      if (duration > 0.0) keys.emplace_back("duration_s", format_exact(duration));
+      if (settings.duration > 0.0) keys.emplace_back("duration_s", format_exact(settings.duration));
       const sim::SimulationOutput o = sim::simulate(scenario, i + 1, keys);
       g.trials[i] = o.trial;
       omegas[i] = {sim::truth_value(o, "omega1_m"), sim::truth_value(o, "omega2_m")};
@@ -129,17 +104,22 @@ int cmd_ablate(int argc, char** argv) {
     for (unsigned i = 0; i < seeds; ++i) omega_of[g.trials[i].name] = omegas[i];
     groups.push_back(std::move(g));
   }
-  if (groups.empty()) throw std::invalid_argument("nothing to run: give --broad DIR and/or --seeds N > 0");
+  return groups;
+}
 
-  // One job per (variant, trial); results in fixed slots, so the output does not depend on
-  // the thread count.
-  struct Job {
-    std::size_t variant, group, trial;
-  };
+std::vector<Job> jobs_of(std::size_t variants, const std::vector<TrialGroup>& groups) {
   std::vector<Job> jobs;
-  for (std::size_t v = 0; v < variants.size(); ++v)
+  for (std::size_t v = 0; v < variants; ++v)
     for (std::size_t g = 0; g < groups.size(); ++g)
       for (std::size_t t = 0; t < groups[g].trials.size(); ++t) jobs.push_back({v, g, t});
+  return jobs;
+}
+
+std::vector<ErrorMetrics> run_jobs(const FilterInfo& info, const std::vector<Ablation>& variants,
+                                   const std::vector<ParamSet>& variant_params,
+                                   const std::vector<TrialGroup>& groups, const std::vector<Job>& jobs,
+                                   const std::map<std::string, std::pair<double, double>>& omega_of,
+                                   unsigned threads, Progress& progress) {
   std::vector<ErrorMetrics> results(jobs.size());
   std::atomic<std::size_t> finished{0};
   const bool has_omega = info.defaults().contains("omega_1_m") && info.defaults().contains("omega_2_m");
@@ -162,9 +142,12 @@ int cmd_ablate(int argc, char** argv) {
     if (done % 16 == 0 || done == jobs.size())
       progress.update(std::to_string(done) + "/" + std::to_string(jobs.size()) + " runs");
   });
-  progress.done();
+  return results;
+}
 
-  // Means per variant and group.
+Summary summarize(const std::string& filter, const std::vector<Ablation>& variants,
+                  const std::vector<TrialGroup>& groups, const std::vector<Job>& jobs,
+                  const std::vector<ErrorMetrics>& results) {
   NumberTable table;
   table.caption = filter + " ablation: mean RMSE (deg) per group; BROAD --init first, simulated flights --init truth";
   table.columns.push_back("variant");
@@ -193,21 +176,73 @@ int cmd_ablate(int argc, char** argv) {
     }
     table.rows.emplace_back(variants[v].label, row);
   }
+  return {table, trials_csv.str()};
+}
 
+std::string markdown(const Settings& s, const std::vector<Ablation>& variants, const std::vector<TrialGroup>& groups,
+                     const NumberTable& table) {
   std::ostringstream md;
-  md << "# " << filter << " ablation\n\n"
-     << "Mean RMSE in degrees. BROAD: " << (broad_dir.empty() ? std::string("not run") : broad_dir) << " ("
+  md << "# " << s.filter << " ablation\n\n"
+     << "Mean RMSE in degrees. BROAD: " << (s.broad_dir.empty() ? std::string("not run") : s.broad_dir) << " ("
      << (groups.front().broad_metrics ? std::to_string(groups.front().trials.size()) : std::string("0"))
-     << " trials, --init first; total / heading / inclination). Simulated: seeds 1.." << seeds
+     << " trials, --init first; total / heading / inclination). Simulated: seeds 1.." << s.seeds
      << " of damaged-rotor and healthy (--init truth; roll / pitch / yaw), with the true omega_1, omega_2.\n\n"
      << number_table_markdown(table, 2) << "\n| variant | what is switched |\n|---|---|\n";
   for (const Ablation& a : variants) md << "| " << a.label << " | " << a.description << " |\n";
-  fs::create_directories(out);
-  write_file_atomic((fs::path(out) / "ablation.md").string(), md.str());
-  write_file_atomic((fs::path(out) / "ablation.csv").string(), number_table_csv(table));
-  write_file_atomic((fs::path(out) / "ablation_trials.csv").string(), trials_csv.str());
-  std::cout << md.str();
-  std::cerr << "afckf ablate: wrote " << (fs::path(out) / "ablation.md").string() << ", ablation.csv, ablation_trials.csv\n";
+  return md.str();
+}
+
+void run(const Settings& s) {
+  if (const std::string why = s.validate(); !why.empty()) throw Error(why);
+  const Registry& registry = builtin_registry();
+  const FilterInfo& info = registry.get(s.filter);
+  if (info.ablations.empty()) throw Error("filter '" + s.filter + "' lists no ablations (see afckf filters)");
+  const std::vector<Ablation> variants = variants_of(info);
+  const std::vector<ParamSet> variant_params = variant_parameters(info, variants);
+
+  Progress progress("afckf ablate");
+  std::vector<TrialGroup> groups;
+  if (!s.broad_dir.empty()) groups.push_back(broad_group(s.broad_dir, s.threads, progress));
+  // Simulated flights, with the truth's ω₁, ω₂ handed to the filter per trial.
+  std::map<std::string, std::pair<double, double>> omega_of;  // trial name → (ω₁, ω₂)
+  for (TrialGroup& g : simulated_groups(s, progress, omega_of)) groups.push_back(std::move(g));
+  if (groups.empty()) throw Error("nothing to run: give --broad DIR and/or --seeds N > 0");
+
+  const std::vector<Job> jobs = jobs_of(variants.size(), groups);
+  const auto results = run_jobs(info, variants, variant_params, groups, jobs, omega_of, s.threads, progress);
+  progress.done();
+
+  const Summary summary = summarize(s.filter, variants, groups, jobs, results);
+  const std::string md = markdown(s, variants, groups, summary.table);
+  fs::create_directories(s.out);
+  write_file_atomic((fs::path(s.out) / "ablation.md").string(), md);
+  write_file_atomic((fs::path(s.out) / "ablation.csv").string(), number_table_csv(summary.table));
+  write_file_atomic((fs::path(s.out) / "ablation_trials.csv").string(), summary.trials_csv);
+  std::cout << md;
+  std::cerr << "afckf ablate: wrote " << (fs::path(s.out) / "ablation.md").string() << ", ablation.csv, ablation_trials.csv\n";
+}
+
+}  // namespace ablate
+
+int cmd_ablate(int argc, char** argv) {
+  po::options_description opts(
+      "afckf ablate: run a filter with each of its parts and extensions switched to its simplest alternative, "
+      "on BROAD trials and simulated damaged-rotor and healthy flights, and write one table (Markdown and CSV) "
+      "of what each part buys where. `afckf filters` lists the filters' ablations.\n\n"
+      "BROAD trials start from the first sample (--init first), simulated flights from the true attitude, as in "
+      "the paper; the simulated flights get their true centrifugal constants omega_1, omega_2 (as a calibration "
+      "would give them) so that part A has something to switch off.\n\nOptions");
+  ablate::Settings s;
+  opts.add_options()("help,h", "show this help")("filter", po::value(&s.filter)->default_value("afckf"),
+                                                 "the filter to ablate (one with ablations: afckf)")(
+      "broad", po::value(&s.broad_dir), "folder of BROAD .hdf5 trials (e.g. ../shared/data/broad); without it no BROAD column")(
+      "seeds", po::value(&s.seeds)->default_value(5), "simulated flights per scenario, seeds 1..N (0: none)")(
+      "duration", po::value(&s.duration)->default_value(0.0), "simulated flight length, s (0: the scenario's, 60 s)")(
+      "out", po::value(&s.out)->default_value("results/ablation"), "output folder: ablation.md, ablation.csv, ablation_trials.csv")(
+      "threads", po::value(&s.threads)->default_value(0), "worker threads (0: all cores); results do not depend on it");
+  po::variables_map vm;
+  if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
+  ablate::run(s);
   return 0;
 }
 
