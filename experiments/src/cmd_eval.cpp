@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
@@ -34,6 +35,21 @@ Trial builtin_demo_trial() {
   return make_synthetic_trial(o);
 }
 
+/// run_filter that also writes DIR/<trial>.<filter>.trace.csv (and, with `plot`, renders it).
+std::vector<Quat> run_traced(const FilterInfo& info, const ParamSet& params, const Trial& trial, InitMode mode,
+                             const std::string& trace_dir, bool plot) {
+  const auto estimator = info.make(params, trial.sensor);
+  DiagnosticTrace trace;
+  std::vector<Quat> est = run_estimator(*estimator, trial, initial_attitude(trial, mode), trace);
+  const std::string path = (std::filesystem::path(trace_dir) / (trial.name + "." + info.name + ".trace.csv")).string();
+  write_file_atomic(path, format_trace_csv(trial, est, trace));
+  if (plot) {
+    std::string error;
+    if (!render_strip_chart(trace_strip_chart(path, {}), path.substr(0, path.size() - 4), error)) throw Error(error);
+  }
+  return est;
+}
+
 }  // namespace
 
 int cmd_eval(int argc, char** argv) {
@@ -62,9 +78,9 @@ int cmd_eval(int argc, char** argv) {
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
   if (format != "md" && format != "csv" && format != "json")
-    throw std::invalid_argument("--format must be md, csv or json, got '" + format + "'");
-  if (plot && trace_dir.empty()) throw std::invalid_argument("--plot needs --trace DIR");
-  if (plot && !gnuplot_available()) throw std::runtime_error("--plot: gnuplot is not installed (Debian: gnuplot-nox)");
+    throw Error("--format must be md, csv or json, got '" + format + "'");
+  if (plot && trace_dir.empty()) throw Error("--plot needs --trace DIR");
+  if (plot && !gnuplot_available()) throw Error("--plot: gnuplot is not installed (Debian: gnuplot-nox)");
   const InitMode mode = parse_init_mode(init);
   const Registry& registry = builtin_registry();
   const auto names = filter_options.names(registry);
@@ -78,28 +94,16 @@ int cmd_eval(int argc, char** argv) {
     trials = load_trial_specs(data, threads);  // files and sim:SCENARIO:SEEDS specs
   }
   for (const auto& t : trials)
-    if (!t.has_truth()) throw std::runtime_error(t.source + ": has no ground truth (q_w..q_z), nothing to evaluate");
+    if (!t.has_truth()) throw InputError(t.source + ": has no ground truth (q_w..q_z), nothing to evaluate");
   apply_calibration_option(filter_options, registry, trials, param_sets, std::cerr);
 
   std::vector<EvalRow> rows(trials.size() * names.size());
   parallel_for(rows.size(), threads, [&](std::size_t job) {
     const Trial& trial = trials[job / names.size()];
     const std::string& name = names[job % names.size()];
-    std::vector<Quat> est;
-    if (trace_dir.empty()) {
-      est = run_filter(registry.get(name), param_sets.at(name), trial, mode);
-    } else {
-      const auto estimator = registry.get(name).make(param_sets.at(name), trial.sensor);
-      DiagnosticTrace trace;
-      est = run_estimator(*estimator, trial, initial_attitude(trial, mode), trace);
-      const std::string path = (std::filesystem::path(trace_dir) / (trial.name + "." + name + ".trace.csv")).string();
-      write_file_atomic(path, format_trace_csv(trial, est, trace));
-      if (plot) {
-        std::string error;
-        if (!render_strip_chart(trace_strip_chart(path, {}), path.substr(0, path.size() - 4), error))
-          throw std::runtime_error(error);
-      }
-    }
+    const std::vector<Quat> est =
+        trace_dir.empty() ? run_filter(registry.get(name), param_sets.at(name), trial, mode)
+                          : run_traced(registry.get(name), param_sets.at(name), trial, mode, trace_dir, plot);
     rows[job] = EvalRow{trial.name, name, compute_metrics(trial, est)};
     if (!estimates.empty()) {
       std::vector<double> t;

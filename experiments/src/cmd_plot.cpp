@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "afckf/core/error.hpp"
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "plot.hpp"
@@ -36,10 +37,10 @@ int cmd_plot(int argc, char** argv) {
   positional.add("trace", -1);
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm, &positional)) return 0;
-  if (traces.empty()) throw std::invalid_argument("no trace file given (afckf plot TRACE.csv; see --help)");
-  if (!out.empty() && traces.size() > 1) throw std::invalid_argument("--out takes one trace, got " + std::to_string(traces.size()));
-  if (to > 0.0 && !(from < to)) throw std::invalid_argument("--from must be before --to");
-  if (!gnuplot_available()) throw std::runtime_error("gnuplot is not installed (Debian: gnuplot-nox)");
+  if (traces.empty()) throw Error("no trace file given (afckf plot TRACE.csv; see --help)");
+  if (!out.empty() && traces.size() > 1) throw Error("--out takes one trace, got " + std::to_string(traces.size()));
+  if (to > 0.0 && !(from < to)) throw Error("--from must be before --to");
+  if (!gnuplot_available()) throw Error("gnuplot is not installed (Debian: gnuplot-nox)");
   for (const std::string& trace : traces) {
     StripChart chart = trace_strip_chart(trace, signals);
     chart.t_from = from;
@@ -48,7 +49,7 @@ int cmd_plot(int argc, char** argv) {
     if (to <= 0.0 && from > 0.0) chart.t_to = 1e300;  // from a time to the end
     const std::string base = !out.empty() ? out : (std::filesystem::path(trace).replace_extension("")).string();
     std::string error;
-    if (!render_strip_chart(chart, base, error)) throw std::runtime_error(error);
+    if (!render_strip_chart(chart, base, error)) throw Error(error);
     std::cerr << "afckf plot: wrote " << base << ".png" << (svg ? " and .svg\n" : "\n");
   }
   return 0;

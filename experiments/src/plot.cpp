@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <sstream>
 
+#include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
 
 namespace afckf::cli {
@@ -102,13 +103,13 @@ StripChart trace_strip_chart(const std::string& trace_csv, const std::vector<std
 }
 
 bool render_strip_chart(const StripChart& c, const std::string& out_base, std::string& error) {
-  if (c.panels.empty()) throw std::invalid_argument(c.data_csv + ": nothing to plot (no panels)");
+  if (c.panels.empty()) throw Error(c.data_csv + ": nothing to plot (no panels)");
   auto column = [&c](const std::string& name) {
     for (std::size_t i = 0; i < c.header.size(); ++i)
       if (c.header[i] == name) return i + 1;  // gnuplot counts from 1
     std::string known;
     for (std::size_t i = 1; i < c.header.size(); ++i) known += (i > 1 ? ", " : "") + c.header[i];
-    throw std::invalid_argument(c.data_csv + ": no column '" + name + "'; it has: " + known);
+    throw Error(c.data_csv + ": no column '" + name + "'; it has: " + known);
   };
   std::ostringstream body;
   const std::size_t n = c.panels.size();

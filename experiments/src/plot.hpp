@@ -42,11 +42,11 @@ struct StripChart {
 /// panel per item of `panels` ("a,b" puts a and b in one panel), or, when `panels` is
 /// empty, one panel per diagnostic signal (every column after the fixed ones of
 /// format_trace_csv). Throws afckf::InputError when the file cannot be read or has no
-/// header, std::invalid_argument for a column it does not have.
+/// header, afckf::Error for a column it does not have.
 StripChart trace_strip_chart(const std::string& trace_csv, const std::vector<std::string>& panels);
 
 /// Writes <out_base>.gp and renders <out_base>.png (and <out_base>.svg) of the strip chart.
-/// Throws std::invalid_argument when a panel names a column the header does not have
+/// Throws afckf::Error when a panel names a column the header does not have
 /// (listing those it has); returns false (and fills `error`) when gnuplot fails.
 bool render_strip_chart(const StripChart& chart, const std::string& out_base, std::string& error);
 

@@ -47,7 +47,7 @@ const PaperTable& paper_table(const std::string& id) {
   };
   for (const auto& t : tables)
     if (t.id == id) return t;
-  throw std::invalid_argument("no paper table '" + id + "'");
+  throw std::logic_error("no paper table '" + id + "'");
 }
 
 std::string paper_label(const std::string& filter) {

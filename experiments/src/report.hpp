@@ -31,7 +31,8 @@ struct PaperTable {
   std::string id;
   std::vector<std::pair<std::string, std::array<double, 3>>> columns;
 };
-/// Tables I–IV of Solanki & de Visser 2022 (real Bebop 2 flights). Throws on other ids.
+/// Tables I–IV of Solanki & de Visser 2022 (real Bebop 2 flights). Throws std::logic_error
+/// on other ids (the ids are the program's own, never a user's).
 const PaperTable& paper_table(const std::string& id);
 /// The paper's labels for our registry names (madgwick → Madgwick, valenti →
 /// Complementary, roetenberg → Kalman), and for the two AFCKFs ("AFCKF as printed" for
