@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "afckf/core/io.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
@@ -21,12 +23,30 @@ using Run = test::CliRun;
 Run cli(const std::string& args) { return test::run_cli(args); }
 }  // namespace
 
+namespace {
+/// The subcommands `afckf --help` lists: the first word of each indented line after
+/// "commands:", so the list is main.cpp's table and nothing the test restates.
+std::vector<std::string> listed_subcommands() {
+  std::istringstream in(cli("--help").out);
+  std::vector<std::string> names;
+  bool in_commands = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line == "commands:") in_commands = true;
+    else if (in_commands && line.rfind("  ", 0) == 0) names.push_back(line.substr(2, line.find(' ', 2) - 2));
+  }
+  return names;
+}
+}  // namespace
+
 TEST_CASE("cli: every subcommand has --help", "[cli]") {
-  for (const std::string sub : {"filters", "eval", "plot", "ablate"}) {
+  const std::vector<std::string> subcommands = listed_subcommands();
+  INFO(cli("--help").out);
+  REQUIRE(subcommands.size() >= 9);  // filters, eval, identify, tune, paper, broad, ablate, plot, simulate at least
+  for (const std::string& sub : subcommands) {
     INFO(sub);
     const Run r = cli(sub + " --help");
     CHECK(r.code == 0);
-    CHECK(r.out.find("afckf " + sub) != std::string::npos);
+    CHECK(r.out.find("afckf " + sub + ":") != std::string::npos);
   }
   CHECK(cli("").code == 2);
   CHECK(cli("frobnicate").code == 2);
@@ -41,10 +61,21 @@ TEST_CASE("cli: eval prints the documented JSON shape", "[cli]") {
   write_csv_trial(make_synthetic_trial(o), path);
   const Run r = cli("eval --data " + path + " --filter gyro,accmag --format json --threads 1");
   REQUIRE(r.code == 0);
-  for (const std::string key : {"{\"results\":[{\"trial\":\"trial\",\"filter\":\"gyro\",\"samples\":", "\"euler_rms_deg\":{\"roll\":",
-                                "\"euler_var_deg2\":{\"roll\":", "\"broad_rmse_deg\":{\"total\":", "\"heading\":",
-                                "\"inclination\":", "\"filter\":\"accmag\""})
-    CHECK(r.out.find(key) != std::string::npos);
+  const auto json = nlohmann::json::parse(r.out);
+  const auto& results = json.at("results");
+  REQUIRE(results.size() == 2);
+  CHECK(results[0].at("trial") == "trial");
+  CHECK(results[0].at("filter") == "gyro");
+  CHECK(results[1].at("filter") == "accmag");
+  for (const auto& row : results) {
+    CHECK(row.at("samples").is_number_unsigned());
+    for (const std::string axis : {"roll", "pitch", "yaw"}) {
+      CHECK(row.at("euler_rms_deg").at(axis).is_number_float());
+      CHECK(row.at("euler_var_deg2").at(axis).is_number_float());
+    }
+    for (const std::string metric : {"total", "heading", "inclination"})
+      CHECK(row.at("broad_rmse_deg").at(metric).is_number_float());
+  }
   // Same result whatever the thread count.
   CHECK(cli("eval --data " + path + " " + path + " --filter gyro,accmag --format csv --threads 1").out ==
         cli("eval --data " + path + " " + path + " --filter gyro,accmag --format csv --threads 2").out);
@@ -147,10 +178,9 @@ TEST_CASE("cli: eval --trace writes the estimates, the errors and each filter's 
   double sum2 = 0.0;
   for (const auto& row : a.rows) sum2 += std::pow(std::stod(row[column("err_total_deg")]), 2);
   const Run json = cli("eval --data " + path + " --filter afckf --format json --threads 1");
-  const std::string key = "\"broad_rmse_deg\":{\"total\":";
-  const auto at = json.out.find(key);
-  REQUIRE(at != std::string::npos);
-  CHECK(std::sqrt(sum2 / a.rows.size()) == Approx(std::stod(json.out.substr(at + key.size()))).epsilon(1e-9));
+  REQUIRE(json.code == 0);
+  const double total = nlohmann::json::parse(json.out).at("results").at(0).at("broad_rmse_deg").at("total");
+  CHECK(std::sqrt(sum2 / a.rows.size()) == Approx(total).epsilon(1e-9));
   // --plot without --trace is an error that says so.
   const Run bad = cli("eval --data " + path + " --filter afckf --plot");
   CHECK(bad.code == 1);

@@ -1,12 +1,20 @@
 // `afckf paper` and `afckf broad` end to end through the built binary.
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "broad.hpp"
+#include "paper.hpp"
 #include "test_support.hpp"
 
 using namespace afckf;
@@ -14,13 +22,13 @@ namespace fs = std::filesystem;
 
 namespace {
 using Run = test::CliRun;
-Run cli(const std::string& args) { return test::run_cli(args); }
+Run run_afckf(const std::string& args) { return test::run_cli(args); }
 bool contains(const std::string& text, const std::string& what) { return text.find(what) != std::string::npos; }
 }  // namespace
 
 TEST_CASE("paper: one short seed writes every table, figure and the index", "[experiments][paper]") {
   const auto dir = test::scratch_dir("paper");
-  const Run r = cli("paper --seeds 1 --duration 5 --timing-min-time 0.01 --timing-repetitions 1 --out " + dir.string());
+  const Run r = run_afckf("paper --seeds 1 --duration 5 --timing-min-time 0.01 --timing-repetitions 1 --out " + dir.string());
   INFO(r.out);
   REQUIRE(r.code == 0);
   for (const std::string id : {"I", "II", "III", "IV", "V"})
@@ -40,17 +48,24 @@ TEST_CASE("paper: one short seed writes every table, figure and the index", "[ex
   CHECK(contains(table1, "afckf (AFCKF, extended)"));
   CHECK(contains(table1, "afckf_paper (AFCKF as printed)"));
   CHECK(contains(table1, "9.8865"));  // the paper's AFCKF yaw RMS beside ours
-  const std::string json = read_file((dir / "results.json").string());
-  CHECK(contains(json, "\"damaged-rotor\""));
-  CHECK(contains(json, "\"healthy\""));
-  CHECK(contains(json, "\"table_V\""));
-  CHECK_FALSE(contains(json, "null"));  // every number finite
+  const auto json = nlohmann::json::parse(read_file((dir / "results.json").string()));
+  CHECK(json.at("settings").at("seeds") == 1);
+  CHECK(json.at("scenarios").contains("damaged-rotor"));
+  CHECK(json.at("scenarios").contains("healthy"));
+  CHECK(json.at("table_V").is_array());
+  // Every number finite: a NaN or infinity would be written as null.
+  std::function<void(const nlohmann::json&)> no_null = [&](const nlohmann::json& j) {
+    CHECK_FALSE(j.is_null());
+    if (j.is_structured())
+      for (const auto& item : j) no_null(item);
+  };
+  no_null(json);
   fs::remove_all(dir);
 }
 
 TEST_CASE("paper: bad options are clear errors", "[experiments][paper]") {
-  CHECK(cli("paper --seeds 0 --out /tmp/x").code != 0);
-  const Run r = cli("paper --seeds 1 --duration 1 --sim nosuchkey=1 --out /tmp/afckf_never_written");
+  CHECK(run_afckf("paper --seeds 0 --out /tmp/x").code != 0);
+  const Run r = run_afckf("paper --seeds 1 --duration 1 --sim nosuchkey=1 --out /tmp/afckf_never_written");
   CHECK(r.code != 0);
   CHECK(contains(r.out, "nosuchkey"));
 }
@@ -62,7 +77,7 @@ TEST_CASE("broad: two BROAD trials give per-trial and per-group tables and a cha
     return;
   }
   const auto dir = test::scratch_dir("broad");
-  const Run r = cli("broad --dir " + data.string() +
+  const Run r = run_afckf("broad --dir " + data.string() +
                     " --trials 02_undisturbed_slow_rotation_B,24_disturbed_tapping_A --filter gyro,accmag --out " + dir.string());
   INFO(r.out);
   REQUIRE(r.code == 0);
@@ -73,7 +88,7 @@ TEST_CASE("broad: two BROAD trials give per-trial and per-group tables and a cha
   CHECK(contains(groups, "undisturbed (1)"));
   CHECK(contains(groups, "tapping (1)"));
   CHECK(contains(groups, "all_trials (2)"));
-  CHECK(cli("broad --dir " + data.string() + " --trials nosuch --out " + dir.string()).code != 0);
+  CHECK(run_afckf("broad --dir " + data.string() + " --trials nosuch --out " + dir.string()).code != 0);
   fs::remove_all(dir);
 }
 
@@ -106,14 +121,14 @@ TEST_CASE("paper: --calibration with {seed} corrects each simulated flight and s
           "[experiments][paper][calibration]") {
   const auto dir = test::scratch_dir("paper_calibration");
   // The true constants of seed 1's uncalibrated sensors, as `afckf simulate` writes them.
-  REQUIRE(cli("simulate --seed 1 --duration 8 --set sensor_preset=uncalibrated --out " + (dir / "flight1.csv").string())
+  REQUIRE(run_afckf("simulate --seed 1 --duration 8 --set sensor_preset=uncalibrated --out " + (dir / "flight1.csv").string())
               .code == 0);
   REQUIRE(fs::exists(dir / "flight1.truth.ini"));
   const std::string common = "paper --seeds 1 --duration 8 --filter afckf --sim sensor_preset=uncalibrated "
                              "--timing-min-time 0.01 --timing-repetitions 1 --threads 1 --out ";
-  const Run raw = cli(common + (dir / "raw").string());
+  const Run raw = run_afckf(common + (dir / "raw").string());
   REQUIRE(raw.code == 0);
-  const Run corrected = cli(common + (dir / "corrected").string() + " --calibration " +
+  const Run corrected = run_afckf(common + (dir / "corrected").string() + " --calibration " +
                             (dir / "flight{seed}.truth.ini").string());
   INFO(corrected.out);
   REQUIRE(corrected.code == 0);
@@ -130,7 +145,7 @@ TEST_CASE("paper: --calibration with {seed} corrects each simulated flight and s
       CHECK(after < 1.0);
     }
   // Seed 2 has no file: a clear error naming it, and nothing written.
-  const Run missing = cli("paper --seeds 2 --duration 8 --filter afckf --out " + (dir / "never").string() +
+  const Run missing = run_afckf("paper --seeds 2 --duration 8 --filter afckf --out " + (dir / "never").string() +
                           " --calibration " + (dir / "flight{seed}.truth.ini").string());
   CHECK(missing.code != 0);
   CHECK(contains(missing.out, "flight2.truth.ini"));
@@ -150,9 +165,9 @@ TEST_CASE("broad: --calibration applies one file to every trial and hands omega 
   // A wrong gyro offset of 2 deg/s on x: the gyro-only filter must get worse on both trials.
   const std::string cal = (dir / "cal.ini").string();
   write_file_atomic(cal, "# test calibration\ngyro_offset_x_rad_s = 0.0349\ngyro_offset_y_rad_s = 0\ngyro_offset_z_rad_s = 0\nomega1_m = 0.004\n");
-  const Run plain = cli("broad --dir " + data.string() + trials + " --filter gyro,afckf --out " + (dir / "plain").string());
+  const Run plain = run_afckf("broad --dir " + data.string() + trials + " --filter gyro,afckf --out " + (dir / "plain").string());
   REQUIRE(plain.code == 0);
-  const Run with = cli("broad --dir " + data.string() + trials + " --filter gyro,afckf --calibration " + cal +
+  const Run with = run_afckf("broad --dir " + data.string() + trials + " --filter gyro,afckf --calibration " + cal +
                        " --out " + (dir / "with").string());
   INFO(with.out);
   REQUIRE(with.code == 0);
@@ -172,7 +187,7 @@ TEST_CASE("broad: --calibration applies one file to every trial and hands omega 
   // Several files merge in order: the later file's omega wins, the earlier's gyro stays.
   const std::string later = (dir / "later.ini").string();
   write_file_atomic(later, "omega1_m = 0.002\n");
-  const Run merged = cli("broad --dir " + data.string() + trials + " --filter gyro,afckf --calibration " + cal + " " +
+  const Run merged = run_afckf("broad --dir " + data.string() + trials + " --filter gyro,afckf --calibration " + cal + " " +
                          later + " --out " + (dir / "merged").string());
   INFO(merged.out);
   CHECK(merged.code == 0);
@@ -180,16 +195,97 @@ TEST_CASE("broad: --calibration applies one file to every trial and hands omega 
   CHECK(contains(merged.out, "later.ini: omega1/omega2 (over the files before it)"));
   CHECK(gyro_total("merged", "02_undisturbed_slow_rotation_B") == gyro_total("with", "02_undisturbed_slow_rotation_B"));
   // --set wins over the calibration file.
-  const Run explicit_set = cli("broad --dir " + data.string() + trials + " --filter afckf --calibration " + cal +
+  const Run explicit_set = run_afckf("broad --dir " + data.string() + trials + " --filter afckf --calibration " + cal +
                                " --set afckf.omega_1_m=0 --out " + (dir / "set").string());
   CHECK(explicit_set.code == 0);
   CHECK(contains(explicit_set.out, "afckf.omega_1_m given explicitly: kept 0"));
   // A malformed file: the error names file and line; no output folder.
   write_file_atomic(cal, "gyro_offset_x_rad_s = 0.1\nthis line is wrong\n");
-  const Run bad = cli("broad --dir " + data.string() + trials + " --filter gyro --calibration " + cal + " --out " +
+  const Run bad = run_afckf("broad --dir " + data.string() + trials + " --filter gyro --calibration " + cal + " --out " +
                       (dir / "bad").string());
   CHECK(bad.code != 0);
   CHECK(contains(bad.out, cal + ":2"));
   CHECK_FALSE(fs::exists(dir / "bad"));
+  fs::remove_all(dir);
+}
+
+// The steps themselves, without the binary.
+
+TEST_CASE("paper steps: the tables hold yaw, pitch, roll of every seed in filter order", "[experiments][paper]") {
+  const auto& spec = cli::paper::scenarios().front();
+  CHECK(spec.rms_table == "I");
+  auto metrics = [](double yaw, double pitch, double roll) {
+    ErrorMetrics m;
+    m.euler_rms_deg = {roll, pitch, yaw};
+    m.euler_var_deg2 = {roll * roll, pitch * pitch, yaw * yaw};
+    return m;
+  };
+  const std::vector<std::string> names = {"b_filter", "a_filter"};
+  const std::vector<cli::paper::Run> runs = {{1, {metrics(10, 2, 1), metrics(100, 20, 3)}},
+                                             {2, {metrics(30, 4, 1), metrics(200, 40, 5)}}};
+  const auto tables = cli::paper::axis_tables(spec, names, runs);
+  const cli::AxisTable& rms = tables[0];
+  CHECK(rms.id == "I");
+  CHECK(tables[1].id == "II");
+  CHECK(rms.filters == names);
+  CHECK(rms.rows[0][0].mean == 20.0);  // yaw of b_filter over both seeds
+  CHECK(rms.rows[0][0].min == 10.0);
+  CHECK(rms.rows[0][0].max == 30.0);
+  CHECK(rms.rows[1][1].mean == 30.0);  // pitch of a_filter
+  CHECK(rms.rows[2][1].max == 5.0);    // roll of a_filter
+  CHECK(tables[1].rows[0][1].max == 40000.0);
+  // results.json: names escaped, doubles exact, filter order kept.
+  const std::vector<std::string> odd = {"quote\"d", "back\\slash"};
+  std::vector<cli::paper::Run> exact = {{7, {metrics(0.1 + 0.2, 1e-300, 123456789.123456789),
+                                             metrics(std::numeric_limits<double>::denorm_min(), 2.0 / 3.0, 1e300)}}};
+  const auto json = nlohmann::ordered_json::parse(
+      cli::json_text(cli::paper::scenario_json(odd, exact, cli::paper::axis_tables(spec, odd, exact))));
+  const auto& filters = json.at("runs").at(0).at("filters");
+  CHECK(json.at("runs").at(0).at("seed") == 7);
+  CHECK(filters.begin().key() == odd[0]);
+  CHECK(filters.at(odd[0]).at("euler_rms_deg").at("yaw").get<double>() == 0.1 + 0.2);
+  CHECK(filters.at(odd[0]).at("euler_rms_deg").at("pitch").get<double>() == 1e-300);
+  CHECK(filters.at(odd[0]).at("euler_rms_deg").at("roll").get<double>() == 123456789.123456789);
+  CHECK(filters.at(odd[1]).at("euler_rms_deg").at("yaw").get<double>() == std::numeric_limits<double>::denorm_min());
+  CHECK(filters.at(odd[1]).at("euler_rms_deg").at("pitch").get<double>() == 2.0 / 3.0);
+  CHECK(json.at("tables").at("I").at(odd[1]).at("roll").at("mean").get<double>() == 1e300);
+}
+
+TEST_CASE("broad steps: groups of trials.json in its order, restricted to the trials present",
+          "[experiments][broad]") {
+  const auto dir = test::scratch_dir("broad_groups");
+  const auto path = dir / "trials.json";
+  write_file_atomic(path.string(), R"({"groups": [{"name": "all"}, {"name": "empty"}, {"name": "fast \"one\""}],
+    "trials": {"a": {"groups": ["all", "fast \"one\""]}, "b": {"groups": ["all"]}, "c": {"groups": ["empty"]}}})");
+  std::ostringstream log;
+  const auto groups = cli::broad::read_groups(path, {"b", "a", "unlisted"}, log);
+  REQUIRE(groups.size() == 2);  // "empty" has none of the present trials
+  CHECK(groups[0].name == "all");
+  CHECK(groups[0].trials == std::vector<std::string>{"b", "a"});
+  CHECK(groups[1].name == "fast \"one\"");
+  CHECK(groups[1].trials == std::vector<std::string>{"a"});
+  CHECK(contains(log.str(), "unlisted is not listed"));
+
+  // Tables from the groups: the mean per group, rows "NAME (N)".
+  cli::broad::Results results{{"b", "a"}, {"f"}, std::vector<cli::EvalRow>(2)};
+  results.rows[0].metrics.total_rmse_deg = 1.0;
+  results.rows[1].metrics.total_rmse_deg = 4.0;
+  const auto per_group = cli::broad::per_group_table(results, groups, 0);
+  REQUIRE(per_group.rows.size() == 2);
+  CHECK(per_group.rows[0].first == "all (2)");
+  CHECK(per_group.rows[0].second == std::vector<double>{2.5});
+  CHECK(per_group.rows[1].second == std::vector<double>{4.0});
+  const auto per_trial = cli::broad::per_trial_table(results, 0);
+  CHECK(per_trial.rows.back().first == "mean");
+  CHECK(per_trial.rows.back().second == std::vector<double>{2.5});
+
+  // Not JSON: an input error that names the file.
+  write_file_atomic(path.string(), "{\"groups\": [");
+  try {
+    cli::broad::read_groups(path, {"a"}, log);
+    FAIL("no error");
+  } catch (const InputError& e) {
+    CHECK(contains(e.what(), path.string()));
+  }
   fs::remove_all(dir);
 }

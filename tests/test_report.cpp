@@ -1,10 +1,17 @@
 // Table writers on a tiny fixed result set, against golden files in tests/golden/.
 // Regenerate after an intended format change with AFCKF_UPDATE_GOLDEN=1 (then review the diff).
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "afckf/core/io.hpp"
+#include "afckf/core/text.hpp"
+#include "cli_common.hpp"
 #include "report.hpp"
 #include "test_support.hpp"
 
@@ -61,13 +68,95 @@ TEST_CASE("timing and number table writers match the golden files", "[report]") 
   check_golden("numbers.tex", number_table_latex(n, 2));
 }
 
-TEST_CASE("the paper's published numbers are those of its Tables I to IV", "[report]") {
-  CHECK(paper_table("I").columns[3].first == "AFCKF");
-  CHECK(paper_table("I").columns[3].second[0] == 9.8865);     // yaw RMS, damaged
-  CHECK(paper_table("II").columns[0].second[0] == 20591.4895);
-  CHECK(paper_table("III").columns[1].second[1] == 8.2690);
-  CHECK(paper_table("IV").columns[2].second[2] == 0.1548);
-  CHECK_THROWS(paper_table("VI"));
+namespace {
+
+std::vector<std::string> split_tabs(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  for (std::string f; std::getline(ss, f, '\t');) out.push_back(f);
+  return out;
+}
+
+/// The rows of the paper's table `id` as its text prints them: the header row (empty first
+/// cell, then the filter labels) and one row per line above "TABLE <id>", blank lines skipped.
+std::vector<std::vector<std::string>> paper_text_table(const std::vector<std::string>& lines, const std::string& id,
+                                                       std::size_t rows) {
+  const auto at = std::find(lines.begin(), lines.end(), "TABLE " + id);
+  if (at == lines.end()) return {};
+  std::vector<std::vector<std::string>> out;
+  for (auto it = at; it != lines.begin() && out.size() < rows + 1;) {
+    --it;
+    if (!trim(*it).empty()) out.insert(out.begin(), split_tabs(*it));
+  }
+  return out;
+}
+
+std::vector<std::string> paper_lines() {
+  const auto path = test::shared_dir() / "paper" / "afckf-solanki-devisser-2022.md";
+  if (!std::filesystem::exists(path)) return {};
+  std::vector<std::string> lines;
+  std::istringstream in(read_file(path.string()));
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    lines.push_back(line);
+  }
+  return lines;
+}
+
+}  // namespace
+
+TEST_CASE("the paper's published numbers are those its text prints in Tables I to IV", "[report]") {
+  const std::vector<std::string> lines = paper_lines();
+  if (lines.empty()) {
+    WARN("the paper's text is absent: skipping");
+    return;
+  }
+  for (const std::string id : {"I", "II", "III", "IV"}) {
+    INFO("Table " << id);
+    const auto text = paper_text_table(lines, id, 3);
+    REQUIRE(text.size() == 4);
+    const PaperTable& ours = paper_table(id);
+    REQUIRE(text[0].size() == ours.columns.size() + 1);
+    for (std::size_t c = 0; c < ours.columns.size(); ++c) CHECK(text[0][c + 1] == ours.columns[c].first);
+    for (int r = 0; r < 3; ++r) {
+      REQUIRE(text[r + 1].size() == ours.columns.size() + 1);
+      CHECK(text[r + 1][0] == kAxisRowNames[r]);  // the same row order: yaw, pitch, roll
+      for (std::size_t c = 0; c < ours.columns.size(); ++c) CHECK(text[r + 1][c + 1] == fixed(ours.columns[c].second[r], 4));
+    }
+  }
+}
+
+TEST_CASE("Table V's published times are those the paper's text prints", "[report]") {
+  const std::vector<std::string> lines = paper_lines();
+  if (lines.empty()) {
+    WARN("the paper's text is absent: skipping");
+    return;
+  }
+  const auto text = paper_text_table(lines, "V", 1);
+  REQUIRE(text.size() == 2);
+  REQUIRE(text[1].size() == 5);
+  // The paper's labels and the registry names the table writers know them by.
+  const std::map<std::string, std::string> filter_of = {
+      {"Madgwick", "madgwick"}, {"Complementary", "valenti"}, {"Kalman", "roetenberg"}, {"AFCKF", "afckf"}};
+  std::vector<TimingRow> rows;
+  for (std::size_t c = 1; c < text[0].size(); ++c) rows.push_back({filter_of.at(text[0][c]), 1.0});
+  std::istringstream csv(timing_csv(rows));
+  std::string line;
+  std::getline(csv, line);  // header
+  for (std::size_t c = 1; c < text[0].size(); ++c) {
+    // "$0.7080e^{-4}$" → 0.7080e-4
+    std::string cell = text[1][c];
+    for (const std::string drop : {"$", "^", "{", "}"})
+      for (std::size_t at; (at = cell.find(drop)) != std::string::npos;) cell.erase(at, drop.size());
+    REQUIRE(std::getline(csv, line));
+    INFO(text[0][c] << ": " << line);
+    CHECK(std::stod(line.substr(line.rfind(',') + 1)) == std::stod(cell));
+  }
+}
+
+TEST_CASE("paper tables and labels: unknown ids are a bug, labels map our names", "[report]") {
+  CHECK_THROWS_AS(paper_table("VI"), std::logic_error);
+  CHECK(paper_label("madgwick") == "Madgwick");
   CHECK(paper_label("valenti") == "Complementary");
   CHECK(paper_label("roetenberg") == "Kalman");
   CHECK(paper_label("gyro").empty());
