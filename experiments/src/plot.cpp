@@ -9,6 +9,7 @@
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/core/text.hpp"
 
 namespace afckf::cli {
 
@@ -107,9 +108,8 @@ bool render_strip_chart(const StripChart& c, const std::string& out_base, std::s
   auto column = [&c](const std::string& name) {
     for (std::size_t i = 0; i < c.header.size(); ++i)
       if (c.header[i] == name) return i + 1;  // gnuplot counts from 1
-    std::string known;
-    for (std::size_t i = 1; i < c.header.size(); ++i) known += (i > 1 ? ", " : "") + c.header[i];
-    throw Error(c.data_csv + ": no column '" + name + "'; it has: " + known);
+    const std::vector<std::string> known(c.header.begin() + (c.header.empty() ? 0 : 1), c.header.end());
+    throw Error(c.data_csv + ": no column '" + name + "'; it has: " + join(known, ", "));
   };
   std::ostringstream body;
   const std::size_t n = c.panels.size();

@@ -269,15 +269,15 @@ const std::vector<KeyEntry>& key_table() {
 }
 
 std::string valid_key_names() {
-  std::string s;
-  for (const auto& e : key_table()) s += (s.empty() ? "" : ", ") + e.name;
-  return s;
+  std::vector<std::string> names;
+  for (const auto& e : key_table()) names.push_back(e.name);
+  return join(names, ", ");
 }
 
 std::string valid_scenario_names() {
-  std::string s;
-  for (const auto& info : list_scenarios()) s += (s.empty() ? "" : ", ") + info.name;
-  return s;
+  std::vector<std::string> names;
+  for (const auto& info : list_scenarios()) names.push_back(info.name);
+  return join(names, ", ");
 }
 
 SimulationConfig scenario_defaults(const std::string& scenario) {
