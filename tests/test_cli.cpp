@@ -96,6 +96,26 @@ TEST_CASE("cli: errors name what is wrong", "[cli]") {
   CHECK(fmt.code != 0);
 }
 
+TEST_CASE("cli: eval --show-params says where each value came from, in priority order", "[cli]") {
+  // The built-in trial declares its noise sigmas; a calibration gives omega_1_m; --set wins
+  // over both, and a parameter file over the calibration.
+  const auto dir = std::filesystem::temp_directory_path() / "afckf_test_show_params";
+  std::filesystem::create_directories(dir);
+  const auto calibration = dir / "cal.ini";
+  const auto params = dir / "afckf.ini";
+  std::ofstream(calibration) << "omega1_m = 0.01\nomega2_m = -0.02\n";
+  std::ofstream(params) << "omega_2_m = 0.005\n";
+  const Run r = cli("eval --filter afckf --show-params --set afckf.gyro_sigma_rad_s=0.01 --calibration " +
+                    calibration.string() + " --params afckf=" + params.string());
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.out, Catch::Contains("gyro_sigma_rad_s = 0.01  (command line: --set afckf.gyro_sigma_rad_s=0.01)"));
+  CHECK_THAT(r.out, Catch::Contains("acc_sigma_m_s2 = 0.03  (sensor: sensor description acc_noise_m_s2)"));
+  CHECK_THAT(r.out, Catch::Contains("omega_1_m = 0.01  (calibration: " + calibration.string() + ")"));
+  CHECK_THAT(r.out, Catch::Contains("omega_2_m = 0.005  (file: " + params.string() + ":1)"));
+  CHECK_THAT(r.out, Catch::Contains("beta = 1.5  (default)"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cli: filters lists parameters and writes an INI template that eval reads back", "[cli]") {
   const Run r = cli("filters");
   CHECK(r.code == 0);

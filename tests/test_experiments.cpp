@@ -192,7 +192,7 @@ TEST_CASE("broad: --calibration applies one file to every trial and hands omega 
   const Run explicit_set = run_afckf("broad --dir " + data.string() + trials + " --filter afckf --calibration " + cal +
                                " --set afckf.omega_1_m=0 --out " + (dir / "set").string());
   CHECK(explicit_set.code == 0);
-  CHECK(contains(explicit_set.out, "afckf.omega_1_m given explicitly: kept 0"));
+  CHECK(contains(explicit_set.out, "afckf.omega_1_m given by command line (--set afckf.omega_1_m=0): kept 0"));
   // A malformed file: the error names file and line; no output folder.
   write_file_atomic(cal, "gyro_offset_x_rad_s = 0.1\nthis line is wrong\n");
   const Run bad = run_afckf("broad --dir " + data.string() + trials + " --filter gyro --calibration " + cal + " --out " +

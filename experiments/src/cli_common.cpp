@@ -52,6 +52,32 @@ std::vector<std::string> resolve_filters(const Registry& registry, const std::ve
   return names;
 }
 
+namespace {
+
+/// `NAME.ini` of --params-dir for every filter that has one.
+void apply_params_dir(std::map<std::string, ParamSet>& out, const std::string& params_dir) {
+  if (params_dir.empty()) return;
+  if (!std::filesystem::is_directory(params_dir)) throw Error("--params-dir " + params_dir + ": not a directory");
+  for (auto& [filter, values] : out) {
+    const auto path = std::filesystem::path(params_dir) / (filter + ".ini");
+    if (std::filesystem::exists(path)) values.apply_ini_file(path.string());
+  }
+}
+
+/// The values of the filter that `option` (NAME=... or NAME.param=...) names, from `out`.
+ParamSet& filter_values(std::map<std::string, ParamSet>& out, const std::string& option, const std::string& text,
+                        std::size_t name_end) {
+  if (name_end == std::string::npos) {
+    throw Error(option + " '" + text + "': expected " + (option == "--set" ? "FILTER.param=value" : "NAME=FILE.ini"));
+  }
+  const std::string name = text.substr(0, name_end);
+  const auto it = out.find(name);
+  if (it == out.end()) throw Error(option + " '" + text + "': filter '" + name + "' is not among --filter");
+  return it->second;
+}
+
+}  // namespace
+
 std::map<std::string, ParamSet> load_parameters(const Registry& registry,
                                                 const std::vector<std::string>& filters,
                                                 const std::vector<std::string>& params_files,
@@ -59,56 +85,21 @@ std::map<std::string, ParamSet> load_parameters(const Registry& registry,
                                                 const std::vector<std::string>& assignments) {
   std::map<std::string, ParamSet> out;
   for (const auto& f : filters) out.emplace(f, registry.get(f).defaults());
-  if (!params_dir.empty()) {
-    if (!std::filesystem::is_directory(params_dir))
-      throw std::runtime_error("--params-dir " + params_dir + ": not a directory");
-    for (const auto& f : filters) {
-      const auto path = std::filesystem::path(params_dir) / (f + ".ini");
-      if (std::filesystem::exists(path)) out.at(f).apply_ini_file(path.string());
-    }
-  }
+  apply_params_dir(out, params_dir);
   for (const auto& spec : params_files) {
     const auto eq = spec.find('=');
-    if (eq == std::string::npos)
-      throw std::runtime_error("--params '" + spec + "': expected NAME=FILE.ini");
-    const std::string name = spec.substr(0, eq);
-    auto it = out.find(name);
-    if (it == out.end())
-      throw std::runtime_error("--params '" + spec + "': filter '" + name + "' is not among --filter");
-    it->second.apply_ini_file(spec.substr(eq + 1));
+    filter_values(out, "--params", spec, eq).apply_ini_file(spec.substr(eq + 1));
   }
   for (const auto& a : assignments) {
     const auto dot = a.find('.');
-    if (dot == std::string::npos)
-      throw std::runtime_error("--set '" + a + "': expected FILTER.param=value");
-    const std::string name = a.substr(0, dot);
-    auto it = out.find(name);
-    if (it == out.end())
-      throw std::runtime_error("--set '" + a + "': filter '" + name + "' is not among --filter");
-    it->second.apply_assignment(a.substr(dot + 1), "--set");
+    filter_values(out, "--set", a, dot).apply_assignment(a.substr(dot + 1), "--set " + a);
   }
   for (const auto& [name, params] : out) {
     const std::string msg = registry.get(name).validate(params);
-    if (!msg.empty()) throw std::runtime_error("parameters of '" + name + "': " + msg);
+    if (!msg.empty()) throw Error("parameters of '" + name + "': " + msg);
   }
   return out;
 }
-
-namespace {
-
-/// True when an INI file sets `name` (a `name = value` line).
-bool ini_sets(const std::string& path, const std::string& name) {
-  std::ifstream in(path);
-  for (std::string line; std::getline(in, line);) {
-    const auto b = line.find_first_not_of(" \t");
-    if (b == std::string::npos || line.compare(b, name.size(), name) != 0) continue;
-    const auto rest = line.find_first_not_of(" \t", b + name.size());
-    if (rest != std::string::npos && line[rest] == '=') return true;
-  }
-  return false;
-}
-
-}  // namespace
 
 void FilterOptions::add_to(boost::program_options::options_description& opts, const std::string& calibration_note) {
   namespace po = boost::program_options;
@@ -134,31 +125,23 @@ std::map<std::string, ParamSet> FilterOptions::parameters(const Registry& regist
   return load_parameters(registry, names, params, params_dir, sets);
 }
 
-bool FilterOptions::sets_explicitly(const std::string& filter, const std::string& name) const {
-  for (const auto& a : sets) {
-    std::string compact;
-    for (char c : a)
-      if (c != ' ') compact += c;
-    if (compact.rfind(filter + "." + name + "=", 0) == 0) return true;
+std::string describe_parameters(const FilterInfo& info, const ParamSet& values, const Trial& trial) {
+  const ParamSet resolved = info.resolve(values, trial.sensor);
+  std::string out = info.name + " on " + trial.name + ":\n";
+  for (const ParamSpec& spec : resolved.schema()) {
+    const ParamOrigin& origin = resolved.origin(spec.name);
+    out += "  " + spec.name + " = " + spec.format(resolved.get(spec.name)) + "  (" + to_string(origin.source) +
+           (origin.where.empty() ? "" : ": " + origin.where) + ")\n";
   }
-  for (const auto& spec : params)
-    if (spec.rfind(filter + "=", 0) == 0 && ini_sets(spec.substr(filter.size() + 1), name)) return true;
-  if (!params_dir.empty()) {
-    const auto file = std::filesystem::path(params_dir) / (filter + ".ini");
-    if (std::filesystem::exists(file) && ini_sets(file.string(), name)) return true;
-  }
-  return false;
-}
-
-std::string FilterOptions::calibration_list() const {
-  std::string out;
-  for (const auto& c : calibration) out += (out.empty() ? "" : ", ") + c;
   return out;
 }
 
-Calibration load_calibration_option(const std::vector<std::string>& paths, const Registry& registry,
-                                    const FilterOptions& given, std::map<std::string, ParamSet>& params,
-                                    std::ostream& log) {
+std::string FilterOptions::calibration_list() const { return join(calibration, ", "); }
+
+namespace {
+
+/// The calibration files merged in order (a constant comes from the last file that has it).
+Calibration merge_calibration_files(const std::vector<std::string>& paths, std::ostream& log) {
   Calibration calibration;
   for (const auto& path : paths) {
     const Calibration file = read_calibration_ini(path);
@@ -170,24 +153,31 @@ Calibration load_calibration_option(const std::vector<std::string>& paths, const
       log << "  (" << file.ignored_keys.size() << " keys that are not calibration constants ignored)\n";
     merge_calibration(calibration, file);
   }
-  const std::string source = paths.size() == 1 ? paths.front() : "the calibration files";
-  const std::pair<std::optional<double>, std::vector<std::string>> constants[2] = {
-      {calibration.omega1_m, {"omega_1_m", "omega1_m"}}, {calibration.omega2_m, {"omega_2_m", "omega2_m"}}};
-  for (auto& [filter, set] : params) {
-    for (const auto& [value, names] : constants) {
-      if (!value) continue;
-      for (const auto& name : names) {
-        if (!set.contains(name)) continue;
-        if (given.sets_explicitly(filter, name)) {
-          log << "  " << filter << "." << name << " given explicitly: kept " << format_exact(set.get(name)) << "\n";
-          continue;
-        }
-        set.set(name, *value);
-        log << "  " << filter << "." << name << " = " << format_exact(*value) << " from the calibration\n";
-      }
+  return calibration;
+}
+
+}  // namespace
+
+Calibration load_calibration_option(const std::vector<std::string>& paths, const Registry& registry,
+                                    std::map<std::string, ParamSet>& params, std::ostream& log) {
+  const Calibration calibration = merge_calibration_files(paths, log);
+  const std::string source = paths.size() == 1 ? paths.front() : "the calibration files " + join(paths, ", ");
+  for (auto& [filter, values] : params) {
+    const FilterInfo& info = registry.get(filter);
+    // The constants each filter declares it takes from a calibration (FilterInput), where
+    // no parameter file or --set gave them.
+    for (const std::string& name : info.apply_calibration(values, calibration, source))
+      log << "  " << filter << "." << name << " = " << format_exact(values.get(name)) << " from the calibration\n";
+    for (const FilterInput& input : info.inputs) {
+      if (!from_calibration(input.quantity) || !calibration_quantity(calibration, input.quantity)) continue;
+      const ParamOrigin& origin = values.origin(input.param);
+      if (origin.source != ParamSource::kCalibration)
+        log << "  " << filter << "." << input.param << " given by " << to_string(origin.source)
+            << (origin.where.empty() ? "" : " (" + origin.where + ")") << ": kept "
+            << format_exact(values.get(input.param)) << "\n";
     }
-    const std::string msg = registry.get(filter).validate(set);
-    if (!msg.empty()) throw std::runtime_error(source + ": parameters of '" + filter + "' after the calibration: " + msg);
+    const std::string msg = info.validate(values);
+    if (!msg.empty()) throw Error(source + ": parameters of '" + filter + "' after the calibration: " + msg);
   }
   return calibration;
 }
@@ -195,7 +185,7 @@ Calibration load_calibration_option(const std::vector<std::string>& paths, const
 void apply_calibration_option(const FilterOptions& given, const Registry& registry, std::vector<Trial>& trials,
                               std::map<std::string, ParamSet>& params, std::ostream& log) {
   if (given.calibration.empty()) return;
-  const Calibration calibration = load_calibration_option(given.calibration, registry, given, params, log);
+  const Calibration calibration = load_calibration_option(given.calibration, registry, params, log);
   for (auto& t : trials) apply_calibration(t, calibration);
   log << "  applied to " << trials.size() << " trial(s)\n";
 }

@@ -60,23 +60,24 @@ struct FilterOptions {
   std::vector<std::string> names(const Registry& registry) const;
   /// Their parameters (load_parameters).
   std::map<std::string, ParamSet> parameters(const Registry& registry, const std::vector<std::string>& names) const;
-  /// True when --set or a parameter file (--params, --params-dir) gives `filter.name`.
-  bool sets_explicitly(const std::string& filter, const std::string& name) const;
   /// The --calibration files, ", "-separated (for reports).
   std::string calibration_list() const;
 };
 
+/// For `eval --show-params`: every parameter of `info` as the filter runs on `trial` (after
+/// the sensor description's inputs), one `  name = value  (origin)` line each.
+std::string describe_parameters(const FilterInfo& info, const ParamSet& values, const Trial& trial);
+
 /// `--calibration FILE...`: reads the calibration files `paths` (what `afckf identify`
 /// writes, or a simulator truth file), merged in order by afckf::merge_calibration (a
-/// constant comes from the last file that has it), and hands their ω₁, ω₂ (paper eq. 13) to
-/// every filter in `params` that has parameters omega_1_m/omega_2_m (or omega1_m/omega2_m)
-/// unless `given` sets them explicitly. Says what it did on `log`. Returns the merged
-/// calibration for the caller to apply with afckf::apply_calibration. Throws naming the file,
-/// line and key when a file is bad, and validate()'s message when the parameters it sets are
-/// invalid.
+/// constant comes from the last file that has it), and gives every filter in `params` the
+/// calibration constants it declares as inputs (FilterInfo::inputs: the AFCKF's ω₁, ω₂ of
+/// paper eq. 13) where they are still at their defaults: a parameter file or --set wins.
+/// Says what it did on `log`. Returns the merged calibration for the caller to apply with
+/// afckf::apply_calibration. Throws naming the file, line and key when a file is bad, and
+/// validate()'s message when the parameters it sets are invalid.
 Calibration load_calibration_option(const std::vector<std::string>& paths, const Registry& registry,
-                                    const FilterOptions& given, std::map<std::string, ParamSet>& params,
-                                    std::ostream& log);
+                                    std::map<std::string, ParamSet>& params, std::ostream& log);
 
 /// load_calibration_option on `given.calibration`, then the calibration applied to every
 /// trial. Nothing when no files are given.

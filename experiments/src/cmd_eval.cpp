@@ -57,7 +57,7 @@ int cmd_eval(int argc, char** argv) {
       "afckf eval: run filters on trials and print error metrics (paper Euler RMS/variance and BROAD RMSE)");
   std::vector<std::string> data;
   std::string init = "first", format = "md", out, estimates, trace_dir;
-  bool plot = false;
+  bool plot = false, show_params = false;
   FilterOptions filter_options;
   unsigned threads = 0;
   opts.add_options()("help,h", "show this help")(
@@ -74,6 +74,9 @@ int cmd_eval(int argc, char** argv) {
       "write DIR/<trial>.<filter>.trace.csv per trial and filter: the estimates, the errors against the "
       "truth and the filter's diagnostic signals per sample ('afckf filters' lists them)")(
       "plot", po::bool_switch(&plot), "with --trace: also render each trace with gnuplot (as 'afckf plot')")(
+      "show-params", po::bool_switch(&show_params),
+      "print on stderr every parameter of every filter on every trial with where its value came from "
+      "(default, sensor description, calibration, parameter file, --set)")(
       "threads", po::value(&threads)->default_value(0), "worker threads (0: all cores); results do not depend on it");
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
@@ -96,6 +99,9 @@ int cmd_eval(int argc, char** argv) {
   for (const auto& t : trials)
     if (!t.has_truth()) throw InputError(t.source + ": has no ground truth (q_w..q_z), nothing to evaluate");
   apply_calibration_option(filter_options, registry, trials, param_sets, std::cerr);
+  if (show_params)
+    for (const auto& trial : trials)
+      for (const auto& name : names) std::cerr << describe_parameters(registry.get(name), param_sets.at(name), trial);
 
   std::vector<EvalRow> rows(trials.size() * names.size());
   parallel_for(rows.size(), threads, [&](std::size_t job) {

@@ -55,7 +55,7 @@ SeedSetup seed_setup(const Settings& settings, const Registry& registry, const s
     }
     std::vector<std::string> paths;
     for (const auto& c : calibration) paths.push_back(expand_placeholder(c, "{seed}", std::to_string(i + 1)));
-    setup.calibration[i] = load_calibration_option(paths, registry, options, setup.params[i], log);
+    setup.calibration[i] = load_calibration_option(paths, registry, setup.params[i], log);
   }
   const Calibration& first = *setup.calibration[0];
   if (!setup.per_seed && seeds > 1 && (first.gyro || first.acc || first.mag))
