@@ -22,6 +22,7 @@
 #include <cmath>
 
 #include "afckf/core/rotation.hpp"
+#include "afckf/filters/gravity_gradient.hpp"
 
 namespace afckf::afckf_parts {
 
@@ -127,14 +128,7 @@ inline Vec3 gravity_residual(const Vec4& q, const Vec3& a_cor) {
 
 /// Eq. 22: the 3×4 Jacobian J_g = ∂f_g/∂q of eq. 21 (the paper prints it as "J_gᵀ",
 /// docs/afckf.md; the gradient of eq. 18/23 is ∇f = J_gᵀ f_g).
-inline Mat34 gravity_jacobian(const Vec4& q) {
-  const double w = q[0], x = q[1], y = q[2], z = q[3];
-  Mat34 j;
-  j << -2.0 * y, 2.0 * z, -2.0 * w, 2.0 * x,  //
-      2.0 * x, 2.0 * w, 2.0 * z, 2.0 * y,     //
-      0.0, -4.0 * x, -4.0 * y, 0.0;
-  return j;
-}
+inline Mat34 gravity_jacobian(const Vec4& q) { return gravity_objective_jacobian(q); }
 
 /// Eq. 24 with a floor: μ_t = max(β ‖q̇_ω,t‖, mu_min) · Δt, where ‖q̇_ω,t‖ = ½ ‖ω‖ is the
 /// norm of the quaternion rate of eq. 25 for a unit q. `mu_min_per_s` (1/s) is a floor on

@@ -47,6 +47,7 @@
 #include <Eigen/Core>
 
 #include "afckf/core/registry.hpp"
+#include "afckf/filters/gravity_gradient.hpp"
 
 namespace afckf {
 
@@ -77,14 +78,7 @@ inline Vec3 madgwick_objective_gravity(const Vec4& q, const Vec3& acc_unit) {
 }
 
 /// Eq. 26: J_g(q) = ∂f_g/∂q (3×4).
-inline Mat34 madgwick_jacobian_gravity(const Vec4& q) {
-  const double q1 = q[0], q2 = q[1], q3 = q[2], q4 = q[3];
-  Mat34 j;
-  j << -2.0 * q3, 2.0 * q4, -2.0 * q1, 2.0 * q2,  //
-      2.0 * q2, 2.0 * q1, 2.0 * q4, 2.0 * q3,     //
-      0.0, -4.0 * q2, -4.0 * q3, 0.0;
-  return j;
-}
+inline Mat34 madgwick_jacobian_gravity(const Vec4& q) { return gravity_objective_jacobian(q); }
 
 /// Eq. 31: f_g,b = [f_g(q, a); f_b(q, b, m)], f_b = q* ⊗ b ⊗ q − m.
 inline Vec6 madgwick_objective_marg(const Vec4& q, const MadgwickFieldReference& b,
