@@ -1,11 +1,15 @@
 // The scenario suite: every registered filter runs the same synthetic scenarios (wrong
 // start, gyro bias, turn with a gyro scale error, magnetic disturbance, no magnetometer),
-// each against its own row of one threshold table. A new filter gets a row here, not a copy
-// of these tests.
+// each against its own row of one threshold table. A new filter needs no edit here: without
+// a row it runs every scenario against the generic default row (kDefaultRow) and each check
+// WARNs that a row should be added. Its own row, once measured, pins it tighter.
 //
 // The thresholds are the values each filter gave when its row was written (kept in the row
 // as `measured`) with a margin of about 1.5×, so a change that makes a filter markedly worse
 // fails. To re-measure after a deliberate change: `afckf_tests "[measure]" -s` prints them.
+//
+// The suite is callable over any filter or registry (filter_scenarios.hpp); the test cases
+// here run it over the builtin registry, one test case per scenario.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -22,6 +26,7 @@
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "afckf_test_support.hpp"
+#include "filter_scenarios.hpp"
 
 using namespace afckf;
 
@@ -91,11 +96,34 @@ const Row kRows[] = {
      at_most(0.96, 0.638)},
 };
 
+// The generic default row: the limits for a registered filter that has no row yet (a new
+// filter runs the whole suite with no other edit, and each check WARNs that a row should be
+// added). They are what any working MARG attitude filter (gyro integration corrected by
+// gravity and by the horizontal magnetic direction, at a time constant of the order of a
+// second) meets on these scenarios, set from the three general-purpose MARG filters above:
+// about twice the worst measured value of madgwick, mahony and afckf in each column, rounded
+// up (wrong start 0.344 madgwick, gyro bias 0.693 madgwick, turn 0.273 afckf, after the
+// disturbance 1.32 afckf, tilt without magnetometer 0.590 afckf). During the disturbance
+// all three follow the turned field (about 30 deg; mahony 32.0): nothing asks a generic
+// filter to reject it, so the limit is that worst value plus 8 deg, which still fails a
+// filter that overshoots or turns the wrong way. A filter designed for less (no reference,
+// no magnetometer) gets its own row with "not applicable" entries.
+constexpr Row kDefaultRow = {"(default row)", at_most(0.75, 0.344), at_most(1.5, 0.693), at_most(0.6, 0.273),
+                             at_most(40, 32.0), at_most(2.75, 1.32), at_most(1.25, 0.590)};
+/// The filters the default row is derived from (their worst measured value per column).
+constexpr const char* kDefaultRowFrom[] = {"madgwick", "mahony", "afckf"};
+
 /// The row of `filter`, or none.
 const Row* row_of(const std::string& filter) {
   for (const Row& r : kRows)
     if (filter == r.filter) return &r;
   return nullptr;
+}
+
+/// The row `filter` is held to: its own, or the default row.
+const Row& row_for(const std::string& filter) {
+  const Row* row = row_of(filter);
+  return row ? *row : kDefaultRow;
 }
 
 /// Whether the filter can be told to ignore the magnetometer (a `use_magnetometer` switch).
@@ -115,9 +143,23 @@ SyntheticOptions noisy_options(double duration_s) {
 /// A slow body-segment wobble about every axis.
 Vec3 slow_wobble(double t) { return Vec3(0.2 * std::sin(0.7 * t), 0.15 * std::cos(0.5 * t), 0.3 * std::sin(0.3 * t)); }
 
+/// The conformance every scenario checks, whatever the row: each estimate finite and of
+/// unit norm.
+void check_conformance(const std::vector<Quat>& est, const Trial& trial) {
+  std::size_t bad = 0, first_bad = est.size();
+  for (std::size_t i = 0; i < est.size(); ++i)
+    if (!est[i].coeffs().allFinite() || std::abs(est[i].norm() - 1.0) > 1e-6)
+      if (bad++ == 0) first_bad = i;
+  INFO("trial " << trial.name << ": first non-finite or non-unit estimate at sample " << first_bad);
+  CHECK(est.size() == trial.size());
+  CHECK(bad == 0);
+}
+
 std::vector<Quat> run(const FilterInfo& info, const Trial& trial, const Quat& q0) {
   auto estimator = info.make(info.defaults(), trial.sensor);
-  return run_estimator(*estimator, trial, q0);
+  std::vector<Quat> est = run_estimator(*estimator, trial, q0);
+  check_conformance(est, trial);
+  return est;
 }
 
 /// Largest error of kind `which` over samples with from_s ≤ t < to_s, degrees.
@@ -200,24 +242,20 @@ double no_magnetometer_tilt_error(const FilterInfo& info) {
   return max_error_deg(t, run(info, t, q0), 15.0, kForever, &BroadErrors::inclination);
 }
 
-/// Checks `value` against `limit` for `filter` in `scenario`: a missing row fails with the
-/// instruction to add one.
+/// Checks `value` against the limit of `filter`'s row (its own, else the default row, with
+/// a WARN to add one). A column that is not applicable bounds nothing (the scenario still
+/// ran, for the conformance checks and a finite value).
 void check_limit(const std::string& filter, const char* scenario, Limit Row::*column, double value) {
-  const Row* row = row_of(filter);
-  if (!row) {
-    FAIL_CHECK("add a row for " << filter << " to the threshold table in tests/test_filter_scenarios.cpp");
-    return;
-  }
-  const Limit& limit = row->*column;
+  const bool own_row = row_of(filter) != nullptr;
+  const Limit& limit = row_for(filter).*column;
+  if (!own_row)
+    WARN(filter << " has no row in the threshold table of tests/test_filter_scenarios.cpp: " << scenario << " "
+                << value << " deg checked against the default row's " << limit.max_deg
+                << " deg; add a row (`afckf_tests \"[measure]\" -s` prints the values)");
   INFO(filter << ", " << scenario << ": " << value << " deg (limit " << limit.max_deg << ", measured "
-              << limit.measured_deg << " when the row was written)");
+              << limit.measured_deg << " when the row was written" << (own_row ? ")" : "; default row)"));
   CHECK(std::isfinite(value));
   if (limit.applies()) CHECK(value <= limit.max_deg);
-}
-
-bool applies(const std::string& filter, Limit Row::*column) {
-  const Row* row = row_of(filter);
-  return !row || (row->*column).applies();  // no row: run it, and fail in check_limit
 }
 
 bool bitwise_equal(const std::vector<Quat>& a, const std::vector<Quat>& b) {
@@ -226,12 +264,122 @@ bool bitwise_equal(const std::vector<Quat>& a, const std::vector<Quat>& b) {
 
 }  // namespace
 
-TEST_CASE("filter scenarios: every registered filter has one row in the threshold table", "[scenarios]") {
-  const Registry& registry = builtin_registry();
-  for (const FilterInfo& info : registry.all()) {
-    INFO("filter " << info.name);
-    if (!row_of(info.name)) FAIL_CHECK("add a row for " << info.name << " to the threshold table in tests/test_filter_scenarios.cpp");
+// ---------------------------------------------------------------------------------------
+// The suite, over any filter (filter_scenarios.hpp).
+
+namespace afckf::test {
+
+bool has_threshold_row(const std::string& filter) { return row_of(filter) != nullptr; }
+
+void check_wrong_start(const FilterInfo& info) {
+  INFO("filter " << info.name);
+  check_limit(info.name, "wrong start", &Row::wrong_start, wrong_start_error(info));
+}
+
+void check_gyro_bias(const FilterInfo& info) {
+  INFO("filter " << info.name);
+  check_limit(info.name, "gyro bias", &Row::gyro_bias, gyro_bias_error(info));
+}
+
+void check_turn(const FilterInfo& info) {
+  INFO("filter " << info.name);
+  check_limit(info.name, "turn", &Row::turn, turn_heading_error(info));
+}
+
+void check_magnetic_disturbance(const FilterInfo& info) {
+  INFO("filter " << info.name);
+  const DisturbanceErrors e = disturbance_heading_errors(info);
+  check_limit(info.name, "during the disturbance", &Row::disturbance, e.during_deg);
+  check_limit(info.name, "after the disturbance", &Row::after_disturbance, e.after_deg);
+}
+
+void check_no_magnetometer_tilt(const FilterInfo& info) {
+  INFO("filter " << info.name);
+  check_limit(info.name, "no magnetometer", &Row::no_magnetometer_tilt, no_magnetometer_tilt_error(info));
+}
+
+void check_held_magnetometer_ignored(const FilterInfo& info) {
+  // A 10 Hz magnetometer held between fresh samples; garbage in the held value between
+  // fresh samples must give exactly the same estimates.
+  INFO("filter " << info.name);
+  SyntheticOptions o = noisy_options(10.0);
+  o.mag_every = 10;
+  o.body_rate_rad_s = slow_wobble;
+  const Trial t = make_synthetic_trial(o);
+  Trial garbage = t;
+  for (auto& s : garbage.samples)
+    if (!s.mag_fresh) s.mag = Vec3(100, -300, 7);
+  CHECK(bitwise_equal(run(info, t, t.truth.front()), run(info, garbage, t.truth.front())));
+}
+
+void check_unusable_magnetometer_ignored(const FilterInfo& info) {
+  INFO("filter " << info.name);
+  SyntheticOptions o = noisy_options(10.0);
+  o.body_rate_rad_s = slow_wobble;
+  const Trial t = make_synthetic_trial(o);
+  Trial none = t, unusable = t;
+  for (auto& s : none.samples) {
+    s.mag.setZero();
+    s.mag_fresh = false;
   }
+  for (std::size_t i = 0; i < unusable.size(); ++i)
+    unusable.samples[i].mag = i % 2 ? Vec3(std::numeric_limits<double>::quiet_NaN(), 0, 0)
+                                    : Vec3(std::numeric_limits<double>::infinity(), 1, 1);
+  const Quat q0 = quat_multiply(t.truth.front(), quat_exp(kNoMagStartError));
+  CHECK(bitwise_equal(run(info, unusable, q0), run(info, none, q0)));
+}
+
+bool check_magnetometer_switch(const FilterInfo& info) {
+  if (!has_magnetometer_switch(info)) return false;
+  INFO("filter " << info.name);
+  const Trial marg = make_synthetic_trial(no_magnetometer_options());
+  const Trial six = without_magnetometer(marg);
+  const Quat q0 = quat_multiply(marg.truth.front(), quat_exp(kNoMagStartError));
+  ParamSet off = info.defaults();
+  off.set("use_magnetometer", 0.0);
+  const auto switched_off = run_estimator(*info.make(off, marg.sensor), marg, q0);
+  check_conformance(switched_off, marg);
+  CHECK(bitwise_equal(switched_off, run(info, six, q0)));
+  // And the switch does something: with it on the heading is corrected.
+  const auto on = run(info, marg, q0);
+  CHECK(broad_errors(on.back(), marg.truth.back()).heading * kDegPerRad <
+        broad_errors(switched_off.back(), marg.truth.back()).heading * kDegPerRad - 5.0);
+  return true;
+}
+
+void run_filter_scenarios(const FilterInfo& info) {
+  check_wrong_start(info);
+  check_gyro_bias(info);
+  check_turn(info);
+  check_magnetic_disturbance(info);
+  check_no_magnetometer_tilt(info);
+  check_held_magnetometer_ignored(info);
+  check_unusable_magnetometer_ignored(info);
+  check_magnetometer_switch(info);
+}
+
+void run_filter_scenarios(const Registry& registry) {
+  for (const FilterInfo& info : registry.all()) run_filter_scenarios(info);
+}
+
+void print_scenario_values(const FilterInfo& info) {
+  const DisturbanceErrors d = disturbance_heading_errors(info);
+  std::printf("%-12s wrong_start %8.4f  gyro_bias %8.4f  turn %8.4f  disturbance %8.4f  after %8.4f  no_mag_tilt %8.4f\n",
+              info.name.c_str(), wrong_start_error(info), gyro_bias_error(info), turn_heading_error(info),
+              d.during_deg, d.after_deg, no_magnetometer_tilt_error(info));
+}
+
+}  // namespace afckf::test
+
+// ---------------------------------------------------------------------------------------
+// The builtin registry, one test case per scenario.
+
+TEST_CASE("filter scenarios: the threshold table is consistent with the registry", "[scenarios]") {
+  const Registry& registry = builtin_registry();
+  for (const FilterInfo& info : registry.all())
+    if (!row_of(info.name))
+      WARN("no row for " << info.name << " in the threshold table of tests/test_filter_scenarios.cpp: it is held "
+                         "to the default row; add one");
   for (const Row& r : kRows) {
     INFO("row " << r.filter);
     CHECK(registry.contains(r.filter));  // a row for a filter that no longer exists
@@ -250,98 +398,75 @@ TEST_CASE("filter scenarios: every registered filter has one row in the threshol
   }
 }
 
+TEST_CASE("filter scenarios: the default row is what the general MARG filters achieve, with a margin",
+          "[scenarios]") {
+  CHECK_FALSE(row_of(kDefaultRow.filter));
+  for (const Limit Row::*column : {&Row::wrong_start, &Row::gyro_bias, &Row::turn, &Row::disturbance,
+                                   &Row::after_disturbance, &Row::no_magnetometer_tilt}) {
+    const Limit& d = kDefaultRow.*column;
+    REQUIRE(d.applies());  // a generic MARG filter is expected to handle every scenario
+    double worst = 0.0;
+    for (const char* name : kDefaultRowFrom) {
+      INFO("reference filter " << name);
+      const Row* r = row_of(name);
+      REQUIRE(r);
+      REQUIRE((r->*column).applies());
+      worst = std::max(worst, (r->*column).measured_deg);
+    }
+    INFO("default limit " << d.max_deg << " deg, recorded worst " << d.measured_deg << ", worst of the rows " << worst);
+    CHECK(d.measured_deg == Approx(worst).epsilon(0.01));
+    // Looser than every one of them, yet a bound that can fail.
+    CHECK(d.max_deg > worst);
+    CHECK(d.max_deg <= 2.2 * worst + 10.0);
+  }
+}
+
 TEST_CASE("filter scenarios: converges from a 30 degree wrong start at rest", "[scenarios]") {
-  for (const FilterInfo& info : builtin_registry().all())
-    if (applies(info.name, &Row::wrong_start)) check_limit(info.name, "wrong start", &Row::wrong_start, wrong_start_error(info));
+  for (const FilterInfo& info : builtin_registry().all()) test::check_wrong_start(info);
 }
 
 TEST_CASE("filter scenarios: stays accurate with a constant 1 deg/s gyro bias", "[scenarios]") {
-  for (const FilterInfo& info : builtin_registry().all())
-    if (applies(info.name, &Row::gyro_bias)) check_limit(info.name, "gyro bias", &Row::gyro_bias, gyro_bias_error(info));
+  for (const FilterInfo& info : builtin_registry().all()) test::check_gyro_bias(info);
 }
 
 TEST_CASE("filter scenarios: heading after a 90 degree turn with a gyro scale error", "[scenarios]") {
-  for (const FilterInfo& info : builtin_registry().all())
-    if (applies(info.name, &Row::turn)) check_limit(info.name, "turn", &Row::turn, turn_heading_error(info));
+  for (const FilterInfo& info : builtin_registry().all()) test::check_turn(info);
 }
 
 TEST_CASE("filter scenarios: heading during and after a 20 s magnetic disturbance (field turned 30 degrees)",
           "[scenarios]") {
-  for (const FilterInfo& info : builtin_registry().all()) {
-    if (!applies(info.name, &Row::disturbance) && !applies(info.name, &Row::after_disturbance)) continue;
-    const DisturbanceErrors e = disturbance_heading_errors(info);
-    check_limit(info.name, "during the disturbance", &Row::disturbance, e.during_deg);
-    check_limit(info.name, "after the disturbance", &Row::after_disturbance, e.after_deg);
-  }
+  for (const FilterInfo& info : builtin_registry().all()) test::check_magnetic_disturbance(info);
 }
 
 TEST_CASE("filter scenarios: tilt converges without a magnetometer (6D trial)", "[scenarios]") {
-  for (const FilterInfo& info : builtin_registry().all())
-    if (applies(info.name, &Row::no_magnetometer_tilt))
-      check_limit(info.name, "no magnetometer", &Row::no_magnetometer_tilt, no_magnetometer_tilt_error(info));
+  for (const FilterInfo& info : builtin_registry().all()) test::check_no_magnetometer_tilt(info);
 }
 
 TEST_CASE("filter scenarios: held (not fresh) magnetometer readings are ignored", "[scenarios]") {
-  // A 10 Hz magnetometer held between fresh samples; garbage in the held value between
-  // fresh samples must give exactly the same estimates.
-  SyntheticOptions o = noisy_options(10.0);
-  o.mag_every = 10;
-  o.body_rate_rad_s = slow_wobble;
-  const Trial t = make_synthetic_trial(o);
-  Trial garbage = t;
-  for (auto& s : garbage.samples)
-    if (!s.mag_fresh) s.mag = Vec3(100, -300, 7);
-  for (const FilterInfo& info : builtin_registry().all()) {
-    INFO("filter " << info.name);
-    CHECK(bitwise_equal(run(info, t, t.truth.front()), run(info, garbage, t.truth.front())));
-  }
+  for (const FilterInfo& info : builtin_registry().all()) test::check_held_magnetometer_ignored(info);
 }
 
 TEST_CASE("filter scenarios: a fresh but non-finite magnetometer reading counts as no reading", "[scenarios]") {
-  SyntheticOptions o = noisy_options(10.0);
-  o.body_rate_rad_s = slow_wobble;
-  const Trial t = make_synthetic_trial(o);
-  Trial none = t, unusable = t;
-  for (auto& s : none.samples) {
-    s.mag.setZero();
-    s.mag_fresh = false;
-  }
-  for (std::size_t i = 0; i < unusable.size(); ++i)
-    unusable.samples[i].mag = i % 2 ? Vec3(std::numeric_limits<double>::quiet_NaN(), 0, 0)
-                                    : Vec3(std::numeric_limits<double>::infinity(), 1, 1);
-  const Quat q0 = quat_multiply(t.truth.front(), quat_exp(kNoMagStartError));
-  for (const FilterInfo& info : builtin_registry().all()) {
-    INFO("filter " << info.name);
-    CHECK(bitwise_equal(run(info, unusable, q0), run(info, none, q0)));
-  }
+  for (const FilterInfo& info : builtin_registry().all()) test::check_unusable_magnetometer_ignored(info);
 }
 
 TEST_CASE("filter scenarios: use_magnetometer = 0 on a MARG trial is the 6D filter", "[scenarios]") {
-  const Trial marg = make_synthetic_trial(no_magnetometer_options());
-  const Trial six = without_magnetometer(marg);
-  const Quat q0 = quat_multiply(marg.truth.front(), quat_exp(kNoMagStartError));
   int switches = 0;
-  for (const FilterInfo& info : builtin_registry().all()) {
-    if (!has_magnetometer_switch(info)) continue;
-    ++switches;
-    INFO("filter " << info.name);
-    ParamSet off = info.defaults();
-    off.set("use_magnetometer", 0.0);
-    const auto switched_off = run_estimator(*info.make(off, marg.sensor), marg, q0);
-    CHECK(bitwise_equal(switched_off, run(info, six, q0)));
-    // And the switch does something: with it on the heading is corrected.
-    const auto on = run(info, marg, q0);
-    CHECK(broad_errors(on.back(), marg.truth.back()).heading * kDegPerRad <
-          broad_errors(switched_off.back(), marg.truth.back()).heading * kDegPerRad - 5.0);
-  }
+  for (const FilterInfo& info : builtin_registry().all())
+    if (test::check_magnetometer_switch(info)) ++switches;
   CHECK(switches > 0);
 }
 
+TEST_CASE("filter scenarios: the suite runs over a filter of any registry", "[scenarios]") {
+  // A registry holding one builtin filter under another name: no row, so the default row.
+  Registry local;
+  FilterInfo renamed = builtin_registry().get("mahony");
+  renamed.name = "mahony_under_another_name";
+  local.add(renamed);
+  REQUIRE_FALSE(test::has_threshold_row(renamed.name));
+  test::run_filter_scenarios(local);
+}
+
 TEST_CASE("filter scenarios: print the measured values of every filter", "[.][measure]") {
-  for (const FilterInfo& info : builtin_registry().all()) {
-    const DisturbanceErrors d = disturbance_heading_errors(info);
-    std::printf("%-12s wrong_start %8.4f  gyro_bias %8.4f  turn %8.4f  disturbance %8.4f  after %8.4f  no_mag_tilt %8.4f\n",
-                info.name.c_str(), wrong_start_error(info), gyro_bias_error(info), turn_heading_error(info),
-                d.during_deg, d.after_deg, no_magnetometer_tilt_error(info));
-  }
+  for (const FilterInfo& info : builtin_registry().all()) test::print_scenario_values(info);
 }
