@@ -1,4 +1,4 @@
-# System identification with Ceres (issue 7): sensor calibration and the AFCKF's
+# System identification with Ceres: sensor calibration and the AFCKF's
 # centrifugal constants from recorded data.
 add_library(afckf_identification
   src/common.cpp

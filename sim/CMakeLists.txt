@@ -1,4 +1,4 @@
-# Flight and sensor simulator (issue 5): Bebop 2 rigid-body model with rotor failure,
+# Flight and sensor simulator: Bebop 2 rigid-body model with rotor failure,
 # controllers, MARG sensor error models and named scenarios.
 add_library(afckf_sim
   src/rigid_body.cpp

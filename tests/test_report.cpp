@@ -91,8 +91,11 @@ std::vector<std::vector<std::string>> paper_text_table(const std::vector<std::st
   return out;
 }
 
+/// The paper's text in the shared folder beside the repository (test data, like BROAD).
+const std::filesystem::path kPaperText = std::filesystem::path("paper") / "afckf-solanki-devisser-2022.md";
+
 std::vector<std::string> paper_lines() {
-  const auto path = test::shared_dir() / "paper" / "afckf-solanki-devisser-2022.md";
+  const auto path = test::shared_dir() / kPaperText;
   if (!std::filesystem::exists(path)) return {};
   std::vector<std::string> lines;
   std::istringstream in(read_file(path.string()));
@@ -106,11 +109,8 @@ std::vector<std::string> paper_lines() {
 }  // namespace
 
 TEST_CASE("the paper's published numbers are those its text prints in Tables I to IV", "[report]") {
+  if (!test::require_shared_file(kPaperText)) return;
   const std::vector<std::string> lines = paper_lines();
-  if (lines.empty()) {
-    WARN("the paper's text is absent: skipping");
-    return;
-  }
   for (const std::string id : {"I", "II", "III", "IV"}) {
     INFO("Table " << id);
     const auto text = paper_text_table(lines, id, 3);
@@ -127,11 +127,8 @@ TEST_CASE("the paper's published numbers are those its text prints in Tables I t
 }
 
 TEST_CASE("Table V's published times are those the paper's text prints", "[report]") {
+  if (!test::require_shared_file(kPaperText)) return;
   const std::vector<std::string> lines = paper_lines();
-  if (lines.empty()) {
-    WARN("the paper's text is absent: skipping");
-    return;
-  }
   const auto text = paper_text_table(lines, "V", 1);
   REQUIRE(text.size() == 2);
   REQUIRE(text[1].size() == 5);

@@ -33,6 +33,16 @@ inline std::string broad_trial(const std::string& stem) {
 /// in its own process, so this reports that one test case as skipped and hides no failure.
 void skip_test_case_at_end(int code, const std::string& why);
 
+/// What a test does when shared data it needs are absent (see require_broad_data): fails
+/// with AFCKF_REQUIRE_BROAD_DATA=1, is skipped under CTest, warns otherwise.
+inline void skip_for_missing_data(const std::string& why) {
+  const char* require = std::getenv("AFCKF_REQUIRE_BROAD_DATA");
+  if (require && std::string(require) == "1") FAIL(why << ", and AFCKF_REQUIRE_BROAD_DATA=1 requires the shared data");
+  const char* skip_code = std::getenv("AFCKF_SKIP_EXIT_CODE");
+  if (skip_code && *skip_code) skip_test_case_at_end(std::atoi(skip_code), why);
+  WARN(why << ": skipped");
+}
+
 /// Whether the BROAD data a test reads are there: the folder and, when given, the trials
 /// `stems` in it. When they are not:
 ///  - with AFCKF_REQUIRE_BROAD_DATA=1 in the environment the test fails (CI has the data);
@@ -52,12 +62,15 @@ inline bool require_broad_data(std::initializer_list<const char*> stems = {}) {
         missing += (missing.empty() ? "" : ", ") + (dir / (std::string(stem) + ".hdf5")).string();
   }
   if (missing.empty()) return true;
-  const std::string why = "BROAD data absent (" + missing + "; set AFCKF_SHARED_DIR to the folder holding data/broad)";
-  const char* require = std::getenv("AFCKF_REQUIRE_BROAD_DATA");
-  if (require && std::string(require) == "1") FAIL(why << ", and AFCKF_REQUIRE_BROAD_DATA=1 requires them");
-  const char* skip_code = std::getenv("AFCKF_SKIP_EXIT_CODE");
-  if (skip_code && *skip_code) skip_test_case_at_end(std::atoi(skip_code), why);
-  WARN(why << ": skipped");
+  skip_for_missing_data("BROAD data absent (" + missing + "; set AFCKF_SHARED_DIR to the folder holding data/broad)");
+  return false;
+}
+
+/// As require_broad_data, for another file of the shared folder (e.g. "paper/....md").
+inline bool require_shared_file(const std::filesystem::path& relative) {
+  const auto path = shared_dir() / relative;
+  if (std::filesystem::is_regular_file(path)) return true;
+  skip_for_missing_data(path.string() + " absent (set AFCKF_SHARED_DIR to the folder holding it)");
   return false;
 }
 

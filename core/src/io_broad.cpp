@@ -1,4 +1,4 @@
-// BROAD HDF5 trials as published (Laidig et al. 2021; ../shared/data/broad/README.md):
+// BROAD HDF5 trials as published (Laidig, Caruso, Cereatti, Seel, "BROAD — A Benchmark for Robust Inertial Orientation Estimation", Data 6(7) 72, 2021):
 // datasets imu_gyr (N×3, rad/s), imu_acc (N×3, m/s²), imu_mag (N×3, µT), opt_quat (N×4,
 // w x y z, IMU → ENU), movement (N, bool), attribute sampling_rate (Hz).
 //
