@@ -1,4 +1,4 @@
-# Google Benchmark per-step timing (issue 9). See README "## Benchmarks".
+# Google Benchmark per-step timing (the paper's Table V). See README "## Benchmarks".
 
 # The measurement code shared by `afckf_bench` and `afckf paper` (Table V): header-only.
 add_library(afckf_bench_timing INTERFACE)

@@ -26,14 +26,14 @@ target_link_libraries(afckf_experiments
   PUBLIC afckf_core afckf_filters Boost::program_options Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE afckf_options)
 target_compile_definitions(afckf_experiments PRIVATE AFCKF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# afckf tune (issue 8); sim: trial specs simulate in memory when the simulator is built.
+# afckf tune; sim: trial specs simulate in memory when the simulator is built.
 target_link_libraries(afckf_experiments PUBLIC afckf_tuning)
 if(TARGET afckf_sim)
   target_link_libraries(afckf_experiments PUBLIC afckf_sim)
   target_compile_definitions(afckf_experiments PRIVATE AFCKF_HAVE_SIM=1)
 endif()
 
-# afckf identify (issue 7).
+# afckf identify.
 target_link_libraries(afckf_experiments PUBLIC afckf_identification)
 
 # afckf paper: simulated flights and Table V from the same timing code as afckf_bench.

@@ -1,5 +1,5 @@
-# System identification with Ceres (issue 7): sensor calibration and the AFCKF's
-# centrifugal constants from recorded data.
+# System identification with Ceres (`afckf identify`): sensor calibration and the AFCKF's
+# centrifugal constants (eq. 13) from recorded data.
 add_library(afckf_identification
   src/common.cpp
   src/support.cpp

@@ -1,5 +1,6 @@
-# Flight and sensor simulator (issue 5): Bebop 2 rigid-body model with rotor failure,
-# controllers, MARG sensor error models and named scenarios.
+# Flight and sensor simulator for the paper's damaged-rotor and healthy flights: Bebop 2
+# rigid-body model with rotor failure, controllers, MARG sensor error models and named
+# scenarios.
 add_library(afckf_sim
   src/rigid_body.cpp
   src/vehicle.cpp

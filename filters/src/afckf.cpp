@@ -163,10 +163,10 @@ void Afckf::step(const MargSample& sample, double dt) {
   // exactly by taking ψ_ω,t = ψ_C,t + δ_{t−1}: q_C is the gyro integration of eq. 31, and its
   // update is a swing with no twist about the vertical (the measurement's yaw is aligned to
   // the prediction), so the heading of q_C moves with the gyro only. (A tilt correction
-  // still shifts the Z-Y-X yaw of q_C by a second-order amount — 0.6° for an 11° correction
-  // in a test — exactly as it would shift ψ through φ, θ in eq. 43.) The first-order sum
-  // of eq. 43 agrees to O(Δt²) away from θ = ±90°, where ψ̇ is singular and the sum would
-  // jump (BROAD trials pass through it).
+  // still shifts the Z-Y-X yaw of q_C by an amount second-order in the correction angle —
+  // docs/afckf.md has one measured — exactly as it would shift ψ through φ, θ in eq. 43.)
+  // The first-order sum of eq. 43 agrees to O(Δt²) away from θ = ±90°, where ψ̇ is
+  // singular and the sum would jump (BROAD trials pass through it).
   // What is propagated is the blended yaw of eq. 46 (δ_{t−1}), NOT the moving average of
   // eq. 52: fed back, the average's lag would be re-integrated every step and slow the
   // gyro yaw down (by a factor ≈ (i + 1)/2 for a window of i samples). The moving average
@@ -216,7 +216,8 @@ void Afckf::step(const MargSample& sample, double dt) {
   // integration), so this smooths the same noise without the lag that averaging ψ adds
   // and that eq. 53's shrinking window exists to limit (kept as printed). It also stays
   // valid through θ = ±90°, where the Z-Y-X yaw ψ_C itself jumps and an average of yaws
-  // from both sides would be meaningless (it produced 136° single-sample glitches).
+  // from both sides would be meaningless (it produced single-sample yaw glitches;
+  // docs/afckf.md has their size).
   state_.yaw_window.push_direction(state_.yaw_offset_dir);
   const parts::YawRateFraction yaw_rate = parts::euler_yaw_rate_fraction(rate, parts::gravity_direction_body(q_c));
   const int window = window_(yaw_rate.numerator, yaw_rate.denominator);
@@ -325,7 +326,7 @@ std::vector<ParamField<AfckfParams>> afckf_fields() {
           spec(&P::gyro_sigma_rad_s, "gyro_sigma_rad_s", 1e-5, 0.5, S::kLog, "rad/s",
                                       "gyro noise sigma per axis (eq. 27, 31)"),
           spec(&P::p0, "p0", 1e-8, 10.0, S::kLog, "1",
-                        "initial EKF covariance P0 = p0 I (AEKF: large)"),
+                        "initial EKF covariance P0 = p0 (I - q0 q0^T) (AEKF: large)"),
           spec(&P::omega_d, "omega_d", 1e-5, 1.0, S::kLog, "rad/s^2",
                              "eq. 41-42 bias drift rate; integral gain rho = sqrt(3/4) omega_d"),
           spec(&P::omega_1_m, "omega_1_m", -0.1, 0.1, S::kLinear, "m",

@@ -38,12 +38,9 @@
 // with τ_d, and a body-fixed d rotates with the body while a heading error does not. Large
 // σ_d or long τ_d keep a disturbance out of heading for longer, but also slow the
 // magnetometer's correction of true heading drift (gyro z offset), which BROAD penalises.
-// Measured (synthetic: largest heading error during a 20 s step that turns the horizontal
-// field by 30°, under slow motion / at rest; BROAD: mean total RMSE over the 22 trials):
-//   defaults (τ_d = 5 s, σ_d = 0.3, offset prior 0.01 rad/s):   1.3° / 12.5°,  BROAD 9.9°
-//   τ_d = 2 s, σ_d = 0.1, prior 0.005, gyro density 3e-4:        8.4° / 24°,    BROAD 6.1°
-//   τ_d = 10 s, σ_d = 0.3, prior 0.005, gyro density 3e-4:       1.5° / 3.3°,   BROAD 9.6°
-// The defaults favour disturbance rejection under motion, the point of the method.
+// The defaults favour disturbance rejection under motion, the point of the method, over
+// BROAD's mean; docs/baselines.md has the trade-off measured (a synthetic 30° field step,
+// and BROAD) for the defaults and two other settings.
 
 namespace afckf {
 namespace {

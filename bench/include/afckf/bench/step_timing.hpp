@@ -19,9 +19,9 @@
 //     is the same recorded flight, from the same initial state;
 //   - State::PauseTiming/ResumeTiming around it would cost two clock reads (hundreds of ns,
 //     more than a step) and add their own noise to every pass;
-//   - a reset costs less than one step (callgrind: AFCKF ≈ 390 instructions per reset
-//     against ≈ 1600 per step, Madgwick ≈ 70 against ≈ 400) and happens once per trial
-//     length (5720–30720 samples here), i.e. it adds under 0.05 % to the per-sample time.
+//   - a reset costs less than one step (docs/afckf.md, "Speed", has the instruction counts
+//     of AFCKF and Madgwick) and happens once per trial length (thousands of samples), so
+//     it adds a negligible fraction to the per-sample time.
 // Estimator construction and the first reset happen before the timed loop.
 //
 // Time is CPU time of the benchmark thread (Google Benchmark's default): on a shared

@@ -35,8 +35,11 @@ struct SensorDescription {
   /// Local earth field in ENU, magnetometer unit; zero when unknown. Its norm is the
   /// reference the magnetic-disturbance detectors compare against.
   Vec3 earth_field_enu = Vec3::Zero();
-  /// Norm of the local field, magnetometer unit. When the file does not give it the
-  /// readers estimate it as the median norm of the first second of fresh samples.
+  /// Norm of the local field, magnetometer unit; 0 when unknown. When the file does not
+  /// give it and the trial has a magnetometer, the readers (finish_sensor_description in
+  /// io_common.cpp) take the norm of earth_field_enu when that is given, else the median
+  /// norm of the fresh samples in the first second. Applying a calibration that corrects
+  /// the magnetometer or gives the field sets it again (apply_calibration).
   double field_norm = 0.0;
   std::string mag_unit = "uT";
 };

@@ -58,11 +58,15 @@ struct AfckfParams {
   /// Default 0.05: MPU-6050 class, 400 µg/√Hz over 50–250 Hz bandwidth ≈ 0.03–0.06 m/s².
   double acc_sigma_m_s2 = 0.05;
   /// σ_ω (rad/s), gyro white noise per axis (eq. 27; the same on every axis), for Q_t of
-  /// eq. 31; the sensor description's gyro_noise_rad_s where it gives one. Default 0.002: 0.005–0.01 °/s/√Hz over 50–250 Hz ≈ 0.001 rad/s, doubled to
-  /// cover scale and residual-bias errors that the process model ignores.
+  /// eq. 31; the sensor description's gyro_noise_rad_s where it gives one. Default 0.002:
+  /// 0.005–0.01 °/s/√Hz over 50–250 Hz ≈ 0.001 rad/s, doubled to cover scale and
+  /// residual-bias errors that the process model ignores.
   double gyro_sigma_rad_s = 0.002;
-  /// Initial EKF covariance P₀ = p0 · I₄ (quaternion-component variance). The paper says
-  /// "large" (P₀ = ∞); default 1, as large as a unit quaternion's components can be wrong.
+  /// Initial EKF covariance P₀ = p0 (I₄ − q₀q₀ᵀ) (quaternion-component variance in the
+  /// tangent space of the initial q₀, like Q_t of eq. 31: a radial variance carries no
+  /// attitude and would leak into the tilt once q turns; docs/afckf.md, "Two fixes to our
+  /// reading"). The paper says "large" (P₀ = ∞); default 1, as large as a unit quaternion's
+  /// components can be wrong.
   double p0 = 1.0;
 
   // ---- D: bias drift (eq. 40–42) ----
@@ -134,7 +138,7 @@ struct AfckfParams {
   double window_scale_s = 0.05;
 
   // ---- Extensions: not in the paper. Each one's "off" value (given) is the paper as
-  // printed, and presets/afckf-paper.ini sets all of them so, with mu_min = 0 and
+  // printed, and presets/afckf_paper.ini sets all of them so, with mu_min = 0 and
   // gate_hold_s = 0. docs/afckf.md has the failure each one answers and the ablation. ----
   /// A: τ (s) of the low-pass of â_cor in the gyro-carried frame (transported_lowpass_step),
   /// which parts B and D then use; the gate of eq. 35–36 still tests the raw â_cor. Off: 0.
@@ -142,8 +146,9 @@ struct AfckfParams {
   /// sign within a second or two; a longer τ lets the gyro's scale and misalignment errors
   /// (0.3 % of 15.5 rad/s in the damaged-rotor spin) rotate the low-passed vector further.
   double acc_lowpass_tau_s = 1.0;
-  /// C: true makes the EKF update tilt-only (ekf_update's tilt_only): no weight along the
-  /// rotation about the vertical, and the update is a swing. Off: false. Default true.
+  /// C: true makes the EKF update tilt-only (ekf_update_tilt instead of ekf_update, both in
+  /// afckf_parts.hpp): no weight along the rotation about the vertical, and the update is a
+  /// swing. Off: false. Default true.
   bool tilt_only_update = true;
   /// D: gravity errors |ω_e| above this many λ_a are not integrated by eq. 40 (they are
   /// still clipped at λ_a below it). Off: 0 (clip only). Default 3: a bias shows as a small

@@ -323,9 +323,9 @@ inline Vec4 align_measurement_yaw(const Vec4& q_meas, const Vec4& q_pred) {
 
 /// LDLᵀ factorisation S = L D Lᵀ of a symmetric 4×4 matrix (L unit lower triangular, D
 /// diagonal), unrolled: no square roots, and Eigen's LDLT/LLT run their generic dynamic-block
-/// loops even for a fixed 4×4 (≈ 5× the instructions). Writes L below the diagonal of
-/// `factor` and D on its diagonal; returns false when S is not numerically positive
-/// definite (a pivot ≤ 0 or NaN).
+/// loops even for a fixed 4×4 (several times the instructions; docs/afckf.md, "Speed").
+/// Writes L below the diagonal of `factor` and D on its diagonal; returns false when S is
+/// not numerically positive definite (a pivot ≤ 0 or NaN).
 inline bool ldlt_factor(const Mat4& s, Mat4* factor) {
   Mat4& f = *factor;
   const double d0 = s(0, 0);
@@ -513,8 +513,8 @@ inline double tilt_angle(const Vec3& a, const Vec3& b) {
 /// is meant to learn a slowly drifting bias, which shows as a small steady gravity error;
 /// a large error is an attitude error (a wrong initial attitude, or drift accumulated while
 /// the gate was closed) that the gradient step removes within seconds, and integrating it
-/// winds the bias up (a 30° initial error gave ≈ 2 °/s of false bias that took tens of
-/// seconds to unwind). The filter clips at λ_a, the angle accelerometer noise explains.
+/// winds up a false bias that is slow to unwind (docs/afckf.md has the size measured after
+/// a wrong start). The filter clips at λ_a, the angle accelerometer noise explains.
 inline Vec3 clip_gravity_error(const Vec3& omega_e, double limit) {
   const double n = omega_e.norm();
   return n > limit ? Vec3(omega_e * (limit / n)) : omega_e;
@@ -685,7 +685,8 @@ inline bool magnetometer_yaw(const Vec3& mag, const TiltTrig& tilt, double decli
 /// Since m_h = R_z(−ψ(q)) m_E (see tilt_compensated_field), this equals
 /// magnetometer_yaw(m, φ(q), θ(q)) − ψ(q) wherever the Z-Y-X angles are defined, and it
 /// stays defined at θ = ±90°, where roll and yaw are not (gimbal lock: the printed Euler
-/// form made the yaw channel jump by up to 90° on BROAD trials passing through it).
+/// form makes the yaw channel jump there, and BROAD's hand-held trials pass through it;
+/// docs/afckf.md has the jump measured).
 /// False when the field has no horizontal part in the earth frame.
 inline bool magnetometer_heading_offset(const Vec3& mag, const Vec4& q, double declination_rad,
                                         double* offset_rad) {

@@ -56,10 +56,10 @@ struct MahonyParams {
   /// paper's experiments: the PI loop s² + k_P s + k_I has ω_n ≈ 0.55 rad/s and damping
   /// ≈ 0.9, so a bias is learnt in ~10 s. 0 disables bias estimation. Beware: the
   /// integrator also absorbs any persistent innovation (linear acceleration, field
-  /// disturbances, a large initial error): on BROAD's fast-translation trials (up to 8 g)
-  /// it winds up to 10–20 °/s, and the mean BROAD total RMSE is 21.2° with these defaults
-  /// against 11.2° with k_I = 0 and 8.0° with k_P = 0.5, k_I = 0 (the defaults of the
-  /// widely used reference implementation).
+  /// disturbances, a large initial error) as if it were a bias, so under sustained
+  /// accelerations of several g (hand-held fast translation) it winds up a false bias far
+  /// above any real one. The widely used reference implementation defaults to k_P = 0.5,
+  /// k_I = 0. docs/baselines.md has the measured effect of both settings on BROAD.
   double k_i = 0.3;
   /// k_a, 1: weight of the gravity direction in ω_mes (eq. 32c). Default 1.
   double k_acc = 1.0;

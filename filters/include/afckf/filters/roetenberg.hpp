@@ -63,7 +63,7 @@ struct RoetenbergParams {
   /// Like gyro_noise_density and acc_noise it is an effective noise of the filter's model
   /// (it covers residual hard and soft iron and the vehicle's own fields, which the model
   /// has no state for), not the sensor's white noise, so the filter does not take the
-  /// sensor description's mag_noise (docs/estimator-contract.md has the measurement).
+  /// sensor description's mag_noise (docs/baselines.md, "Sensor description inputs").
   double mag_noise = 0.02;
   /// Static noise of the accelerometer's gravity direction, rad (unitless direction error).
   /// Default 0.2: it stands for the body accelerations of human motion, not sensor noise,

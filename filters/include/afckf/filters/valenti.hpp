@@ -20,7 +20,8 @@
 // constants scale with the sample rate, and a correction is proportional to the error angle
 // (up to 180°). The adaptive gain looks at ‖a‖ only: when a shaking motion passes through
 // ‖a‖ ≈ g with the acceleration pointing far from gravity, full-gain corrections of a large
-// wrong Δq_acc follow (this loses the inclination on BROAD's fast-translation trials).
+// wrong Δq_acc follow; sustained hand-held shaking is such a motion (docs/baselines.md has
+// the measured inclination on BROAD's fast-translation trials).
 //
 // Frames. The paper's quaternion ^L_G q describes the global frame G in the local (body)
 // frame L, i.e. v_L = q ⊗ v_G ⊗ q* — the conjugate of this project's body→earth attitude.
