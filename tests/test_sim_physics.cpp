@@ -63,9 +63,9 @@ TEST_CASE("rigid body: constant force and torque give the textbook motion", "[si
   CHECK(euler_from_quat(s.attitude).yaw == Approx(0.5 * 0.1 * 4.0).epsilon(1e-9));
 }
 
-TEST_CASE("relaxed hover: the simple model reproduces the drag balance of SIMULATION.md", "[sim]") {
+TEST_CASE("relaxed hover: the simple model reproduces the drag balance of sim/README.md", "[sim]") {
   // Without propeller momentum and product of inertia, ρ = 0 gives a level spin with
-  // c_z r² = (k_τ/k_f) m g: 19.2 rad/s for c_z = 1e-4 (Sun's model), SIMULATION.md.
+  // c_z r² = (k_τ/k_f) m g: 19.2 rad/s for c_z = 1e-4 (Sun's model), sim/README.md.
   VehicleParams p;
   p.body_drag_yaw = 1e-4;
   p.propeller_inertia_kg_m2 = 0.0;

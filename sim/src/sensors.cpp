@@ -94,7 +94,7 @@ SensorParams sensor_preset(const std::string& name) {
   if (name == "calibrated") return p;
   if (name == "uncalibrated") {
     // Magnitudes before calibration (MPU-6050 datasheet rev 3.4; AK8963 on the Bebop 2
-    // GPS board; Sun's airframe calibration), SIMULATION.md.
+    // GPS board; Sun's airframe calibration), sim/README.md.
     p.gyro.bias_max_rad_s = 20.0 * kRadPerDeg;
     p.gyro.scale_max = 0.03;
     p.gyro.misalignment_max = 0.02;

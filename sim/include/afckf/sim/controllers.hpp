@@ -45,7 +45,7 @@ struct PositionLoopParams {
   double integral_gain = 0.5;
   double integral_limit_m_s2 = 2.0;      ///< clamp of the integral term, m/s²
   double max_tilt_rad = 0.45;            ///< limit of the commanded thrust tilt (~26°)
-  /// Mass the controller believes in, kg. SIMULATION.md: Sun's controller uses 0.375 kg
+  /// Mass the controller believes in, kg. sim/README.md: Sun's controller uses 0.375 kg
   /// for the 0.374 kg vehicle.
   double controller_mass_kg = 0.375;
 };
@@ -62,7 +62,7 @@ struct FaultTolerantControllerParams {
   PositionLoopParams position;
   /// Thrust of the rotor opposite the failed one over that of each diagonal-pair rotor
   /// (Mueller & D'Andrea's ρ). It sets the primary axis through the relaxed-hover
-  /// equilibrium and leaves the opposite rotor a margin to push both ways. SIMULATION.md's
+  /// equilibrium and leaves the opposite rotor a margin to push both ways. sim/README.md's
   /// simple model (no propeller gyroscopics) gives a level spin at ρ = 0; with the
   /// propellers' momentum (h ≈ −0.015 N·m·s against the spin) the gyroscopic stiffness
   /// nearly vanishes (J_zz − |h|/r ≈ J_xx), so the axis tilts easily: with rotor 1 lost

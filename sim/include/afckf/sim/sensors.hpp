@@ -1,6 +1,6 @@
 #pragma once
 // MARG sensor error models of a Parrot Bebop 2 (InvenSense MPU-6050 gyro/accelerometer at
-// 512 Hz, AKM AK8963 magnetometer at 100 Hz; facts and sources in shared/SIMULATION.md).
+// 512 Hz, AKM AK8963 magnetometer at 100 Hz; facts and sources in sim/README.md).
 //
 // Each triad distorts with the project's one calibration model (core/calibration.hpp):
 //   raw = AxisCalibration::distort(true) = M⁻¹ · true + b,
@@ -12,7 +12,7 @@
 //
 // Defaults ("calibrated" preset): the residual errors of a calibrated Bebop 2 in flight —
 // the paper calibrates before flying — plus the physical effects. The "uncalibrated" preset
-// takes the datasheet / airframe magnitudes of SIMULATION.md, for testing identification on
+// takes the datasheet / airframe magnitudes of sim/README.md, for testing identification on
 // large errors; "ideal" switches every error term off.
 //
 // Randomness: each term draws from its own std::mt19937_64 stream, seeded from the trial
@@ -112,7 +112,7 @@ struct AccelErrorParams {
   double bits = 16;
   bool vibration_on = true;
   /// Rotor-frequency vibration per rotor at 1000 rad/s (∝ Ω²), m/s², in the rotor plane;
-  /// rotors at ~980 rad/s shake the frame at ~156 Hz (SIMULATION.md). The amplitude is
+  /// rotors at ~980 rad/s shake the frame at ~156 Hz (sim/README.md). The amplitude is
   /// not published; 0.5 m/s² per rotor is the order seen on soft-mounted small IMUs.
   double vibration_m_s2 = 0.5;
   /// Vertical vibration relative to the in-plane amplitude, unitless.
@@ -149,7 +149,7 @@ struct MagErrorParams {
   /// points along the line from the motor hub to the magnetometer (a heuristic: body
   /// fixed, ∝ current, different for each motor, so it changes when a rotor fails).
   /// Not published for the Bebop 2; 1 µT/A gives a few µT in flight (currents up to
-  /// 8.7 A, SIMULATION.md).
+  /// 8.7 A, sim/README.md).
   double motor_field_uT_per_A = 1.0;
   /// Magnetometer position in the body frame, m (GPS board at the rear top; assumption).
   Vec3 position_m = Vec3(-0.05, 0.0, 0.02);

@@ -1,7 +1,7 @@
 #pragma once
 // The quadcopter: a Parrot Bebop 2 as modelled by Sun et al. (open-source model
 // SihaoSun/INDI_Quadrotor_FTC, Bebop2Model/: `Bebop2_guido_parameters.mat`, `simParams.m`,
-// `simpleAeroModel.m`; numbers collected in shared/SIMULATION.md).
+// `simpleAeroModel.m`; numbers collected in sim/README.md).
 //
 // Body frame FLU (x forward, y left, z up). Rotor layout, seen from above:
 //
@@ -30,7 +30,7 @@ namespace afckf::sim {
 inline constexpr int kRotorCount = 4;
 
 struct VehicleParams {
-  /// Mass of the flying vehicle, kg. 0.374 from Sun's Bebop 2 model (SIMULATION.md).
+  /// Mass of the flying vehicle, kg. 0.374 from Sun's Bebop 2 model (sim/README.md).
   double mass_kg = 0.374;
   /// Inertia about the CoM, kg·m², from the same model. The product term is entered as the
   /// tensor element J_xz = J_zx (its sign depends on the source's body frame; at 2 % of
@@ -59,7 +59,7 @@ struct VehicleParams {
   /// Body rotational drag τ = −c ∘ ω ∘ |ω|, N·m·s² per axis. Roll/pitch 5e-5 as in
   /// `simpleAeroModel.m`. Yaw: Sun's model has 1e-4, which with the damaged-rotor drag
   /// balance gives 19.2 rad/s; the paper's flight spun at about 15.5 rad/s, which needs
-  /// about 1.5e-4 (SIMULATION.md: c_z = k_τ/k_f·m g / r² at ρ = 0). We take 1.5e-4 so
+  /// about 1.5e-4 (sim/README.md: c_z = k_τ/k_f·m g / r² at ρ = 0). We take 1.5e-4 so
   /// the simulated damaged flight spins like the paper's.
   double body_drag_roll = 5e-5;
   double body_drag_pitch = 5e-5;
