@@ -29,8 +29,7 @@ inline std::vector<Quat> run_afckf(Afckf& filter, const Trial& trial, const Quat
 }
 
 /// Largest inclination error over samples [from, end), degrees.
-inline double max_inclination_error_deg(const std::vector<Quat>& est, const Trial& trial,
-                                        std::size_t from) {
+inline double max_inclination_error_deg(const std::vector<Quat>& est, const Trial& trial, std::size_t from) {
   double worst = 0.0;
   for (std::size_t i = from; i < est.size(); ++i)
     worst = std::max(worst, inclination_error_deg(est[i], trial.truth[i]));

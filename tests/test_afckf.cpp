@@ -139,8 +139,7 @@ TEST_CASE("afckf_paper: the paper preset reproduces the paper-faithful numbers",
   CHECK(b.c == Approx(5.05).margin(0.005));
 }
 
-TEST_CASE("afckf_paper: the registered filter is presets/afckf_paper.ini over the afckf defaults",
-          "[afckf]") {
+TEST_CASE("afckf_paper: the registered filter is presets/afckf_paper.ini over the afckf defaults", "[afckf]") {
   const auto& ours = builtin_registry().get("afckf");
   const auto& paper = builtin_registry().get("afckf_paper");
   const std::string file = (std::filesystem::path(AFCKF_SOURCE_DIR) / "presets" / "afckf_paper.ini").string();

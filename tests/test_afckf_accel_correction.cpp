@@ -41,15 +41,13 @@ TEST_CASE("afckf A: eq. 13 centrifugal model is w_z^2 times (w1, w2, 0)", "[afck
   CHECK(cor.z() == Approx(1.0));
 }
 
-TEST_CASE("afckf A: with w1 = -r_x, w2 = -r_y the corrected accelerometer is gravity in a spin",
-          "[afckf]") {
+TEST_CASE("afckf A: with w1 = -r_x, w2 = -r_y the corrected accelerometer is gravity in a spin", "[afckf]") {
   const Vec3 r(0.006, -0.004, 0.0);
   const Quat q0 = quat_from_euler(5.0 * kRadPerDeg, -3.0 * kRadPerDeg, 0.4);
   const Trial trial = spinning_trial(q0, r, /*noise=*/false);
   for (std::size_t i = 0; i < trial.size(); i += 97) {
     const auto& s = trial.samples[i];
-    const Vec3 a_cor = corrected_accelerometer(s.acc, s.gyr.z(), -r.x(), -r.y(),
-                                               1.0 / trial.sensor.gravity_m_s2);
+    const Vec3 a_cor = corrected_accelerometer(s.acc, s.gyr.z(), -r.x(), -r.y(), 1.0 / trial.sensor.gravity_m_s2);
     const Vec3 up = rotate_earth_to_body(trial.truth[i], Vec3(0, 0, 1));
     CHECK((a_cor - up).norm() < 1e-12);
     // Uncorrected, the lever arm adds 240 m/s² per metre: 1.7 m/s² here, about 10°.
@@ -58,9 +56,10 @@ TEST_CASE("afckf A: with w1 = -r_x, w2 = -r_y the corrected accelerometer is gra
   }
 }
 
-TEST_CASE("afckf A: spinning at 15.5 rad/s the corrected filter holds roll/pitch, the "
-          "uncorrected one tilts",
-          "[afckf]") {
+TEST_CASE(
+    "afckf A: spinning at 15.5 rad/s the corrected filter holds roll/pitch, the "
+    "uncorrected one tilts",
+    "[afckf]") {
   // 5.8 mm lever arm: 1.4 m/s² of centrifugal acceleration, small enough that the
   // uncorrected norm (1.01 g) passes the accelerometer gate and corrupts the tilt.
   const Vec3 r(0.005, -0.003, 0.0);
@@ -78,20 +77,19 @@ TEST_CASE("afckf A: spinning at 15.5 rad/s the corrected filter holds roll/pitch
   Afckf without_model(AfckfParams{}, trial.sensor);  // ω₁ = ω₂ = 0
   const auto est_plain = afckf::test::run_afckf(without_model, trial, q0);
 
-  const double worst_corrected =
-      afckf::test::max_inclination_error_deg(est_corrected, trial, after_1s);
+  const double worst_corrected = afckf::test::max_inclination_error_deg(est_corrected, trial, after_1s);
   const double worst_plain = afckf::test::max_inclination_error_deg(est_plain, trial, after_1s);
-  INFO("max inclination error: corrected " << worst_corrected << " deg, uncorrected "
-                                           << worst_plain << " deg");
+  INFO("max inclination error: corrected " << worst_corrected << " deg, uncorrected " << worst_plain << " deg");
   CHECK(worst_corrected < 0.5);
   CHECK(worst_plain > 2.0);
   // Roll/pitch of C itself (its quaternion) agree with the output's inclination.
   CHECK(inclination_error_deg(with_model.roll_pitch_quaternion(), trial.truth.back()) < 0.5);
 }
 
-TEST_CASE("afckf A ext: the transported low-pass carries an earth-fixed vector through rotation "
-          "without lag",
-          "[afckf]") {
+TEST_CASE(
+    "afckf A ext: the transported low-pass carries an earth-fixed vector through rotation "
+    "without lag",
+    "[afckf]") {
   // A body turning at up to 3 rad/s about a wandering axis; the samples are the true
   // body-frame up direction, so the low-pass of a vector fixed in the earth must equal it.
   SyntheticOptions o;
@@ -110,8 +108,7 @@ TEST_CASE("afckf A ext: the transported low-pass carries an earth-fixed vector t
   CHECK(worst_deg < 0.01);
 }
 
-TEST_CASE("afckf A ext: the transported low-pass attenuates an acceleration that averages out",
-          "[afckf]") {
+TEST_CASE("afckf A ext: the transported low-pass attenuates an acceleration that averages out", "[afckf]") {
   // Level and still, with a horizontal acceleration of 0.3 g at 1 Hz: the raw direction is
   // up to 16.7 deg off; a first-order low-pass with tau = 1 s passes 1/sqrt(1 + (2 pi)^2) of it.
   const double rate_hz = 500.0, dt = 1.0 / rate_hz;
@@ -130,9 +127,10 @@ TEST_CASE("afckf A ext: the transported low-pass attenuates an acceleration that
   CHECK(worst_lowpass < 3.0);
 }
 
-TEST_CASE("afckf A ext: under hand-held accelerations whose norm crosses 1 g the low-pass keeps "
-          "the tilt, the paper's raw a_cor does not",
-          "[afckf]") {
+TEST_CASE(
+    "afckf A ext: under hand-held accelerations whose norm crosses 1 g the low-pass keeps "
+    "the tilt, the paper's raw a_cor does not",
+    "[afckf]") {
   // Zero-mean accelerations of 0.3-0.6 g on three axes (hand-held fast translation): the
   // norm of the specific force passes 1 g many times a second and eq. 35-36 accept those
   // samples, whose direction is up to tens of degrees off the vertical.

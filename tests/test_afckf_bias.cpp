@@ -31,9 +31,10 @@ TEST_CASE("afckf D: eq. 40 sign: a positive bias tilt drives the bias estimate u
   CHECK(bias_integral_step(Vec3::Zero(), e_pitch, 0.1, 0.01).y() > 0.0);
 }
 
-TEST_CASE("afckf D: a constant 1 deg/s bias on x and y at rest is learnt within 0.1 deg/s in "
-          "60 s",
-          "[afckf]") {
+TEST_CASE(
+    "afckf D: a constant 1 deg/s bias on x and y at rest is learnt within 0.1 deg/s in "
+    "60 s",
+    "[afckf]") {
   SyntheticOptions o;
   o.duration_s = 60.0;
   o.rate_hz = 200.0;
@@ -78,8 +79,7 @@ TEST_CASE("afckf D: integration is frozen while the accelerometer gate is closed
   CHECK(filter.gyro_bias_rad_s() == Vec3::Zero());
 }
 
-TEST_CASE("afckf D: anti-windup clips the integrated gravity error at the gate width",
-          "[afckf]") {
+TEST_CASE("afckf D: anti-windup clips the integrated gravity error at the gate width", "[afckf]") {
   const Vec3 big(0.3, -0.4, 0.0);  // norm 0.5, a ≈ 30° attitude error
   const Vec3 clipped = clip_gravity_error(big, 0.02);
   CHECK(clipped.norm() == Approx(0.02));
@@ -120,9 +120,10 @@ std::vector<MargSample> vibrating_still(double seconds, const Vec3& bias, const 
 
 }  // namespace
 
-TEST_CASE("afckf D ext: rest is detected through rotor vibration, not while turning, not with a bias "
-          "beyond the threshold",
-          "[afckf]") {
+TEST_CASE(
+    "afckf D ext: rest is detected through rotor vibration, not while turning, not with a bias "
+    "beyond the threshold",
+    "[afckf]") {
   const RestThresholds th{AfckfParams{}.rest_gyro_threshold_rad_s, AfckfParams{}.rest_acc_threshold_m_s2,
                           AfckfParams{}.rest_min_s};
   auto rest_seconds = [&](const std::vector<MargSample>& samples, const Vec3& bias_estimate) {
@@ -143,8 +144,7 @@ TEST_CASE("afckf D ext: rest is detected through rotor vibration, not while turn
   CHECK(rest_seconds(vibrating_still(5.0, Vec3(0.0, 0.0, 5.0 * kRadPerDeg)), Vec3(0.0, 0.0, 4.5 * kRadPerDeg)) > 3.0);
 }
 
-TEST_CASE("afckf D ext: at rest the bias is learnt within seconds; eq. 40 alone takes tens of seconds",
-          "[afckf]") {
+TEST_CASE("afckf D ext: at rest the bias is learnt within seconds; eq. 40 alone takes tens of seconds", "[afckf]") {
   SyntheticOptions o;
   o.duration_s = 6.0;
   o.rate_hz = 200.0;
@@ -166,8 +166,7 @@ TEST_CASE("afckf D ext: at rest the bias is learnt within seconds; eq. 40 alone 
   CHECK(err_integral > 0.3);  // and it cannot see the vertical component at all
 }
 
-TEST_CASE("afckf D ext: the heading innovation learns the bias about the vertical, with the right sign",
-          "[afckf]") {
+TEST_CASE("afckf D ext: the heading innovation learns the bias about the vertical, with the right sign", "[afckf]") {
   // heading_bias_step: ψ_ω ahead of ψ_m (innovation < 0) raises the bias along up.
   const Vec3 up(0.0, 0.0, 1.0);
   CHECK(heading_bias_step(Vec3::Zero(), -0.1, 1.0, 0.01, 0.01, up).z() > 0.0);

@@ -35,21 +35,18 @@ TEST_CASE("afckf C: eq. 26/31 prediction integrates q_dot = 1/2 q (x) (0, w)", "
   CHECK((xi_v - product).norm() < 1e-14);
 }
 
-TEST_CASE("afckf C: eq. 31 Q equals (dt^2/4) Xi diag(sigma^2) Xi^T, eq. 33 R and eq. 38 gate",
-          "[afckf]") {
+TEST_CASE("afckf C: eq. 31 Q equals (dt^2/4) Xi diag(sigma^2) Xi^T, eq. 33 R and eq. 38 gate", "[afckf]") {
   NormalSource n(21);
   const Vec4 q = random_quaternion(n);
   const double dt = 0.005, sigma = 0.003;
   const Mat43 xi = xi_matrix(q);
-  const Mat4 explicit_q =
-      (dt * dt / 4.0) * xi * (sigma * sigma * Mat3::Identity()) * xi.transpose();
+  const Mat4 explicit_q = (dt * dt / 4.0) * xi * (sigma * sigma * Mat3::Identity()) * xi.transpose();
   CHECK((process_noise(q, dt, sigma) - explicit_q).norm() < 1e-20);
   CHECK((process_noise(q, dt, sigma) * q).norm() < 1e-20);  // no noise along q
 
   const Mat34 j = gravity_jacobian(q);
   const double mu = 0.002, gnorm = 0.05, sig_g = 0.005;
-  const Mat4 explicit_r = (mu * mu / (gnorm * gnorm)) * j.transpose() *
-                          (sig_g * sig_g * Mat3::Identity()) * j;
+  const Mat4 explicit_r = (mu * mu / (gnorm * gnorm)) * j.transpose() * (sig_g * sig_g * Mat3::Identity()) * j;
   CHECK((measurement_noise(j, mu, gnorm, sig_g) - explicit_r).norm() < 1e-18);
   // R says nothing about yaw: the direction that rotates q about earth z is in its null
   // space (eq. 22's J_g annihilates it).
@@ -87,8 +84,7 @@ TEST_CASE("afckf C: the update is the same for q_grad and -q_grad (hemisphere)",
   CHECK(rotation_angle(quat_multiply(from_wxyz(qa), quat_conjugate(from_wxyz((q0 + meas).normalized())))) < 1e-6);
 }
 
-TEST_CASE("afckf C: at rest with realistic noise roll/pitch error < 0.5 deg after 10 s",
-          "[afckf]") {
+TEST_CASE("afckf C: at rest with realistic noise roll/pitch error < 0.5 deg after 10 s", "[afckf]") {
   SyntheticOptions o;
   o.duration_s = 15.0;
   o.rate_hz = 200.0;
@@ -103,15 +99,12 @@ TEST_CASE("afckf C: at rest with realistic noise roll/pitch error < 0.5 deg afte
   CHECK(afckf::test::max_inclination_error_deg(est, trial, 2000) < 0.5);
 }
 
-TEST_CASE("afckf C: the gate skips updates under a sustained 0.5 g horizontal acceleration",
-          "[afckf]") {
+TEST_CASE("afckf C: the gate skips updates under a sustained 0.5 g horizontal acceleration", "[afckf]") {
   SyntheticOptions o;
   o.duration_s = 10.0;
   o.rate_hz = 200.0;
   o.body_rate_rad_s = [](double t) { return Vec3(0.05 * std::sin(t), 0.04 * std::cos(t), 0.1); };
-  o.linear_acc_enu_m_s2 = [](double t) {
-    return t >= 1.0 ? Vec3(0.5 * kStandardGravity, 0.0, 0.0) : Vec3::Zero();
-  };
+  o.linear_acc_enu_m_s2 = [](double t) { return t >= 1.0 ? Vec3(0.5 * kStandardGravity, 0.0, 0.0) : Vec3::Zero(); };
   afckf::test::realistic_noise(o);
   const Trial trial = make_synthetic_trial(o);
 
@@ -137,8 +130,7 @@ TEST_CASE("afckf C: the gate skips updates under a sustained 0.5 g horizontal ac
   CHECK(afckf::test::inclination_error_deg(est.back(), trial.truth.back()) > 5.0);
 }
 
-TEST_CASE("afckf C: the gate hold time rejects brief crossings of 1 g under a sustained acceleration",
-          "[afckf]") {
+TEST_CASE("afckf C: the gate hold time rejects brief crossings of 1 g under a sustained acceleration", "[afckf]") {
   // 0.5 g east, and a vertical acceleration swinging through the value at which ‖f‖ = g
   // (a_z = (√0.75 − 1) g) four times a second: at each crossing eq. 35–36 open the gate for
   // a few samples whose accelerometer direction is 30° off the vertical. (It starts 0.2 g
@@ -197,7 +189,7 @@ TEST_CASE("afckf C: P stays symmetric positive definite over 10^6 steps", "[afck
     const double t = k * dt;
     // Varied motion: slow tumbling, bursts of fast rotation, rest, accelerations.
     const double phase = std::fmod(t, 60.0);
-    Vec3 w = phase < 20 ? Vec3(0.5 * std::sin(t), 0.7 * std::cos(0.3 * t), 0.4 * std::sin(0.1 * t))
+    Vec3 w = phase < 20   ? Vec3(0.5 * std::sin(t), 0.7 * std::cos(0.3 * t), 0.4 * std::sin(0.1 * t))
              : phase < 30 ? Vec3(3.0 * std::sin(2 * t), -2.0, 6.0 * std::cos(t))
              : phase < 40 ? Vec3::Zero()
                           : Vec3(0.0, 0.0, 15.5);
@@ -216,8 +208,7 @@ TEST_CASE("afckf C: P stays symmetric positive definite over 10^6 steps", "[afck
     }
   }
   const Mat4& p = filter.covariance();
-  INFO("final P diagonal " << p.diagonal().transpose() << ", smallest eigenvalue seen "
-                           << worst_min_eig);
+  INFO("final P diagonal " << p.diagonal().transpose() << ", smallest eigenvalue seen " << worst_min_eig);
   CHECK(p.allFinite());
   CHECK(worst_asym == 0.0);
   CHECK(worst_min_eig > 0.0);
@@ -226,8 +217,7 @@ TEST_CASE("afckf C: P stays symmetric positive definite over 10^6 steps", "[afck
   CHECK(afckf::test::inclination_error_deg(filter.attitude(), truth) < 3.0);
 }
 
-TEST_CASE("afckf C: the measurement's yaw is turned onto the prediction's, its tilt kept",
-          "[afckf]") {
+TEST_CASE("afckf C: the measurement's yaw is turned onto the prediction's, its tilt kept", "[afckf]") {
   NormalSource n(41);
   for (int k = 0; k < 50; ++k) {
     const Vec4 pred = random_quaternion(n);
@@ -271,8 +261,7 @@ TEST_CASE("afckf C: the first sample after reset (dt = 0, mu = 0) keeps P0", "[a
   CHECK(filter.covariance().trace() < 1.0);
 }
 
-TEST_CASE("afckf C: the LDLt factor reproduces S, rejects non-SPD; the gain is P S^-1",
-          "[afckf]") {
+TEST_CASE("afckf C: the LDLt factor reproduces S, rejects non-SPD; the gain is P S^-1", "[afckf]") {
   NormalSource normal(2024);
   for (int trial = 0; trial < 500; ++trial) {
     Eigen::Matrix4d a, b;
@@ -305,9 +294,10 @@ TEST_CASE("afckf C: the LDLt factor reproduces S, rejects non-SPD; the gain is P
   CHECK_FALSE(ldlt_factor(with_nan, &factor));
 }
 
-TEST_CASE("afckf C ext: the tilt-only update is a swing and keeps P's heading variance; the printed "
-          "one collapses it",
-          "[afckf]") {
+TEST_CASE(
+    "afckf C ext: the tilt-only update is a swing and keeps P's heading variance; the printed "
+    "one collapses it",
+    "[afckf]") {
   const Vec4 q = to_wxyz(quat_from_euler(0.2, -0.1, 0.7));
   // A measurement off in tilt and in heading, and a P with tilt-heading cross terms.
   const Vec4 meas = to_wxyz(quat_multiply(quat_from_euler(0.03, -0.02, 0.05), from_wxyz(q)));
@@ -327,7 +317,9 @@ TEST_CASE("afckf C ext: the tilt-only update is a swing and keeps P's heading va
   REQUIRE(ekf_update(q_paper, p_paper, align_measurement_yaw(meas, q), r));
 
   // The update as a rotation in the earth frame, q_new ⊗ q*: its component about the vertical.
-  auto twist = [&](const Vec4& q_new) { return std::abs(quat_multiply_wxyz(q_new, Vec4(q[0], -q[1], -q[2], -q[3]))[3]); };
+  auto twist = [&](const Vec4& q_new) {
+    return std::abs(quat_multiply_wxyz(q_new, Vec4(q[0], -q[1], -q[2], -q[3]))[3]);
+  };
   auto heading_variance = [&](const Vec4& qq, const Mat4& pp) {
     const Vec4 h(-qq[3], -qq[2], qq[1], qq[0]);
     return h.dot(pp * h);
@@ -347,9 +339,10 @@ TEST_CASE("afckf C ext: the tilt-only update is a swing and keeps P's heading va
   CHECK(Eigen::SelfAdjointEigenSolver<Mat4>(p_tilt).eigenvalues().minCoeff() > -1e-15);
 }
 
-TEST_CASE("afckf C ext: while the body keeps turning the printed update stops correcting the tilt, "
-          "the tilt-only update does not",
-          "[afckf]") {
+TEST_CASE(
+    "afckf C ext: while the body keeps turning the printed update stops correcting the tilt, "
+    "the tilt-only update does not",
+    "[afckf]") {
   // A 10 deg tilt error while turning at 2-4 rad/s about a wandering axis (fast rotation).
   SyntheticOptions o;
   o.duration_s = 30.0;
@@ -369,7 +362,7 @@ TEST_CASE("afckf C ext: while the body keeps turning the printed update stops co
   };
   const double printed = late_inclination(0.0), tilt_only = late_inclination(1.0);
   INFO("largest inclination error over the last 15 s: printed update " << printed << " deg, tilt-only " << tilt_only
-                                                                        << " deg");
+                                                                       << " deg");
   CHECK(tilt_only < 1.0);
   CHECK(printed > 2.0 * tilt_only);
 }

@@ -21,8 +21,7 @@ double final_inclination_error_deg(Afckf& filter, const Trial& trial, const Quat
 
 }  // namespace
 
-TEST_CASE("afckf B: eq. 21 f_g is q* (x) (0 0 0 1) (x) q - a in the project's convention",
-          "[afckf]") {
+TEST_CASE("afckf B: eq. 21 f_g is q* (x) (0 0 0 1) (x) q - a in the project's convention", "[afckf]") {
   NormalSource n(7);
   for (int k = 0; k < 50; ++k) {
     const Vec4 q = random_quaternion(n);
@@ -32,8 +31,7 @@ TEST_CASE("afckf B: eq. 21 f_g is q* (x) (0 0 0 1) (x) q - a in the project's co
   }
 }
 
-TEST_CASE("afckf B: eq. 22 J_g is the 3x4 Jacobian of eq. 21 (numerical derivative)",
-          "[afckf]") {
+TEST_CASE("afckf B: eq. 22 J_g is the 3x4 Jacobian of eq. 21 (numerical derivative)", "[afckf]") {
   NormalSource n(8);
   const double h = 1e-6;
   for (int k = 0; k < 50; ++k) {
@@ -69,14 +67,12 @@ TEST_CASE("afckf B: the normalised step moves by mu and reduces the residual", "
   CHECK(none.quaternion == q);
 }
 
-TEST_CASE("afckf B: eq. 24 step grows with the gyro rate, mu_min is a floor on mu/dt",
-          "[afckf]") {
+TEST_CASE("afckf B: eq. 24 step grows with the gyro rate, mu_min is a floor on mu/dt", "[afckf]") {
   const double dt = 0.01, beta = 1.5;
   const Vec3 w(0.3, -0.4, 1.2);  // |w| = 1.3 rad/s
   // mu = beta |q_dot| dt with |q_dot| = |w|/2 for a unit quaternion (eq. 25).
   CHECK(gradient_step_size(w, dt, beta, 0.0) == Approx(beta * 0.5 * 1.3 * dt));
-  CHECK(gradient_step_size(2.0 * w, dt, beta, 0.0) ==
-        Approx(2.0 * gradient_step_size(w, dt, beta, 0.0)));
+  CHECK(gradient_step_size(2.0 * w, dt, beta, 0.0) == Approx(2.0 * gradient_step_size(w, dt, beta, 0.0)));
   CHECK(gradient_step_size(Vec3::Zero(), dt, beta, 0.0) == 0.0);  // the paper at rest
   // The floor acts only below it, and scales with dt like eq. 24 does.
   CHECK(gradient_step_size(Vec3::Zero(), dt, beta, 0.1) == Approx(0.1 * dt));
@@ -86,9 +82,10 @@ TEST_CASE("afckf B: eq. 24 step grows with the gyro rate, mu_min is a floor on m
   CHECK(quaternion_rate(q, w).norm() == Approx(0.5 * w.norm()));
 }
 
-TEST_CASE("afckf B: from a 30 deg wrong start under gentle motion the tilt converges to the "
-          "accelerometer's",
-          "[afckf]") {
+TEST_CASE(
+    "afckf B: from a 30 deg wrong start under gentle motion the tilt converges to the "
+    "accelerometer's",
+    "[afckf]") {
   const Trial trial = afckf::test::gentle_motion_trial();
   const Quat wrong = quat_from_euler(30.0 * kRadPerDeg, 0.0, 0.0);  // truth starts at identity
   for (double mu_min : {0.0, AfckfParams{}.mu_min}) {
@@ -103,9 +100,10 @@ TEST_CASE("afckf B: from a 30 deg wrong start under gentle motion the tilt conve
   }
 }
 
-TEST_CASE("afckf B: mu_min = 0 reproduces the paper (no correction at rest), the default "
-          "corrects at rest",
-          "[afckf]") {
+TEST_CASE(
+    "afckf B: mu_min = 0 reproduces the paper (no correction at rest), the default "
+    "corrects at rest",
+    "[afckf]") {
   SyntheticOptions o;
   o.duration_s = 10.0;
   o.rate_hz = 200.0;

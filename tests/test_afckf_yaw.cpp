@@ -30,8 +30,7 @@ TEST_CASE("afckf E: tilt compensation (eq. 44-45 corrected) gives the true ENU y
           const Quat q = quat_from_euler(roll * kDeg, pitch * kDeg, yaw * kDeg);
           const Vec3 m_b = rotate_earth_to_body(q, m_e);
           double psi = 0.0;
-          REQUIRE(magnetometer_yaw(m_b, TiltTrig::from_angles(roll * kDeg, pitch * kDeg),
-                                   declination, &psi));
+          REQUIRE(magnetometer_yaw(m_b, TiltTrig::from_angles(roll * kDeg, pitch * kDeg), declination, &psi));
           INFO("roll " << roll << " pitch " << pitch << " yaw " << yaw << " decl " << declination);
           CHECK(std::abs(wrap_angle(psi - yaw * kDeg)) < 1e-12);
           // The levelled field is the earth field turned by -yaw about the vertical.
@@ -79,7 +78,7 @@ TEST_CASE("afckf E: fuzzy memberships (eq. 47-48)", "[afckf]") {
     const FuzzyMembership y(vartheta);
     CHECK(y(0.0) == Approx(0.0).margin(1e-15));
     CHECK(y(1.0) == Approx(1.0));
-    CHECK(y(2.5) == Approx(1.0));    // clipped (eq. 50, saturation)
+    CHECK(y(2.5) == Approx(1.0));  // clipped (eq. 50, saturation)
     CHECK(y(-1.0) == Approx(0.0).margin(1e-15));
     // The printed formula (e^{ln(ϑ) u} − 1)/(ϑ − 1).
     const double u = 0.3;
@@ -99,13 +98,13 @@ TEST_CASE("afckf E: at the four corners of the fuzzy inputs kappa is the rule ga
   CHECK(fuzzy_gain(0.0, 0.0, g) == Approx(0.44));  // field good, rate low
   // In between: centre of gravity of min-inferred weights.
   const double w1 = 0.3, w2 = 0.6, w3 = 0.3, w4 = 0.4;  // y_m = 0.6, y_w = 0.3
-  CHECK(fuzzy_gain(0.6, 0.3, g) ==
-        Approx((w1 * 0.11 + w2 * 0.22 + w3 * 0.33 + w4 * 0.44) / (w1 + w2 + w3 + w4)));
+  CHECK(fuzzy_gain(0.6, 0.3, g) == Approx((w1 * 0.11 + w2 * 0.22 + w3 * 0.33 + w4 * 0.44) / (w1 + w2 + w3 + w4)));
 }
 
-TEST_CASE("afckf E: with the default rule gains kappa falls with the field error and rises "
-          "towards saturation",
-          "[afckf]") {
+TEST_CASE(
+    "afckf E: with the default rule gains kappa falls with the field error and rises "
+    "towards saturation",
+    "[afckf]") {
   const AfckfParams p;
   REQUIRE(p.kappa_2 < p.kappa_4);  // field off: trust the magnetometer less
   REQUIRE(p.kappa_1 < p.kappa_3);
@@ -203,8 +202,7 @@ TEST_CASE("afckf E: the output has C's roll/pitch and E's yaw", "[afckf]") {
         }
 }
 
-TEST_CASE("afckf E: the magnetometer pulls a wrong yaw to the truth, the gyro alone holds it",
-          "[afckf]") {
+TEST_CASE("afckf E: the magnetometer pulls a wrong yaw to the truth, the gyro alone holds it", "[afckf]") {
   SyntheticOptions o;
   // Magnetometer at 100 Hz: the default κ₄ = 0.002 per sample is a 5 s time constant, so
   // 40 s is 8 of them (90° e⁻⁸ ≈ 0.03°; the noise floor is what the 0.5° bound is for).
@@ -230,8 +228,7 @@ TEST_CASE("afckf E: the magnetometer pulls a wrong yaw to the truth, the gyro al
   CHECK(afckf::test::heading_error_deg(est6.back(), trial.truth.back()) == Approx(90.0).margin(1.0));
 }
 
-TEST_CASE("afckf E: the field-norm reference (eq. 50) is the sensor's, else the first sample's",
-          "[afckf]") {
+TEST_CASE("afckf E: the field-norm reference (eq. 50) is the sensor's, else the first sample's", "[afckf]") {
   SyntheticOptions o;
   o.duration_s = 2.0;
   o.rate_hz = 100.0;
@@ -252,9 +249,7 @@ TEST_CASE("afckf E: the field-norm reference (eq. 50) is the sensor's, else the 
   CHECK(distrusting.yaw_gain() == Approx(p.kappa_2).epsilon(0.01));
 }
 
-
-TEST_CASE("afckf E: the moving average (eq. 52) smooths the magnetometer noise without lag",
-          "[afckf]") {
+TEST_CASE("afckf E: the moving average (eq. 52) smooths the magnetometer noise without lag", "[afckf]") {
   // 6D, turning at 1 rad/s with a 60-sample window at rest (22 at 1 rad/s): averaging the
   // yaw itself would lag by ≈ (22 − 1)/2 ms × 1 rad/s ≈ 0.6°, and feeding that average back
   // into eq. 43 would slow the gyro yaw; the filter averages the magnetometer offset and
@@ -301,8 +296,7 @@ TEST_CASE("afckf E: the moving average (eq. 52) smooths the magnetometer noise w
   CHECK(averaged < 0.5 * single);
 }
 
-TEST_CASE("afckf E: the earth-frame form of eq. 44-45 equals tilt compensation minus the yaw",
-          "[afckf]") {
+TEST_CASE("afckf E: the earth-frame form of eq. 44-45 equals tilt compensation minus the yaw", "[afckf]") {
   const Vec3 m_e = field_enu(19.06, -45.13, 0.1);
   for (double roll : {-70.0, -10.0, 0.0, 25.0, 160.0})
     for (double pitch : {-85.0, -30.0, 0.0, 45.0, 89.0})
@@ -320,8 +314,7 @@ TEST_CASE("afckf E: the earth-frame form of eq. 44-45 equals tilt compensation m
       }
 }
 
-TEST_CASE("afckf E: the output stays continuous through pitch +-90 deg (gimbal lock)",
-          "[afckf]") {
+TEST_CASE("afckf E: the output stays continuous through pitch +-90 deg (gimbal lock)", "[afckf]") {
   // Tumbling about body y (pitch through ±90°) with a slow yaw: the Z-Y-X yaw of the
   // truth jumps by 180° at each passage, the attitude itself is smooth.
   SyntheticOptions o;
@@ -345,8 +338,7 @@ TEST_CASE("afckf E: the output stays continuous through pitch +-90 deg (gimbal l
   CHECK(worst_error * kDegPerRad < 3.0);
 }
 
-TEST_CASE("afckf E ext: kappa per sample of a reference rate gives one time constant at any rate",
-          "[afckf]") {
+TEST_CASE("afckf E ext: kappa per sample of a reference rate gives one time constant at any rate", "[afckf]") {
   // Unchanged at the reference rate, off (unchanged) without one; elsewhere the per-second
   // decay (1 - kappa)^f is that of the reference.
   CHECK(rate_normalised_gain(0.002, 100.0, 100.0) == Approx(0.002).epsilon(1e-14));
@@ -377,8 +369,7 @@ TEST_CASE("afckf E ext: kappa per sample of a reference rate gives one time cons
   CHECK(heading_after_1s_deg(300.0, 0.0) < 0.8 * heading_after_1s_deg(100.0, 0.0));  // per sample: faster
 }
 
-TEST_CASE("afckf E: the yaw-rate membership saturates at the sensor's gyro range when it is known",
-          "[afckf]") {
+TEST_CASE("afckf E: the yaw-rate membership saturates at the sensor's gyro range when it is known", "[afckf]") {
   // Turning at 15 rad/s: near saturation for the Bebop's 1000 °/s (the default), not for 2000 °/s.
   auto gain_at_15_rad_s = [](double range_rad_s) {
     SyntheticOptions o;

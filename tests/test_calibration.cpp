@@ -72,9 +72,9 @@ TEST_CASE("A simulator truth file reads as a calibration with its flight statist
 }
 
 TEST_CASE("Calibration INI errors name the file, line and the missing keys", "[calibration]") {
-  CHECK_THROWS_WITH(parse_calibration_ini("gyro_offset_x_rad_s = 0.1\n", "a.ini"),
-                    Catch::Contains("a.ini") && Catch::Contains("gyro offset incomplete") &&
-                        Catch::Contains("gyro_offset_y_rad_s"));
+  CHECK_THROWS_WITH(
+      parse_calibration_ini("gyro_offset_x_rad_s = 0.1\n", "a.ini"),
+      Catch::Contains("a.ini") && Catch::Contains("gyro offset incomplete") && Catch::Contains("gyro_offset_y_rad_s"));
   CHECK_THROWS_WITH(parse_calibration_ini("omega1_m = abc\n", "b.ini"), Catch::Contains("b.ini:1"));
   CHECK_THROWS_WITH(parse_calibration_ini("omega1_m = 1\nomega1_m = 2\n", "c.ini"), Catch::Contains("given twice"));
   CHECK_THROWS_WITH(parse_calibration_ini("seed = 1\n", "d.ini"), Catch::Contains("no calibration constants"));

@@ -1,6 +1,6 @@
 // The afckf command line, end to end through the built binary.
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -162,12 +162,24 @@ TEST_CASE("cli: eval --trace writes the estimates, the errors and each filter's 
   const Trial trial = make_synthetic_trial(o);
   const std::string path = (dir / "trial.csv").string();
   write_csv_trial(trial, path);
-  const Run r = cli("eval --data " + path + " --filter afckf,madgwick,gyro --trace " + (dir / "trace").string() +
-                    " --threads 1");
+  const Run r =
+      cli("eval --data " + path + " --filter afckf,madgwick,gyro --trace " + (dir / "trace").string() + " --threads 1");
   REQUIRE(r.code == 0);
-  const std::vector<std::string> fixed = {"t", "eval", "q_w", "q_x", "q_y", "q_z", "roll_deg", "pitch_deg", "yaw_deg",
-                                          "err_roll_deg", "err_pitch_deg", "err_yaw_deg", "err_total_deg",
-                                          "err_heading_deg", "err_inclination_deg"};
+  const std::vector<std::string> fixed = {"t",
+                                          "eval",
+                                          "q_w",
+                                          "q_x",
+                                          "q_y",
+                                          "q_z",
+                                          "roll_deg",
+                                          "pitch_deg",
+                                          "yaw_deg",
+                                          "err_roll_deg",
+                                          "err_pitch_deg",
+                                          "err_yaw_deg",
+                                          "err_total_deg",
+                                          "err_heading_deg",
+                                          "err_inclination_deg"};
   for (const std::string filter : {"afckf", "madgwick", "gyro"}) {
     INFO(filter);
     const Csv csv = read_csv(dir / "trace" / ("trial." + filter + ".trace.csv"));
@@ -223,8 +235,9 @@ TEST_CASE("cli: plot renders a trace, and names the columns when asked for one i
   CHECK(missing.code == 1);
   CHECK(missing.out.find("no column 'no_such_signal'") != std::string::npos);
   CHECK(missing.out.find("kappa") != std::string::npos);  // the list of what it has
-  const Run ok = cli("plot " + trace + " --signals kappa,field_membership accelerometer_used --from 0.5 --to 1.5 --out " +
-                     (dir / "chart").string());
+  const Run ok =
+      cli("plot " + trace + " --signals kappa,field_membership accelerometer_used --from 0.5 --to 1.5 --out " +
+          (dir / "chart").string());
   CHECK(ok.code == 0);
   CHECK(std::filesystem::file_size(dir / "chart.png") > 1000);
   const Run not_trace = cli("plot " + path);
@@ -232,9 +245,10 @@ TEST_CASE("cli: plot renders a trace, and names the columns when asked for one i
   CHECK(not_trace.out.find("not a trace") != std::string::npos);
 }
 
-TEST_CASE("cli: ablate writes one row per variant, and switching off the magnetometer costs yaw in the "
-          "spin",
-          "[cli][sim]") {
+TEST_CASE(
+    "cli: ablate writes one row per variant, and switching off the magnetometer costs yaw in the "
+    "spin",
+    "[cli][sim]") {
   const auto dir = test::scratch_dir("cli_ablate");
   const Run r = cli("ablate --filter afckf --seeds 1 --duration 20 --threads 2 --out " + dir.string());
   REQUIRE(r.code == 0);
@@ -252,7 +266,8 @@ TEST_CASE("cli: ablate writes one row per variant, and switching off the magneto
   };
   // Known in sign: without the magnetometer the gyro's scale error at 15.5 rad/s integrates
   // into the heading, with no correction.
-  const double with_mag = std::stod(row_of("defaults")[3]), gyro_only = std::stod(row_of("E: yaw from the gyro only")[3]);
+  const double with_mag = std::stod(row_of("defaults")[3]),
+               gyro_only = std::stod(row_of("E: yaw from the gyro only")[3]);
   INFO("damaged-rotor yaw RMS: defaults " << with_mag << ", gyro only " << gyro_only);
   CHECK(gyro_only > 2.0 * with_mag);
   CHECK(std::filesystem::exists(dir / "ablation.md"));

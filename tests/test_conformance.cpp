@@ -1,7 +1,7 @@
 // The conformance suite: every registered filter, whatever its kind, must satisfy the
 // estimator contract (core/estimator.hpp) on random and adversarial input.
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
 #include <set>
@@ -34,7 +34,11 @@ std::vector<MargSample> adversarial_samples(std::uint64_t seed, bool with_mag) {
     s.mag = with_mag ? Vec3(Vec3(0, 19, -45) + n.vec3(5.0)) : Vec3::Zero();
     s.mag_fresh = with_mag && n.uniform01() < 0.5;
     switch (i % 97) {
-      case 3: s.gyr.setZero(); s.acc.setZero(); s.mag.setZero(); break;
+      case 3:
+        s.gyr.setZero();
+        s.acc.setZero();
+        s.mag.setZero();
+        break;
       case 7: s.acc *= 1e12; break;
       case 11: s.gyr *= 1e12; break;
       case 13: s.mag *= 1e12; break;
@@ -43,12 +47,21 @@ std::vector<MargSample> adversarial_samples(std::uint64_t seed, bool with_mag) {
       case 23: s.mag.x() = nan; break;
       case 29: s.acc.x() = inf; break;
       case 31: s.gyr.z() = -inf; break;
-      case 37: s.t = out[i - 1].t; break;                  // repeated time stamp
-      case 41: s.t = out[i - 1].t - 1.0; t = s.t; break;   // time going backwards
-      case 43: s.t = nan; break;                           // missing time
-      case 47: s.t += 100.0; t = s.t; break;               // a long gap
-      case 53: s.acc = Vec3(1e-300, 0, 0); break;          // denormal-sized vector
-      case 59: s.mag = Vec3(1e-300, 0, 0); s.mag_fresh = with_mag; break;
+      case 37: s.t = out[i - 1].t; break;  // repeated time stamp
+      case 41:
+        s.t = out[i - 1].t - 1.0;
+        t = s.t;
+        break;                    // time going backwards
+      case 43: s.t = nan; break;  // missing time
+      case 47:
+        s.t += 100.0;
+        t = s.t;
+        break;                                     // a long gap
+      case 53: s.acc = Vec3(1e-300, 0, 0); break;  // denormal-sized vector
+      case 59:
+        s.mag = Vec3(1e-300, 0, 0);
+        s.mag_fresh = with_mag;
+        break;
       default: break;
     }
   }
@@ -70,8 +83,7 @@ Trial smooth_trial() {
 }
 
 bool bitwise_equal(const std::vector<Quat>& a, const std::vector<Quat>& b) {
-  return a.size() == b.size() &&
-         std::memcmp(a.data(), b.data(), a.size() * sizeof(Quat)) == 0;
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Quat)) == 0;
 }
 
 SensorDescription sensor_for(bool with_mag) {
@@ -175,8 +187,7 @@ TEST_CASE("conformance: every parameter outside its bounds is rejected", "[confo
   }
 }
 
-TEST_CASE("conformance: diagnostics are named once, in snake_case, and finite on adversarial input",
-          "[conformance]") {
+TEST_CASE("conformance: diagnostics are named once, in snake_case, and finite on adversarial input", "[conformance]") {
   const Registry& registry = builtin_registry();
   const std::string name = GENERATE_COPY(from_range(registry.names()));
   const bool with_mag = GENERATE(true, false);
@@ -189,7 +200,8 @@ TEST_CASE("conformance: diagnostics are named once, in snake_case, and finite on
     const std::string n = s.name;
     INFO("signal '" << n << "'");
     CHECK(!n.empty());
-    CHECK(std::all_of(n.begin(), n.end(), [](char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_'; }));
+    CHECK(std::all_of(n.begin(), n.end(),
+                      [](char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_'; }));
     CHECK(names.insert(n).second);
     CHECK(std::string(s.unit).size() > 0);
     CHECK(std::string(s.meaning).size() > 0);
@@ -210,8 +222,8 @@ TEST_CASE("conformance: diagnostics are named once, in snake_case, and finite on
         first_signal = signals[k].name;
       }
   }
-  INFO("first non-finite diagnostic: " << first_signal << " at sample " << first_bad << " (case "
-                                       << first_bad % 97 << ")");
+  INFO("first non-finite diagnostic: " << first_signal << " at sample " << first_bad << " (case " << first_bad % 97
+                                       << ")");
   CHECK(bad == 0);
 }
 

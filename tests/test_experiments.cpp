@@ -28,13 +28,15 @@ bool contains(const std::string& text, const std::string& what) { return text.fi
 
 TEST_CASE("paper: one short seed writes every table, figure and the index", "[experiments][paper]") {
   const auto dir = test::scratch_dir("paper");
-  const Run r = run_afckf("paper --seeds 1 --duration 5 --timing-min-time 0.01 --timing-repetitions 1 --out " + dir.string());
+  const Run r =
+      run_afckf("paper --seeds 1 --duration 5 --timing-min-time 0.01 --timing-repetitions 1 --out " + dir.string());
   INFO(r.out);
   REQUIRE(r.code == 0);
   for (const std::string id : {"I", "II", "III", "IV", "V"})
     for (const std::string ext : {".md", ".csv", ".tex"}) CHECK(fs::exists(dir / ("table_" + id + ext)));
-  for (const std::string fig : {"fig2_damaged-rotor_yaw_error", "fig3_damaged-rotor_pitch_error", "fig4_damaged-rotor_roll_error",
-                                "fig5_healthy_yaw_error", "fig6_healthy_pitch_error", "fig7_healthy_roll_error"}) {
+  for (const std::string fig :
+       {"fig2_damaged-rotor_yaw_error", "fig3_damaged-rotor_pitch_error", "fig4_damaged-rotor_roll_error",
+        "fig5_healthy_yaw_error", "fig6_healthy_pitch_error", "fig7_healthy_roll_error"}) {
     CHECK(fs::exists(dir / (fig + ".csv")));
     CHECK(fs::exists(dir / (fig + ".png")));
     CHECK(fs::exists(dir / (fig + ".svg")));
@@ -74,8 +76,9 @@ TEST_CASE("broad: two BROAD trials give per-trial and per-group tables and a cha
   const auto data = test::shared_data_dir();
   if (!test::require_broad_data()) return;
   const auto dir = test::scratch_dir("broad");
-  const Run r = run_afckf("broad --dir " + data.string() +
-                    " --trials 02_undisturbed_slow_rotation_B,24_disturbed_tapping_A --filter gyro,accmag --out " + dir.string());
+  const Run r = run_afckf(
+      "broad --dir " + data.string() +
+      " --trials 02_undisturbed_slow_rotation_B,24_disturbed_tapping_A --filter gyro,accmag --out " + dir.string());
   INFO(r.out);
   REQUIRE(r.code == 0);
   for (const std::string base : {"per_trial_total", "per_trial_heading", "per_trial_inclination", "groups_total"})
@@ -118,15 +121,17 @@ TEST_CASE("paper: --calibration with {seed} corrects each simulated flight and s
           "[experiments][paper][calibration]") {
   const auto dir = test::scratch_dir("paper_calibration");
   // The true constants of seed 1's uncalibrated sensors, as `afckf simulate` writes them.
-  REQUIRE(run_afckf("simulate --seed 1 --duration 8 --set sensor_preset=uncalibrated --out " + (dir / "flight1.csv").string())
+  REQUIRE(run_afckf("simulate --seed 1 --duration 8 --set sensor_preset=uncalibrated --out " +
+                    (dir / "flight1.csv").string())
               .code == 0);
   REQUIRE(fs::exists(dir / "flight1.truth.ini"));
-  const std::string common = "paper --seeds 1 --duration 8 --filter afckf --sim sensor_preset=uncalibrated "
-                             "--timing-min-time 0.01 --timing-repetitions 1 --threads 1 --out ";
+  const std::string common =
+      "paper --seeds 1 --duration 8 --filter afckf --sim sensor_preset=uncalibrated "
+      "--timing-min-time 0.01 --timing-repetitions 1 --threads 1 --out ";
   const Run raw = run_afckf(common + (dir / "raw").string());
   REQUIRE(raw.code == 0);
-  const Run corrected = run_afckf(common + (dir / "corrected").string() + " --calibration " +
-                            (dir / "flight{seed}.truth.ini").string());
+  const Run corrected =
+      run_afckf(common + (dir / "corrected").string() + " --calibration " + (dir / "flight{seed}.truth.ini").string());
   INFO(corrected.out);
   REQUIRE(corrected.code == 0);
   CHECK(contains(corrected.out, "afckf.omega_1_m = -0.01 from the calibration"));
@@ -143,7 +148,7 @@ TEST_CASE("paper: --calibration with {seed} corrects each simulated flight and s
     }
   // Seed 2 has no file: a clear error naming it, and nothing written.
   const Run missing = run_afckf("paper --seeds 2 --duration 8 --filter afckf --out " + (dir / "never").string() +
-                          " --calibration " + (dir / "flight{seed}.truth.ini").string());
+                                " --calibration " + (dir / "flight{seed}.truth.ini").string());
   CHECK(missing.code != 0);
   CHECK(contains(missing.out, "flight2.truth.ini"));
   CHECK_FALSE(fs::exists(dir / "never"));
@@ -158,11 +163,14 @@ TEST_CASE("broad: --calibration applies one file to every trial and hands omega 
   const std::string trials = " --trials 02_undisturbed_slow_rotation_B,24_disturbed_tapping_A --threads 1";
   // A wrong gyro offset of 2 deg/s on x: the gyro-only filter must get worse on both trials.
   const std::string cal = (dir / "cal.ini").string();
-  write_file_atomic(cal, "# test calibration\ngyro_offset_x_rad_s = 0.0349\ngyro_offset_y_rad_s = 0\ngyro_offset_z_rad_s = 0\nomega1_m = 0.004\n");
-  const Run plain = run_afckf("broad --dir " + data.string() + trials + " --filter gyro,afckf --out " + (dir / "plain").string());
+  write_file_atomic(cal,
+                    "# test calibration\ngyro_offset_x_rad_s = 0.0349\ngyro_offset_y_rad_s = 0\ngyro_offset_z_rad_s = "
+                    "0\nomega1_m = 0.004\n");
+  const Run plain =
+      run_afckf("broad --dir " + data.string() + trials + " --filter gyro,afckf --out " + (dir / "plain").string());
   REQUIRE(plain.code == 0);
   const Run with = run_afckf("broad --dir " + data.string() + trials + " --filter gyro,afckf --calibration " + cal +
-                       " --out " + (dir / "with").string());
+                             " --out " + (dir / "with").string());
   INFO(with.out);
   REQUIRE(with.code == 0);
   CHECK(contains(with.out, "applied to 2 trial(s)"));
@@ -181,8 +189,8 @@ TEST_CASE("broad: --calibration applies one file to every trial and hands omega 
   // Several files merge in order: the later file's omega wins, the earlier's gyro stays.
   const std::string later = (dir / "later.ini").string();
   write_file_atomic(later, "omega1_m = 0.002\n");
-  const Run merged = run_afckf("broad --dir " + data.string() + trials + " --filter gyro,afckf --calibration " + cal + " " +
-                         later + " --out " + (dir / "merged").string());
+  const Run merged = run_afckf("broad --dir " + data.string() + trials + " --filter gyro,afckf --calibration " + cal +
+                               " " + later + " --out " + (dir / "merged").string());
   INFO(merged.out);
   CHECK(merged.code == 0);
   CHECK(contains(merged.out, "afckf.omega_1_m = 0.002 from the calibration"));
@@ -190,13 +198,13 @@ TEST_CASE("broad: --calibration applies one file to every trial and hands omega 
   CHECK(gyro_total("merged", "02_undisturbed_slow_rotation_B") == gyro_total("with", "02_undisturbed_slow_rotation_B"));
   // --set wins over the calibration file.
   const Run explicit_set = run_afckf("broad --dir " + data.string() + trials + " --filter afckf --calibration " + cal +
-                               " --set afckf.omega_1_m=0 --out " + (dir / "set").string());
+                                     " --set afckf.omega_1_m=0 --out " + (dir / "set").string());
   CHECK(explicit_set.code == 0);
   CHECK(contains(explicit_set.out, "afckf.omega_1_m given by command line (--set afckf.omega_1_m=0): kept 0"));
   // A malformed file: the error names file and line; no output folder.
   write_file_atomic(cal, "gyro_offset_x_rad_s = 0.1\nthis line is wrong\n");
-  const Run bad = run_afckf("broad --dir " + data.string() + trials + " --filter gyro --calibration " + cal + " --out " +
-                      (dir / "bad").string());
+  const Run bad = run_afckf("broad --dir " + data.string() + trials + " --filter gyro --calibration " + cal +
+                            " --out " + (dir / "bad").string());
   CHECK(bad.code != 0);
   CHECK(contains(bad.out, cal + ":2"));
   CHECK_FALSE(fs::exists(dir / "bad"));
@@ -230,8 +238,9 @@ TEST_CASE("paper steps: the tables hold yaw, pitch, roll of every seed in filter
   CHECK(tables[1].rows[0][1].max == 40000.0);
   // results.json: names escaped, doubles exact, filter order kept.
   const std::vector<std::string> odd = {"quote\"d", "back\\slash"};
-  std::vector<cli::paper::Run> exact = {{7, {metrics(0.1 + 0.2, 1e-300, 123456789.123456789),
-                                             metrics(std::numeric_limits<double>::denorm_min(), 2.0 / 3.0, 1e300)}}};
+  std::vector<cli::paper::Run> exact = {{7,
+                                         {metrics(0.1 + 0.2, 1e-300, 123456789.123456789),
+                                          metrics(std::numeric_limits<double>::denorm_min(), 2.0 / 3.0, 1e300)}}};
   const auto json = nlohmann::ordered_json::parse(
       cli::json_text(cli::paper::scenario_json(odd, exact, cli::paper::axis_tables(spec, odd, exact))));
   const auto& filters = json.at("runs").at(0).at("filters");
@@ -245,8 +254,7 @@ TEST_CASE("paper steps: the tables hold yaw, pitch, roll of every seed in filter
   CHECK(json.at("tables").at("I").at(odd[1]).at("roll").at("mean").get<double>() == 1e300);
 }
 
-TEST_CASE("broad steps: groups of trials.json in its order, restricted to the trials present",
-          "[experiments][broad]") {
+TEST_CASE("broad steps: groups of trials.json in its order, restricted to the trials present", "[experiments][broad]") {
   const auto dir = test::scratch_dir("broad_groups");
   const auto path = dir / "trials.json";
   write_file_atomic(path.string(), R"({"groups": [{"name": "all"}, {"name": "empty"}, {"name": "fast \"one\""}],

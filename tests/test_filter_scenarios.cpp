@@ -65,13 +65,11 @@ struct Row {
 // it for errors of tens of degrees). Columns: wrong start, gyro bias, turn, during the
 // disturbance, after it, tilt without magnetometer.
 const Row kRows[] = {
-    {"gyro",
-     not_applicable("integration alone has no reference to recover a wrong start from"),
+    {"gyro", not_applicable("integration alone has no reference to recover a wrong start from"),
      not_applicable("no bias estimate: the error grows by 1 deg/s"),
-     at_most(6.8, 4.53),    // the 5% scale error stays: the scenario needs a reference
+     at_most(6.8, 4.53),     // the 5% scale error stays: the scenario needs a reference
      at_most(0.045, 0.029),  // ignores the magnetometer: its own noise drift only
-     at_most(0.12, 0.075),
-     not_applicable("integration alone has no reference to recover a wrong tilt from")},
+     at_most(0.12, 0.075), not_applicable("integration alone has no reference to recover a wrong tilt from")},
     // Memoryless: every error is that of one noisy sample, and it follows the disturbed field.
     {"accmag", at_most(8.9, 5.90), at_most(9.3, 6.20), at_most(7.2, 4.74), at_most(41, 35.7), at_most(9.3, 6.18),
      at_most(1.9, 1.22)},
@@ -85,15 +83,15 @@ const Row kRows[] = {
     {"roetenberg", at_most(1.8, 1.17), at_most(4.2, 2.75), at_most(6.7, 4.41), at_most(3.3, 2.14), at_most(2.2, 1.41),
      at_most(0.067, 0.044)},
     // No disturbance rejection: it follows the field and comes back.
-    {"madgwick", at_most(0.52, 0.344), at_most(1.1, 0.693), at_most(0.40, 0.266), at_most(36, 30.2), at_most(0.51, 0.338),
-     at_most(0.54, 0.356)},
-    {"mahony", at_most(0.28, 0.183), at_most(0.67, 0.446), at_most(0.30, 0.198), at_most(37, 32.0), at_most(0.41, 0.269),
-     at_most(0.20, 0.127)},
+    {"madgwick", at_most(0.52, 0.344), at_most(1.1, 0.693), at_most(0.40, 0.266), at_most(36, 30.2),
+     at_most(0.51, 0.338), at_most(0.54, 0.356)},
+    {"mahony", at_most(0.28, 0.183), at_most(0.67, 0.446), at_most(0.30, 0.198), at_most(37, 32.0),
+     at_most(0.41, 0.269), at_most(0.20, 0.127)},
     // Both follow a disturbance that keeps the field's norm and dip.
     {"afckf", at_most(0.21, 0.134), at_most(0.18, 0.120), at_most(0.41, 0.273), at_most(35, 29.8), at_most(2.0, 1.32),
      at_most(0.89, 0.590)},
-    {"afckf_paper", at_most(6.9, 4.57), at_most(3.6, 2.38), at_most(0.090, 0.060), at_most(35, 30.0), at_most(0.48, 0.314),
-     at_most(0.96, 0.638)},
+    {"afckf_paper", at_most(6.9, 4.57), at_most(3.6, 2.38), at_most(0.090, 0.060), at_most(35, 30.0),
+     at_most(0.48, 0.314), at_most(0.96, 0.638)},
 };
 
 // The generic default row: the limits for a registered filter that has no row yet (a new
@@ -108,8 +106,8 @@ const Row kRows[] = {
 // filter to reject it, so the limit is that worst value plus 8 deg, which still fails a
 // filter that overshoots or turns the wrong way. A filter designed for less (no reference,
 // no magnetometer) gets its own row with "not applicable" entries.
-constexpr Row kDefaultRow = {"(default row)", at_most(0.75, 0.344), at_most(1.5, 0.693), at_most(0.6, 0.273),
-                             at_most(40, 32.0), at_most(2.75, 1.32), at_most(1.25, 0.590)};
+constexpr Row kDefaultRow = {"(default row)",   at_most(0.75, 0.344), at_most(1.5, 0.693), at_most(0.6, 0.273),
+                             at_most(40, 32.0), at_most(2.75, 1.32),  at_most(1.25, 0.590)};
 /// The filters the default row is derived from (their worst measured value per column).
 constexpr const char* kDefaultRowFrom[] = {"madgwick", "mahony", "afckf"};
 
@@ -249,8 +247,8 @@ void check_limit(const std::string& filter, const char* scenario, Limit Row::*co
   const bool own_row = row_of(filter) != nullptr;
   const Limit& limit = row_for(filter).*column;
   if (!own_row)
-    WARN(filter << " has no row in the threshold table of tests/test_filter_scenarios.cpp: " << scenario << " "
-                << value << " deg checked against the default row's " << limit.max_deg
+    WARN(filter << " has no row in the threshold table of tests/test_filter_scenarios.cpp: " << scenario << " " << value
+                << " deg checked against the default row's " << limit.max_deg
                 << " deg; add a row (`afckf_tests \"[measure]\" -s` prints the values)");
   INFO(filter << ", " << scenario << ": " << value << " deg (limit " << limit.max_deg << ", measured "
               << limit.measured_deg << " when the row was written" << (own_row ? ")" : "; default row)"));
@@ -364,9 +362,10 @@ void run_filter_scenarios(const Registry& registry) {
 
 void print_scenario_values(const FilterInfo& info) {
   const DisturbanceErrors d = disturbance_heading_errors(info);
-  std::printf("%-12s wrong_start %8.4f  gyro_bias %8.4f  turn %8.4f  disturbance %8.4f  after %8.4f  no_mag_tilt %8.4f\n",
-              info.name.c_str(), wrong_start_error(info), gyro_bias_error(info), turn_heading_error(info),
-              d.during_deg, d.after_deg, no_magnetometer_tilt_error(info));
+  std::printf(
+      "%-12s wrong_start %8.4f  gyro_bias %8.4f  turn %8.4f  disturbance %8.4f  after %8.4f  no_mag_tilt %8.4f\n",
+      info.name.c_str(), wrong_start_error(info), gyro_bias_error(info), turn_heading_error(info), d.during_deg,
+      d.after_deg, no_magnetometer_tilt_error(info));
 }
 
 }  // namespace afckf::test
@@ -378,12 +377,14 @@ TEST_CASE("filter scenarios: the threshold table is consistent with the registry
   const Registry& registry = builtin_registry();
   for (const FilterInfo& info : registry.all())
     if (!row_of(info.name))
-      WARN("no row for " << info.name << " in the threshold table of tests/test_filter_scenarios.cpp: it is held "
-                         "to the default row; add one");
+      WARN("no row for " << info.name
+                         << " in the threshold table of tests/test_filter_scenarios.cpp: it is held "
+                            "to the default row; add one");
   for (const Row& r : kRows) {
     INFO("row " << r.filter);
     CHECK(registry.contains(r.filter));  // a row for a filter that no longer exists
-    CHECK(std::count_if(std::begin(kRows), std::end(kRows), [&](const Row& o) { return std::strcmp(o.filter, r.filter) == 0; }) == 1);
+    CHECK(std::count_if(std::begin(kRows), std::end(kRows),
+                        [&](const Row& o) { return std::strcmp(o.filter, r.filter) == 0; }) == 1);
     for (const Limit Row::*column : {&Row::wrong_start, &Row::gyro_bias, &Row::turn, &Row::disturbance,
                                      &Row::after_disturbance, &Row::no_magnetometer_tilt}) {
       const Limit& l = r.*column;
@@ -398,8 +399,7 @@ TEST_CASE("filter scenarios: the threshold table is consistent with the registry
   }
 }
 
-TEST_CASE("filter scenarios: the default row is what the general MARG filters achieve, with a margin",
-          "[scenarios]") {
+TEST_CASE("filter scenarios: the default row is what the general MARG filters achieve, with a margin", "[scenarios]") {
   CHECK_FALSE(row_of(kDefaultRow.filter));
   for (const Limit Row::*column : {&Row::wrong_start, &Row::gyro_bias, &Row::turn, &Row::disturbance,
                                    &Row::after_disturbance, &Row::no_magnetometer_tilt}) {

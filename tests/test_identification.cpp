@@ -17,9 +17,9 @@
 #include "afckf/core/metrics.hpp"
 #include "afckf/core/runner.hpp"
 #include "afckf/core/synthetic.hpp"
+#include "afckf/filters/builtin.hpp"
 #include "afckf/identification/identification.hpp"
 #include "afckf/identification/residuals.hpp"
-#include "afckf/filters/builtin.hpp"
 #include "afckf/sim/simulator.hpp"
 #include "test_support.hpp"
 
@@ -174,7 +174,7 @@ TEST_CASE("Accelerometer offset, scale and misalignment from rest in many orient
       if (upper(i, i) < 0) upper.row(i) *= -1.0;
     const Mat3 m = report_matrix(r, "acc");
     INFO("seed " << seed << "\nidentified\n" << m << "\ntruth (R factor)\n" << upper);
-    CHECK((m - upper).cwiseAbs().maxCoeff() < 1e-3);  // 0.1 % of scale
+    CHECK((m - upper).cwiseAbs().maxCoeff() < 1e-3);                                           // 0.1 % of scale
     CHECK((report_offset(r, "acc", "m_s2") - truth_acc.offset).cwiseAbs().maxCoeff() < 0.01);  // ~1 mg
     CHECK(m(1, 0) == 0.0);
   }
@@ -245,7 +245,8 @@ TEST_CASE("Damaged-rotor flights: lever arm, centrifugal constants, gyro and mag
     Mat3 g_sensitivity;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j)
-        g_sensitivity(i, j) = truth(out, "gyro_g_sensitivity_" + std::to_string(i) + std::to_string(j) + "_rad_s_per_m_s2");
+        g_sensitivity(i, j) =
+            truth(out, "gyro_g_sensitivity_" + std::to_string(i) + std::to_string(j) + "_rad_s_per_m_s2");
     Vec3 mean_acc = Vec3::Zero();
     for (const auto& s : out.trial.samples) mean_acc += s.acc / static_cast<double>(out.trial.size());
     const Vec3 gyro_offset_true(truth(out, "gyro_offset_x_rad_s"), truth(out, "gyro_offset_y_rad_s"),
@@ -364,7 +365,8 @@ TEST_CASE("Calibration sweep: accelerometer, gyro and full magnetometer of the f
     for (int i = 0; i < 3; ++i)
       if (upper(i, i) < 0) upper.row(i) *= -1.0;
     INFO("acc offset error " << (cal.acc->offset - acc_offset_true).transpose() << "\nacc M identified\n"
-                             << cal.acc->matrix << "\ntruth (R factor)\n" << upper);
+                             << cal.acc->matrix << "\ntruth (R factor)\n"
+                             << upper);
     CHECK((cal.acc->offset - acc_offset_true).cwiseAbs().maxCoeff() < 0.05);
     CHECK((cal.acc->matrix - upper).cwiseAbs().maxCoeff() < 0.002);
 
@@ -375,7 +377,8 @@ TEST_CASE("Calibration sweep: accelerometer, gyro and full magnetometer of the f
     const Vec3 hard_true(truth(out, "mag_offset_x_uT"), truth(out, "mag_offset_y_uT"), truth(out, "mag_offset_z_uT"));
     const Mat3 mag_true = truth_matrix(out, "mag");
     INFO("hard iron error " << (cal.mag->offset - hard_true).transpose() << " uT\nmag M identified\n"
-                            << cal.mag->matrix << "\ntruth\n" << mag_true);
+                            << cal.mag->matrix << "\ntruth\n"
+                            << mag_true);
     CHECK((cal.mag->offset - hard_true).norm() < 0.01 * field);
     CHECK((cal.mag->matrix - mag_true).cwiseAbs().maxCoeff() < 0.02);
     const ProblemReport& mag = result.reports[3];
@@ -390,7 +393,8 @@ TEST_CASE("Calibration sweep: accelerometer, gyro and full magnetometer of the f
     Mat3 g_sensitivity;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j)
-        g_sensitivity(i, j) = truth(out, "gyro_g_sensitivity_" + std::to_string(i) + std::to_string(j) + "_rad_s_per_m_s2");
+        g_sensitivity(i, j) =
+            truth(out, "gyro_g_sensitivity_" + std::to_string(i) + std::to_string(j) + "_rad_s_per_m_s2");
     Vec3 mean_acc = Vec3::Zero();
     for (const auto& s : out.trial.samples) mean_acc += s.acc / static_cast<double>(out.trial.size());
     const Vec3 gyro_bias_true =

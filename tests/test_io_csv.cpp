@@ -59,7 +59,8 @@ TEST_CASE("CSV round trip reproduces a synthetic trial exactly", "[io][csv]") {
 
 TEST_CASE("CSV columns in any order, optional groups, 6D trial", "[io][csv]") {
   const Trial t = parse_csv_trial(
-      "# imu_rate_hz = 100\n# a free comment\nacc_z,t,gyr_x,gyr_y,gyr_z,acc_x,acc_y\n9.8,0,0.1,0.2,0.3,0,0\n9.8,0.01,0,0,0,0,0\n",
+      "# imu_rate_hz = 100\n# a free "
+      "comment\nacc_z,t,gyr_x,gyr_y,gyr_z,acc_x,acc_y\n9.8,0,0.1,0.2,0.3,0,0\n9.8,0.01,0,0,0,0,0\n",
       "six.csv");
   REQUIRE(t.size() == 2);
   CHECK_FALSE(t.sensor.has_mag);
@@ -68,7 +69,9 @@ TEST_CASE("CSV columns in any order, optional groups, 6D trial", "[io][csv]") {
   CHECK(t.samples[0].acc.z() == 9.8);
   CHECK(t.sensor.imu_rate_hz == 100);
   // mag without mag_fresh: every sample is fresh; the rate comes from the time steps.
-  const Trial m = parse_csv_trial(kHeader.substr(0, kHeader.size() - 1) + ",mag_x,mag_y,mag_z\n0,0,0,0,0,0,9.8,1,2,3\n0.5,0,0,0,0,0,9.8,1,2,3\n", "m.csv");
+  const Trial m = parse_csv_trial(
+      kHeader.substr(0, kHeader.size() - 1) + ",mag_x,mag_y,mag_z\n0,0,0,0,0,0,9.8,1,2,3\n0.5,0,0,0,0,0,9.8,1,2,3\n",
+      "m.csv");
   CHECK(m.sensor.has_mag);
   CHECK(m.samples[1].mag_fresh);
   CHECK(m.sensor.imu_rate_hz == 2.0);
@@ -89,8 +92,8 @@ TEST_CASE("CSV rejections name file, line and column", "[io][csv]") {
   expect_error(kHeader + "0,0,0,0,inf,0,9.8\n", "trial.csv:2:5", "not finite");
   expect_error(kHeader + "0,0,0,0,x,0,9.8\n", "trial.csv:2:5", "not a number");
   expect_error(kHeader + "0,0,0,0,,0,9.8\n", "trial.csv:2:5", "not a number");
-  expect_error("t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,q_w,q_x,q_y,q_z\n0,0,0,0,0,0,9.8,0.9,0,0,0\n",
-               "trial.csv:2:8", "norm");
+  expect_error("t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,q_w,q_x,q_y,q_z\n0,0,0,0,0,0,9.8,0.9,0,0,0\n", "trial.csv:2:8",
+               "norm");
   expect_error("t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,q_w,q_x\n", "incomplete column group");
   expect_error("t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,mag_fresh\n0,0,0,0,0,0,9.8,1,1,1,2\n",
                "trial.csv:2:11", "0 or 1");
@@ -100,7 +103,8 @@ TEST_CASE("CSV rejections name file, line and column", "[io][csv]") {
 }
 
 TEST_CASE("reading a missing file or unknown extension is a clear error", "[io][csv]") {
-  CHECK_THROWS_WITH(read_trial("/nonexistent/x.csv"), Catch::Contains("/nonexistent/x.csv") && Catch::Contains("cannot open"));
+  CHECK_THROWS_WITH(read_trial("/nonexistent/x.csv"),
+                    Catch::Contains("/nonexistent/x.csv") && Catch::Contains("cannot open"));
   CHECK_THROWS_WITH(read_trial("data.txt"), Catch::Contains("unknown file type"));
 }
 

@@ -19,7 +19,7 @@ using namespace afckf;
 
 namespace {
 
-const Vec3 kFieldEnu(0.0, 20.0, -44.0);  // µT, ENU
+const Vec3 kFieldEnu(0.0, 20.0, -44.0);   // µT, ENU
 const Vec3 kGravityEnu(0.0, 0.0, -9.81);  // m/s², ENU (gravity points down)
 
 /// The objective as printed (report eqs. 25 and 31), typed here independently of the
@@ -27,11 +27,11 @@ const Vec3 kGravityEnu(0.0, 0.0, -9.81);  // m/s², ENU (gravity points down)
 Vec6 printed_objective(const Vec4& q, double bx, double bz, const Vec3& a, const Vec3& m) {
   const double q1 = q[0], q2 = q[1], q3 = q[2], q4 = q[3];
   Vec6 f;
-  f << 2 * (q2 * q4 - q1 * q3) - a.x(),                                            //
-      2 * (q1 * q2 + q3 * q4) - a.y(),                                             //
-      2 * (0.5 - q2 * q2 - q3 * q3) - a.z(),                                       //
-      2 * bx * (0.5 - q3 * q3 - q4 * q4) + 2 * bz * (q2 * q4 - q1 * q3) - m.x(),   //
-      2 * bx * (q2 * q3 - q1 * q4) + 2 * bz * (q1 * q2 + q3 * q4) - m.y(),         //
+  f << 2 * (q2 * q4 - q1 * q3) - a.x(),                                           //
+      2 * (q1 * q2 + q3 * q4) - a.y(),                                            //
+      2 * (0.5 - q2 * q2 - q3 * q3) - a.z(),                                      //
+      2 * bx * (0.5 - q3 * q3 - q4 * q4) + 2 * bz * (q2 * q4 - q1 * q3) - m.x(),  //
+      2 * bx * (q2 * q3 - q1 * q4) + 2 * bz * (q1 * q2 + q3 * q4) - m.y(),        //
       2 * bx * (q1 * q3 + q2 * q4) + 2 * bz * (0.5 - q2 * q2 - q3 * q3) - m.z();
   return f;
 }
@@ -66,8 +66,7 @@ SyntheticOptions base_options(double duration_s) {
 
 }  // namespace
 
-TEST_CASE("madgwick: the printed objective is zero at the true attitude in the project's convention",
-          "[madgwick]") {
+TEST_CASE("madgwick: the printed objective is zero at the true attitude in the project's convention", "[madgwick]") {
   // Pins the frame handling: Madgwick's q equals the project's body→earth q with the earth
   // frame relabelled ENU→NWU (not its conjugate), and eq. 46 gives the full field reference.
   NormalSource n(7);
@@ -116,7 +115,8 @@ TEST_CASE("madgwick: gradient and Jacobians match numerical derivatives of the p
       Vec4 plus = q, minus = q;
       plus[c] += 1e-6;
       minus[c] -= 1e-6;
-      const Vec6 column = (printed_objective(plus, b.north, b.up, a, m) - printed_objective(minus, b.north, b.up, a, m)) / 2e-6;
+      const Vec6 column =
+          (printed_objective(plus, b.north, b.up, a, m) - printed_objective(minus, b.north, b.up, a, m)) / 2e-6;
       CHECK((jac.col(c) - column).norm() < 1e-7);
     }
     CHECK(madgwick_jacobian_gravity(q).isApprox(jac.topRows<3>()));
@@ -128,8 +128,7 @@ TEST_CASE("madgwick: gradient and Jacobians match numerical derivatives of the p
   }
 }
 
-TEST_CASE("madgwick: the zeta integrator learns a constant 1 deg/s gyro bias, and zeta = 0 disables it",
-          "[madgwick]") {
+TEST_CASE("madgwick: the zeta integrator learns a constant 1 deg/s gyro bias, and zeta = 0 disables it", "[madgwick]") {
   // The attitude error under this bias is bounded for every filter in test_filter_scenarios.cpp;
   // here the bias estimate itself.
   SyntheticOptions o = base_options(120.0);
@@ -155,8 +154,8 @@ TEST_CASE("madgwick: the zeta integrator learns a constant 1 deg/s gyro bias, an
     if (ti <= 30.0) bias_error_at_30s = (f.gyro_bias_rad_s() - bias).norm();
     if (ti >= 100.0) worst_late_bias_error = std::max(worst_late_bias_error, (f.gyro_bias_rad_s() - bias).norm());
   }
-  CHECK(bias_error_at_30s * kDegPerRad < 0.6);        // of 1 °/s: moving towards it
-  CHECK(worst_late_bias_error * kDegPerRad < 0.1);    // and within a tenth of it after 100 s
+  CHECK(bias_error_at_30s * kDegPerRad < 0.6);      // of 1 °/s: moving towards it
+  CHECK(worst_late_bias_error * kDegPerRad < 0.1);  // and within a tenth of it after 100 s
 
   // Without the integrator (ζ = 0) the estimate stays at zero bias.
   MadgwickParams off;

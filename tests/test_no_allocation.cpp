@@ -75,9 +75,7 @@ void raw_free(void* ptr) { __libc_free(ptr); }
 void count_c_alloc() {
   if (t_counting) ++t_counts.c_alloc;
 }
-bool valid_alignment(std::size_t alignment) {
-  return alignment != 0 && (alignment & (alignment - 1)) == 0;
-}
+bool valid_alignment(std::size_t alignment) { return alignment != 0 && (alignment & (alignment - 1)) == 0; }
 }  // namespace
 
 extern "C" {
@@ -251,8 +249,14 @@ Trial adversarial_trial() {
       case 2: s.gyr.x() = nan; break;
       case 5: s.acc.setZero(); break;
       case 8: s.acc *= 1e12; break;
-      case 11: s.mag.y() = nan; s.mag_fresh = true; break;
-      case 14: s.mag.setZero(); s.mag_fresh = true; break;
+      case 11:
+        s.mag.y() = nan;
+        s.mag_fresh = true;
+        break;
+      case 14:
+        s.mag.setZero();
+        s.mag_fresh = true;
+        break;
       case 17: s.t = trial.samples[i - 1].t; break;        // repeated time stamp
       case 20: s.t = trial.samples[i - 1].t - 1.0; break;  // backwards
       case 23: s.t = nan; break;
@@ -287,8 +291,7 @@ AllocationCounts count_update_allocations(Estimator& estimator, const Trial& tri
 
 }  // namespace
 
-TEST_CASE("Allocation counter sees every form of operator new and only while counting",
-          "[alloc]") {
+TEST_CASE("Allocation counter sees every form of operator new and only while counting", "[alloc]") {
   AllocationCounts outside;
   {
     // Not counting: nothing is recorded.
@@ -361,8 +364,7 @@ TEST_CASE("Allocation counter sees malloc and Eigen dynamic-size matrices", "[al
 }
 #endif
 
-TEST_CASE("Every registered filter updates without heap allocation on MARG and 6D input",
-          "[alloc]") {
+TEST_CASE("Every registered filter updates without heap allocation on MARG and 6D input", "[alloc]") {
   const Trial marg = motion_trial(true);
   const Trial six_d = motion_trial(false);
   const Trial adversarial = adversarial_trial();

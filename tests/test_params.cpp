@@ -11,28 +11,29 @@ using namespace afckf;
 namespace {
 
 std::vector<ParamSpec> schema() {
-  return {{.name = "beta",
-           .default_value = 0.1,
-           .lower = 0.001,
-           .upper = 10,
-           .scale = ParamScale::kLog,
-           .unit = "1/s",
-           .meaning = "gain"},
-          {.name = "window",
-           .kind = ParamKind::kInteger,
-           .default_value = 8,
-           .lower = 1,
-           .upper = 64,
-           .unit = "samples",
-           .meaning = "window"},
-          {.name = "enabled", .kind = ParamKind::kBoolean, .default_value = 1, .lower = 0, .upper = 1, .meaning = "switch"},
-          {.name = "mode",
-           .kind = ParamKind::kChoice,
-           .default_value = 0,
-           .lower = 0,
-           .upper = 2,
-           .meaning = "mode",
-           .choices = {"fast", "slow", "off"}}};
+  return {
+      {.name = "beta",
+       .default_value = 0.1,
+       .lower = 0.001,
+       .upper = 10,
+       .scale = ParamScale::kLog,
+       .unit = "1/s",
+       .meaning = "gain"},
+      {.name = "window",
+       .kind = ParamKind::kInteger,
+       .default_value = 8,
+       .lower = 1,
+       .upper = 64,
+       .unit = "samples",
+       .meaning = "window"},
+      {.name = "enabled", .kind = ParamKind::kBoolean, .default_value = 1, .lower = 0, .upper = 1, .meaning = "switch"},
+      {.name = "mode",
+       .kind = ParamKind::kChoice,
+       .default_value = 0,
+       .lower = 0,
+       .upper = 2,
+       .meaning = "mode",
+       .choices = {"fast", "slow", "off"}}};
 }
 
 }  // namespace
@@ -62,7 +63,8 @@ TEST_CASE("values are read by kind: booleans as true/false or 1/0, choices by la
   CHECK(p.get_bool("enabled"));
   CHECK(p.get_int("mode") == 2);
   CHECK(p.get_int("window") == 3);
-  CHECK_THROWS_WITH(p.apply_ini("enabled = yes\n", "c.ini"), Catch::Contains("c.ini:1") && Catch::Contains("true or false"));
+  CHECK_THROWS_WITH(p.apply_ini("enabled = yes\n", "c.ini"),
+                    Catch::Contains("c.ini:1") && Catch::Contains("true or false"));
   CHECK_THROWS_WITH(p.apply_ini("enabled = 2\n", "c.ini"), Catch::Contains("true or false"));
   CHECK_THROWS_WITH(p.apply_ini("mode = medium\n", "d.ini"), Catch::Contains("one of fast, slow, off"));
   CHECK_THROWS_WITH(p.apply_ini("window = 2.5\n", "e.ini"), Catch::Contains("whole number"));
@@ -91,7 +93,8 @@ TEST_CASE("bounds are enforced for every source with one message naming source, 
   ParamSet p(schema(), "demo");
   CHECK_THROWS_WITH(p.set("beta", 20.0, {ParamSource::kTuner, "tuner"}),
                     Catch::Equals("tuner: demo.beta = 20 is outside [0.001, 10] 1/s"));
-  CHECK_THROWS_WITH(p.apply_ini("beta = 20\n", "x.ini"), Catch::Equals("x.ini:1: demo.beta = 20 is outside [0.001, 10] 1/s"));
+  CHECK_THROWS_WITH(p.apply_ini("beta = 20\n", "x.ini"),
+                    Catch::Equals("x.ini:1: demo.beta = 20 is outside [0.001, 10] 1/s"));
   CHECK_THROWS_WITH(p.apply_assignment("beta=-1", "--set demo.beta=-1"),
                     Catch::StartsWith("--set demo.beta=-1: demo.beta = -1 is outside"));
   CHECK_THROWS_WITH(p.set("window", 2.5), Catch::Contains("demo.window = 2.5 must be a whole number"));
@@ -125,13 +128,13 @@ TEST_CASE("sensor inputs replace defaults only: default < sensor < file < comman
   CHECK(resolved.origin("gyro_sigma_rad_s").source == ParamSource::kSensor);
   CHECK_THAT(resolved.origin("gyro_sigma_rad_s").where, Catch::Contains("gyro_noise_rad_s"));
   CHECK(resolved.get("gyro_saturation_rad_s") == 34.9);
-  CHECK(resolved.get("acc_sigma_m_s2") == 0.2);  // the command line wins over the sensor
+  CHECK(resolved.get("acc_sigma_m_s2") == 0.2);              // the command line wins over the sensor
   CHECK(resolved.get("mag_sigma_uT") == default_mag_sigma);  // the sensor does not know it
   CHECK(resolved.origin("mag_sigma_uT").source == ParamSource::kDefault);
   // A sensor value the schema does not allow is an error naming its source.
   sensor.gyro_noise_rad_s = 5.0;
-  CHECK_THROWS_WITH(info.make(info.defaults(), sensor),
-                    Catch::Contains("sensor description gyro_noise_rad_s") && Catch::Contains("afckf.gyro_sigma_rad_s = 5"));
+  CHECK_THROWS_WITH(info.make(info.defaults(), sensor), Catch::Contains("sensor description gyro_noise_rad_s") &&
+                                                            Catch::Contains("afckf.gyro_sigma_rad_s = 5"));
 }
 
 TEST_CASE("calibration inputs fill the centrifugal constants unless a file or --set gives them", "[params][registry]") {

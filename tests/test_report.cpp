@@ -1,7 +1,7 @@
 // Table writers on a tiny fixed result set, against golden files in tests/golden/.
 // Regenerate after an intended format change with AFCKF_UPDATE_GOLDEN=1 (then review the diff).
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -62,7 +62,8 @@ TEST_CASE("timing and number table writers match the golden files", "[report]") 
   const std::vector<TimingRow> timing = {{"madgwick", 50.0}, {"afckf", 70.0}, {"other", 125.5}};
   check_golden("table_V.md", timing_markdown(timing));
   check_golden("table_V.csv", timing_csv(timing));
-  NumberTable n{"BROAD total RMSE (deg) per trial", {"trial", "a_b", "c"}, {{"01_x", {1.0, 2.5}}, {"mean", {1.0, 2.5}}}};
+  NumberTable n{
+      "BROAD total RMSE (deg) per trial", {"trial", "a_b", "c"}, {{"01_x", {1.0, 2.5}}, {"mean", {1.0, 2.5}}}};
   check_golden("numbers.md", number_table_markdown(n, 2));
   check_golden("numbers.csv", number_table_csv(n));
   check_golden("numbers.tex", number_table_latex(n, 2));
@@ -121,7 +122,8 @@ TEST_CASE("the paper's published numbers are those its text prints in Tables I t
     for (int r = 0; r < 3; ++r) {
       REQUIRE(text[r + 1].size() == ours.columns.size() + 1);
       CHECK(text[r + 1][0] == kAxisRowNames[r]);  // the same row order: yaw, pitch, roll
-      for (std::size_t c = 0; c < ours.columns.size(); ++c) CHECK(text[r + 1][c + 1] == fixed(ours.columns[c].second[r], 4));
+      for (std::size_t c = 0; c < ours.columns.size(); ++c)
+        CHECK(text[r + 1][c + 1] == fixed(ours.columns[c].second[r], 4));
     }
   }
 }

@@ -69,9 +69,7 @@ double max_error_deg(const Trial& t, const std::vector<Quat>& est, double from_s
 
 // The field turned by `angle` about up, minus the field: a disturbance that keeps the
 // norm and the dip and only rotates the horizontal component.
-Vec3 horizontal_rotation_disturbance(double angle) {
-  return Eigen::AngleAxisd(angle, Vec3::UnitZ()) * kField - kField;
-}
+Vec3 horizontal_rotation_disturbance(double angle) { return Eigen::AngleAxisd(angle, Vec3::UnitZ()) * kField - kField; }
 
 }  // namespace
 

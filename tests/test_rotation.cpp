@@ -19,9 +19,9 @@ Quat random_quat(NormalSource& n) {
 
 TEST_CASE("Hamilton product matches the textbook table and Eigen", "[rotation]") {
   const Quat i(0, 1, 0, 0), j(0, 0, 1, 0), k(0, 0, 0, 1);
-  CHECK(quat_multiply(i, j).isApprox(k));   // ij = k
-  CHECK(quat_multiply(j, k).isApprox(i));   // jk = i
-  CHECK(quat_multiply(k, i).isApprox(j));   // ki = j
+  CHECK(quat_multiply(i, j).isApprox(k));                  // ij = k
+  CHECK(quat_multiply(j, k).isApprox(i));                  // jk = i
+  CHECK(quat_multiply(k, i).isApprox(j));                  // ki = j
   CHECK(quat_multiply(j, i).isApprox(Quat(0, 0, 0, -1)));  // ji = −k
   NormalSource n(3);
   for (int t = 0; t < 100; ++t) {

@@ -53,7 +53,7 @@ TEST_CASE("rigid body: a torque-free tumbling body conserves angular momentum an
 TEST_CASE("rigid body: constant force and torque give the textbook motion", "[sim]") {
   RigidBodyParams body{2.0, Vec3(0.1, 0.2, 0.3).asDiagonal()};
   RigidBodyLoads loads;
-  loads.force_enu_n = Vec3(2.0, 0.0, -4.0);  // a = (1, 0, −2) m/s²
+  loads.force_enu_n = Vec3(2.0, 0.0, -4.0);      // a = (1, 0, −2) m/s²
   loads.torque_body_n_m = Vec3(0.0, 0.0, 0.03);  // ω̇_z = 0.1 rad/s² about a principal axis
   RigidBodyState s;
   for (int k = 0; k < 2000; ++k) s = rigid_body_rk4_step(s, body, loads, 1e-3);
@@ -113,7 +113,8 @@ TEST_CASE("flight reference: quintic legs start and end at rest", "[sim]") {
         1e-12);
   CHECK(flight_reference(plan, 0.5 * (start + end)).velocity_m_s.x() ==
         Approx(1.875 * plan.move_distance_m / plan.move_duration_s));  // peak of the quintic
-  CHECK(flight_reference(plan, end).yaw_rad == Approx(wrap_pi((plan.initial_yaw_deg + plan.yaw_step_deg) * kRadPerDeg)));
+  CHECK(flight_reference(plan, end).yaw_rad ==
+        Approx(wrap_pi((plan.initial_yaw_deg + plan.yaw_step_deg) * kRadPerDeg)));
 }
 
 TEST_CASE("healthy scenario: the vehicle hovers within 5 cm and flies its manoeuvres", "[sim]") {
@@ -144,8 +145,7 @@ TEST_CASE("healthy scenario: the vehicle hovers within 5 cm and flies its manoeu
   }
 }
 
-TEST_CASE("damaged-rotor scenario: spin of 14-20 rad/s, primary axis within 10 deg, position within 0.5 m",
-          "[sim]") {
+TEST_CASE("damaged-rotor scenario: spin of 14-20 rad/s, primary axis within 10 deg, position within 0.5 m", "[sim]") {
   const auto cfg = make_config("damaged-rotor", {});
   REQUIRE(cfg.plan.duration_s == 60.0);
   const SimulationOutput out = simulate(cfg, 1);
@@ -191,8 +191,8 @@ TEST_CASE("damaged-rotor scenario: every rotor can fail, at any time", "[sim]") 
 }
 
 TEST_CASE("scenarios: unknown names and keys are rejected with the valid ones listed", "[sim]") {
-  CHECK_THROWS_WITH(simulate("crashed", 1), Catch::Contains("crashed") && Catch::Contains("damaged-rotor") &&
-                                                Catch::Contains("healthy"));
+  CHECK_THROWS_WITH(simulate("crashed", 1),
+                    Catch::Contains("crashed") && Catch::Contains("damaged-rotor") && Catch::Contains("healthy"));
   CHECK_THROWS_WITH(simulate("healthy", 1, {{"durration_s", "3"}}),
                     Catch::Contains("durration_s") && Catch::Contains("duration_s"));
   CHECK_THROWS_WITH(simulate("healthy", 1, {{"duration_s", "fast"}}), Catch::Contains("duration_s"));

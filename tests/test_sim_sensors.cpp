@@ -1,7 +1,7 @@
 // The simulator's sensor models (sim/sensors.hpp) and its output (truth, CSV round trip,
 // determinism).
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <set>
 
@@ -73,13 +73,12 @@ TEST_CASE("sensors: the gyro clips at its full-scale range", "[sim]") {
   const double lsb = range / 32768.0;
   const Vec3 reading = suite.gyro(Vec3(0.5 * range, -3.0 * range, 1.2 * range), Vec3::Zero(), RotorVibrationInput{});
   CHECK(std::abs(reading.x() - 0.5 * range) <= 0.5 * lsb);  // inside the range: quantised only
-  CHECK(reading.y() == Approx(-range));                        // int16 code −32768
-  CHECK(reading.z() == Approx(range - lsb));                   // int16 code +32767
+  CHECK(reading.y() == Approx(-range));                     // int16 code −32768
+  CHECK(reading.z() == Approx(range - lsb));                // int16 code +32767
   // Without saturation the same rate goes through.
   p.gyro.saturation_on = false;
   SensorSuite open(p, 1, hubs());
-  CHECK(open.gyro(Vec3(0, 0, 1.2 * range), Vec3::Zero(), RotorVibrationInput{}).z() ==
-        Approx(1.2 * range).margin(lsb));
+  CHECK(open.gyro(Vec3(0, 0, 1.2 * range), Vec3::Zero(), RotorVibrationInput{}).z() == Approx(1.2 * range).margin(lsb));
 
   // In a damaged flight with a ±500 °/s gyro the spin clips.
   const auto out = simulate("damaged-rotor", 1, {{"duration_s", "12"}, {"gyro_range_deg_s", "500"}});
@@ -147,8 +146,12 @@ TEST_CASE("sensors: a known lever arm gives the expected centrifugal term in a s
   const Vec3 lever(0.01, -0.006, 0.002);
   auto flight = [&](bool lever_on) {
     return simulate("damaged-rotor", 6,
-                    {{"sensor_preset", "ideal"}, {"lever_arm", lever_on ? "on" : "off"}, {"duration_s", "14"},
-                     {"lever_arm_x_m", "0.01"}, {"lever_arm_y_m", "-0.006"}, {"lever_arm_z_m", "0.002"}});
+                    {{"sensor_preset", "ideal"},
+                     {"lever_arm", lever_on ? "on" : "off"},
+                     {"duration_s", "14"},
+                     {"lever_arm_x_m", "0.01"},
+                     {"lever_arm_y_m", "-0.006"},
+                     {"lever_arm_z_m", "0.002"}});
   };
   const auto with = flight(true), without = flight(false);
   REQUIRE(truth_value(with, "omega1_m") == -lever.x());
@@ -204,8 +207,8 @@ TEST_CASE("sensors: raw = distort(true) with the truth (M, b), which corrects it
 }
 
 TEST_CASE("sensors: the motor-current field changes when the rotor fails", "[sim]") {
-  const auto out = simulate("damaged-rotor", 8,
-                            {{"sensor_preset", "ideal"}, {"mag_motor_field", "on"}, {"duration_s", "12"}});
+  const auto out =
+      simulate("damaged-rotor", 8, {{"sensor_preset", "ideal"}, {"mag_motor_field", "on"}, {"duration_s", "12"}});
   // Before the failure (hover) and after it (spin) the field differs from the earth field
   // by a body-fixed offset of a few µT; its norm changes with the current pattern.
   double before = 0.0, after = 0.0;
@@ -231,7 +234,8 @@ TEST_CASE("sensors: the motor-current field changes when the rotor fails", "[sim
 
 TEST_CASE("sensors: the same seed gives bitwise the same file, another seed a different one", "[sim]") {
   const std::vector<std::pair<std::string, std::string>> o{{"duration_s", "4"}};
-  const auto a = simulate("damaged-rotor", 7, o), b = simulate("damaged-rotor", 7, o), c = simulate("damaged-rotor", 8, o);
+  const auto a = simulate("damaged-rotor", 7, o), b = simulate("damaged-rotor", 7, o),
+             c = simulate("damaged-rotor", 8, o);
   CHECK(format_csv_trial(a.trial) == format_csv_trial(b.trial));
   CHECK(format_truth_ini(a, "x") == format_truth_ini(b, "x"));
   CHECK(format_csv_trial(a.trial) != format_csv_trial(c.trial));
@@ -293,14 +297,16 @@ TEST_CASE("sensors: the truth file holds every constant identification needs", "
     CHECK(std::isfinite(v));
     CHECK(names.insert(k).second);  // no duplicates
   }
-  std::vector<std::string> required{"lever_arm_x_m", "lever_arm_y_m", "lever_arm_z_m", "omega1_m", "omega2_m",
-                                    "field_norm_uT", "gyro_noise_rad_s", "acc_noise_m_s2", "mag_noise_uT",
-                                    "mean_yaw_rate_rad_s", "seed", "motor_current_a"};
+  std::vector<std::string> required{
+      "lever_arm_x_m", "lever_arm_y_m",    "lever_arm_z_m",  "omega1_m",     "omega2_m",
+      "field_norm_uT", "gyro_noise_rad_s", "acc_noise_m_s2", "mag_noise_uT", "mean_yaw_rate_rad_s",
+      "seed",          "motor_current_a"};
   for (const char* axis : {"x", "y", "z"}) {
     for (const char* prefix : {"gyro_offset_", "acc_offset_", "mag_offset_", "mag_motor_field_", "mag_motor_coeff_"}) {
-      const std::string unit = std::string(prefix) == "gyro_offset_" ? "_rad_s"
-                               : std::string(prefix) == "acc_offset_" ? "_m_s2"
-                               : std::string(prefix) == "mag_motor_coeff_" ? "_uT_per_A" : "_uT";
+      const std::string unit = std::string(prefix) == "gyro_offset_"       ? "_rad_s"
+                               : std::string(prefix) == "acc_offset_"      ? "_m_s2"
+                               : std::string(prefix) == "mag_motor_coeff_" ? "_uT_per_A"
+                                                                           : "_uT";
       required.push_back(prefix + std::string(axis) + unit);
     }
   }

@@ -24,14 +24,18 @@ std::vector<std::string> sensor_constant_keys() {
   for (const char* prefix : {"gyro_offset_", "acc_offset_", "mag_offset_", "lever_arm_"})
     for (const char* axis : {"x", "y", "z"}) {
       const std::string p = prefix;
-      const std::string unit = p == "gyro_offset_" ? "_rad_s" : p == "acc_offset_" ? "_m_s2" : p == "mag_offset_" ? "_uT" : "_m";
+      const std::string unit = p == "gyro_offset_"  ? "_rad_s"
+                               : p == "acc_offset_" ? "_m_s2"
+                               : p == "mag_offset_" ? "_uT"
+                                                    : "_m";
       keys.push_back(p + axis + unit);
     }
   for (const char* prefix : {"gyro_matrix_", "acc_matrix_", "mag_matrix_", "gyro_g_sensitivity_"})
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) {
         const std::string p = prefix;
-        keys.push_back(p + std::to_string(i) + std::to_string(j) + (p == "gyro_g_sensitivity_" ? "_rad_s_per_m_s2" : ""));
+        keys.push_back(p + std::to_string(i) + std::to_string(j) +
+                       (p == "gyro_g_sensitivity_" ? "_rad_s_per_m_s2" : ""));
       }
   for (const char* k : {"earth_field_e_uT", "earth_field_n_uT", "earth_field_u_uT", "field_norm_uT", "gyro_noise_rad_s",
                         "acc_noise_m_s2", "mag_noise_uT", "gyro_range_rad_s", "omega1_m", "omega2_m"})
@@ -179,7 +183,7 @@ TEST_CASE("sweep: ideal sensors, the gyro integrates to the truth attitude and t
     }
   }
   CHECK(truth_value(out, "sweep_max_rate_rad_s") < 1000.0 * kRadPerDeg);  // far inside the gyro range
-  CHECK(truth_value(out, "max_tilt_deg") == Approx(180.0));                // upside down once
+  CHECK(truth_value(out, "max_tilt_deg") == Approx(180.0));               // upside down once
 }
 
 TEST_CASE("sweep: the rest poses spread gravity and the earth field over the sphere", "[sim][sweep]") {
@@ -195,9 +199,9 @@ TEST_CASE("sweep: the rest poses spread gravity and the earth field over the sph
     std::snprintf(key, sizeof key, "%.3f %.3f %.3f", u.x() + 0.0, u.y() + 0.0, u.z() + 0.0);
     distinct.insert(key);
   }
-  CHECK(distinct.size() == 24);               // 24 different gravity directions in body axes
-  CHECK(direction_spread(up) > 0.25);         // all three axes (six faces alone: 1/3)
-  CHECK(direction_spread(field) > 0.25);      // the field too, not only one plane
+  CHECK(distinct.size() == 24);           // 24 different gravity directions in body axes
+  CHECK(direction_spread(up) > 0.25);     // all three axes (six faces alone: 1/3)
+  CHECK(direction_spread(field) > 0.25);  // the field too, not only one plane
   // Headings vary with the pose (golden-angle steps), so the field in body axes visits
   // every octant of the sphere, not only the cone around the gravity directions.
   std::set<int> octants;

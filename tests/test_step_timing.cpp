@@ -24,8 +24,8 @@ TEST_CASE("BROAD-like timing trial has BROAD's rate and human-like motion", "[be
     peak_rate = std::max(peak_rate, rate);
     fresh += s.mag_fresh ? 1 : 0;
   }
-  CHECK(rest_rate < 0.05);   // at rest: noise only (σ 0.005 per axis)
-  CHECK(peak_rate > 2.5);    // "up to ~3 rad/s"
+  CHECK(rest_rate < 0.05);  // at rest: noise only (σ 0.005 per axis)
+  CHECK(peak_rate > 2.5);   // "up to ~3 rad/s"
   CHECK(peak_rate < 3.3);
   CHECK(fresh == trial.samples.size());
   // Same seed, same trial; another seed, other noise.
@@ -74,8 +74,7 @@ TEST_CASE("measure_step_times returns the median time per sample of each filter"
       CHECK(t.samples_per_second == Approx(1e9 / t.ns_per_sample));
     }
   }
-  CHECK_THROWS_AS(bench::measure_step_times(registry, {"no_such_filter"}, trial, 0.01, 1),
-                  afckf::Error);
+  CHECK_THROWS_AS(bench::measure_step_times(registry, {"no_such_filter"}, trial, 0.01, 1), afckf::Error);
   CHECK_THROWS_AS(bench::measure_step_times(registry, filters, trial, 0.0, 1), std::invalid_argument);
   CHECK_THROWS_AS(bench::measure_step_times(registry, filters, trial, 0.01, 0), std::invalid_argument);
 }

@@ -1,13 +1,13 @@
 #pragma once
 // Helpers shared by the tests.
+#include <sys/wait.h>
+#include <unistd.h>
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <initializer_list>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 
 namespace afckf::test {
 

@@ -140,7 +140,8 @@ TEST_CASE("tuning: unknown names and invalid bounds are clear errors", "[tuning]
   CHECK_THROWS_WITH(SearchSpace(base, {}, {"gamma=1"}, {}), Catch::Contains("--fix: unknown parameter 'gamma'"));
   CHECK_THROWS_WITH(SearchSpace(base, {}, {"beta"}, {}), Catch::Contains("expected name=value"));
   CHECK_THROWS_WITH(SearchSpace(base, {}, {"beta=abc"}, {}), Catch::Contains("is not a number"));
-  CHECK_THROWS_WITH(SearchSpace(base, {}, {"beta=100"}, {}), Catch::Contains("madgwick.beta = 100 is outside [1e-04, 2] 1/s"));
+  CHECK_THROWS_WITH(SearchSpace(base, {}, {"beta=100"}, {}),
+                    Catch::Contains("madgwick.beta = 100 is outside [1e-04, 2] 1/s"));
   CHECK_THROWS_WITH(SearchSpace(base, {"beta"}, {"beta=0.1"}, {}), Catch::Contains("both in --fix and --free"));
   CHECK_THROWS_WITH(SearchSpace(base, {"beta"}, {}, {"beta=0.5:0.1"}),
                     Catch::Contains("invalid bounds") && Catch::Contains("lower must be below upper"));
@@ -198,7 +199,8 @@ TEST_CASE("tuning: an invalid parameter combination gets the finite penalty", "[
   };
   FilterInfo nan_filter;
   nan_filter.name = "nan";
-  nan_filter.schema = {ParamSpec{.name = "x", .default_value = 0.5, .lower = 0.0, .upper = 1.0, .unit = "1", .meaning = "unused"}};
+  nan_filter.schema = {
+      ParamSpec{.name = "x", .default_value = 0.5, .lower = 0.0, .upper = 1.0, .unit = "1", .meaning = "unused"}};
   nan_filter.build = [](const ParamSet&, const SensorDescription&) -> std::unique_ptr<Estimator> {
     return std::make_unique<NanEstimator>();
   };
@@ -427,7 +429,7 @@ TEST_CASE("tuning: afckf tune end to end through the command line", "[tuning]") 
   write_csv_trial(lively_trial(17, 3.0), b);
   const std::string out = (dir / "tuned").string();
   const Run r = cli("tune --filter madgwick --train " + a + " --test " + b +
-                       " --max-evals 25 --threads 1 --seed 3 --weights 1,1,0.5 --out " + out);
+                    " --max-evals 25 --threads 1 --seed 3 --weights 1,1,0.5 --out " + out);
   REQUIRE(r.code == 0);
   CHECK_THAT(r.out, Catch::Contains("madgwick: train"));
   for (const std::string f : {"madgwick.ini", "madgwick.trace.csv", "madgwick.report.md"})
@@ -436,7 +438,7 @@ TEST_CASE("tuning: afckf tune end to end through the command line", "[tuning]") 
   const Run e = cli("eval --data " + b + " --filter madgwick --params-dir " + out + " --format csv --threads 1");
   CHECK(e.code == 0);
   const Run e2 = cli("eval --data " + b + " --filter madgwick --params madgwick=" + out +
-                        "/madgwick.ini --format csv --threads 1");
+                     "/madgwick.ini --format csv --threads 1");
   CHECK(e2.code == 0);
   CHECK(e.out == e2.out);
 

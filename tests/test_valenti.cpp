@@ -54,8 +54,7 @@ double max_error_deg(const Trial& t, const std::vector<Quat>& est, double from_s
                      double BroadErrors::*which = &BroadErrors::total) {
   double worst = 0.0;
   for (std::size_t i = 0; i < t.size(); ++i)
-    if (t.samples[i].t >= from_s)
-      worst = std::max(worst, broad_errors(est[i], t.truth[i]).*which * kDegPerRad);
+    if (t.samples[i].t >= from_s) worst = std::max(worst, broad_errors(est[i], t.truth[i]).*which * kDegPerRad);
   return worst;
 }
 
@@ -92,8 +91,7 @@ TEST_CASE("valenti: the accelerometer delta quaternion is the shortest arc from 
   CHECK((rotate_body_to_earth(valenti_acc_quaternion(-Vec3::UnitZ()), Vec3::UnitZ()) + Vec3::UnitZ()).norm() < 1e-12);
 }
 
-TEST_CASE("valenti: the algebraic solution (eqs. 25-36) recovers any attitude, upside down included",
-          "[valenti]") {
+TEST_CASE("valenti: the algebraic solution (eqs. 25-36) recovers any attitude, upside down included", "[valenti]") {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(-kPi, kPi);
   int upside_down = 0;
@@ -132,8 +130,8 @@ TEST_CASE("valenti: the magnetometer delta quaternion turns about z only and bri
 }
 
 TEST_CASE("valenti: LERP and SLERP towards the identity scale the correction angle", "[valenti]") {
-  const Quat small = quat_exp(Vec3(0.1, -0.05, 0.0));   // w ≈ 0.9984 > ε: LERP
-  const Quat large = quat_exp(Vec3(1.5, 0.7, 0.0));     // w ≈ 0.66 < ε: SLERP
+  const Quat small = quat_exp(Vec3(0.1, -0.05, 0.0));  // w ≈ 0.9984 > ε: LERP
+  const Quat large = quat_exp(Vec3(1.5, 0.7, 0.0));    // w ≈ 0.66 < ε: SLERP
   for (const Quat& dq : {small, large}) {
     CHECK(rotation_angle(valenti_scale_delta(dq, 0.0, 0.9)) < 1e-12);
     CHECK(rotation_angle(quat_multiply(quat_conjugate(valenti_scale_delta(dq, 1.0, 0.9)), dq)) < 1e-12);
@@ -263,7 +261,7 @@ TEST_CASE("valenti: a magnetic disturbance changes heading only, never the tilt"
   const Trial t = make_synthetic_trial(o);
   const auto r = run_valenti(t, o.initial_attitude);
   CHECK(max_error_deg(t, r.estimates, 0.0, &BroadErrors::inclination) < 1e-4);  // rounding only
-  CHECK(max_error_deg(t, r.estimates, 0.0, &BroadErrors::heading) > 10.0);  // it does follow in heading
+  CHECK(max_error_deg(t, r.estimates, 0.0, &BroadErrors::heading) > 10.0);      // it does follow in heading
 }
 
 TEST_CASE("valenti: BROAD regression on three trials with default parameters", "[valenti][broad]") {

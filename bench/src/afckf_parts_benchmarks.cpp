@@ -39,9 +39,9 @@ struct RecordedStep {
   Mat4 covariance_pred;  ///< after ekf_predict
   double mu = 0.0;       ///< eq. 24
   parts::GradientStep gradient;
-  Mat4 r;                ///< eq. 33
-  Vec4 q_measured;       ///< q_∇ turned onto q_pred's heading (align_measurement_yaw)
-  Vec4 q_post;           ///< C's quaternion after the step (input of the yaw channel)
+  Mat4 r;                        ///< eq. 33
+  Vec4 q_measured;               ///< q_∇ turned onto q_pred's heading (align_measurement_yaw)
+  Vec4 q_post;                   ///< C's quaternion after the step (input of the yaw channel)
   double yaw_offset_prev = 0.0;  ///< ψ − ψ_C before the step, rad (output yaw − C's yaw)
   double mag_offset = 0.0;       ///< ψ_m − ψ_C of this step's magnetometer (or yaw_offset_prev)
 };
@@ -91,8 +91,8 @@ std::vector<RecordedStep> record(const Trial& trial, const Derived& d) {
   std::vector<RecordedStep> steps;
   for (std::size_t k = 0; k < n; ++k) {
     const MargSample& s = trial.samples[k];
-    const bool keep = k > 0 && k % stride == 0 && steps.size() < kRecordedSteps &&
-                      s.gyr.allFinite() && usable_vector(s.acc);
+    const bool keep =
+        k > 0 && k % stride == 0 && steps.size() < kRecordedSteps && s.gyr.allFinite() && usable_vector(s.acc);
     RecordedStep r;
     if (keep) {
       r.q_prev = to_wxyz(filter.roll_pitch_quaternion());
@@ -101,8 +101,8 @@ std::vector<RecordedStep> record(const Trial& trial, const Derived& d) {
       r.acc = s.acc;
       r.bias = filter.gyro_bias_rad_s();
       r.rate = s.gyr - r.bias;
-      r.a_cor = parts::corrected_accelerometer(s.acc, r.rate.z(), d.params.omega_1_m,
-                                               d.params.omega_2_m, 1.0 / d.gravity_m_s2);
+      r.a_cor = parts::corrected_accelerometer(s.acc, r.rate.z(), d.params.omega_1_m, d.params.omega_2_m,
+                                               1.0 / d.gravity_m_s2);
       r.mag = s.mag;
       r.mag_fresh = trial.sensor.has_mag && s.mag_fresh;
       r.dt = step_seconds(s.t, trial.samples[k - 1].t, nominal_dt);
@@ -111,8 +111,7 @@ std::vector<RecordedStep> record(const Trial& trial, const Derived& d) {
       parts::ekf_predict(r.q_pred, r.covariance_pred, r.rate, r.dt, d.params.gyro_sigma_rad_s);
       r.mu = parts::gradient_step_size(r.rate, r.dt, d.params.beta, d.params.mu_min);
       r.gradient = parts::gradient_descent_step(r.q_prev, r.a_cor, r.mu);
-      r.r = parts::measurement_noise(r.gradient.jacobian, r.mu, r.gradient.gradient_norm,
-                                     d.acc_sigma_g);
+      r.r = parts::measurement_noise(r.gradient.jacobian, r.mu, r.gradient.gradient_norm, d.acc_sigma_g);
       r.q_measured = parts::align_measurement_yaw(r.gradient.quaternion, r.q_pred);
       r.yaw_offset_prev = parts::wrap_angle(euler_from_quat(filter.attitude()).yaw -
                                             euler_from_quat(filter.roll_pitch_quaternion()).yaw);
@@ -122,8 +121,7 @@ std::vector<RecordedStep> record(const Trial& trial, const Derived& d) {
       r.q_post = to_wxyz(filter.roll_pitch_quaternion());
       r.mag_offset = r.yaw_offset_prev;
       if (usable_vector(r.mag))
-        parts::magnetometer_heading_offset(r.mag, r.q_post, d.params.declination_rad,
-                                           &r.mag_offset);
+        parts::magnetometer_heading_offset(r.mag, r.q_post, d.params.declination_rad, &r.mag_offset);
       steps.push_back(r);
     }
   }
@@ -132,22 +130,20 @@ std::vector<RecordedStep> record(const Trial& trial, const Derived& d) {
 
 /// Registers one piece: `piece(step, state)` is called on the recorded steps in turn.
 template <class Piece>
-void add(const std::string& name, const std::string& label,
-         std::shared_ptr<const std::vector<RecordedStep>> steps, Piece piece) {
-  benchmark::RegisterBenchmark(("BM_AfckfPart/" + name + "/" + label).c_str(),
-                               [steps, piece](benchmark::State& state) mutable {
-                                 const RecordedStep* const data = steps->data();
-                                 const std::size_t count = steps->size();
-                                 std::size_t next = 0;
-                                 for (auto _ : state) {
-                                   piece(data[next]);
-                                   if (++next == count) next = 0;
-                                 }
-                                 state.counters["calls_per_second"] = benchmark::Counter(
-                                     static_cast<double>(state.iterations()),
-                                     benchmark::Counter::kIsRate);
-                               })
-      ->Unit(benchmark::kNanosecond);
+void add(const std::string& name, const std::string& label, std::shared_ptr<const std::vector<RecordedStep>> steps,
+         Piece piece) {
+  benchmark::RegisterBenchmark(("BM_AfckfPart/" + name + "/" + label).c_str(), [steps, piece](
+                                                                                   benchmark::State& state) mutable {
+    const RecordedStep* const data = steps->data();
+    const std::size_t count = steps->size();
+    std::size_t next = 0;
+    for (auto _ : state) {
+      piece(data[next]);
+      if (++next == count) next = 0;
+    }
+    state.counters["calls_per_second"] =
+        benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  })->Unit(benchmark::kNanosecond);
 }
 
 }  // namespace
@@ -160,8 +156,8 @@ void register_afckf_part_benchmarks(const Trial& trial, const std::string& label
 
   // A. eq. 13–15 and the gate of eq. 35–36.
   add("A_accelerometer_correction", label, steps, [d](const RecordedStep& s) {
-    Vec3 a_cor = parts::corrected_accelerometer(s.acc, s.rate.z(), d.params.omega_1_m,
-                                                d.params.omega_2_m, 1.0 / d.gravity_m_s2);
+    Vec3 a_cor =
+        parts::corrected_accelerometer(s.acc, s.rate.z(), d.params.omega_1_m, d.params.omega_2_m, 1.0 / d.gravity_m_s2);
     bool open = parts::accelerometer_gate_open(a_cor, d.gate_width);
     benchmark::DoNotOptimize(a_cor);
     benchmark::DoNotOptimize(open);
@@ -176,8 +172,7 @@ void register_afckf_part_benchmarks(const Trial& trial, const std::string& label
 
   // C. eq. 33: measurement noise R_t from the gradient step's Jacobian.
   add("C_measurement_noise", label, steps, [d](const RecordedStep& s) {
-    Mat4 r = parts::measurement_noise(s.gradient.jacobian, s.mu, s.gradient.gradient_norm,
-                                      d.acc_sigma_g);
+    Mat4 r = parts::measurement_noise(s.gradient.jacobian, s.mu, s.gradient.gradient_norm, d.acc_sigma_g);
     benchmark::DoNotOptimize(r);
   });
 
@@ -206,8 +201,8 @@ void register_afckf_part_benchmarks(const Trial& trial, const std::string& label
     Vec4 q = s.q_pred;
     Mat4 covariance = s.covariance_pred;
     const double r_scale = s.mu * d.acc_sigma_g / s.gradient.gradient_norm;
-    bool ok = s.gradient.valid &&
-              parts::ekf_update_tilt(q, covariance, s.gradient.quaternion, s.gradient.jacobian, r_scale);
+    bool ok =
+        s.gradient.valid && parts::ekf_update_tilt(q, covariance, s.gradient.quaternion, s.gradient.jacobian, r_scale);
     benchmark::DoNotOptimize(ok);
     benchmark::DoNotOptimize(q);
     benchmark::DoNotOptimize(covariance);
@@ -234,8 +229,7 @@ void register_afckf_part_benchmarks(const Trial& trial, const std::string& label
 
   // D. eq. 40–42: gravity error (clipped) and one bias integration step.
   add("D_bias_step", label, steps, [d](const RecordedStep& s) {
-    const Vec3 omega_e =
-        parts::clip_gravity_error(parts::gravity_error(s.a_cor, s.q_prev), d.gate_width);
+    const Vec3 omega_e = parts::clip_gravity_error(parts::gravity_error(s.a_cor, s.q_prev), d.gate_width);
     Vec3 bias = parts::bias_integral_step(s.bias, omega_e, d.rho, s.dt);
     benchmark::DoNotOptimize(bias);
   });
@@ -251,33 +245,29 @@ void register_afckf_part_benchmarks(const Trial& trial, const std::string& label
 
   const parts::FuzzyMembership field_membership(p.vartheta_mag), rate_membership(p.vartheta_rate);
   // Eq. 47–51 and eq. 46, with the cos/sin of the blended offset the filter keeps.
-  add("E_fuzzy_gain_and_blend", label, steps,
-      [d, field_membership, rate_membership](const RecordedStep& s) {
-        const double field_error = std::abs(s.mag.norm() - d.field_norm);              // eq. 50
-        const double y_field = field_membership(field_error / d.field_error_limit);   // eq. 47
-        const double y_rate =
-            rate_membership(std::abs(s.gyro.z()) / d.params.gyro_saturation_rad_s);  // eq. 48
-        const double kappa = parts::fuzzy_gain(y_field, y_rate, d.gains);            // eq. 51
-        const double offset = parts::blend_yaw(s.yaw_offset_prev, s.mag_offset, kappa);  // eq. 46
-        parts::Vec2 direction(std::cos(offset), std::sin(offset));
-        benchmark::DoNotOptimize(direction);
-      });
+  add("E_fuzzy_gain_and_blend", label, steps, [d, field_membership, rate_membership](const RecordedStep& s) {
+    const double field_error = std::abs(s.mag.norm() - d.field_norm);                              // eq. 50
+    const double y_field = field_membership(field_error / d.field_error_limit);                    // eq. 47
+    const double y_rate = rate_membership(std::abs(s.gyro.z()) / d.params.gyro_saturation_rad_s);  // eq. 48
+    const double kappa = parts::fuzzy_gain(y_field, y_rate, d.gains);                              // eq. 51
+    const double offset = parts::blend_yaw(s.yaw_offset_prev, s.mag_offset, kappa);                // eq. 46
+    parts::Vec2 direction(std::cos(offset), std::sin(offset));
+    benchmark::DoNotOptimize(direction);
+  });
 
   // Eq. 52–53 with a ring buffer that persists across iterations, as in the filter.
-  add("E_moving_average", label, steps,
-      [d, window = parts::CircularYawAverage{}](const RecordedStep& s) mutable {
-        const parts::Vec2 c_dir = parts::yaw_direction(s.q_post);
-        const parts::Vec2 d_dir(std::cos(s.yaw_offset_prev), std::sin(s.yaw_offset_prev));
-        benchmark::DoNotOptimize(d_dir);  // kept by the filter, not recomputed per step
-        window.push_direction(parts::Vec2(c_dir.x() * d_dir.x() - c_dir.y() * d_dir.y(),
-                                          c_dir.y() * d_dir.x() + c_dir.x() * d_dir.y()));
-        const parts::TiltTrig tilt =
-            parts::TiltTrig::from_gravity(parts::gravity_direction_body(s.q_post));
-        const double yaw_rate = parts::euler_yaw_rate(s.rate, tilt);  // eq. 43's rate
-        const int size = parts::moving_average_window(yaw_rate, d.window_scale_samples);
-        parts::Vec2 direction = window.mean_direction(size);
-        benchmark::DoNotOptimize(direction);
-      });
+  add("E_moving_average", label, steps, [d, window = parts::CircularYawAverage{}](const RecordedStep& s) mutable {
+    const parts::Vec2 c_dir = parts::yaw_direction(s.q_post);
+    const parts::Vec2 d_dir(std::cos(s.yaw_offset_prev), std::sin(s.yaw_offset_prev));
+    benchmark::DoNotOptimize(d_dir);  // kept by the filter, not recomputed per step
+    window.push_direction(
+        parts::Vec2(c_dir.x() * d_dir.x() - c_dir.y() * d_dir.y(), c_dir.y() * d_dir.x() + c_dir.x() * d_dir.y()));
+    const parts::TiltTrig tilt = parts::TiltTrig::from_gravity(parts::gravity_direction_body(s.q_post));
+    const double yaw_rate = parts::euler_yaw_rate(s.rate, tilt);  // eq. 43's rate
+    const int size = parts::moving_average_window(yaw_rate, d.window_scale_samples);
+    parts::Vec2 direction = window.mean_direction(size);
+    benchmark::DoNotOptimize(direction);
+  });
 
   add("E_with_yaw", label, steps, [](const RecordedStep& s) {
     const parts::Vec2 direction(std::cos(s.yaw_offset_prev), std::sin(s.yaw_offset_prev));
@@ -299,21 +289,17 @@ void register_afckf_part_benchmarks(const Trial& trial, const std::string& label
         if (s.mag_fresh && usable_vector(s.mag)) {
           const double mag_norm = s.mag.norm();
           double mag_offset = 0.0;
-          if (parts::magnetometer_heading_offset(s.mag, q_c, d.params.declination_rad,
-                                                 &mag_offset)) {
-            const double y_field =
-                field_membership(std::abs(mag_norm - d.field_norm) / d.field_error_limit);
-            const double y_rate =
-                rate_membership(std::abs(s.gyro.z()) / d.params.gyro_saturation_rad_s);
-            e.offset_rad = parts::blend_yaw(e.offset_rad, mag_offset,
-                                            parts::fuzzy_gain(y_field, y_rate, d.gains));
+          if (parts::magnetometer_heading_offset(s.mag, q_c, d.params.declination_rad, &mag_offset)) {
+            const double y_field = field_membership(std::abs(mag_norm - d.field_norm) / d.field_error_limit);
+            const double y_rate = rate_membership(std::abs(s.gyro.z()) / d.params.gyro_saturation_rad_s);
+            e.offset_rad = parts::blend_yaw(e.offset_rad, mag_offset, parts::fuzzy_gain(y_field, y_rate, d.gains));
             e.offset_dir = parts::Vec2(std::cos(e.offset_rad), std::sin(e.offset_rad));
           }
         }
         const parts::Vec2 c_dir = parts::yaw_direction(q_c);
         const parts::Vec2& d_dir = e.offset_dir;
-        e.window.push_direction(parts::Vec2(c_dir.x() * d_dir.x() - c_dir.y() * d_dir.y(),
-                                            c_dir.y() * d_dir.x() + c_dir.x() * d_dir.y()));
+        e.window.push_direction(
+            parts::Vec2(c_dir.x() * d_dir.x() - c_dir.y() * d_dir.y(), c_dir.y() * d_dir.x() + c_dir.x() * d_dir.y()));
         const parts::TiltTrig tilt = parts::TiltTrig::from_gravity(parts::gravity_direction_body(q_c));
         const double yaw_rate = parts::euler_yaw_rate(s.rate, tilt);
         const int size = parts::moving_average_window(yaw_rate, d.window_scale_samples);

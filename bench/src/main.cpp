@@ -46,8 +46,7 @@ std::string describe(const afckf::Trial& trial) {
   for (const auto& s : trial.samples) fresh += s.mag_fresh ? 1 : 0;
   char text[256];
   std::snprintf(text, sizeof text, "%s (%s): %zu samples at %.6g Hz, %zu fresh magnetometer samples",
-                trial.name.c_str(), trial.source.c_str(), trial.samples.size(),
-                trial.sensor.imu_rate_hz, fresh);
+                trial.name.c_str(), trial.source.c_str(), trial.samples.size(), trial.sensor.imu_rate_hz, fresh);
   return text;
 }
 
@@ -57,10 +56,8 @@ std::string take_replay_flag(int* argc, char** argv) {
   std::string value;
   int kept = 1;
   for (int i = 1; i < *argc; ++i) {
-    if (std::strncmp(argv[i], prefix, sizeof prefix - 1) == 0)
-      value = argv[i] + sizeof prefix - 1;
-    else
-      argv[kept++] = argv[i];
+    if (std::strncmp(argv[i], prefix, sizeof prefix - 1) == 0) value = argv[i] + sizeof prefix - 1;
+    else argv[kept++] = argv[i];
   }
   *argc = kept;
   return value;
@@ -91,9 +88,9 @@ int replay(const afckf::Registry& registry, const std::string& spec,
         checksum += estimator->attitude().w();
       }
     }
-    std::printf("replayed %s over %s: %ld passes x %zu samples = %zu updates (checksum %.17g)\n",
-                filter.c_str(), label.c_str(), passes, trial->samples.size(),
-                static_cast<std::size_t>(passes) * trial->samples.size(), checksum);
+    std::printf("replayed %s over %s: %ld passes x %zu samples = %zu updates (checksum %.17g)\n", filter.c_str(),
+                label.c_str(), passes, trial->samples.size(), static_cast<std::size_t>(passes) * trial->samples.size(),
+                checksum);
     return 0;
   }
   std::fprintf(stderr, "afckf_bench: no trial labelled '%s'\n", label.c_str());
@@ -118,21 +115,18 @@ int main(int argc, char** argv) {
     std::vector<Labelled> marg_trials;
 #ifdef AFCKF_HAVE_SIM
     {
-      afckf::Trial damaged =
-          afckf::sim::simulate("damaged-rotor", 1).trial;
+      afckf::Trial damaged = afckf::sim::simulate("damaged-rotor", 1).trial;
       damaged.name = "damaged";
       auto marg = std::make_shared<const afckf::Trial>(std::move(damaged));
       trials.push_back({"damaged", marg});
-      trials.push_back({"damaged_nomag",
-                        std::make_shared<const afckf::Trial>(afckf::without_magnetometer(*marg))});
+      trials.push_back({"damaged_nomag", std::make_shared<const afckf::Trial>(afckf::without_magnetometer(*marg))});
       marg_trials.push_back({"damaged", marg});
     }
 #endif
     {
       auto marg = std::make_shared<const afckf::Trial>(afckf::bench::make_broadlike_trial());
       trials.push_back({"broadlike", marg});
-      trials.push_back({"broadlike_nomag",
-                        std::make_shared<const afckf::Trial>(afckf::without_magnetometer(*marg))});
+      trials.push_back({"broadlike_nomag", std::make_shared<const afckf::Trial>(afckf::without_magnetometer(*marg))});
       marg_trials.push_back({"broadlike", marg});
     }
 
@@ -145,8 +139,7 @@ int main(int argc, char** argv) {
       benchmark::AddCustomContext("trial." + t.label, describe(*t.trial));
       afckf::bench::register_step_benchmarks(registry, filters, t.trial, t.label);
     }
-    for (const Labelled& t : marg_trials)
-      afckf::bench::register_afckf_part_benchmarks(*t.trial, t.label);
+    for (const Labelled& t : marg_trials) afckf::bench::register_afckf_part_benchmarks(*t.trial, t.label);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "afckf_bench: %s\n", e.what());
     return 1;

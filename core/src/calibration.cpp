@@ -26,9 +26,7 @@ struct TriadKeys {
     static const char* kAxis[3] = {"x", "y", "z"};
     return prefix + "_offset_" + kAxis[axis] + "_" + unit;
   }
-  std::string matrix(int row, int col) const {
-    return prefix + "_matrix_" + std::to_string(row) + std::to_string(col);
-  }
+  std::string matrix(int row, int col) const { return prefix + "_matrix_" + std::to_string(row) + std::to_string(col); }
 };
 
 const std::array<TriadKeys, 3>& triads() {
@@ -37,9 +35,7 @@ const std::array<TriadKeys, 3>& triads() {
   return t;
 }
 
-std::optional<AxisCalibration>& triad_member(Calibration& c, int i) {
-  return i == 0 ? c.gyro : i == 1 ? c.acc : c.mag;
-}
+std::optional<AxisCalibration>& triad_member(Calibration& c, int i) { return i == 0 ? c.gyro : i == 1 ? c.acc : c.mag; }
 const std::optional<AxisCalibration>& triad_member(const Calibration& c, int i) {
   return i == 0 ? c.gyro : i == 1 ? c.acc : c.mag;
 }
@@ -160,8 +156,8 @@ Calibration parse_calibration_ini(const std::string& text, const std::string& wh
     const std::optional<double> parsed = parse_real(text_value);
     if (!parsed) throw std::runtime_error(at + ": '" + key + "': " + number_error(text_value));
     const double v = *parsed;
-    if (values.count(key)) throw std::runtime_error(at + ": '" + key + "' given twice (first on line " +
-                                                    std::to_string(line_of[key]) + ")");
+    if (values.count(key))
+      throw std::runtime_error(at + ": '" + key + "' given twice (first on line " + std::to_string(line_of[key]) + ")");
     values[key] = v;
     line_of[key] = line_no;
     order.push_back(key);
@@ -205,8 +201,8 @@ Calibration parse_calibration_ini(const std::string& text, const std::string& wh
       throw std::runtime_error(where + ": " + keys.prefix + " matrix incomplete, missing " + missing_matrix);
     const double det = axis.matrix.determinant();
     if (!(std::abs(det) > 1e-9))
-      throw std::runtime_error(where + ": " + keys.prefix + " matrix is singular (determinant " +
-                               format_exact(det) + ")");
+      throw std::runtime_error(where + ": " + keys.prefix + " matrix is singular (determinant " + format_exact(det) +
+                               ")");
     triad_member(c, i) = axis;
   }
   {
@@ -230,15 +226,15 @@ Calibration parse_calibration_ini(const std::string& text, const std::string& wh
         ++found;
       }
     if (found != 0 && found != 3)
-      throw std::runtime_error(where + ": earth field incomplete: give earth_field_e_uT, earth_field_n_uT and earth_field_u_uT");
+      throw std::runtime_error(
+          where + ": earth field incomplete: give earth_field_e_uT, earth_field_n_uT and earth_field_u_uT");
     if (found == 3) {
       if (!(field.norm() > 0.0)) throw std::runtime_error(where + ": earth field must not be zero");
       c.earth_field_enu_uT = field;
     }
   }
   c.field_norm_uT = take("field_norm_uT");
-  if (c.field_norm_uT && !(*c.field_norm_uT > 0.0))
-    throw std::runtime_error(where + ": field_norm_uT must be > 0");
+  if (c.field_norm_uT && !(*c.field_norm_uT > 0.0)) throw std::runtime_error(where + ": field_norm_uT must be > 0");
   c.omega1_m = take("omega1_m");
   c.omega2_m = take("omega2_m");
   c.gyro_noise_rad_s = take("gyro_noise_rad_s");
@@ -254,15 +250,15 @@ Calibration parse_calibration_ini(const std::string& text, const std::string& wh
   // A file that names a problem's statistics but none of its constants is not a
   // calibration: say so rather than apply nothing.
   if (c.empty())
-    throw std::runtime_error(where + ": no calibration constants (expected keys such as gyro_offset_x_rad_s, "
-                                     "acc_matrix_00, mag_offset_x_uT, omega1_m, lever_arm_x_m)");
+    throw std::runtime_error(where +
+                             ": no calibration constants (expected keys such as gyro_offset_x_rad_s, "
+                             "acc_matrix_00, mag_offset_x_uT, omega1_m, lever_arm_x_m)");
   return c;
 }
 
 Calibration read_calibration_ini(const std::string& path) { return parse_calibration_ini(read_file(path), path); }
 
-void write_calibration_ini(const Calibration& calibration, const std::string& path,
-                           const std::string& header_comment) {
+void write_calibration_ini(const Calibration& calibration, const std::string& path, const std::string& header_comment) {
   write_file_atomic(path, format_calibration_ini(calibration, header_comment));
 }
 

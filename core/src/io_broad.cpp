@@ -1,6 +1,6 @@
-// BROAD HDF5 trials as published (Laidig, Caruso, Cereatti, Seel, "BROAD — A Benchmark for Robust Inertial Orientation Estimation", Data 6(7) 72, 2021):
-// datasets imu_gyr (N×3, rad/s), imu_acc (N×3, m/s²), imu_mag (N×3, µT), opt_quat (N×4,
-// w x y z, IMU → ENU), movement (N, bool), attribute sampling_rate (Hz).
+// BROAD HDF5 trials as published (Laidig, Caruso, Cereatti, Seel, "BROAD — A Benchmark for Robust Inertial Orientation
+// Estimation", Data 6(7) 72, 2021): datasets imu_gyr (N×3, rad/s), imu_acc (N×3, m/s²), imu_mag (N×3, µT), opt_quat
+// (N×4, w x y z, IMU → ENU), movement (N, bool), attribute sampling_rate (Hz).
 //
 // The optical reference has gaps (NaN quaternions while markers are occluded): those
 // samples keep the last valid reference and are excluded from evaluation (eval = 0), as
@@ -18,15 +18,12 @@ namespace afckf {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& path, const std::string& what) {
-  throw InputError(path + ": " + what);
-}
+[[noreturn]] void fail(const std::string& path, const std::string& what) { throw InputError(path + ": " + what); }
 
 /// Reads a 1-D or 2-D numeric dataset as doubles (row-major), checking its shape.
-std::vector<double> read_matrix(H5::H5File& file, const std::string& path, const std::string& name,
-                                std::size_t cols, std::size_t& rows_out) {
-  if (!H5Lexists(file.getId(), name.c_str(), H5P_DEFAULT))
-    fail(path, "missing dataset '" + name + "'");
+std::vector<double> read_matrix(H5::H5File& file, const std::string& path, const std::string& name, std::size_t cols,
+                                std::size_t& rows_out) {
+  if (!H5Lexists(file.getId(), name.c_str(), H5P_DEFAULT)) fail(path, "missing dataset '" + name + "'");
   H5::DataSet ds = file.openDataSet(name);
   H5::DataSpace space = ds.getSpace();
   const int rank = space.getSimpleExtentNdims();
@@ -35,8 +32,8 @@ std::vector<double> read_matrix(H5::H5File& file, const std::string& path, const
   const std::size_t rows = static_cast<std::size_t>(dims[0]);
   const std::size_t got_cols = rank == 1 ? 1 : static_cast<std::size_t>(dims[1]);
   if (rank < 1 || rank > 2 || got_cols != cols)
-    fail(path, "dataset '" + name + "' has shape " + std::to_string(rows) + "x" +
-                   std::to_string(got_cols) + ", expected Nx" + std::to_string(cols));
+    fail(path, "dataset '" + name + "' has shape " + std::to_string(rows) + "x" + std::to_string(got_cols) +
+                   ", expected Nx" + std::to_string(cols));
   std::vector<double> data(rows * cols);
   const H5T_class_t cls = ds.getTypeClass();
   try {
@@ -74,11 +71,10 @@ Trial read_broad_hdf5(const std::string& path) {
     const auto mag = read_matrix(file, path, "imu_mag", 3, n_mag);
     const auto quat = read_matrix(file, path, "opt_quat", 4, n_quat);
     const auto mov = read_matrix(file, path, "movement", 1, n_mov);
-    for (auto [name, n] : {std::pair{"imu_acc", n_acc}, {"imu_mag", n_mag}, {"opt_quat", n_quat},
-                           {"movement", n_mov}})
+    for (auto [name, n] : {std::pair{"imu_acc", n_acc}, {"imu_mag", n_mag}, {"opt_quat", n_quat}, {"movement", n_mov}})
       if (n != n_gyr)
-        fail(path, std::string("dataset '") + name + "' has " + std::to_string(n) +
-                       " rows but imu_gyr has " + std::to_string(n_gyr));
+        fail(path, std::string("dataset '") + name + "' has " + std::to_string(n) + " rows but imu_gyr has " +
+                       std::to_string(n_gyr));
     if (n_gyr == 0) fail(path, "datasets are empty");
 
     double rate = 0.0;
@@ -122,8 +118,7 @@ Trial read_broad_hdf5(const std::string& path) {
         any_valid = true;
       }
       trial.truth[i] = last_valid;
-      if (mov[i] != 0.0 && mov[i] != 1.0)
-        fail(path, "dataset 'movement' row " + std::to_string(i) + " is not 0/1");
+      if (mov[i] != 0.0 && mov[i] != 1.0) fail(path, "dataset 'movement' row " + std::to_string(i) + " is not 0/1");
       trial.eval[i] = (valid && mov[i] != 0.0) ? 1 : 0;
     }
     if (!any_valid) fail(path, "dataset 'opt_quat' has no valid quaternion");

@@ -49,8 +49,7 @@ Trial read_trial(const std::string& path) {
   throw InputError(path + ": unknown file type '" + ext + "' (expected .csv, .hdf5 or .h5)");
 }
 
-void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& estimates,
-                         const std::string& path) {
+void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& estimates, const std::string& path) {
   if (t.size() != estimates.size())
     throw std::invalid_argument("write_estimates_csv: " + std::to_string(t.size()) + " times but " +
                                 std::to_string(estimates.size()) + " estimates");
@@ -60,8 +59,7 @@ void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& 
     const Quat& q = estimates[i];
     const EulerZYX e = euler_from_quat(q);
     out += format_exact(t[i]);
-    for (double v : {q.w(), q.x(), q.y(), q.z(), e.roll * kDegPerRad, e.pitch * kDegPerRad,
-                     e.yaw * kDegPerRad}) {
+    for (double v : {q.w(), q.x(), q.y(), q.z(), e.roll * kDegPerRad, e.pitch * kDegPerRad, e.yaw * kDegPerRad}) {
       out += ',';
       out += format_exact(v);
     }
@@ -70,14 +68,13 @@ void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& 
   write_file_atomic(path, out);
 }
 
-std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estimates,
-                             const DiagnosticTrace& trace) {
+std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estimates, const DiagnosticTrace& trace) {
   const std::size_t n = trial.size();
   if (estimates.size() != n || trace.rows() * trace.signals.size() != trace.values.size() ||
       (!trace.signals.empty() && trace.rows() != n))
     throw std::invalid_argument("format_trace_csv: " + trial.name + ": " + std::to_string(n) + " samples, " +
-                                std::to_string(estimates.size()) + " estimates, " +
-                                std::to_string(trace.rows()) + " trace rows");
+                                std::to_string(estimates.size()) + " estimates, " + std::to_string(trace.rows()) +
+                                " trace rows");
   std::string out = "t,eval,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg";
   if (trial.has_truth())
     out += ",err_roll_deg,err_pitch_deg,err_yaw_deg,err_total_deg,err_heading_deg,err_inclination_deg";
@@ -93,8 +90,7 @@ std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estima
     const EulerZYX e = euler_from_quat(q);
     out += format_exact(trial.samples[i].t);
     out += trial.evaluated(i) ? ",1" : ",0";
-    for (double v : {q.w(), q.x(), q.y(), q.z(), e.roll * kDegPerRad, e.pitch * kDegPerRad, e.yaw * kDegPerRad})
-      put(v);
+    for (double v : {q.w(), q.x(), q.y(), q.z(), e.roll * kDegPerRad, e.pitch * kDegPerRad, e.yaw * kDegPerRad}) put(v);
     if (trial.has_truth()) {
       const AxisTriple eu = euler_errors(q, trial.truth[i]);
       const BroadErrors b = broad_errors(q, trial.truth[i]);

@@ -17,12 +17,27 @@ namespace afckf {
 namespace {
 
 enum Column : int {
-  kT, kGyrX, kGyrY, kGyrZ, kAccX, kAccY, kAccZ, kMagX, kMagY, kMagZ, kMagFresh,
-  kQw, kQx, kQy, kQz, kEval, kColumnCount
+  kT,
+  kGyrX,
+  kGyrY,
+  kGyrZ,
+  kAccX,
+  kAccY,
+  kAccZ,
+  kMagX,
+  kMagY,
+  kMagZ,
+  kMagFresh,
+  kQw,
+  kQx,
+  kQy,
+  kQz,
+  kEval,
+  kColumnCount
 };
 constexpr std::array<const char*, kColumnCount> kColumnNames = {
-    "t", "gyr_x", "gyr_y", "gyr_z", "acc_x", "acc_y", "acc_z", "mag_x", "mag_y", "mag_z",
-    "mag_fresh", "q_w", "q_x", "q_y", "q_z", "eval"};
+    "t",     "gyr_x", "gyr_y",     "gyr_z", "acc_x", "acc_y", "acc_z", "mag_x",
+    "mag_y", "mag_z", "mag_fresh", "q_w",   "q_x",   "q_y",   "q_z",   "eval"};
 
 std::string all_column_names() {
   std::string s;
@@ -53,14 +68,14 @@ constexpr SensorKey kSensorKeys[] = {
 [[noreturn]] void fail(const std::string& where, std::size_t line, const std::string& what) {
   throw InputError(where + ":" + std::to_string(line) + ": " + what);
 }
-[[noreturn]] void fail_col(const std::string& where, std::size_t line, std::size_t col,
-                           const std::string& column, const std::string& what) {
-  throw InputError(where + ":" + std::to_string(line) + ":" + std::to_string(col) + ": column '" +
-                   column + "': " + what);
+[[noreturn]] void fail_col(const std::string& where, std::size_t line, std::size_t col, const std::string& column,
+                           const std::string& what) {
+  throw InputError(where + ":" + std::to_string(line) + ":" + std::to_string(col) + ": column '" + column +
+                   "': " + what);
 }
 
-void apply_sensor_key(SensorDescription& s, const std::string& key, const std::string& value,
-                      const std::string& where, std::size_t line, bool& rate_given) {
+void apply_sensor_key(SensorDescription& s, const std::string& key, const std::string& value, const std::string& where,
+                      std::size_t line, bool& rate_given) {
   if (key == "mag_unit") {
     s.mag_unit = value;
     return;
@@ -149,16 +164,13 @@ Trial parse_csv_trial(const std::string& text, const std::string& where) {
         int found = -1;
         for (int k = 0; k < kColumnCount; ++k)
           if (name == kColumnNames[k]) found = k;
-        if (found < 0)
-          fail_col(where, line_no, c + 1, name,
-                   "unknown column; valid columns: " + all_column_names());
+        if (found < 0) fail_col(where, line_no, c + 1, name, "unknown column; valid columns: " + all_column_names());
         if (index[found] >= 0) fail_col(where, line_no, c + 1, name, "column appears twice");
         index[found] = static_cast<int>(c);
         header.push_back(name);
       }
       for (int k : {kT, kGyrX, kGyrY, kGyrZ, kAccX, kAccY, kAccZ})
-        if (index[k] < 0)
-          fail(where, line_no, std::string("missing required column '") + kColumnNames[k] + "'");
+        if (index[k] < 0) fail(where, line_no, std::string("missing required column '") + kColumnNames[k] + "'");
       auto group = [&](std::initializer_list<int> ks, const char* what) {
         int present = 0;
         for (int k : ks) present += index[k] >= 0;
@@ -173,28 +185,26 @@ Trial parse_csv_trial(const std::string& text, const std::string& where) {
       continue;
     }
     if (fields.size() != n_columns)
-      fail(where, line_no, "expected " + std::to_string(n_columns) + " columns, found " +
-                               std::to_string(fields.size()));
+      fail(where, line_no,
+           "expected " + std::to_string(n_columns) + " columns, found " + std::to_string(fields.size()));
     std::array<double, kColumnCount> v{};
     for (int k = 0; k < kColumnCount; ++k) {
       if (index[k] < 0) continue;
       const std::size_t c = static_cast<std::size_t>(index[k]);
       const std::optional<double> parsed = parse_real(fields[c]);
-      if (!parsed)
-        fail_col(where, line_no, c + 1, kColumnNames[k], number_error(fields[c]));
+      if (!parsed) fail_col(where, line_no, c + 1, kColumnNames[k], number_error(fields[c]));
       v[k] = *parsed;
     }
     auto flag = [&](int k) {
-      if (v[k] != 0.0 && v[k] != 1.0)
-        fail_col(where, line_no, index[k] + 1, kColumnNames[k], "must be 0 or 1");
+      if (v[k] != 0.0 && v[k] != 1.0) fail_col(where, line_no, index[k] + 1, kColumnNames[k], "must be 0 or 1");
       return v[k] != 0.0;
     };
     MargSample s;
     s.t = v[kT];
     if (!trial.samples.empty() && !(s.t > trial.samples.back().t))
       fail_col(where, line_no, index[kT] + 1, "t",
-               "time " + format_exact(s.t) + " is not after the previous " +
-                   format_exact(trial.samples.back().t) + " (must strictly increase)");
+               "time " + format_exact(s.t) + " is not after the previous " + format_exact(trial.samples.back().t) +
+                   " (must strictly increase)");
     s.gyr = {v[kGyrX], v[kGyrY], v[kGyrZ]};
     s.acc = {v[kAccX], v[kAccY], v[kAccZ]};
     if (trial.sensor.has_mag) {
@@ -268,8 +278,6 @@ std::string format_csv_trial(const Trial& trial) {
   return os.str();
 }
 
-void write_csv_trial(const Trial& trial, const std::string& path) {
-  write_file_atomic(path, format_csv_trial(trial));
-}
+void write_csv_trial(const Trial& trial, const std::string& path) { write_file_atomic(path, format_csv_trial(trial)); }
 
 }  // namespace afckf

@@ -70,11 +70,10 @@ ErrorMetrics MetricsAccumulator::result() const {
 }
 
 ErrorMetrics compute_metrics(const Trial& trial, const std::vector<Quat>& estimates) {
-  if (!trial.has_truth())
-    throw std::invalid_argument(trial.name + ": no ground truth, cannot compute errors");
+  if (!trial.has_truth()) throw std::invalid_argument(trial.name + ": no ground truth, cannot compute errors");
   if (estimates.size() != trial.size())
-    throw std::invalid_argument(trial.name + ": " + std::to_string(estimates.size()) +
-                                " estimates for " + std::to_string(trial.size()) + " samples");
+    throw std::invalid_argument(trial.name + ": " + std::to_string(estimates.size()) + " estimates for " +
+                                std::to_string(trial.size()) + " samples");
   MetricsAccumulator accumulator;
   for (std::size_t i = 0; i < trial.size(); ++i) accumulator.add(trial, i, estimates[i]);
   if (accumulator.samples() == 0) throw std::invalid_argument(trial.name + ": no samples marked for evaluation");

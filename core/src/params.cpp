@@ -53,8 +53,7 @@ std::optional<double> ParamSpec::parse(std::string_view text) const {
       // the tuner and older files write integers in exact decimal form.
       if (const auto v = parse_real(text); v && *v == std::round(*v)) return *v;
       return std::nullopt;
-    case ParamKind::kReal:
-      return parse_real(text);
+    case ParamKind::kReal: return parse_real(text);
   }
   return std::nullopt;
 }

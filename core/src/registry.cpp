@@ -95,8 +95,7 @@ void Registry::add(FilterInfo info) {
   const ParamSet defaults = info.defaults();
   for (const ParamSpec& spec : info.schema) {
     const std::string why = spec.check(spec.default_value);
-    if (!why.empty())
-      throw std::logic_error("filter '" + info.name + "': default of " + spec.name + " " + why);
+    if (!why.empty()) throw std::logic_error("filter '" + info.name + "': default of " + spec.name + " " + why);
   }
   for (const FilterInput& input : info.inputs)
     if (!defaults.contains(input.param))

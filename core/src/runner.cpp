@@ -14,8 +14,7 @@ Quat attitude_from_acc_mag(const Vec3& acc, const Vec3& mag, bool use_mag) {
   if (!usable_vector(acc)) return Quat::Identity();
   const Vec3 up_body = acc.normalized();  // specific force points up at rest
   Vec3 east_body;
-  const Vec3 mag_horizontal = use_mag && usable_vector(mag) ? Vec3(mag - mag.dot(up_body) * up_body)
-                                                            : Vec3::Zero();
+  const Vec3 mag_horizontal = use_mag && usable_vector(mag) ? Vec3(mag - mag.dot(up_body) * up_body) : Vec3::Zero();
   if (usable_vector(mag_horizontal, 1e-9 * (1.0 + mag.norm()))) {
     // Horizontal field points north; east = north × up.
     const Vec3 north_body = mag_horizontal.normalized();
@@ -40,8 +39,7 @@ Quat attitude_from_acc_mag(const Vec3& acc, const Vec3& mag, bool use_mag) {
 Quat initial_attitude(const Trial& trial, InitMode mode) {
   if (trial.samples.empty()) throw std::invalid_argument(trial.name + ": trial has no samples");
   if (mode == InitMode::kTruth) {
-    if (!trial.has_truth())
-      throw std::invalid_argument(trial.name + ": --init truth needs ground truth in the trial");
+    if (!trial.has_truth()) throw std::invalid_argument(trial.name + ": --init truth needs ground truth in the trial");
     return trial.truth.front();
   }
   // The first sample with a usable accelerometer reading (and the first fresh
@@ -73,8 +71,7 @@ std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const 
   return out;
 }
 
-std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const Quat& q0,
-                                DiagnosticTrace& trace) {
+std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const Quat& q0, DiagnosticTrace& trace) {
   const auto signals = estimator.diagnostic_signals();
   trace.signals.assign(signals.begin(), signals.end());
   trace.values.assign(trial.size() * signals.size(), 0.0);
@@ -111,12 +108,11 @@ std::size_t DiagnosticTrace::index(const std::string& name) const {
     if (name == signals[i].name) return i;
     known += (i ? ", " : "") + std::string(signals[i].name);
   }
-  throw std::invalid_argument("no diagnostic signal '" + name + "'; published: " +
-                              (known.empty() ? std::string("none") : known));
+  throw std::invalid_argument("no diagnostic signal '" + name +
+                              "'; published: " + (known.empty() ? std::string("none") : known));
 }
 
-std::vector<Quat> run_filter(const FilterInfo& info, const ParamSet& params, const Trial& trial,
-                             InitMode mode) {
+std::vector<Quat> run_filter(const FilterInfo& info, const ParamSet& params, const Trial& trial, InitMode mode) {
   auto estimator = info.make(params, trial.sensor);
   return run_estimator(*estimator, trial, mode);
 }

@@ -10,9 +10,7 @@ struct NormalSource::Impl {
   std::mt19937_64 engine;
 };
 
-NormalSource::NormalSource(std::uint64_t seed) : impl_(std::make_shared<Impl>()) {
-  impl_->engine.seed(seed);
-}
+NormalSource::NormalSource(std::uint64_t seed) : impl_(std::make_shared<Impl>()) { impl_->engine.seed(seed); }
 
 double NormalSource::uniform01() {
   // 53 random bits → [0, 1), identical on every platform (unlike std distributions).

@@ -30,10 +30,10 @@ std::string number_error(std::string_view text) {
   double value = 0.0;
   std::string_view unsigned_text = text;
   if (!unsigned_text.empty() && unsigned_text.front() == '+') unsigned_text.remove_prefix(1);
-  const auto [end, error] =
-      std::from_chars(unsigned_text.data(), unsigned_text.data() + unsigned_text.size(), value);
+  const auto [end, error] = std::from_chars(unsigned_text.data(), unsigned_text.data() + unsigned_text.size(), value);
   const bool whole = error == std::errc() && end == unsigned_text.data() + unsigned_text.size();
-  return "'" + shown + (whole && !unsigned_text.empty() && !std::isfinite(value) ? "' is not finite" : "' is not a number");
+  return "'" + shown +
+         (whole && !unsigned_text.empty() && !std::isfinite(value) ? "' is not finite" : "' is not a number");
 }
 
 std::optional<std::int64_t> parse_integer(std::string_view text, std::int64_t minimum, std::int64_t maximum) {

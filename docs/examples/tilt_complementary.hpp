@@ -76,8 +76,7 @@ struct TiltComplementaryState {
   bool magnetometer_used = false;
 };
 
-class TiltComplementary final
-    : public FilterBase<TiltComplementary, TiltComplementaryParams, TiltComplementaryState> {
+class TiltComplementary final : public FilterBase<TiltComplementary, TiltComplementaryParams, TiltComplementaryState> {
  public:
   TiltComplementary(const TiltComplementaryParams& params, const SensorDescription& sensor);
   Quat attitude() const override { return state_.attitude; }

@@ -20,7 +20,7 @@ struct Settings {
   std::string filter = "afckf";
   std::string broad_dir;  ///< empty: no BROAD column
   std::string out = "results/ablation";
-  unsigned seeds = 5;     ///< simulated flights per scenario (0: none)
+  unsigned seeds = 5;  ///< simulated flights per scenario (0: none)
   unsigned threads = 0;
   double duration = 0.0;  ///< simulated flight length, s (0: the scenario's)
 
@@ -62,10 +62,10 @@ std::vector<Job> jobs_of(std::size_t variants, const std::vector<TrialGroup>& gr
 /// Every job's metrics, in fixed slots (the output does not depend on the thread count).
 /// Simulated trials get their true ω₁, ω₂ unless the variant sets them.
 std::vector<ErrorMetrics> run_jobs(const FilterInfo& info, const std::vector<Ablation>& variants,
-                                   const std::vector<ParamSet>& variant_params,
-                                   const std::vector<TrialGroup>& groups, const std::vector<Job>& jobs,
-                                   const std::map<std::string, std::pair<double, double>>& omega_of,
-                                   unsigned threads, Progress& progress);
+                                   const std::vector<ParamSet>& variant_params, const std::vector<TrialGroup>& groups,
+                                   const std::vector<Job>& jobs,
+                                   const std::map<std::string, std::pair<double, double>>& omega_of, unsigned threads,
+                                   Progress& progress);
 
 /// Means per variant and group (ablation.csv), and one CSV row per run (ablation_trials.csv).
 struct Summary {

@@ -48,16 +48,17 @@ std::vector<Trial> read_trials(const std::vector<std::string>& paths, unsigned t
 }
 
 std::vector<EvalRow> run_filters(const std::vector<Trial>& trials, const Registry& registry,
-                                 const std::vector<std::string>& names,
-                                 const std::map<std::string, ParamSet>& params, InitMode mode, unsigned threads,
-                                 Progress& progress) {
+                                 const std::vector<std::string>& names, const std::map<std::string, ParamSet>& params,
+                                 InitMode mode, unsigned threads, Progress& progress) {
   std::vector<EvalRow> rows(trials.size() * names.size());
   std::atomic<std::size_t> finished{0};
   parallel_for(rows.size(), threads, [&](std::size_t job) {
     const Trial& trial = trials[job / names.size()];
     const std::string& name = names[job % names.size()];
-    rows[job] = EvalRow{trial.name, name, compute_metrics(trial, run_filter(registry.get(name), params.at(name), trial, mode))};
-    progress.update(std::to_string(++finished) + "/" + std::to_string(rows.size()) + " runs (" + trial.name + ", " + name + ")");
+    rows[job] =
+        EvalRow{trial.name, name, compute_metrics(trial, run_filter(registry.get(name), params.at(name), trial, mode))};
+    progress.update(std::to_string(++finished) + "/" + std::to_string(rows.size()) + " runs (" + trial.name + ", " +
+                    name + ")");
   });
   return rows;
 }
@@ -121,7 +122,8 @@ NumberTable per_trial_table(const Results& r, int which) {
 
 NumberTable per_group_table(const Results& r, const std::vector<Group>& groups, int which) {
   NumberTable t{std::string("BROAD ") + kMetricNames[which] + " RMSE (deg), mean per group",
-                columns("group (trials)", r.filters), {}};
+                columns("group (trials)", r.filters),
+                {}};
   for (const auto& g : groups) {
     std::vector<double> v(r.filters.size(), 0.0);
     for (std::size_t f = 0; f < r.filters.size(); ++f) {
@@ -138,7 +140,8 @@ NumberTable per_group_table(const Results& r, const std::vector<Group>& groups, 
 
 NumberTable mean_table(const Results& r) {
   NumberTable t{"mean over " + std::to_string(r.trials.size()) + " trials (deg)",
-                {"filter", "total", "heading", "inclination"}, {}};
+                {"filter", "total", "heading", "inclination"},
+                {}};
   const double n = static_cast<double>(r.trials.size());
   for (std::size_t f = 0; f < r.filters.size(); ++f) {
     double s[3] = {0, 0, 0};
@@ -181,9 +184,9 @@ std::string write_group_chart(const std::string& out, const NumberTable& per_gro
 std::string index_header(const Settings& s, const std::vector<std::string>& names, std::size_t trials) {
   const FilterOptions& options = s.filter_options;
   std::ostringstream index;
-  index << "# BROAD benchmark results\n\nWritten by `afckf broad` on " << utc_timestamp() << ", commit " << source_commit()
-        << ", " << machine_description() << ".\n\nTrials: " << trials << " from `" << s.dir << "`; filters: "
-        << join(names, ", ") << "; initialisation: " << s.init
+  index << "# BROAD benchmark results\n\nWritten by `afckf broad` on " << utc_timestamp() << ", commit "
+        << source_commit() << ", " << machine_description() << ".\n\nTrials: " << trials << " from `" << s.dir
+        << "`; filters: " << join(names, ", ") << "; initialisation: " << s.init
         << (options.params_dir.empty() ? "; default parameters" : "; parameters from " + options.params_dir)
         << (options.calibration.empty() ? std::string()
                                         : "; calibration " + options.calibration_list() + " applied to every trial")

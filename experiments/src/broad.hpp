@@ -18,10 +18,10 @@ namespace afckf::cli::broad {
 
 /// What the command line of `afckf broad` sets.
 struct Settings {
-  std::string dir;                  ///< folder of BROAD .hdf5 trials (and trials.json)
+  std::string dir;  ///< folder of BROAD .hdf5 trials (and trials.json)
   std::string out = "results/broad";
   std::string init = "first";
-  std::vector<std::string> only;    ///< --trials: file stems, NAME[,NAME...]
+  std::vector<std::string> only;  ///< --trials: file stems, NAME[,NAME...]
   FilterOptions filter_options;
   unsigned threads = 0;
 
@@ -38,15 +38,14 @@ std::vector<Trial> read_trials(const std::vector<std::string>& paths, unsigned t
 
 /// Every filter on every trial: row t · filters + f is trial t, filter f.
 std::vector<EvalRow> run_filters(const std::vector<Trial>& trials, const Registry& registry,
-                                 const std::vector<std::string>& names,
-                                 const std::map<std::string, ParamSet>& params, InitMode mode, unsigned threads,
-                                 Progress& progress);
+                                 const std::vector<std::string>& names, const std::map<std::string, ParamSet>& params,
+                                 InitMode mode, unsigned threads, Progress& progress);
 
 /// The metrics of run_filters with the names they belong to.
 struct Results {
-  std::vector<std::string> trials;   ///< trial names, in file order
+  std::vector<std::string> trials;  ///< trial names, in file order
   std::vector<std::string> filters;
-  std::vector<EvalRow> rows;         ///< as run_filters lays them out
+  std::vector<EvalRow> rows;  ///< as run_filters lays them out
 
   /// BROAD metric `which` (0 total, 1 heading, 2 inclination RMSE, deg) of trial t, filter f.
   double metric(std::size_t t, std::size_t f, int which) const;

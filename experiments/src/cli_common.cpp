@@ -8,9 +8,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <mutex>
 #include <optional>
 #include <ostream>
-#include <mutex>
 #include <sstream>
 #include <thread>
 
@@ -78,8 +78,7 @@ ParamSet& filter_values(std::map<std::string, ParamSet>& out, const std::string&
 
 }  // namespace
 
-std::map<std::string, ParamSet> load_parameters(const Registry& registry,
-                                                const std::vector<std::string>& filters,
+std::map<std::string, ParamSet> load_parameters(const Registry& registry, const std::vector<std::string>& filters,
                                                 const std::vector<std::string>& params_files,
                                                 const std::string& params_dir,
                                                 const std::vector<std::string>& assignments) {
@@ -209,8 +208,8 @@ std::string format_eval_markdown(const std::vector<EvalRow>& rows) {
   os << "|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& r : rows) {
     const auto& m = r.metrics;
-    os << "| " << r.trial << " | " << r.filter << " | " << m.samples << " | " << fixed(m.euler_rms_deg.roll, 3)
-       << " | " << fixed(m.euler_rms_deg.pitch, 3) << " | " << fixed(m.euler_rms_deg.yaw, 3) << " | "
+    os << "| " << r.trial << " | " << r.filter << " | " << m.samples << " | " << fixed(m.euler_rms_deg.roll, 3) << " | "
+       << fixed(m.euler_rms_deg.pitch, 3) << " | " << fixed(m.euler_rms_deg.yaw, 3) << " | "
        << fixed(m.total_rmse_deg, 3) << " | " << fixed(m.heading_rmse_deg, 3) << " | "
        << fixed(m.inclination_rmse_deg, 3) << " |\n";
   }
@@ -229,7 +228,7 @@ std::string format_eval_markdown(const std::vector<EvalRow>& rows) {
         if (r.filter != f) continue;
         const auto& m = r.metrics;
         const double v[6] = {m.euler_rms_deg.roll, m.euler_rms_deg.pitch, m.euler_rms_deg.yaw,
-                             m.total_rmse_deg, m.heading_rmse_deg, m.inclination_rmse_deg};
+                             m.total_rmse_deg,     m.heading_rmse_deg,    m.inclination_rmse_deg};
         for (int k = 0; k < 6; ++k) s[k] += v[k];
         ++n;
       }
@@ -248,9 +247,9 @@ std::string format_eval_csv(const std::vector<EvalRow>& rows) {
   for (const auto& r : rows) {
     const auto& m = r.metrics;
     os << r.trial << "," << r.filter << "," << m.samples;
-    for (double v : {m.euler_rms_deg.roll, m.euler_rms_deg.pitch, m.euler_rms_deg.yaw, m.euler_var_deg2.roll,
-                     m.euler_var_deg2.pitch, m.euler_var_deg2.yaw, m.total_rmse_deg, m.heading_rmse_deg,
-                     m.inclination_rmse_deg})
+    for (double v :
+         {m.euler_rms_deg.roll, m.euler_rms_deg.pitch, m.euler_rms_deg.yaw, m.euler_var_deg2.roll,
+          m.euler_var_deg2.pitch, m.euler_var_deg2.yaw, m.total_rmse_deg, m.heading_rmse_deg, m.inclination_rmse_deg})
       os << "," << format_exact(v);
     os << "\n";
   }
@@ -260,11 +259,12 @@ std::string format_eval_csv(const std::vector<EvalRow>& rows) {
 nlohmann::ordered_json metrics_json(const ErrorMetrics& m) {
   using Json = nlohmann::ordered_json;
   auto triple = [](const AxisTriple& t) { return Json{{"roll", t.roll}, {"pitch", t.pitch}, {"yaw", t.yaw}}; };
-  return Json{{"samples", m.samples},
-              {"euler_rms_deg", triple(m.euler_rms_deg)},
-              {"euler_var_deg2", triple(m.euler_var_deg2)},
-              {"broad_rmse_deg",
-               Json{{"total", m.total_rmse_deg}, {"heading", m.heading_rmse_deg}, {"inclination", m.inclination_rmse_deg}}}};
+  return Json{
+      {"samples", m.samples},
+      {"euler_rms_deg", triple(m.euler_rms_deg)},
+      {"euler_var_deg2", triple(m.euler_var_deg2)},
+      {"broad_rmse_deg",
+       Json{{"total", m.total_rmse_deg}, {"heading", m.heading_rmse_deg}, {"inclination", m.inclination_rmse_deg}}}};
 }
 
 std::string format_eval_json(const std::vector<EvalRow>& rows) {

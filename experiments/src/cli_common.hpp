@@ -38,8 +38,7 @@ std::vector<std::string> resolve_filters(const Registry& registry, const std::ve
 /// Parameters per filter: defaults, then `--params NAME=FILE.ini`, then files NAME.ini in
 /// `params_dir` (when given and present), then `--set NAME.param=value`. Throws with the file
 /// and line on any error, and with validate()'s message when the result is invalid.
-std::map<std::string, ParamSet> load_parameters(const Registry& registry,
-                                                const std::vector<std::string>& filters,
+std::map<std::string, ParamSet> load_parameters(const Registry& registry, const std::vector<std::string>& filters,
                                                 const std::vector<std::string>& params_files,
                                                 const std::string& params_dir,
                                                 const std::vector<std::string>& assignments);

@@ -1,10 +1,10 @@
 // afckf ablate: a filter with each of its parts and extensions switched to its simplest
 // alternative (FilterInfo::ablations), on BROAD trials and on simulated damaged-rotor and
 // healthy flights; one table of what each part buys where.
-#include <boost/program_options.hpp>
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <boost/program_options.hpp>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -116,10 +116,10 @@ std::vector<Job> jobs_of(std::size_t variants, const std::vector<TrialGroup>& gr
 }
 
 std::vector<ErrorMetrics> run_jobs(const FilterInfo& info, const std::vector<Ablation>& variants,
-                                   const std::vector<ParamSet>& variant_params,
-                                   const std::vector<TrialGroup>& groups, const std::vector<Job>& jobs,
-                                   const std::map<std::string, std::pair<double, double>>& omega_of,
-                                   unsigned threads, Progress& progress) {
+                                   const std::vector<ParamSet>& variant_params, const std::vector<TrialGroup>& groups,
+                                   const std::vector<Job>& jobs,
+                                   const std::map<std::string, std::pair<double, double>>& omega_of, unsigned threads,
+                                   Progress& progress) {
   std::vector<ErrorMetrics> results(jobs.size());
   std::atomic<std::size_t> finished{0};
   const bool has_omega = info.defaults().contains("omega_1_m") && info.defaults().contains("omega_2_m");
@@ -130,8 +130,9 @@ std::vector<ErrorMetrics> run_jobs(const FilterInfo& info, const std::vector<Abl
     const Trial& source = group.trials[job.trial];
     ParamSet params = variant_params[job.variant];
     const auto omega = omega_of.find(source.name);
-    const bool sets_omega = std::any_of(variant.values.begin(), variant.values.end(),
-                                        [](const auto& kv) { return kv.first == "omega_1_m" || kv.first == "omega_2_m"; });
+    const bool sets_omega = std::any_of(variant.values.begin(), variant.values.end(), [](const auto& kv) {
+      return kv.first == "omega_1_m" || kv.first == "omega_2_m";
+    });
     if (has_omega && omega != omega_of.end() && !sets_omega) {
       params.set("omega_1_m", omega->second.first);
       params.set("omega_2_m", omega->second.second);
@@ -219,7 +220,8 @@ void run(const Settings& s) {
   write_file_atomic((fs::path(s.out) / "ablation.csv").string(), number_table_csv(summary.table));
   write_file_atomic((fs::path(s.out) / "ablation_trials.csv").string(), summary.trials_csv);
   std::cout << md;
-  std::cerr << "afckf ablate: wrote " << (fs::path(s.out) / "ablation.md").string() << ", ablation.csv, ablation_trials.csv\n";
+  std::cerr << "afckf ablate: wrote " << (fs::path(s.out) / "ablation.md").string()
+            << ", ablation.csv, ablation_trials.csv\n";
 }
 
 }  // namespace ablate
@@ -235,10 +237,12 @@ int cmd_ablate(int argc, char** argv) {
   ablate::Settings s;
   opts.add_options()("help,h", "show this help")("filter", po::value(&s.filter)->default_value("afckf"),
                                                  "the filter to ablate (one with ablations: afckf)")(
-      "broad", po::value(&s.broad_dir), "folder of BROAD .hdf5 trials (e.g. ../shared/data/broad); without it no BROAD column")(
+      "broad", po::value(&s.broad_dir),
+      "folder of BROAD .hdf5 trials (e.g. ../shared/data/broad); without it no BROAD column")(
       "seeds", po::value(&s.seeds)->default_value(5), "simulated flights per scenario, seeds 1..N (0: none)")(
       "duration", po::value(&s.duration)->default_value(0.0), "simulated flight length, s (0: the scenario's, 60 s)")(
-      "out", po::value(&s.out)->default_value("results/ablation"), "output folder: ablation.md, ablation.csv, ablation_trials.csv")(
+      "out", po::value(&s.out)->default_value("results/ablation"),
+      "output folder: ablation.md, ablation.csv, ablation_trials.csv")(
       "threads", po::value(&s.threads)->default_value(0), "worker threads (0: all cores); results do not depend on it");
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed

@@ -43,7 +43,8 @@ void run(const Settings& s) {
 
   std::string index = index_header(s, names, trials.size());
   for (int which = 0; which < 3; ++which) {
-    index += write_table(fs::path(s.out) / (std::string("per_trial_") + kMetricNames[which]), per_trial_table(results, which));
+    index += write_table(fs::path(s.out) / (std::string("per_trial_") + kMetricNames[which]),
+                         per_trial_table(results, which));
     if (groups.empty()) continue;
     const NumberTable per_group = per_group_table(results, groups, which);
     index += write_table(fs::path(s.out) / (std::string("groups_") + kMetricNames[which]), per_group);
@@ -53,8 +54,8 @@ void run(const Settings& s) {
   write_file_atomic((fs::path(s.out) / "results.json").string(), format_eval_json(results.rows));
   index += "`results.json` holds every metric of every run (the `afckf eval --format json` shape).\n";
   write_file_atomic((fs::path(s.out) / "README.md").string(), index);
-  std::cout << number_table_markdown(mean_table(results), 2)
-            << "\nwrote " << s.out << "/README.md and the tables and chart it lists\n";
+  std::cout << number_table_markdown(mean_table(results), 2) << "\nwrote " << s.out
+            << "/README.md and the tables and chart it lists\n";
 }
 
 }  // namespace broad
@@ -63,11 +64,11 @@ int cmd_broad(int argc, char** argv) {
   po::options_description opts(
       "afckf broad: run filters on every BROAD trial of a folder; per-trial and per-group RMSE tables and a bar chart");
   broad::Settings s;
-  opts.add_options()("help,h", "show this help")("dir", po::value(&s.dir), "folder of BROAD .hdf5 trials (and trials.json)")(
+  opts.add_options()("help,h", "show this help")("dir", po::value(&s.dir),
+                                                 "folder of BROAD .hdf5 trials (and trials.json)")(
       "trials", po::value(&s.only)->multitoken(), "only these trials (file stems), NAME[,NAME...]");
   s.filter_options.add_to(opts, "The same files apply to every trial (BROAD's trials share one IMU).");
-  opts.add_options()(
-      "init", po::value(&s.init)->default_value("first"), "initial attitude: 'first' or 'truth'")(
+  opts.add_options()("init", po::value(&s.init)->default_value("first"), "initial attitude: 'first' or 'truth'")(
       "out", po::value(&s.out)->default_value("results/broad"), "output folder")(
       "threads", po::value(&s.threads)->default_value(0), "worker threads (0: all cores)");
   po::variables_map vm;

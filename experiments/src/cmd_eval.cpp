@@ -62,11 +62,11 @@ int cmd_eval(int argc, char** argv) {
   unsigned threads = 0;
   opts.add_options()("help,h", "show this help")(
       "data", po::value(&data)->multitoken(),
-      "trial files (.csv project format, .hdf5 BROAD) or sim:SCENARIO:SEEDS[:DURATION_S] specs; without it a built-in synthetic trial is used");
+      "trial files (.csv project format, .hdf5 BROAD) or sim:SCENARIO:SEEDS[:DURATION_S] specs; without it a built-in "
+      "synthetic trial is used");
   filter_options.add_to(opts, "The same files apply to every trial.");
-  opts.add_options()(
-      "init", po::value(&init)->default_value("first"),
-      "initial attitude: 'first' (from the first acc/mag sample) or 'truth'")(
+  opts.add_options()("init", po::value(&init)->default_value("first"),
+                     "initial attitude: 'first' (from the first acc/mag sample) or 'truth'")(
       "format", po::value(&format)->default_value("md"), "output format: md, csv or json")(
       "out", po::value(&out), "write the table to this file instead of stdout")(
       "estimates", po::value(&estimates), "write each filter's estimates as DIR/<trial>.<filter>.csv")(
@@ -119,7 +119,7 @@ int cmd_eval(int argc, char** argv) {
     }
   });
 
-  const std::string text = format == "md" ? format_eval_markdown(rows)
+  const std::string text = format == "md"    ? format_eval_markdown(rows)
                            : format == "csv" ? format_eval_csv(rows)
                                              : format_eval_json(rows);
   if (out.empty()) std::cout << text;

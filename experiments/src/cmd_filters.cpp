@@ -45,8 +45,8 @@ int cmd_filters(int argc, char** argv) {
       std::cout << (p.tunable ? "" : " fixed");
       for (const auto& input : f.inputs)
         if (input.param == p.name)
-          std::cout << " (from the " << (from_calibration(input.quantity) ? "calibration" : "sensor description") << "'s "
-                    << to_string(input.quantity) << " when given)";
+          std::cout << " (from the " << (from_calibration(input.quantity) ? "calibration" : "sensor description")
+                    << "'s " << to_string(input.quantity) << " when given)";
       std::cout << "\n      " << p.meaning << "\n";
     }
     // The signals `eval --trace` records (an instance on a MARG sensor lists them).

@@ -88,8 +88,7 @@ void add_gyro_offset_truth(const std::map<std::string, double>& t, const std::ve
     const std::string walk = std::string("gyro_bias_walk_mean_") + kAxis[i] + "_rad_s";
     if (has(k) && has(walk))
       out[k] = {t.at(k) + (g * mean_acc)[i] + t.at(walk), "offset + g-sensitivity · mean f + mean bias walk"};
-    else if (has(k))
-      out[k] = {t.at(k) + (g * mean_acc)[i], "offset + g-sensitivity · mean f"};
+    else if (has(k)) out[k] = {t.at(k) + (g * mean_acc)[i], "offset + g-sensitivity · mean f"};
   }
 }
 
@@ -215,8 +214,8 @@ int cmd_identify(int argc, char** argv) {
       "trial files (.csv, .hdf5) or sim:SCENARIO:SEEDS[:DURATION_S] specs, pooled (one sensor)")(
       "what", po::value(&what)->default_value("all"),
       "problems: all or a list of noise,gyro,acc,centrifugal,lever-arm,mag (named problems that lack their data "
-      "are an error; with 'all' they are skipped with a note)")(
-      "out", po::value(&out), "write the calibration INI here (default: print it)")(
+      "are an error; with 'all' they are skipped with a note)")("out", po::value(&out),
+                                                                "write the calibration INI here (default: print it)")(
       "field-norm", po::value(&field_norm)->default_value(0.0),
       "known local magnetic field norm, trial unit (0: the trials' earth field, or det(M) = 1)")(
       "truth", po::value(&truth), "a simulator truth file (FILE.truth.ini): print identified against true")(
@@ -236,7 +235,8 @@ int cmd_identify(int argc, char** argv) {
   const auto result = identification::identify(trials, options);
 
   print_reports(result, std::cout);
-  if (!truth.empty()) print_truth_comparison(comparable_truth(read_key_values(truth), result, trials), result, std::cout);
+  if (!truth.empty())
+    print_truth_comparison(comparable_truth(read_key_values(truth), result, trials), result, std::cout);
 
   std::string header = "afckf identify --what " + what;
   for (const auto& d : data) header += " --data " + d;

@@ -55,8 +55,9 @@ void run(const Settings& s) {
 
   // The two RMS tables on stdout: what a person looks at first.
   std::cout << read_file((fs::path(s.out) / "table_I.md").string()) << "\n"
-            << read_file((fs::path(s.out) / "table_III.md").string()) << "\n" << timing_markdown(timing)
-            << "\nwrote " << s.out << "/README.md with every table and figure (" << fixed(elapsed, 1) << " s)\n";
+            << read_file((fs::path(s.out) / "table_III.md").string()) << "\n"
+            << timing_markdown(timing) << "\nwrote " << s.out << "/README.md with every table and figure ("
+            << fixed(elapsed, 1) << " s)\n";
 }
 
 }  // namespace paper
@@ -66,14 +67,17 @@ int cmd_paper(int argc, char** argv) {
       "afckf paper: simulate the paper's flights (damaged rotor and healthy) over several seeds, run every filter, "
       "and write Tables I–V and Figures 2–7 with the paper's published numbers beside ours");
   paper::Settings s;
-  opts.add_options()("help,h", "show this help")("out", po::value(&s.out)->default_value("results/paper"), "output folder")(
-      "seeds", po::value(&s.seeds)->default_value(5), "simulated flights per scenario (seeds 1..N)")(
+  opts.add_options()("help,h", "show this help")("out", po::value(&s.out)->default_value("results/paper"),
+                                                 "output folder")("seeds", po::value(&s.seeds)->default_value(5),
+                                                                  "simulated flights per scenario (seeds 1..N)")(
       "duration", po::value(&s.duration)->default_value(0.0), "flight length, s (0: the scenario's default, 60 s)")(
-      "sim", po::value(&s.sim_sets)->multitoken(), "simulator overrides key=value for both scenarios (see afckf simulate --list)")(
+      "sim", po::value(&s.sim_sets)->multitoken(),
+      "simulator overrides key=value for both scenarios (see afckf simulate --list)")(
       "init", po::value(&s.init)->default_value("truth"),
       "initial attitude: 'truth' (the paper's set-up, default) or 'first' (from the first acc/mag sample)")(
       "timing-min-time", po::value(&s.timing_min_s)->default_value(0.2), "Table V: minimum seconds per timed pass")(
-      "timing-repetitions", po::value(&s.timing_reps)->default_value(5), "Table V: timed passes per filter (median reported)")(
+      "timing-repetitions", po::value(&s.timing_reps)->default_value(5),
+      "Table V: timed passes per filter (median reported)")(
       "threads", po::value(&s.threads)->default_value(0), "worker threads (0: all cores); results do not depend on it");
   s.filter_options.add_to(opts,
                           "The simulator draws each seed's sensor errors anew, so write one file per seed and put "

@@ -22,8 +22,8 @@ int cmd_plot(int argc, char** argv) {
   std::string out;
   double from = 0.0, to = 0.0;
   bool svg = false;
-  opts.add_options()("help,h", "show this help")(
-      "trace", po::value(&traces)->multitoken(), "trace CSV files (also positional)")(
+  opts.add_options()("help,h", "show this help")("trace", po::value(&traces)->multitoken(),
+                                                 "trace CSV files (also positional)")(
       "signals", po::value(&signals)->multitoken(),
       "panels below the errors: each value one panel, 'a,b' puts a and b in one panel (default: one panel "
       "per signal of the trace; 'afckf filters' lists each filter's signals)")(

@@ -23,8 +23,7 @@ namespace {
 /// d.csv → d.truth.ini; any other name gets ".truth.ini" appended.
 std::string truth_path_for(const std::string& csv_path) {
   const std::string suffix = ".csv";
-  if (csv_path.size() > suffix.size() &&
-      csv_path.compare(csv_path.size() - suffix.size(), suffix.size(), suffix) == 0)
+  if (csv_path.size() > suffix.size() && csv_path.compare(csv_path.size() - suffix.size(), suffix.size(), suffix) == 0)
     return csv_path.substr(0, csv_path.size() - suffix.size()) + ".truth.ini";
   return csv_path + ".truth.ini";
 }
@@ -47,8 +46,8 @@ int cmd_simulate(int argc, char** argv) {
   std::uint64_t seed = 1;
   double duration = 0.0;
   std::vector<std::string> assignments;
-  opts.add_options()("help,h", "show this help")(
-      "scenario", po::value(&scenario)->default_value("damaged-rotor"), "scenario name (see --list)")(
+  opts.add_options()("help,h", "show this help")("scenario", po::value(&scenario)->default_value("damaged-rotor"),
+                                                 "scenario name (see --list)")(
       "seed", po::value(&seed)->default_value(1), "random seed (sensor errors, noise, gusts); same seed, same file")(
       "duration", po::value(&duration), "flight duration, s (the key duration_s)")(
       "set", po::value(&assignments)->multitoken(), "override a scenario key: key=value (repeatable; see --list)")(
@@ -66,8 +65,7 @@ int cmd_simulate(int argc, char** argv) {
   if (vm.count("duration")) overrides.emplace_back("duration_s", format_exact(duration));
   for (const auto& a : assignments) {
     const auto eq = a.find('=');
-    if (eq == std::string::npos || eq == 0)
-      throw Error("--set '" + a + "': expected key=value");
+    if (eq == std::string::npos || eq == 0) throw Error("--set '" + a + "': expected key=value");
     const std::string_view assignment = a;
     overrides.emplace_back(std::string(trim(assignment.substr(0, eq))), std::string(trim(assignment.substr(eq + 1))));
   }
@@ -80,7 +78,8 @@ int cmd_simulate(int argc, char** argv) {
   header << "afckf simulate --scenario " << scenario << " --seed " << seed;
   for (const auto& [k, v] : overrides) header << " --set " << k << "=" << v;
   header << "\ntrue sensor constants (calibration form: corrected = M (raw - b)) and flight statistics\n"
-            "of " << flight.trial.name << "; names and meanings: sim/README.md";
+            "of "
+         << flight.trial.name << "; names and meanings: sim/README.md";
   const std::string truth_path = truth_path_for(out);
   // Both files are written atomically (temporary file, then rename).
   write_file_atomic(out, format_csv_trial(flight.trial));

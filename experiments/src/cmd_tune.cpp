@@ -43,8 +43,8 @@ po::options_description describe_options(TuneArgs& a) {
       "Trial SPECs: FILE.csv, FILE.hdf5, sim:SCENARIO:SEED[:DURATION_S], sim:SCENARIO:A-B[:DURATION_S].\n"
       "Writes DIR/NAME.ini (read by `afckf eval --params NAME=FILE` / `--params-dir DIR`),\n"
       "DIR/NAME.trace.csv, DIR/NAME.report.md, and DIR/summary.md with --all.\n\nOptions");
-  opts.add_options()("help,h", "show this help")(
-      "filter", po::value(&a.filters)->multitoken(), "filter(s) to tune, NAME[,NAME...]")(
+  opts.add_options()("help,h", "show this help")("filter", po::value(&a.filters)->multitoken(),
+                                                 "filter(s) to tune, NAME[,NAME...]")(
       "all", "tune every registered filter on the same trials, one after the other")(
       "train", po::value(&a.train_specs)->multitoken(), "training trial SPECs (required)")(
       "test", po::value(&a.test_specs)->multitoken(), "held-out test trial SPECs (reported, never tuned on)")(
@@ -59,9 +59,8 @@ po::options_description describe_options(TuneArgs& a) {
       "max-time", po::value(&a.max_time)->default_value(480.0),
       "wall-clock budget in s for all tuning runs of the command: with --all or several filters each "
       "gets the time still left divided by the filters still to tune; with --folds K each filter's share "
-      "is split over its K+1 runs")(
-      "global-fraction", po::value(&a.global_fraction)->default_value(0.6),
-      "share of evaluations and time for the global phase")(
+      "is split over its K+1 runs")("global-fraction", po::value(&a.global_fraction)->default_value(0.6),
+                                    "share of evaluations and time for the global phase")(
       "seed", po::value(&a.seed)->default_value(1), "seed of NLopt's random numbers (nlopt::srand)")(
       "threads", po::value(&a.threads)->default_value(0),
       "worker threads over trials (0: all cores); the result does not depend on it")(
@@ -72,8 +71,7 @@ po::options_description describe_options(TuneArgs& a) {
       "bounds", po::value(&a.bounds)->multitoken(), "name=LO:HI: narrow a free parameter's range (repeatable)")(
       "folds", po::value(&a.folds)->default_value(0),
       "K >= 2: also K-fold cross-validation over the training trials (tune on K-1 folds, evaluate on "
-      "the held-out one, report the mean held-out objective)")(
-      "out", po::value(&a.out), "output directory (required)");
+      "the held-out one, report the mean held-out objective)")("out", po::value(&a.out), "output directory (required)");
   return opts;
 }
 
@@ -146,8 +144,7 @@ std::string summary_table(const std::vector<tuning::Summary>& runs) {
     if (r.best_test)
       os << fixed(*r.initial_test, 4) << " | " << fixed(*r.best_test, 4) << " | "
          << fixed(100.0 * *r.test_improvement(), 2) << " % | ";
-    else
-      os << "– | – | – | ";
+    else os << "– | – | – | ";
     os << r.evaluations << " | " << fixed(r.elapsed_s, 1) << " |\n";
   }
   return os.str();

@@ -120,7 +120,8 @@ std::array<AxisTable, 2> axis_tables(const ScenarioSpec& spec, const std::vector
     for (const auto& run : runs) {
       const auto& m = run.per_filter[f];
       r[0].push_back(m.euler_rms_deg.yaw), r[1].push_back(m.euler_rms_deg.pitch), r[2].push_back(m.euler_rms_deg.roll);
-      v[0].push_back(m.euler_var_deg2.yaw), v[1].push_back(m.euler_var_deg2.pitch), v[2].push_back(m.euler_var_deg2.roll);
+      v[0].push_back(m.euler_var_deg2.yaw), v[1].push_back(m.euler_var_deg2.pitch),
+          v[2].push_back(m.euler_var_deg2.roll);
     }
     for (int a = 0; a < 3; ++a) {
       rms.rows[a].push_back(spread_of(r[a]));
@@ -177,9 +178,9 @@ std::string error_figure_csv(const std::vector<std::string>& names, const Trial&
 
 }  // namespace
 
-std::string write_error_figures(const std::string& out, const ScenarioSpec& spec,
-                                const std::vector<std::string>& names, const Trial& trial,
-                                const std::vector<std::vector<Quat>>& estimates, std::ostream& log) {
+std::string write_error_figures(const std::string& out, const ScenarioSpec& spec, const std::vector<std::string>& names,
+                                const Trial& trial, const std::vector<std::vector<Quat>>& estimates,
+                                std::ostream& log) {
   std::ostringstream index;
   for (int a = 0; a < 3; ++a) {
     const int fig = spec.first_figure + a;
@@ -225,11 +226,11 @@ Json scenario_json(const std::vector<std::string>& names, const std::vector<Run>
   return scenario;
 }
 
-std::vector<TimingRow> time_filters(const Registry& registry, const std::vector<std::string>& names,
-                                    const Trial& trial, const Settings& settings, const SeedSetup& setup) {
+std::vector<TimingRow> time_filters(const Registry& registry, const std::vector<std::string>& names, const Trial& trial,
+                                    const Settings& settings, const SeedSetup& setup) {
   std::vector<TimingRow> timing;
-  for (const auto& t : bench::measure_step_times(registry, names, trial, settings.timing_min_s, settings.timing_reps,
-                                                 setup.params[0]))
+  for (const auto& t :
+       bench::measure_step_times(registry, names, trial, settings.timing_min_s, settings.timing_reps, setup.params[0]))
     timing.push_back({t.filter, t.ns_per_sample});
   return timing;
 }

@@ -25,11 +25,11 @@ using Json = nlohmann::ordered_json;
 
 /// One of the paper's two cases and where its tables and figures go.
 struct ScenarioSpec {
-  std::string name;        ///< simulator scenario, e.g. "damaged-rotor"
-  std::string label;       ///< "damaged rotor" / "without damaged rotor"
-  std::string rms_table;   ///< paper table id for RMS
-  std::string var_table;   ///< paper table id for variance
-  int first_figure;        ///< paper figure number of the yaw error
+  std::string name;       ///< simulator scenario, e.g. "damaged-rotor"
+  std::string label;      ///< "damaged rotor" / "without damaged rotor"
+  std::string rms_table;  ///< paper table id for RMS
+  std::string var_table;  ///< paper table id for variance
+  int first_figure;       ///< paper figure number of the yaw error
 };
 /// Damaged rotor (Tables I, II, Figures 2–4), then healthy (Tables III, IV, Figures 5–7).
 const std::vector<ScenarioSpec>& scenarios();
@@ -79,7 +79,7 @@ struct Run {
   std::vector<ErrorMetrics> per_filter;  ///< in filter order
 };
 struct ScenarioRuns {
-  std::vector<Run> runs;                              ///< one per seed
+  std::vector<Run> runs;                                ///< one per seed
   std::vector<std::vector<Quat>> first_seed_estimates;  ///< per filter, on seed 1 (the figures)
 };
 
@@ -101,17 +101,16 @@ std::string flight_statistics(const ScenarioSpec& spec, const std::vector<sim::S
 
 /// Figures of the error against time per axis on seed 1 (CSV, and PNG/SVG with gnuplot);
 /// returns their README sections. A figure gnuplot cannot render is a warning on `log`.
-std::string write_error_figures(const std::string& out, const ScenarioSpec& spec,
-                                const std::vector<std::string>& names, const Trial& trial,
-                                const std::vector<std::vector<Quat>>& estimates, std::ostream& log);
+std::string write_error_figures(const std::string& out, const ScenarioSpec& spec, const std::vector<std::string>& names,
+                                const Trial& trial, const std::vector<std::vector<Quat>>& estimates, std::ostream& log);
 
 /// A scenario's part of results.json: every run's metrics and both tables.
 Json scenario_json(const std::vector<std::string>& names, const std::vector<Run>& runs,
                    const std::array<AxisTable, 2>& tables);
 
 /// Table V: per-step time, same measurement code as afckf_bench, with seed 1's parameters.
-std::vector<TimingRow> time_filters(const Registry& registry, const std::vector<std::string>& names,
-                                    const Trial& trial, const Settings& settings, const SeedSetup& setup);
+std::vector<TimingRow> time_filters(const Registry& registry, const std::vector<std::string>& names, const Trial& trial,
+                                    const Settings& settings, const SeedSetup& setup);
 
 /// Writes table_V.md/.csv/.tex into `out`; returns its README section.
 std::string write_timing_tables(const std::string& out, const std::vector<TimingRow>& timing);

@@ -4,8 +4,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <stdexcept>
 #include <sstream>
+#include <stdexcept>
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
@@ -63,7 +63,8 @@ bool render_line_plot(const LinePlot& p, const std::string& out_base, std::strin
          << quoted(p.series[i]) << " noenhanced";
   body << "\n";
   const std::string script = out_base + ".gp";
-  write_file_atomic(script, "# Renders " + out_base + ".png/.svg from " + p.data_csv + "\n" + terminals(out_base, body.str()));
+  write_file_atomic(script,
+                    "# Renders " + out_base + ".png/.svg from " + p.data_csv + "\n" + terminals(out_base, body.str()));
   return run_gnuplot(script, error);
 }
 
@@ -129,10 +130,12 @@ bool render_strip_chart(const StripChart& c, const std::string& out_base, std::s
   const int height = static_cast<int>(std::min<std::size_t>(160 + 150 * n, 6000));
   std::ostringstream os;
   os << "set terminal pngcairo size 1400," << height << " enhanced font 'sans,10'\nset output "
-     << quoted(out_base + ".png") << "\n" << body.str();
+     << quoted(out_base + ".png") << "\n"
+     << body.str();
   if (c.svg)
     os << "set terminal svg size 1400," << height << " enhanced font 'sans,10' background rgb 'white'\nset output "
-       << quoted(out_base + ".svg") << "\n" << body.str();
+       << quoted(out_base + ".svg") << "\n"
+       << body.str();
   os << "unset output\n";
   const std::string script = out_base + ".gp";
   write_file_atomic(script, "# Renders " + out_base + ".png/.svg from " + c.data_csv + "\n" + os.str());
@@ -141,7 +144,8 @@ bool render_strip_chart(const StripChart& c, const std::string& out_base, std::s
 
 bool render_bar_plot(const BarPlot& p, const std::string& out_base, std::string& error) {
   std::ostringstream body;
-  body << "set datafile separator ','\nset key autotitle columnheader\nset style data histogram\nset style histogram cluster gap 1\n"
+  body << "set datafile separator ','\nset key autotitle columnheader\nset style data histogram\nset style histogram "
+          "cluster gap 1\n"
        << "set style fill solid 0.8 border -1\nset boxwidth 0.9\nset key outside right top\nset grid ytics\n"
        << "set xtics rotate by -35 noenhanced\nset title " << quoted(p.title) << " noenhanced\nset ylabel "
        << quoted(p.y_label) << "\nset yrange [0:*]\nplot ";
@@ -150,7 +154,8 @@ bool render_bar_plot(const BarPlot& p, const std::string& out_base, std::string&
          << " title " << quoted(p.series[i]) << " noenhanced";
   body << "\n";
   const std::string script = out_base + ".gp";
-  write_file_atomic(script, "# Renders " + out_base + ".png/.svg from " + p.data_csv + "\n" + terminals(out_base, body.str()));
+  write_file_atomic(script,
+                    "# Renders " + out_base + ".png/.svg from " + p.data_csv + "\n" + terminals(out_base, body.str()));
   return run_gnuplot(script, error);
 }
 

@@ -12,15 +12,15 @@ struct LinePlot {
   std::string title;
   std::string x_label;
   std::string y_label;
-  std::string data_csv;               ///< path of the CSV: first column x, then one per series
-  std::vector<std::string> series;    ///< column headers of the series, in order
-  double y_min = 0.0, y_max = 0.0;    ///< fixed range when y_min < y_max, else automatic
+  std::string data_csv;             ///< path of the CSV: first column x, then one per series
+  std::vector<std::string> series;  ///< column headers of the series, in order
+  double y_min = 0.0, y_max = 0.0;  ///< fixed range when y_min < y_max, else automatic
 };
 
 struct BarPlot {
   std::string title;
   std::string y_label;
-  std::string data_csv;             ///< first column category label, then one per series
+  std::string data_csv;  ///< first column category label, then one per series
   std::vector<std::string> series;
 };
 
@@ -28,10 +28,10 @@ struct BarPlot {
 /// axis, each plotting some of the file's columns against its first column (t).
 struct StripChart {
   std::string title;
-  std::string data_csv;  ///< path of the trace: header line of column names, then rows
-  std::vector<std::string> header;  ///< its column names, in order
+  std::string data_csv;                          ///< path of the trace: header line of column names, then rows
+  std::vector<std::string> header;               ///< its column names, in order
   std::vector<std::vector<std::string>> panels;  ///< column names per panel, top to bottom
-  double t_from = 0.0, t_to = 0.0;  ///< time window when t_from < t_to, else all
+  double t_from = 0.0, t_to = 0.0;               ///< time window when t_from < t_to, else all
   /// Also write an SVG. Off by default: a trace has a point per sample per panel, and the
   /// SVG of a three-minute trial is tens of MB.
   bool svg = false;

@@ -92,7 +92,8 @@ std::string table_markdown(const AxisTable& t, int digits) {
 
 std::string paper_table_markdown(const PaperTable& p, const std::string& caption) {
   std::ostringstream os;
-  os << "*Table " << p.id << " as published — " << caption << ". The paper's real Bebop 2 flight (OptiTrack reference), not our simulation.*\n\n|  |";
+  os << "*Table " << p.id << " as published — " << caption
+     << ". The paper's real Bebop 2 flight (OptiTrack reference), not our simulation.*\n\n|  |";
   for (const auto& [label, v] : p.columns) os << " " << label << " |";
   os << "\n|---|";
   for (std::size_t i = 0; i < p.columns.size(); ++i) os << "---:|";
@@ -113,7 +114,8 @@ std::string table_csv(const AxisTable& t) {
   const char* axes[3] = {"yaw", "pitch", "roll"};
   for (int r = 0; r < 3; ++r) {
     os << axes[r];
-    for (const auto& c : t.rows[r]) os << "," << format_exact(c.mean) << "," << format_exact(c.min) << "," << format_exact(c.max);
+    for (const auto& c : t.rows[r])
+      os << "," << format_exact(c.mean) << "," << format_exact(c.min) << "," << format_exact(c.max);
     os << "\n";
   }
   return os.str();
@@ -141,7 +143,8 @@ std::string table_latex(const AxisTable& t, int digits) {
     for (const auto& c : t.rows[r]) os << " & " << fixed(c.mean, digits);
     os << " \\\\\n";
     if (!t.rows[r].empty() && t.rows[r][0].n > 1) {
-      for (const auto& c : t.rows[r]) os << " & {\\scriptsize " << fixed(c.min, digits) << "--" << fixed(c.max, digits) << "}";
+      for (const auto& c : t.rows[r])
+        os << " & {\\scriptsize " << fixed(c.min, digits) << "--" << fixed(c.max, digits) << "}";
       os << " \\\\\n";
     }
   }
@@ -168,7 +171,8 @@ double paper_time_s(const std::string& filter) {
 std::string timing_markdown(const std::vector<TimingRow>& rows) {
   std::ostringstream os;
   const double m = madgwick_ns(rows);
-  os << "**Table V — execution time per step. Ours: median of repeated timed passes over the simulated damaged-rotor flight, this machine.**\n\n";
+  os << "**Table V — execution time per step. Ours: median of repeated timed passes over the simulated damaged-rotor "
+        "flight, this machine.**\n\n";
   os << "| filter | ns / step | × Madgwick | paper (s / step) | paper × Madgwick |\n|---|---:|---:|---:|---:|\n";
   for (const auto& r : rows) {
     const double p = paper_time_s(r.filter);
@@ -201,7 +205,8 @@ std::string timing_latex(const std::vector<TimingRow>& rows) {
   os << "\\begin{table}[t]\n\\centering\n\\caption{Execution time per step}\n\\begin{tabular}{lrr}\n\\toprule\n";
   os << "Filter & ns/step & $\\times$ Madgwick \\\\\n\\midrule\n";
   for (const auto& r : rows)
-    os << latex_escape(r.filter) << " & " << fixed(r.ns_per_sample, 1) << " & " << (m > 0 ? fixed(r.ns_per_sample / m, 2) : "--") << " \\\\\n";
+    os << latex_escape(r.filter) << " & " << fixed(r.ns_per_sample, 1) << " & "
+       << (m > 0 ? fixed(r.ns_per_sample / m, 2) : "--") << " \\\\\n";
   os << "\\bottomrule\n\\end{tabular}\n\\end{table}\n";
   return os.str();
 }

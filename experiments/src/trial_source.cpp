@@ -38,8 +38,7 @@ std::vector<SimSpec> parse_sim_spec(const std::string& spec) {
   const std::string usage = "expected sim:SCENARIO:SEED[:DURATION_S] (SEED: N, A-B or A,B,...)";
   if (!is_sim_spec(spec)) throw Error("trial spec '" + spec + "': " + usage);
   const auto parts = split(spec.substr(4), ':');
-  if (parts.size() < 2 || parts.size() > 3 || parts[0].empty())
-    throw Error("trial spec '" + spec + "': " + usage);
+  if (parts.size() < 2 || parts.size() > 3 || parts[0].empty()) throw Error("trial spec '" + spec + "': " + usage);
   std::string duration;
   if (parts.size() == 3) {
     const auto d = parse_real(parts[2]);
@@ -86,8 +85,7 @@ std::vector<Trial> load_trial_specs(const std::vector<std::string>& specs, unsig
   std::vector<Job> jobs;
   for (const auto& spec : specs) {
     if (is_sim_spec(spec)) {
-      if (!simulator_available())
-        throw Error("trial spec '" + spec + "': this afckf was built without the simulator");
+      if (!simulator_available()) throw Error("trial spec '" + spec + "': this afckf was built without the simulator");
       for (const auto& s : parse_sim_spec(spec)) jobs.push_back(Job{spec, true, s});
     } else {
       jobs.push_back(Job{spec, false, {}});

@@ -21,8 +21,7 @@ void AccMag::step(const MargSample& sample, double /*dt: each sample stands alon
 FilterInfo accmag_info() {
   using P = AccMagParams;
   return make_filter_info<P, AccMag>(
-      "accmag", "attitude from each accelerometer/magnetometer sample alone (TRIAD)",
-      "reference estimator",
+      "accmag", "attitude from each accelerometer/magnetometer sample alone (TRIAD)", "reference estimator",
       {param(&P::use_magnetometer, {.name = "use_magnetometer",
                                     .meaning = "true: heading from the magnetometer; false: tilt only",
                                     .tunable = false})});

@@ -19,13 +19,11 @@ constexpr double kMaxMagnetometerGap = 0.1;
 
 Afckf::Afckf(const AfckfParams& params, const SensorDescription& sensor)
     : FilterBase(params, sensor),
-      gravity_m_s2_(sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2)
-                        ? sensor.gravity_m_s2
-                        : kStandardGravity),
+      gravity_m_s2_(sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2) ? sensor.gravity_m_s2
+                                                                                    : kStandardGravity),
       inv_gravity_m_s2_(1.0 / gravity_m_s2_),
       acc_sigma_g_(params.acc_sigma_m_s2 / gravity_m_s2_),
-      gate_width_(parts::accelerometer_gate_width(params.alpha_acc, params.acc_sigma_m_s2,
-                                                  gravity_m_s2_)),
+      gate_width_(parts::accelerometer_gate_width(params.alpha_acc, params.acc_sigma_m_s2, gravity_m_s2_)),
       gate_(gate_width_),
       rho_(parts::bias_integral_gain(params.omega_d)),
       windup_limit_(params.bias_windup_limit * gate_width_),
@@ -36,9 +34,7 @@ Afckf::Afckf(const AfckfParams& params, const SensorDescription& sensor)
       inv_field_error_limit_(1.0 / field_error_limit_),
       // ω_ψ,sat is the gyro's range when the sensor description knows it (eq. 48).
       inv_gyro_saturation_(1.0 / params.gyro_saturation_rad_s),
-      sensor_field_norm_(sensor.field_norm > 0.0 && std::isfinite(sensor.field_norm)
-                             ? sensor.field_norm
-                             : 0.0),
+      sensor_field_norm_(sensor.field_norm > 0.0 && std::isfinite(sensor.field_norm) ? sensor.field_norm : 0.0),
       use_magnetometer_(params.use_magnetometer && sensor.has_mag),
       window_(params.window_scale_s / nominal_dt()),
       field_membership_(params.vartheta_mag),
@@ -78,8 +74,8 @@ void Afckf::step(const MargSample& sample, double dt) {
   bool use_acc = false;
   const bool acc_usable = usable_vector(sample.acc);
   if (acc_usable) {
-    a_cor = parts::corrected_accelerometer(sample.acc, rate.z(), params_.omega_1_m,
-                                           params_.omega_2_m, inv_gravity_m_s2_);
+    a_cor =
+        parts::corrected_accelerometer(sample.acc, rate.z(), params_.omega_1_m, params_.omega_2_m, inv_gravity_m_s2_);
     // Gate of eq. 35–36 (width: eq. 38 as read in docs/afckf.md), on the raw â_cor. A rejected
     // sample gets R = ∞: no EKF update and, below, no bias integration.
     use_acc = a_cor.allFinite() && gate_.open(a_cor);
@@ -87,10 +83,9 @@ void Afckf::step(const MargSample& sample, double dt) {
     // Extension: B and D use the low-pass, which sees every sample (the gate's rejects too:
     // it averages accelerations out rather than picking the samples whose norm is ≈ 1).
     if (params_.acc_lowpass_tau_s > 0.0 && a_cor.allFinite()) {
-      state_.acc_lowpass = state_.acc_lowpass_valid
-                               ? parts::transported_lowpass_step(state_.acc_lowpass, a_cor, rate, dt,
-                                                                 acc_lowpass_gain_(dt))
-                               : a_cor;
+      state_.acc_lowpass = state_.acc_lowpass_valid ? parts::transported_lowpass_step(state_.acc_lowpass, a_cor, rate,
+                                                                                      dt, acc_lowpass_gain_(dt))
+                                                    : a_cor;
       state_.acc_lowpass_valid = true;
     }
   } else if (state_.acc_lowpass_valid) {
@@ -146,12 +141,10 @@ void Afckf::step(const MargSample& sample, double dt) {
         last.accelerometer_used =
             parts::ekf_update_tilt(state_.q, state_.covariance, step.quaternion, step.jacobian, r_scale);
     } else if (step.valid) {
-      const Mat4 r = parts::measurement_noise(step.jacobian, mu, step.gradient_norm,
-                                              acc_sigma_g_);
+      const Mat4 r = parts::measurement_noise(step.jacobian, mu, step.gradient_norm, acc_sigma_g_);
       // H = I: q_∇ keeps q_{t−1}'s yaw; turn it onto q_ω's (see align_measurement_yaw).
       const Vec4 measured = parts::align_measurement_yaw(step.quaternion, state_.q);
-      if (r.allFinite())
-        last.accelerometer_used = parts::ekf_update(state_.q, state_.covariance, measured, r);
+      if (r.allFinite()) last.accelerometer_used = parts::ekf_update(state_.q, state_.covariance, measured, r);
     }
   }
 
@@ -203,8 +196,7 @@ void Afckf::step(const MargSample& sample, double dt) {
       if (std::isfinite(sample.t)) state_.t_mag_prev = sample.t;
       // Eq. 46 on the circle, ψ = ψ_ω + κ wrap(ψ_m − ψ_ω), minus ψ_C on both sides.
       state_.yaw_offset_rad = parts::blend_yaw(state_.yaw_offset_rad, mag_offset, kappa);
-      state_.yaw_offset_dir = parts::Vec2(std::cos(state_.yaw_offset_rad),
-                                          std::sin(state_.yaw_offset_rad));
+      state_.yaw_offset_dir = parts::Vec2(std::cos(state_.yaw_offset_rad), std::sin(state_.yaw_offset_rad));
       last.yaw_gain = kappa;
     }
   }
@@ -249,7 +241,9 @@ constexpr DiagnosticSignal kAfckfSignals[] = {
     {"norm_test_passed", "1", "1 when |xi| <= lambda_a (eq. 35-36) at this sample"},
     {"accelerometer_used", "1", "1 when the EKF update (eq. 32-35) was made at this sample"},
     {"norm_error", "g", "xi = |a_cor| - 1 (eq. 36)"},
-    {"tilt_error_rad", "rad", "angle between the accelerometer vector B and D used (a_cor or its low-pass) and the up direction of q_{t-1}; 0 when gated out"},
+    {"tilt_error_rad", "rad",
+     "angle between the accelerometer vector B and D used (a_cor or its low-pass) and the up direction of q_{t-1}; 0 "
+     "when gated out"},
     {"step_size", "1", "mu_t of eq. 24 (with the mu_min floor); 0 when the gate was closed (not computed)"},
     {"gyro_bias_x_rad_s", "rad/s", "b_omega of eq. 40, body x"},
     {"gyro_bias_y_rad_s", "rad/s", "b_omega of eq. 40, body y"},
@@ -281,16 +275,14 @@ void Afckf::read_diagnostics(std::span<double> out) const {
   const Vec4 about_x(-q[1], q[0], -q[3], q[2]), about_y(-q[2], q[3], q[0], -q[1]);
   const Vec4 about_z(-q[3], -q[2], q[1], q[0]);
   const Mat4& p = state_.covariance;
-  write_diagnostics(out, kAfckfSignals,
-      s.norm_test_passed ? 1.0 : 0.0, s.accelerometer_used ? 1.0 : 0.0,
-      have_acc ? s.acc_corrected.norm() - 1.0 : 0.0,
-      have_used ? parts::tilt_angle(s.acc_measured, parts::gravity_direction_body(s.q_previous)) : 0.0,
-      s.step_size, state_.gyro_bias_rad_s.x(), state_.gyro_bias_rad_s.y(),
-      state_.gyro_bias_rad_s.z(), s.at_rest ? 1.0 : 0.0,
-      about_x.dot(p * about_x) + about_y.dot(p * about_y), about_z.dot(p * about_z),
-      s.magnetometer_used ? 1.0 : 0.0,
-      s.field_error, s.field_membership, s.rate_membership, s.yaw_gain, s.yaw_innovation_rad,
-      state_.yaw_offset_rad, s.yaw_rate.value(), static_cast<double>(s.window));
+  write_diagnostics(out, kAfckfSignals, s.norm_test_passed ? 1.0 : 0.0, s.accelerometer_used ? 1.0 : 0.0,
+                    have_acc ? s.acc_corrected.norm() - 1.0 : 0.0,
+                    have_used ? parts::tilt_angle(s.acc_measured, parts::gravity_direction_body(s.q_previous)) : 0.0,
+                    s.step_size, state_.gyro_bias_rad_s.x(), state_.gyro_bias_rad_s.y(), state_.gyro_bias_rad_s.z(),
+                    s.at_rest ? 1.0 : 0.0, about_x.dot(p * about_x) + about_y.dot(p * about_y),
+                    about_z.dot(p * about_z), s.magnetometer_used ? 1.0 : 0.0, s.field_error, s.field_membership,
+                    s.rate_membership, s.yaw_gain, s.yaw_innovation_rad, state_.yaw_offset_rad, s.yaw_rate.value(),
+                    static_cast<double>(s.window));
 }
 
 namespace {
@@ -313,68 +305,56 @@ std::vector<ParamField<AfckfParams>> afckf_fields() {
     return param(member, {.name = name, .meaning = meaning, .tunable = false});
   };
   return {
-          spec(&P::beta, "beta", 1.0, 20.0, S::kLog, "1",
-                          "eq. 24 gradient step scale: mu = beta |q_dot| dt"),
-          spec(&P::mu_min, "mu_min", 0.0, 2.0, S::kLinear, "1/s",
-                            "floor on mu/dt so the accelerometer corrects at rest (0: paper)"),
-          spec(&P::alpha_acc, "alpha_acc", 0.5, 50.0, S::kLog, "1",
-                               "eq. 38 accelerometer gate width in sigmas"),
-          spec(&P::gate_hold_s, "gate_hold_s", 0.0, 2.0, S::kLinear, "s",
-                                 "time the eq. 35-36 norm test must hold before the gate opens (0: paper)"),
-          spec(&P::acc_sigma_m_s2, "acc_sigma_m_s2", 1e-3, 2.0, S::kLog, "m/s^2",
-                                    "accelerometer noise sigma per axis (eq. 12, 33, 38)"),
-          spec(&P::gyro_sigma_rad_s, "gyro_sigma_rad_s", 1e-5, 0.5, S::kLog, "rad/s",
-                                      "gyro noise sigma per axis (eq. 27, 31)"),
-          spec(&P::p0, "p0", 1e-8, 10.0, S::kLog, "1",
-                        "initial EKF covariance P0 = p0 (I - q0 q0^T) (AEKF: large)"),
-          spec(&P::omega_d, "omega_d", 1e-5, 1.0, S::kLog, "rad/s^2",
-                             "eq. 41-42 bias drift rate; integral gain rho = sqrt(3/4) omega_d"),
-          spec(&P::omega_1_m, "omega_1_m", -0.1, 0.1, S::kLinear, "m",
-                               "eq. 13 centrifugal constant x (= -lever arm x)", false),
-          spec(&P::omega_2_m, "omega_2_m", -0.1, 0.1, S::kLinear, "m",
-                               "eq. 13 centrifugal constant y (= -lever arm y)", false),
-          spec(&P::declination_rad, "declination_rad", -kPi, kPi, S::kLinear, "rad",
-                                     "eq. 45 magnetic declination, east positive", false),
-          spec(&P::mag_sigma_uT, "mag_sigma_uT", 1e-3, 20.0, S::kLog, "uT",
-                                  "magnetometer noise sigma per axis (eq. 49)"),
-          spec(&P::alpha_mag, "alpha_mag", 0.5, 100.0, S::kLog, "1",
-                               "eq. 49 field-norm error limit lambda_m in sigmas"),
-          spec(&P::vartheta_mag, "vartheta_mag", 1e-3, 1e3, S::kLog, "1",
-                                  "eq. 47 field-error membership curvature"),
-          spec(&P::vartheta_rate, "vartheta_rate", 1e-3, 1e3, S::kLog, "1",
-                                   "eq. 48 yaw-rate membership curvature"),
-          spec(&P::gyro_saturation_rad_s, "gyro_saturation_rad_s", 1.0, 100.0, S::kLog, "rad/s",
-                                           "eq. 48 gyro saturation rate", false),
-          spec(&P::kappa_1, "kappa_1", 1e-5, 1.0, S::kLog, "1",
-                             "eq. 51 yaw gain: field norm off, gyro near saturation"),
-          spec(&P::kappa_2, "kappa_2", 1e-5, 1.0, S::kLog, "1",
-                             "eq. 51 yaw gain: field norm off, gyro rate low"),
-          spec(&P::kappa_3, "kappa_3", 1e-5, 1.0, S::kLog, "1",
-                             "eq. 51 yaw gain: field norm good, gyro near saturation"),
-          spec(&P::kappa_4, "kappa_4", 1e-5, 1.0, S::kLog, "1",
-                             "eq. 51 yaw gain: field norm good, gyro rate low"),
-          spec(&P::window_scale_s, "window_scale_s", 1e-3, 1.0, S::kLog, "s",
-                                    "eq. 53 moving-average window scale t (x IMU rate)"),
-          spec(&P::acc_lowpass_tau_s, "acc_lowpass_tau_s", 0.0, 10.0, S::kLinear, "s",
-                                       "extension A: low-pass of a_cor in the gyro-carried frame for B and D (0: paper)"),
-          flag(&P::tilt_only_update, "tilt_only_update",
-                                      "extension C: EKF update with no weight along heading, applied as a swing (0: paper)"),
-          spec(&P::bias_windup_limit, "bias_windup_limit", 0.0, 100.0, S::kLinear, "1",
-                                       "extension D: gravity errors beyond this many lambda_a are not integrated (0: paper)"),
-          spec(&P::heading_bias_gain, "heading_bias_gain", 0.0, 1.0, S::kLinear, "1/s^2",
-                                       "extension D: yaw innovation into the bias along up (0: paper)"),
-          spec(&P::rest_bias_tau_s, "rest_bias_tau_s", 0.0, 10.0, S::kLinear, "s",
-                                     "extension D: at rest the bias follows the gyro with this time constant (0: paper)"),
-          spec(&P::rest_gyro_threshold_rad_s, "rest_gyro_threshold_rad_s", 1e-3, 0.5, S::kLog, "rad/s",
-                                               "rest detection: gyro threshold"),
-          spec(&P::rest_acc_threshold_m_s2, "rest_acc_threshold_m_s2", 0.01, 5.0, S::kLog, "m/s^2",
-                                             "rest detection: accelerometer threshold"),
-          spec(&P::rest_min_s, "rest_min_s", 0.0, 10.0, S::kLinear, "s", "rest detection: minimum time"),
-          spec(&P::kappa_reference_rate_hz, "kappa_reference_rate_hz", 0.0, 1000.0, S::kLinear, "Hz",
-                                             "extension E: magnetometer rate the kappa_i are per sample of (0: paper, any rate)", false),
-          flag(&P::use_magnetometer, "use_magnetometer",
-               "false: yaw from the gyro alone, as without a magnetometer"),
-      };
+      spec(&P::beta, "beta", 1.0, 20.0, S::kLog, "1", "eq. 24 gradient step scale: mu = beta |q_dot| dt"),
+      spec(&P::mu_min, "mu_min", 0.0, 2.0, S::kLinear, "1/s",
+           "floor on mu/dt so the accelerometer corrects at rest (0: paper)"),
+      spec(&P::alpha_acc, "alpha_acc", 0.5, 50.0, S::kLog, "1", "eq. 38 accelerometer gate width in sigmas"),
+      spec(&P::gate_hold_s, "gate_hold_s", 0.0, 2.0, S::kLinear, "s",
+           "time the eq. 35-36 norm test must hold before the gate opens (0: paper)"),
+      spec(&P::acc_sigma_m_s2, "acc_sigma_m_s2", 1e-3, 2.0, S::kLog, "m/s^2",
+           "accelerometer noise sigma per axis (eq. 12, 33, 38)"),
+      spec(&P::gyro_sigma_rad_s, "gyro_sigma_rad_s", 1e-5, 0.5, S::kLog, "rad/s",
+           "gyro noise sigma per axis (eq. 27, 31)"),
+      spec(&P::p0, "p0", 1e-8, 10.0, S::kLog, "1", "initial EKF covariance P0 = p0 (I - q0 q0^T) (AEKF: large)"),
+      spec(&P::omega_d, "omega_d", 1e-5, 1.0, S::kLog, "rad/s^2",
+           "eq. 41-42 bias drift rate; integral gain rho = sqrt(3/4) omega_d"),
+      spec(&P::omega_1_m, "omega_1_m", -0.1, 0.1, S::kLinear, "m", "eq. 13 centrifugal constant x (= -lever arm x)",
+           false),
+      spec(&P::omega_2_m, "omega_2_m", -0.1, 0.1, S::kLinear, "m", "eq. 13 centrifugal constant y (= -lever arm y)",
+           false),
+      spec(&P::declination_rad, "declination_rad", -kPi, kPi, S::kLinear, "rad",
+           "eq. 45 magnetic declination, east positive", false),
+      spec(&P::mag_sigma_uT, "mag_sigma_uT", 1e-3, 20.0, S::kLog, "uT", "magnetometer noise sigma per axis (eq. 49)"),
+      spec(&P::alpha_mag, "alpha_mag", 0.5, 100.0, S::kLog, "1", "eq. 49 field-norm error limit lambda_m in sigmas"),
+      spec(&P::vartheta_mag, "vartheta_mag", 1e-3, 1e3, S::kLog, "1", "eq. 47 field-error membership curvature"),
+      spec(&P::vartheta_rate, "vartheta_rate", 1e-3, 1e3, S::kLog, "1", "eq. 48 yaw-rate membership curvature"),
+      spec(&P::gyro_saturation_rad_s, "gyro_saturation_rad_s", 1.0, 100.0, S::kLog, "rad/s",
+           "eq. 48 gyro saturation rate", false),
+      spec(&P::kappa_1, "kappa_1", 1e-5, 1.0, S::kLog, "1", "eq. 51 yaw gain: field norm off, gyro near saturation"),
+      spec(&P::kappa_2, "kappa_2", 1e-5, 1.0, S::kLog, "1", "eq. 51 yaw gain: field norm off, gyro rate low"),
+      spec(&P::kappa_3, "kappa_3", 1e-5, 1.0, S::kLog, "1", "eq. 51 yaw gain: field norm good, gyro near saturation"),
+      spec(&P::kappa_4, "kappa_4", 1e-5, 1.0, S::kLog, "1", "eq. 51 yaw gain: field norm good, gyro rate low"),
+      spec(&P::window_scale_s, "window_scale_s", 1e-3, 1.0, S::kLog, "s",
+           "eq. 53 moving-average window scale t (x IMU rate)"),
+      spec(&P::acc_lowpass_tau_s, "acc_lowpass_tau_s", 0.0, 10.0, S::kLinear, "s",
+           "extension A: low-pass of a_cor in the gyro-carried frame for B and D (0: paper)"),
+      flag(&P::tilt_only_update, "tilt_only_update",
+           "extension C: EKF update with no weight along heading, applied as a swing (0: paper)"),
+      spec(&P::bias_windup_limit, "bias_windup_limit", 0.0, 100.0, S::kLinear, "1",
+           "extension D: gravity errors beyond this many lambda_a are not integrated (0: paper)"),
+      spec(&P::heading_bias_gain, "heading_bias_gain", 0.0, 1.0, S::kLinear, "1/s^2",
+           "extension D: yaw innovation into the bias along up (0: paper)"),
+      spec(&P::rest_bias_tau_s, "rest_bias_tau_s", 0.0, 10.0, S::kLinear, "s",
+           "extension D: at rest the bias follows the gyro with this time constant (0: paper)"),
+      spec(&P::rest_gyro_threshold_rad_s, "rest_gyro_threshold_rad_s", 1e-3, 0.5, S::kLog, "rad/s",
+           "rest detection: gyro threshold"),
+      spec(&P::rest_acc_threshold_m_s2, "rest_acc_threshold_m_s2", 0.01, 5.0, S::kLog, "m/s^2",
+           "rest detection: accelerometer threshold"),
+      spec(&P::rest_min_s, "rest_min_s", 0.0, 10.0, S::kLinear, "s", "rest detection: minimum time"),
+      spec(&P::kappa_reference_rate_hz, "kappa_reference_rate_hz", 0.0, 1000.0, S::kLinear, "Hz",
+           "extension E: magnetometer rate the kappa_i are per sample of (0: paper, any rate)", false),
+      flag(&P::use_magnetometer, "use_magnetometer", "false: yaw from the gyro alone, as without a magnetometer"),
+  };
 }
 
 /// The noise sigmas, the gyro range and the centrifugal constants come from the trial's
@@ -412,29 +392,45 @@ std::vector<Ablation> afckf_ablations() {
   for (const ParamSpec& spec : defaults.schema())
     if (preset.get(spec.name) != defaults.get(spec.name)) paper.values.emplace_back(spec.name, preset.get(spec.name));
   out.push_back(paper);
-  out.push_back({"A: no centrifugal correction", "omega_1 = omega_2 = 0 (eq. 13 off)",
-                 {{"omega_1_m", 0.0}, {"omega_2_m", 0.0}}, false});
-  out.push_back({"B: step not adapted to the motion", "beta = 1 and mu_min = 2/s: mu = 2 dt below 4 rad/s (eq. 24 off)",
-                 {{"beta", 1.0}, {"mu_min", 2.0}}, false});
-  out.push_back({"C: gate always open", "alpha_acc = 50: lambda_a = 0.44 g (eq. 35-38 off in practice)",
-                 {{"alpha_acc", 50.0}}, false});
-  out.push_back({"D: no bias feedback", "omega_d at its floor 1e-5, no rest or heading bias (eq. 39-42 off)",
-                 {{"omega_d", 1e-5}, {"rest_bias_tau_s", 0.0}, {"heading_bias_gain", 0.0}}, false});
-  out.push_back({"E: yaw from the magnetometer only", "kappa_1..4 = 1: psi = psi_m (eq. 46 with kappa = 1)",
-                 {{"kappa_1", 1.0}, {"kappa_2", 1.0}, {"kappa_3", 1.0}, {"kappa_4", 1.0}}, false});
+  out.push_back({"A: no centrifugal correction",
+                 "omega_1 = omega_2 = 0 (eq. 13 off)",
+                 {{"omega_1_m", 0.0}, {"omega_2_m", 0.0}},
+                 false});
+  out.push_back({"B: step not adapted to the motion",
+                 "beta = 1 and mu_min = 2/s: mu = 2 dt below 4 rad/s (eq. 24 off)",
+                 {{"beta", 1.0}, {"mu_min", 2.0}},
+                 false});
+  out.push_back({"C: gate always open",
+                 "alpha_acc = 50: lambda_a = 0.44 g (eq. 35-38 off in practice)",
+                 {{"alpha_acc", 50.0}},
+                 false});
+  out.push_back({"D: no bias feedback",
+                 "omega_d at its floor 1e-5, no rest or heading bias (eq. 39-42 off)",
+                 {{"omega_d", 1e-5}, {"rest_bias_tau_s", 0.0}, {"heading_bias_gain", 0.0}},
+                 false});
+  out.push_back({"E: yaw from the magnetometer only",
+                 "kappa_1..4 = 1: psi = psi_m (eq. 46 with kappa = 1)",
+                 {{"kappa_1", 1.0}, {"kappa_2", 1.0}, {"kappa_3", 1.0}, {"kappa_4", 1.0}},
+                 false});
   out.push_back({"E: yaw from the gyro only", "the trial's magnetometer removed (eq. 44-51 never run)", {}, true});
-  out.push_back({"E: fixed gain, no fuzzy logic", "kappa_1..3 = kappa_4 (eq. 47-51 off)",
-                 {{"kappa_1", d.kappa_4}, {"kappa_2", d.kappa_4}, {"kappa_3", d.kappa_4}}, false});
-  out.push_back({"E: no moving average", "window_scale_s = 1 ms: window 1 (eq. 52-53 off)",
-                 {{"window_scale_s", 1e-3}}, false});
+  out.push_back({"E: fixed gain, no fuzzy logic",
+                 "kappa_1..3 = kappa_4 (eq. 47-51 off)",
+                 {{"kappa_1", d.kappa_4}, {"kappa_2", d.kappa_4}, {"kappa_3", d.kappa_4}},
+                 false});
+  out.push_back(
+      {"E: no moving average", "window_scale_s = 1 ms: window 1 (eq. 52-53 off)", {{"window_scale_s", 1e-3}}, false});
   out.push_back({"ext: mu_min = 0", "no floor on the gradient step", {{"mu_min", 0.0}}, false});
   out.push_back({"ext: acc_lowpass_tau_s = 0", "B and D use the raw a_cor", {{"acc_lowpass_tau_s", 0.0}}, false});
-  out.push_back({"ext: tilt_only_update = 0", "the EKF update of eq. 32-33 as printed", {{"tilt_only_update", 0.0}}, false});
-  out.push_back({"ext: bias_windup_limit = 0", "every gravity error integrated (clipped)", {{"bias_windup_limit", 0.0}}, false});
+  out.push_back(
+      {"ext: tilt_only_update = 0", "the EKF update of eq. 32-33 as printed", {{"tilt_only_update", 0.0}}, false});
+  out.push_back(
+      {"ext: bias_windup_limit = 0", "every gravity error integrated (clipped)", {{"bias_windup_limit", 0.0}}, false});
   out.push_back({"ext: heading_bias_gain = 0", "no yaw innovation into the bias", {{"heading_bias_gain", 0.0}}, false});
   out.push_back({"ext: rest_bias_tau_s = 0", "no bias from the gyro at rest", {{"rest_bias_tau_s", 0.0}}, false});
-  out.push_back({"ext: kappa_reference_rate_hz = 0", "kappa_i per sample at any magnetometer rate",
-                 {{"kappa_reference_rate_hz", 0.0}}, false});
+  out.push_back({"ext: kappa_reference_rate_hz = 0",
+                 "kappa_i per sample at any magnetometer rate",
+                 {{"kappa_reference_rate_hz", 0.0}},
+                 false});
   return out;
 }
 

@@ -3,10 +3,10 @@
 #include "afckf/filters/accmag.hpp"
 #include "afckf/filters/afckf.hpp"
 #include "afckf/filters/gyro.hpp"
-#include "afckf/filters/roetenberg.hpp"
-#include "afckf/filters/valenti.hpp"
 #include "afckf/filters/madgwick.hpp"
 #include "afckf/filters/mahony.hpp"
+#include "afckf/filters/roetenberg.hpp"
+#include "afckf/filters/valenti.hpp"
 
 namespace afckf {
 

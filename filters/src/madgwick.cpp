@@ -6,8 +6,7 @@
 
 namespace afckf {
 
-Madgwick::Madgwick(const MadgwickParams& params, const SensorDescription& sensor)
-    : FilterBase(params, sensor) {
+Madgwick::Madgwick(const MadgwickParams& params, const SensorDescription& sensor) : FilterBase(params, sensor) {
   reset(Quat::Identity());
 }
 
@@ -37,8 +36,7 @@ void Madgwick::step(const MargSample& sample, double dt) {
     state_.last_acc_unit = acc_unit;
     Vec4 gradient;
     Vec3 mag_unit;
-    const bool use_mag = params_.use_magnetometer && sample.mag_fresh &&
-                         unit_direction(sample.mag, mag_unit);
+    const bool use_mag = params_.use_magnetometer && sample.mag_fresh && unit_direction(sample.mag, mag_unit);
     if (use_mag) {
       // Magnetic distortion compensation, eqs. 45, 46: the reference field b is re-derived
       // from the current measurement seen through the previous estimate.
@@ -61,7 +59,7 @@ void Madgwick::step(const MargSample& sample, double dt) {
   // Unitless, |ω_ε| ≤ 2; ζ (rad/s²) · ω_ε · Δt is a bias increment in rad/s.
   const Vec3 gyro_error_direction = 2.0 * quat_multiply_wxyz(q_conj, error_direction).tail<3>();
   state_.gyro_bias_rad_s += params_.zeta * gyro_error_direction * dt;  // eq. 48
-  const Vec3 rate_rad_s = sample.gyr - state_.gyro_bias_rad_s;    // eq. 49
+  const Vec3 rate_rad_s = sample.gyr - state_.gyro_bias_rad_s;         // eq. 49
 
   // Fusion. Eq. 12: q̇_ω = ½ q̂ ⊗ [0, ω_c]; eq. 43: q̇_est = q̇_ω − β q̇_ε;
   // eq. 42: q_est = q̂ + q̇_est Δt, normalised.
@@ -96,21 +94,16 @@ void Madgwick::read_diagnostics(std::span<double> out) const {
   if (have_mag)
     field_residual =
         madgwick_objective_marg(s.last_q_prev, s.last_field, s.last_acc_unit, s.last_mag_unit).tail<3>().norm();
-  write_diagnostics(out, kMadgwickSignals,
-      have_acc ? s.last_acc_norm_m_s2 / kStandardGravity - 1.0 : 0.0,
-      have_acc ? madgwick_objective_gravity(s.last_q_prev, s.last_acc_unit).norm() : 0.0,
-      have_mag ? 1.0 : 0.0,
-      field_residual,
-      s.gyro_bias_rad_s.x(),
-      s.gyro_bias_rad_s.y(),
-      s.gyro_bias_rad_s.z());
+  write_diagnostics(out, kMadgwickSignals, have_acc ? s.last_acc_norm_m_s2 / kStandardGravity - 1.0 : 0.0,
+                    have_acc ? madgwick_objective_gravity(s.last_q_prev, s.last_acc_unit).norm() : 0.0,
+                    have_mag ? 1.0 : 0.0, field_residual, s.gyro_bias_rad_s.x(), s.gyro_bias_rad_s.y(),
+                    s.gyro_bias_rad_s.z());
 }
 
 FilterInfo madgwick_info() {
   using P = MadgwickParams;
   return make_filter_info<P, Madgwick>(
-      "madgwick",
-      "gradient-descent MARG filter with magnetic distortion and gyro bias drift compensation",
+      "madgwick", "gradient-descent MARG filter with magnetic distortion and gyro bias drift compensation",
       "Madgwick, Harrison, Vaidyanathan, ICORR 2011; Madgwick, Univ. Bristol report 2010",
       {param(&P::beta, {.name = "beta",
                         .lower = 1e-4,

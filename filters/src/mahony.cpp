@@ -4,11 +4,11 @@
 
 namespace afckf {
 
-Vec3 mahony_innovation(const Quat& q, const Vec3& acc_unit, const Vec3& mag, bool use_mag,
-                       double acc_weight, double mag_weight) {
+Vec3 mahony_innovation(const Quat& q, const Vec3& acc_unit, const Vec3& mag, bool use_mag, double acc_weight,
+                       double mag_weight) {
   // Predicted body-frame directions v̂_i = R̂ᵀ v_0i: the rows of R̂ (earth ← body).
   const Mat3 r = q.toRotationMatrix();
-  const Vec3 up_predicted = r.row(2).transpose();     // R̂ᵀ (0, 0, 1)
+  const Vec3 up_predicted = r.row(2).transpose();  // R̂ᵀ (0, 0, 1)
   // Eq. 32c, gravity term: k_a v_a × v̂_a.
   Vec3 innovation = acc_weight * acc_unit.cross(up_predicted);
   if (use_mag) {
@@ -29,14 +29,11 @@ Vec3 mahony_innovation(const Quat& q, const Vec3& acc_unit, const Vec3& mag, boo
   return innovation;
 }
 
-Mahony::Mahony(const MahonyParams& params, const SensorDescription& sensor)
-    : FilterBase(params, sensor) {
+Mahony::Mahony(const MahonyParams& params, const SensorDescription& sensor) : FilterBase(params, sensor) {
   reset(Quat::Identity());
 }
 
-void Mahony::start(const Quat& q0) {
-  state_.attitude = q0;
-}
+void Mahony::start(const Quat& q0) { state_.attitude = q0; }
 
 void Mahony::step(const MargSample& sample, double dt) {
   if (!sample.gyr.allFinite()) return;  // no usable rate: hold the attitude and the bias
@@ -45,8 +42,7 @@ void Mahony::step(const MargSample& sample, double dt) {
   Vec3 acc_unit;
   if (unit_direction(sample.acc, acc_unit)) {
     const bool use_mag = params_.use_magnetometer && sample.mag_fresh;
-    innovation = mahony_innovation(state_.attitude, acc_unit, sample.mag, use_mag,
-                                   params_.k_acc, params_.k_mag);
+    innovation = mahony_innovation(state_.attitude, acc_unit, sample.mag, use_mag, params_.k_acc, params_.k_mag);
   }
 
   // Eq. 32a / 48b with the rate held over the step: q̂ ← q̂ ⊗ exp(½ (ω_y − b̂ + k_P ω_mes) Δt).

@@ -57,8 +57,8 @@ Mat3 skew(const Vec3& v) {
 
 }  // namespace
 
-double roetenberg_inclination_variance(double acc_norm_m_s2, double gravity_m_s2,
-                                       double acc_noise, double magnitude_gain) {
+double roetenberg_inclination_variance(double acc_norm_m_s2, double gravity_m_s2, double acc_noise,
+                                       double magnitude_gain) {
   const double relative_magnitude_error = (acc_norm_m_s2 - gravity_m_s2) / gravity_m_s2;
   const double dynamic = magnitude_gain * relative_magnitude_error;
   return acc_noise * acc_noise + dynamic * dynamic;
@@ -66,13 +66,10 @@ double roetenberg_inclination_variance(double acc_norm_m_s2, double gravity_m_s2
 
 Roetenberg::Roetenberg(const RoetenbergParams& params, const SensorDescription& sensor)
     : FilterBase(params, sensor),
-      gravity_m_s2_(sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2)
-                        ? sensor.gravity_m_s2
-                        : kStandardGravity),
-      field_norm_(sensor.field_norm > 0.0 && std::isfinite(sensor.field_norm) ? sensor.field_norm
-                                                                              : 0.0),
-      sensor_field_enu_(sensor.earth_field_enu.allFinite() ? sensor.earth_field_enu
-                                                           : Vec3::Zero()) {
+      gravity_m_s2_(sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2) ? sensor.gravity_m_s2
+                                                                                    : kStandardGravity),
+      field_norm_(sensor.field_norm > 0.0 && std::isfinite(sensor.field_norm) ? sensor.field_norm : 0.0),
+      sensor_field_enu_(sensor.earth_field_enu.allFinite() ? sensor.earth_field_enu : Vec3::Zero()) {
   reset(Quat::Identity());
 }
 
@@ -99,8 +96,7 @@ void Roetenberg::predict(const Vec3& gyr, bool gyro_ok, double dt) {
   // of a rate held over Δt.
   if (gyro_ok) {
     const Vec3 w = gyr - state_.gyro_bias_rad_s;
-    state_.attitude = safe_normalized(quat_multiply(state_.attitude, quat_exp(w * dt)),
-                                      state_.attitude);
+    state_.attitude = safe_normalized(quat_multiply(state_.attitude, quat_exp(w * dt)), state_.attitude);
   }
   // Disturbance model d_{k+1} = c_d d_k + w_d: the predicted disturbance decays. c_d is
   // recomputed only when the step length changes.
@@ -144,8 +140,7 @@ void Roetenberg::predict(const Vec3& gyr, bool gyro_ok, double dt) {
   p.block<3, 3>(6, 6) = n_dd + q_d * Mat3::Identity();
 }
 
-void Roetenberg::correct(const Vec3& innovation, const Mat3& h_attitude, bool with_disturbance,
-                         double noise_variance) {
+void Roetenberg::correct(const Vec3& innovation, const Mat3& h_attitude, bool with_disturbance, double noise_variance) {
   // H = [h_attitude, 0, h_d] with h_d = I (magnetometer) or 0 (inclination); the products
   // use only its non-zero blocks.
   Mat9& p = state_.covariance;
@@ -165,14 +160,12 @@ void Roetenberg::correct(const Vec3& innovation, const Mat3& h_attitude, bool wi
 
   // Feedback of the estimated errors into the nominal state; the error state is reset to 0.
   // θ_ε is the ENU-frame rotation from estimate to truth: q ← exp(θ_ε) ⊗ q.
-  state_.attitude = safe_normalized(quat_multiply(quat_exp(dx.segment<3>(0)), state_.attitude),
-                                    state_.attitude);
+  state_.attitude = safe_normalized(quat_multiply(quat_exp(dx.segment<3>(0)), state_.attitude), state_.attitude);
   state_.gyro_bias_rad_s += dx.segment<3>(3);
   state_.disturbance_body += dx.segment<3>(6);
 }
 
 void Roetenberg::step(const MargSample& sample, double dt) {
-
   predict(sample.gyr, sample.gyr.allFinite(), dt);
   state_.last_inclination_variance = 0.0;
   state_.last_inclination_innovation.setZero();
@@ -184,11 +177,11 @@ void Roetenberg::step(const MargSample& sample, double dt) {
   double acc_norm = 0.0;
   if (unit_direction(sample.acc, up_measured, acc_norm)) {
     const Mat3 rt = state_.attitude.toRotationMatrix().transpose();  // ENU → body
-    const Vec3 up_predicted = rt.col(2);                              // R̂ᵀ e_z
+    const Vec3 up_predicted = rt.col(2);                             // R̂ᵀ e_z
     // Linearisation: true direction = R̂ᵀ(I − [θ×]) e_z = R̂ᵀ e_z + R̂ᵀ [e_z×] θ.
     const Mat3 h = rt * skew(Vec3::UnitZ());
-    const double variance = roetenberg_inclination_variance(
-        acc_norm, gravity_m_s2_, params_.acc_noise, params_.acc_magnitude_noise_gain);
+    const double variance =
+        roetenberg_inclination_variance(acc_norm, gravity_m_s2_, params_.acc_noise, params_.acc_magnitude_noise_gain);
     state_.last_inclination_variance = variance;
     state_.last_inclination_innovation = up_measured - up_predicted;
     correct(state_.last_inclination_innovation, h, false, variance);
@@ -253,16 +246,11 @@ std::span<const DiagnosticSignal> Roetenberg::diagnostic_signals() const { retur
 void Roetenberg::read_diagnostics(std::span<double> out) const {
   const RoetenbergState& s = state_;
   const Mat9& p = s.covariance;
-  write_diagnostics(out, kRoetenbergSignals,std::sqrt(s.last_inclination_variance),
-                           s.last_inclination_innovation.norm(),
-                           s.last_magnetometer_used ? 1.0 : 0.0,
-                           s.last_magnetic_innovation.norm(),
-                           s.disturbance_body.norm(),
-                           std::sqrt(std::max(p(2, 2), 0.0)),
-                           std::sqrt(std::max(0.5 * (p(0, 0) + p(1, 1)), 0.0)),
-                           s.gyro_bias_rad_s.x(),
-                           s.gyro_bias_rad_s.y(),
-                           s.gyro_bias_rad_s.z());
+  write_diagnostics(out, kRoetenbergSignals, std::sqrt(s.last_inclination_variance),
+                    s.last_inclination_innovation.norm(), s.last_magnetometer_used ? 1.0 : 0.0,
+                    s.last_magnetic_innovation.norm(), s.disturbance_body.norm(), std::sqrt(std::max(p(2, 2), 0.0)),
+                    std::sqrt(std::max(0.5 * (p(0, 0) + p(1, 1)), 0.0)), s.gyro_bias_rad_s.x(), s.gyro_bias_rad_s.y(),
+                    s.gyro_bias_rad_s.z());
 }
 
 FilterInfo roetenberg_info() {
@@ -292,7 +280,8 @@ FilterInfo roetenberg_info() {
             "gravity-direction noise per relative |a|-g error"),
        real(&P::initial_attitude_sigma_rad, "initial_attitude_sigma_rad", 1e-3, 3.2, kLog, "rad",
             "initial orientation error std"),
-       real(&P::initial_bias_sigma_rad_s, "initial_bias_sigma_rad_s", 1e-5, 1.0, kLog, "rad/s", "initial gyro offset std"),
+       real(&P::initial_bias_sigma_rad_s, "initial_bias_sigma_rad_s", 1e-5, 1.0, kLog, "rad/s",
+            "initial gyro offset std"),
        real(&P::initial_disturbance_sigma, "initial_disturbance_sigma", 0.0, 10.0, kLin, "1",
             "initial disturbance std / field norm (0: start undisturbed)"),
        param(&P::field_learning_samples, {.name = "field_learning_samples",

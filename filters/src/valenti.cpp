@@ -10,9 +10,7 @@ namespace {
 // q = ^L_G q), so R(q)ᵀ v = q* ⊗ [0, v] ⊗ q takes a body-frame reading into the global
 // frame. Eigen's quaternion-vector product q' * v computes q' ⊗ v ⊗ q'* with the cheap
 // cross-product formula; with q' = q* it is exactly R(q)ᵀ v (q is kept at unit norm).
-Vec3 local_to_global(const Quat& global_in_local, const Vec3& v_local) {
-  return global_in_local.conjugate() * v_local;
-}
+Vec3 local_to_global(const Quat& global_in_local, const Vec3& v_local) { return global_in_local.conjugate() * v_local; }
 
 // q / |q| with one division (this runs up to four times per sample), or `fallback` when q is
 // not finite or has (near) zero norm — the same contract as safe_normalized.
@@ -23,13 +21,12 @@ Quat normalized_or(const Quat& q, const Quat& fallback) {
   return Quat(q.w() * inv, q.x() * inv, q.y() * inv, q.z() * inv);
 }
 
-
 }  // namespace
 
 std::string ValentiParams::validate() const {
   if (!(gain_threshold_high > gain_threshold_low))
-    return "gain_threshold_high = " + format_exact(gain_threshold_high) + " must be greater than gain_threshold_low = " +
-           format_exact(gain_threshold_low);
+    return "gain_threshold_high = " + format_exact(gain_threshold_high) +
+           " must be greater than gain_threshold_low = " + format_exact(gain_threshold_low);
   return {};
 }
 
@@ -84,13 +81,13 @@ Quat valenti_algebraic_attitude(const Vec3& acc, const Vec3& mag) {
   if (!unit_direction(acc, a, norm)) return Quat::Identity();
   const Quat q_acc = valenti_acc_quaternion(a);  // eq. 25
   if (!unit_direction(mag, m, norm)) return q_acc;
-  const Vec3 l = local_to_global(q_acc, m);          // eq. 26: l = R(q_acc)ᵀ m
-  const Quat q_mag = valenti_mag_delta_quaternion(l);  // eqs. 28, 35
+  const Vec3 l = local_to_global(q_acc, m);                  // eq. 26: l = R(q_acc)ᵀ m
+  const Quat q_mag = valenti_mag_delta_quaternion(l);        // eqs. 28, 35
   return normalized_or(quat_multiply(q_acc, q_mag), q_acc);  // eq. 36
 }
 
 Quat valenti_mag_delta_quaternion(const Vec3& l) {
-  const double gamma = l.x() * l.x() + l.y() * l.y();  // Γ, eq. 28
+  const double gamma = l.x() * l.x() + l.y() * l.y();                       // Γ, eq. 28
   if (!(gamma > 1e-18 * (gamma + l.z() * l.z()))) return Quat::Identity();  // vertical field
   const double root_gamma = std::sqrt(gamma);
   if (l.x() >= 0.0) {
@@ -108,8 +105,7 @@ Quat valenti_scale_delta(const Quat& delta_in, double gain, double threshold) {
   Quat scaled;
   if (delta.w() > threshold) {
     // LERP with the identity (eq. 50), then normalise (eq. 51).
-    scaled = Quat((1.0 - gain) + gain * delta.w(), gain * delta.x(), gain * delta.y(),
-                  gain * delta.z());
+    scaled = Quat((1.0 - gain) + gain * delta.w(), gain * delta.x(), gain * delta.y(), gain * delta.z());
   } else {
     // SLERP with the identity (eq. 52), Ω = acos(Δq_0) ∈ (0, π/2] because Δq_0 ∈ [0, ε].
     const double omega = std::acos(std::clamp(delta.w(), -1.0, 1.0));
@@ -126,9 +122,8 @@ Quat valenti_scale_delta(const Quat& delta_in, double gain, double threshold) {
 
 Valenti::Valenti(const ValentiParams& params, const SensorDescription& sensor)
     : FilterBase(params, sensor),
-      gravity_m_s2_(sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2)
-                        ? sensor.gravity_m_s2
-                        : kStandardGravity),
+      gravity_m_s2_(sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2) ? sensor.gravity_m_s2
+                                                                                    : kStandardGravity),
       nwu_from_global_(Quat::Identity()) {
   // G's x axis is magnetic north. When the local field is known, its horizontal direction in
   // NWU coordinates is (N, −E); G is NWU turned about up by that angle (the declination).
@@ -155,7 +150,6 @@ Quat Valenti::attitude() const {
 }
 
 void Valenti::step(const MargSample& sample, double dt) {
-
   Vec3 acc_unit;
   double acc_norm = 0.0;
   const bool acc_ok = unit_direction(sample.acc, acc_unit, acc_norm);
@@ -171,8 +165,7 @@ void Valenti::step(const MargSample& sample, double dt) {
           acc_ok && state_.have_previous_gyro &&
           std::abs(acc_norm - gravity_m_s2_) < params_.steady_acc_threshold_m_s2 &&
           (rate - state_.gyro_bias_rad_s).cwiseAbs().maxCoeff() < params_.steady_rate_threshold_rad_s &&
-          (rate - state_.previous_gyro_rad_s).cwiseAbs().maxCoeff() <
-              params_.steady_rate_change_threshold_rad_s;
+          (rate - state_.previous_gyro_rad_s).cwiseAbs().maxCoeff() < params_.steady_rate_change_threshold_rad_s;
       if (steady) state_.gyro_bias_rad_s += params_.bias_gain * (rate - state_.gyro_bias_rad_s);
       state_.steady_state = steady;
     }
@@ -184,8 +177,8 @@ void Valenti::step(const MargSample& sample, double dt) {
     // Eq. 38: ^L_G q̇ = −½ [0, ω] ⊗ ^L_G q; eqs. 39–42: q_ω = q + q̇ Δt (first order, as in
     // the paper), normalised so that R(q_ω) is a rotation.
     const Quat q_dot = quat_multiply(quat_pure(w), q);
-    const Quat predicted(q.w() - 0.5 * dt * q_dot.w(), q.x() - 0.5 * dt * q_dot.x(),
-                         q.y() - 0.5 * dt * q_dot.y(), q.z() - 0.5 * dt * q_dot.z());
+    const Quat predicted(q.w() - 0.5 * dt * q_dot.w(), q.x() - 0.5 * dt * q_dot.x(), q.y() - 0.5 * dt * q_dot.y(),
+                         q.z() - 0.5 * dt * q_dot.z());
     state_.global_in_local = normalized_or(predicted, q);
   }
 
@@ -204,8 +197,7 @@ void Valenti::step(const MargSample& sample, double dt) {
       state_.current_acc_gain = alpha;
       if (alpha > 0.0) {
         const Quat dq_acc = valenti_acc_delta_quaternion(g_pred);  // eq. 47 (both hemispheres)
-        const Quat dq_scaled =
-            valenti_scale_delta(dq_acc, alpha, params_.interpolation_threshold);  // eqs. 50–52
+        const Quat dq_scaled = valenti_scale_delta(dq_acc, alpha, params_.interpolation_threshold);  // eqs. 50–52
         // Eq. 53: q' = q_ω ⊗ Δq̄_acc.
         state_.global_in_local =
             normalized_or(quat_multiply(state_.global_in_local, dq_scaled), state_.global_in_local);
@@ -216,14 +208,13 @@ void Valenti::step(const MargSample& sample, double dt) {
   // ---- 3. Magnetometer correction, heading only (eqs. 54–59) ----
   Vec3 mag_unit;
   double mag_norm = 0.0;
-  if (params_.use_magnetometer && sample.mag_fresh && params_.mag_gain > 0.0 && unit_direction(sample.mag, mag_unit, mag_norm)) {
+  if (params_.use_magnetometer && sample.mag_fresh && params_.mag_gain > 0.0 &&
+      unit_direction(sample.mag, mag_unit, mag_norm)) {
     const Vec3 l = local_to_global(state_.global_in_local, mag_unit);  // eq. 54
     const Quat dq_mag = valenti_mag_delta_quaternion(l);               // eqs. 28, 58 / 35
-    const Quat dq_scaled =
-        valenti_scale_delta(dq_mag, params_.mag_gain, params_.interpolation_threshold);
+    const Quat dq_scaled = valenti_scale_delta(dq_mag, params_.mag_gain, params_.interpolation_threshold);
     // Eq. 59: q = q' ⊗ Δq̄_mag. Δq_mag turns about z_G only: the tilt is untouched.
-    state_.global_in_local =
-        normalized_or(quat_multiply(state_.global_in_local, dq_scaled), state_.global_in_local);
+    state_.global_in_local = normalized_or(quat_multiply(state_.global_in_local, dq_scaled), state_.global_in_local);
   }
 }
 
@@ -253,7 +244,8 @@ FilterInfo valenti_info() {
        real(&P::gain_threshold_high, "gain_threshold_high", 0.01, 2.0, kLin, "1",
             "t2: magnitude error where the gain reaches 0"),
        flag(&P::bias_estimation, "bias_estimation", "true: estimate the gyro bias in steady state"),
-       real(&P::bias_gain, "bias_gain", 1e-5, 1.0, kLog, "1", "low-pass gain of the steady-state bias update per sample"),
+       real(&P::bias_gain, "bias_gain", 1e-5, 1.0, kLog, "1",
+            "low-pass gain of the steady-state bias update per sample"),
        real(&P::steady_acc_threshold_m_s2, "steady_acc_threshold_m_s2", 1e-3, 5.0, kLog, "m/s^2",
             "steady state: |a|-g below this"),
        real(&P::steady_rate_threshold_rad_s, "steady_rate_threshold_rad_s", 1e-3, 2.0, kLog, "rad/s",

@@ -45,7 +45,8 @@ ProblemReport identify_acc(const std::vector<Trial>& trials, const AccOptions& o
   if (smallest < o.min_direction_spread)
     throw IdentificationError(where + ": acc: the " + std::to_string(rest.size()) +
                               " rest orientations do not span all three axes (smallest eigenvalue of the direction "
-                              "scatter " + std::to_string(smallest) + " < " + std::to_string(o.min_direction_spread) +
+                              "scatter " +
+                              std::to_string(smallest) + " < " + std::to_string(o.min_direction_spread) +
                               "): add rest positions with gravity along the missing axis");
   if (!nominal_sigma) nominal_sigma = 0.05;
 
@@ -80,16 +81,17 @@ ProblemReport identify_acc(const std::vector<Trial>& trials, const AccOptions& o
       if (m - unknowns >= 3.0) {
         sigma_scale *= std::max(detail::rms(res) * std::sqrt(m / (m - unknowns)), 1e-3);
       } else {
-        report.notes.push_back("too few orientations beyond the 9 unknowns for a residual-based sigma: "
-                               "stds assume the nominal noise");
+        report.notes.push_back(
+            "too few orientations beyond the 9 unknowns for a residual-based sigma: "
+            "stds assume the nominal noise");
       }
     }
   }
   report.samples = rest.size();
   report.residual_rms = detail::rms(raw_errors);
-  const Eigen::MatrixXd cov = detail::covariance(
-      *problem, {{offset, 3}, {upper, 6}}, where, "acc",
-      "the rest orientations must be varied enough to separate offset, scale and cross-axis terms");
+  const Eigen::MatrixXd cov =
+      detail::covariance(*problem, {{offset, 3}, {upper, 6}}, where, "acc",
+                         "the rest orientations must be varied enough to separate offset, scale and cross-axis terms");
   static const char* kAxis[3] = {"x", "y", "z"};
   for (int i = 0; i < 3; ++i)
     detail::add_constant(report, std::string("acc_offset_") + kAxis[i] + "_m_s2", offset[i], std::sqrt(cov(i, i)), 0.0);
@@ -98,8 +100,8 @@ ProblemReport identify_acc(const std::vector<Trial>& trials, const AccOptions& o
   const int index[9] = {0, 1, 2, -1, 3, 4, -1, -1, 5};
   for (int k = 0; k < 9; ++k) {
     const int u = index[k];
-    detail::add_constant(report, "acc_matrix_" + std::to_string(k / 3) + std::to_string(k % 3),
-                         u < 0 ? 0.0 : upper[u], u < 0 ? 0.0 : std::sqrt(cov(3 + u, 3 + u)), 0.0);
+    detail::add_constant(report, "acc_matrix_" + std::to_string(k / 3) + std::to_string(k % 3), u < 0 ? 0.0 : upper[u],
+                         u < 0 ? 0.0 : std::sqrt(cov(3 + u, 3 + u)), 0.0);
   }
   report.notes.push_back(std::to_string(rest.size()) +
                          " rest orientations; M upper triangular (the rotation of the corrected frame is not "

@@ -83,8 +83,7 @@ std::vector<RestSegment> detect_rest_segments(const Trial& trial, const RestOpti
     if (s.std_acc.maxCoeff() > o.acc_std_max_m_s2) return false;
     if (std::abs(s.mean_acc.norm() - g) > o.acc_norm_tolerance_m_s2) return false;
     const double mag_scale = std::max(s.mean_mag.norm(), field_scale);
-    if (s.mag_count >= 2 && mag_scale > 0.0 && s.std_mag.maxCoeff() > o.mag_relative_std_max * mag_scale)
-      return false;
+    if (s.mag_count >= 2 && mag_scale > 0.0 && s.std_mag.maxCoeff() > o.mag_relative_std_max * mag_scale) return false;
     return true;
   };
   std::size_t run_begin = 0;
@@ -217,7 +216,9 @@ std::vector<Problem> parse_problems(const std::string& list) {
       throw std::invalid_argument("unknown identification problem '" + item +
                                   "'; valid: all, noise, gyro, acc, centrifugal, lever-arm, mag");
   }
-  if (out.empty()) throw std::invalid_argument("no identification problem given; valid: all, noise, gyro, acc, centrifugal, lever-arm, mag");
+  if (out.empty())
+    throw std::invalid_argument(
+        "no identification problem given; valid: all, noise, gyro, acc, centrifugal, lever-arm, mag");
   return out;
 }
 

@@ -64,8 +64,8 @@ void collect_windows(const Trial& trial, const GyroOptions& o, std::vector<Windo
       angle += 0.5 * (w.raw[w.raw.size() - 2] + w.raw.back()).norm() * dt;
       if (trial.samples[j].t - trial.samples[k].t >= o.window_s || angle >= o.window_angle_max_rad) break;
     }
-    if (!bad && !w.dt.empty() && (trial.samples[j].t - trial.samples[k].t >= o.window_s ||
-                                  angle >= o.window_angle_max_rad)) {
+    if (!bad && !w.dt.empty() &&
+        (trial.samples[j].t - trial.samples[k].t >= o.window_s || angle >= o.window_angle_max_rad)) {
       w.delta_reference = quat_multiply(quat_conjugate(trial.truth[k].normalized()), trial.truth[j].normalized());
       out.push_back(std::move(w));
       k = j;  // consecutive windows share their end sample
@@ -127,7 +127,8 @@ ProblemReport identify_gyro(const std::vector<Trial>& trials, const GyroOptions&
     std::vector<double> rest_sigmas, window_sigmas;
     for (const auto& r : rest) {
       const double sigma = rest_sigma / std::sqrt(r.count);
-      auto* cost = new ceres::AutoDiffCostFunction<GyroRestResidual, 3, 9, 3>(new GyroRestResidual{r.mean_raw, 1.0 / sigma});
+      auto* cost =
+          new ceres::AutoDiffCostFunction<GyroRestResidual, 3, 9, 3>(new GyroRestResidual{r.mean_raw, 1.0 / sigma});
       rest_ids.push_back(problem->AddResidualBlock(cost, loss, matrix, offset));
       rest_sigmas.push_back(sigma);
     }

@@ -28,13 +28,15 @@ AxisCalibration axis_from(const ProblemReport& r, const std::string& prefix, con
     if (const auto* c = find(r, prefix + "_offset_" + kAxis[i] + "_" + unit)) a.offset[i] = c->value;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
-      if (const auto* c = find(r, prefix + "_matrix_" + std::to_string(i) + std::to_string(j))) a.matrix(i, j) = c->value;
+      if (const auto* c = find(r, prefix + "_matrix_" + std::to_string(i) + std::to_string(j)))
+        a.matrix(i, j) = c->value;
   return a;
 }
 
 void record(Calibration& cal, const ProblemReport& r, const std::vector<std::string>& skip_keys) {
   for (const auto& c : r.constants)
-    if (std::find(skip_keys.begin(), skip_keys.end(), c.key) == skip_keys.end()) cal.set_statistic(c.key + "_std", c.std);
+    if (std::find(skip_keys.begin(), skip_keys.end(), c.key) == skip_keys.end())
+      cal.set_statistic(c.key + "_std", c.std);
   const std::string p = statistic_prefix(r.problem);
   if (r.problem != "noise") cal.set_statistic(p + "_residual_rms", r.residual_rms);
   cal.set_statistic(p + "_samples", static_cast<double>(r.samples));
@@ -106,10 +108,10 @@ IdentifyResult identify(const std::vector<Trial>& trials, const IdentifyOptions&
     cal.omega2_m = -cal.lever_arm_m->y();
     cal.set_statistic("omega1_m_std", r->constant("lever_arm_x_m").std);
     cal.set_statistic("omega2_m_std", r->constant("lever_arm_y_m").std);
-    cal.notes.push_back("omega1_m, omega2_m = −lever_arm_x_m, −lever_arm_y_m" +
-                        (had_direct ? " (the direct eq. 13 fit gave " + std::to_string(direct1) + ", " +
-                                          std::to_string(direct2) + " m)"
-                                    : std::string()));
+    cal.notes.push_back(
+        "omega1_m, omega2_m = −lever_arm_x_m, −lever_arm_y_m" +
+        (had_direct ? " (the direct eq. 13 fit gave " + std::to_string(direct1) + ", " + std::to_string(direct2) + " m)"
+                    : std::string()));
     if (!cal.acc) {
       // No rest calibration: the in-flight offsets are the accelerometer calibration.
       cal.acc = axis_from(*r, "acc", "m_s2");
@@ -120,8 +122,8 @@ IdentifyResult identify(const std::vector<Trial>& trials, const IdentifyOptions&
       // Rest calibration present: what the flight still sees is a residual, reported only.
       for (const char* key : {"acc_offset_x_m_s2", "acc_offset_y_m_s2", "acc_offset_z_m_s2"})
         if (const auto* c = find(*r, key))
-          cal.notes.push_back("lever-arm: residual in-flight " + std::string(key) + " after the rest calibration = " +
-                              std::to_string(c->value));
+          cal.notes.push_back("lever-arm: residual in-flight " + std::string(key) +
+                              " after the rest calibration = " + std::to_string(c->value));
     }
   }
   skip_keys.clear();

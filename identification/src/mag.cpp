@@ -67,7 +67,7 @@ Mat3 kabsch(const std::vector<Vec3>& x, const std::vector<Vec3>& y) {
 void direction_angles(const Vec3& field, double* field2) {
   const Vec3 u = field.normalized();
   field2[0] = std::asin(std::clamp(-u.z(), -1.0, 1.0));  // dip, positive down
-  field2[1] = std::atan2(u.x(), u.y());                   // declination, east of north
+  field2[1] = std::atan2(u.x(), u.y());                  // declination, east of north
 }
 
 const char* kAxis[3] = {"x", "y", "z"};
@@ -145,8 +145,7 @@ ProblemReport identify_mag(const std::vector<Trial>& trials, const MagOptions& o
   const double field_scale = reference_norm > 0.0 ? reference_norm : mean.norm();
   if (spread_max < 0.1 * field_scale)
     throw IdentificationError(where + ": mag: degenerate ellipsoid: the readings barely change (spread " +
-                              std::to_string(spread_max) + " against a field of about " +
-                              std::to_string(field_scale) +
+                              std::to_string(spread_max) + " against a field of about " + std::to_string(field_scale) +
                               "): rotate the sensor through a full turn about at least two axes");
   const bool planar = spread_min < 0.2 * spread_max;
   const Vec3 normal = pca.eigenvectors().col(0);
@@ -154,8 +153,8 @@ ProblemReport identify_mag(const std::vector<Trial>& trials, const MagOptions& o
     if (!(reference_norm > 0.0))
       throw IdentificationError(where + ": mag: the orientations sweep only a plane (spread " +
                                 std::to_string(spread_min) + " along the body axis (" + std::to_string(normal.x()) +
-                                ", " + std::to_string(normal.y()) + ", " + std::to_string(normal.z()) +
-                                ") against " + std::to_string(spread_max) +
+                                ", " + std::to_string(normal.y()) + ", " + std::to_string(normal.z()) + ") against " +
+                                std::to_string(spread_max) +
                                 "): the field norm and the hard iron along that axis are not observable; give the "
                                 "local field norm (e.g. --field-norm) or rotate about another axis");
     // The centre lies at ±h along the normal from the plane of the data.
@@ -223,9 +222,10 @@ ProblemReport identify_mag(const std::vector<Trial>& trials, const MagOptions& o
         ids.push_back(problem->AddResidualBlock(
             new ceres::AutoDiffCostFunction<MagNormResidual, 1, 6, 3>(new MagNormResidual{s.raw, field0, 1.0 / sigma}),
             loss, sym, offset));
-      problem->AddResidualBlock(new ceres::AutoDiffCostFunction<SoftIronPriorResidual, 7, 6>(new SoftIronPriorResidual{
-                                    1.0 / o.soft_iron_prior_sigma, o.scale_prior_sigma > 0.0 ? 1.0 / o.scale_prior_sigma : 0.0}),
-                                nullptr, sym);
+      problem->AddResidualBlock(
+          new ceres::AutoDiffCostFunction<SoftIronPriorResidual, 7, 6>(new SoftIronPriorResidual{
+              1.0 / o.soft_iron_prior_sigma, o.scale_prior_sigma > 0.0 ? 1.0 / o.scale_prior_sigma : 0.0}),
+          nullptr, sym);
       if (planar)
         problem->AddResidualBlock(new ceres::AutoDiffCostFunction<PlanarNormalPriorResidual, 3, 6>(
                                       new PlanarNormalPriorResidual{normal, 1.0 / o.planar_normal_prior_sigma}),
@@ -263,8 +263,10 @@ ProblemReport identify_mag(const std::vector<Trial>& trials, const MagOptions& o
     report.residual_rms = detail::rms(raw_errors);
     report.residual_unit = "field unit (norm error)";
   } else {
-    report.notes.push_back("ellipsoid stage skipped (planar sweep): the attitude-aided fit starts from the planar "
-                           "guess; " + gauge);
+    report.notes.push_back(
+        "ellipsoid stage skipped (planar sweep): the attitude-aided fit starts from the planar "
+        "guess; " +
+        gauge);
   }
 
   // ---- Stage 2: alignment with the reference attitude ----
@@ -315,9 +317,10 @@ ProblemReport identify_mag(const std::vector<Trial>& trials, const MagOptions& o
             new ceres::AutoDiffCostFunction<MagVectorResidual, 3, 6, 3, 3, 2, 1>(
                 new MagVectorResidual{s.raw, s.body_from_earth, s.rate, field_norm, 1.0 / vector_sigma}),
             loss, distortion, offset, rotation, field2, delay));
-      problem->AddResidualBlock(new ceres::AutoDiffCostFunction<SoftIronPriorResidual, 7, 6>(new SoftIronPriorResidual{
-                                    1.0 / o.soft_iron_prior_sigma, o.scale_prior_sigma > 0.0 ? 1.0 / o.scale_prior_sigma : 0.0}),
-                                nullptr, distortion);
+      problem->AddResidualBlock(
+          new ceres::AutoDiffCostFunction<SoftIronPriorResidual, 7, 6>(new SoftIronPriorResidual{
+              1.0 / o.soft_iron_prior_sigma, o.scale_prior_sigma > 0.0 ? 1.0 / o.scale_prior_sigma : 0.0}),
+          nullptr, distortion);
       if (known_direction) problem->SetParameterBlockConstant(field2);
       if (!fit_delay) problem->SetParameterBlockConstant(delay);
       if (planar)
@@ -390,20 +393,22 @@ ProblemReport identify_mag(const std::vector<Trial>& trials, const MagOptions& o
       (void)dip_std;
     }
   } else if (o.align_with_reference) {
-    report.notes.push_back("no reference attitude: M is the symmetric soft iron; the mounting rotation is not "
-                           "observable from norms (it appears as a constant heading offset)");
+    report.notes.push_back(
+        "no reference attitude: M is the symmetric soft iron; the mounting rotation is not "
+        "observable from norms (it appears as a constant heading offset)");
   }
 
   // ---- Constants ----
   const double offset_limit = o.weak_offset_fraction * field_norm;
   for (int i = 0; i < 3; ++i)
-    detail::add_constant(report, std::string("mag_offset_") + kAxis[i] + "_uT", offset[i],
-                         std::sqrt(cov(6 + i, 6 + i)), offset_limit);
+    detail::add_constant(report, std::string("mag_offset_") + kAxis[i] + "_uT", offset[i], std::sqrt(cov(6 + i, 6 + i)),
+                         offset_limit);
   const double mean_scale = (sym[0] + sym[3] + sym[5]) / 3.0;
   const double entry_limit = o.solver.weak_fraction * o.soft_iron_prior_sigma * mean_scale;
   const int sym_index[9] = {0, 1, 2, 1, 3, 4, 2, 4, 5};
   for (int e = 0; e < 9; ++e) {
-    const double std = aligned ? std::sqrt(std::max(matrix_cov(e, e), 0.0)) : std::sqrt(cov(sym_index[e], sym_index[e]));
+    const double std =
+        aligned ? std::sqrt(std::max(matrix_cov(e, e), 0.0)) : std::sqrt(cov(sym_index[e], sym_index[e]));
     detail::add_constant(report, "mag_matrix_" + std::to_string(e / 3) + std::to_string(e % 3), matrix(e / 3, e % 3),
                          std, entry_limit);
   }
@@ -427,8 +432,7 @@ ProblemReport identify_mag(const std::vector<Trial>& trials, const MagOptions& o
     normal.cwiseAbs().maxCoeff(&k);
     for (auto& c : report.constants) {
       const bool offset = c.key.rfind("mag_offset_", 0) == 0;
-      const bool row_or_column = c.key.rfind("mag_matrix_", 0) == 0 &&
-                                 (c.key[11] - '0' == k || c.key[12] - '0' == k);
+      const bool row_or_column = c.key.rfind("mag_matrix_", 0) == 0 && (c.key[11] - '0' == k || c.key[12] - '0' == k);
       if (offset || row_or_column) c.weak = true;
     }
     report.notes.push_back(std::string("planar sweep: the readings only determine the correction on the swept "

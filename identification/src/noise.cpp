@@ -44,11 +44,10 @@ ProblemReport identify_noise(const std::vector<Trial>& trials, const NoiseOption
   }
   if (segments == 0 || gyro_dof < 10.0)
     throw IdentificationError(where + ": noise: no rest segment (the sensor must lie still for at least " +
-                              std::to_string(options.rest.min_duration_s) +
-                              " s: gyro std below " + std::to_string(options.rest.gyro_std_max_rad_s) +
-                              " rad/s, accelerometer std below " + std::to_string(options.rest.acc_std_max_m_s2) +
-                              " m/s² and |‖a‖ − g| below " + std::to_string(options.rest.acc_norm_tolerance_m_s2) +
-                              " m/s²)");
+                              std::to_string(options.rest.min_duration_s) + " s: gyro std below " +
+                              std::to_string(options.rest.gyro_std_max_rad_s) + " rad/s, accelerometer std below " +
+                              std::to_string(options.rest.acc_std_max_m_s2) + " m/s² and |‖a‖ − g| below " +
+                              std::to_string(options.rest.acc_norm_tolerance_m_s2) + " m/s²)");
   auto sigma = [](const Vec3& ss, double dof) { return std::sqrt((ss / dof).mean()); };
   const double axes = 3.0;
   const double gyro_sigma = sigma(gyro_ss, gyro_dof);
@@ -61,13 +60,12 @@ ProblemReport identify_noise(const std::vector<Trial>& trials, const NoiseOption
   } else if (any_mag) {
     report.notes.push_back("too few fresh magnetometer samples at rest for its noise");
   }
-  report.notes.push_back(std::to_string(segments) + " rest segment(s), per-axis sigmas pooled: gyro (" +
-                         std::to_string(std::sqrt(gyro_ss.x() / gyro_dof)) + ", " +
-                         std::to_string(std::sqrt(gyro_ss.y() / gyro_dof)) + ", " +
-                         std::to_string(std::sqrt(gyro_ss.z() / gyro_dof)) + ") rad/s, acc (" +
-                         std::to_string(std::sqrt(acc_ss.x() / gyro_dof)) + ", " +
-                         std::to_string(std::sqrt(acc_ss.y() / gyro_dof)) + ", " +
-                         std::to_string(std::sqrt(acc_ss.z() / gyro_dof)) + ") m/s²");
+  report.notes.push_back(
+      std::to_string(segments) + " rest segment(s), per-axis sigmas pooled: gyro (" +
+      std::to_string(std::sqrt(gyro_ss.x() / gyro_dof)) + ", " + std::to_string(std::sqrt(gyro_ss.y() / gyro_dof)) +
+      ", " + std::to_string(std::sqrt(gyro_ss.z() / gyro_dof)) + ") rad/s, acc (" +
+      std::to_string(std::sqrt(acc_ss.x() / gyro_dof)) + ", " + std::to_string(std::sqrt(acc_ss.y() / gyro_dof)) +
+      ", " + std::to_string(std::sqrt(acc_ss.z() / gyro_dof)) + ") m/s²");
   report.brief_reports.push_back("closed form (pooled variance), no solver");
   return report;
 }

@@ -133,9 +133,8 @@ SpinData collect(const std::vector<Trial>& trials, const SpinOptions& o, const s
                               " at " + std::to_string(o.rate_hz) + " Hz; need 200, i.e. a few seconds of flight)");
   if (d.spinning_s < o.min_spin_duration_s)
     throw IdentificationError(where + ": " + problem + ": no spin: " + std::to_string(d.spinning_s) +
-                              " s with |ω_z| ≥ " + std::to_string(o.min_spin_rate_rad_s) +
-                              " rad/s (largest |ω_z| " + std::to_string(d.max_rate) + " rad/s); need " +
-                              std::to_string(o.min_spin_duration_s) +
+                              " s with |ω_z| ≥ " + std::to_string(o.min_spin_rate_rad_s) + " rad/s (largest |ω_z| " +
+                              std::to_string(d.max_rate) + " rad/s); need " + std::to_string(o.min_spin_duration_s) +
                               " s of a flight spinning about body z, ideally with its spin-up");
   return d;
 }
@@ -162,10 +161,9 @@ ProblemReport identify_centrifugal(const std::vector<Trial>& trials, const SpinO
     std::vector<ceres::ResidualBlockId> ids;
     for (const auto& run : data.runs)
       for (const auto& s : run)
-        ids.push_back(problem->AddResidualBlock(
-            new ceres::AutoDiffCostFunction<CentrifugalResidual, 2, 2, 2>(
-                new CentrifugalResidual{s.force, s.rate.z(), 1.0 / sigma}),
-            loss, omega, bias));
+        ids.push_back(problem->AddResidualBlock(new ceres::AutoDiffCostFunction<CentrifugalResidual, 2, 2, 2>(
+                                                    new CentrifugalResidual{s.force, s.rate.z(), 1.0 / sigma}),
+                                                loss, omega, bias));
     detail::solve(*problem, o.solver, where, report);
     const auto res = detail::residuals(*problem, ids);
     raw.clear();
@@ -228,18 +226,18 @@ ProblemReport identify_lever_arm(const std::vector<Trial>& trials, const SpinOpt
     std::vector<ceres::ResidualBlockId> ids, window_ids;
     for (const auto& run : data.runs)
       for (const auto& s : run)
-        ids.push_back(problem->AddResidualBlock(
-            new ceres::AutoDiffCostFunction<LeverArmResidual, 2, 3, 2>(
-                new LeverArmResidual{s.force, s.rate, s.angular_acceleration, 1.0 / sigma}),
-            loss, lever, bias_xy));
+        ids.push_back(
+            problem->AddResidualBlock(new ceres::AutoDiffCostFunction<LeverArmResidual, 2, 3, 2>(
+                                          new LeverArmResidual{s.force, s.rate, s.angular_acceleration, 1.0 / sigma}),
+                                      loss, lever, bias_xy));
     for (const auto& w : windows) {
       double duration = 0.0;
       for (const auto& s : w) duration += s.dt_s;
       const double window_sigma = window_scale * o.window_velocity_change_m_s / duration;
-      window_ids.push_back(problem->AddResidualBlock(
-          new ceres::AutoDiffCostFunction<MeanAccelerationResidual, 3, 3, 2, 1>(
-              new MeanAccelerationResidual{w, data.gravity, 1.0 / window_sigma}),
-          nullptr, lever, bias_xy, bias_z));
+      window_ids.push_back(
+          problem->AddResidualBlock(new ceres::AutoDiffCostFunction<MeanAccelerationResidual, 3, 3, 2, 1>(
+                                        new MeanAccelerationResidual{w, data.gravity, 1.0 / window_sigma}),
+                                    nullptr, lever, bias_xy, bias_z));
     }
     detail::solve(*problem, o.solver, where, report);
     const auto res = detail::residuals(*problem, ids);

@@ -7,8 +7,7 @@
 
 namespace afckf::identification::detail {
 
-void solve(ceres::Problem& problem, const SolverSettings& settings, const std::string& where,
-           ProblemReport& report) {
+void solve(ceres::Problem& problem, const SolverSettings& settings, const std::string& where, ProblemReport& report) {
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;  // a few dozen parameters at most
   options.max_num_iterations = settings.max_iterations;
@@ -53,9 +52,9 @@ Eigen::MatrixXd covariance(ceres::Problem& problem, const std::vector<std::pair<
   const bool computed = cov.Compute(pointers, &problem);
   FLAGS_minloglevel = log_level;
   if (!computed)
-    throw IdentificationError(where + ": " + problem_name +
-                              ": the data do not determine the constants (rank-deficient Jacobian): " +
-                              what_is_missing);
+    throw IdentificationError(
+        where + ": " + problem_name +
+        ": the data do not determine the constants (rank-deficient Jacobian): " + what_is_missing);
   Eigen::MatrixXd out(total, total);
   if (!cov.GetCovarianceMatrix(pointers, out.data()))
     throw IdentificationError(where + ": " + problem_name + ": covariance unavailable");

@@ -16,8 +16,7 @@ namespace afckf::identification::detail {
 /// Solves with a dense solver; throws IdentificationError "<where>: <problem>: ..." when
 /// Ceres reports a failure or an unusable solution. Appends the BriefReport to `report`
 /// and a note when the iteration limit was reached.
-void solve(ceres::Problem& problem, const SolverSettings& settings, const std::string& where,
-           ProblemReport& report);
+void solve(ceres::Problem& problem, const SolverSettings& settings, const std::string& where, ProblemReport& report);
 
 /// Covariance of the given parameter blocks (each with its size), as one dense matrix in
 /// block order. Throws IdentificationError with `what_is_missing` when the Jacobian is

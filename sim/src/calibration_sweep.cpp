@@ -27,12 +27,11 @@ const std::array<Vec3, kMaxSweepOrientations>& up_directions() {
       // faces
       Vec3(0, 0, 1), Vec3(0, 0, -1), Vec3(1, 0, 0), Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, -1, 0),
       // corners
-      Vec3(1, 1, 1), Vec3(-1, -1, 1), Vec3(-1, 1, -1), Vec3(1, -1, -1),
-      Vec3(-1, -1, -1), Vec3(1, 1, -1), Vec3(1, -1, 1), Vec3(-1, 1, 1),
+      Vec3(1, 1, 1), Vec3(-1, -1, 1), Vec3(-1, 1, -1), Vec3(1, -1, -1), Vec3(-1, -1, -1), Vec3(1, 1, -1),
+      Vec3(1, -1, 1), Vec3(-1, 1, 1),
       // edges
-      Vec3(1, 1, 0), Vec3(-1, -1, 0), Vec3(1, -1, 0), Vec3(-1, 1, 0),
-      Vec3(1, 0, 1), Vec3(-1, 0, -1), Vec3(1, 0, -1), Vec3(-1, 0, 1),
-      Vec3(0, 1, 1), Vec3(0, -1, -1), Vec3(0, 1, -1), Vec3(0, -1, 1)};
+      Vec3(1, 1, 0), Vec3(-1, -1, 0), Vec3(1, -1, 0), Vec3(-1, 1, 0), Vec3(1, 0, 1), Vec3(-1, 0, -1), Vec3(1, 0, -1),
+      Vec3(-1, 0, 1), Vec3(0, 1, 1), Vec3(0, -1, -1), Vec3(0, 1, -1), Vec3(0, -1, 1)};
   return kUp;
 }
 
@@ -52,8 +51,7 @@ Quat pose_with_up(const Vec3& up, double yaw) {
 
 }  // namespace
 
-CalibrationSweep::CalibrationSweep(const FlightPlan& plan)
-    : hold_(plan.hold_duration_s), move_(plan.move_duration_s) {
+CalibrationSweep::CalibrationSweep(const FlightPlan& plan) : hold_(plan.hold_duration_s), move_(plan.move_duration_s) {
   const int n = plan.sweep_orientations;
   if (n < 1 || n > kMaxSweepOrientations)
     throw std::invalid_argument("calibration sweep: sweep_orientations must be in [1, " +
@@ -63,8 +61,8 @@ CalibrationSweep::CalibrationSweep(const FlightPlan& plan)
   const double golden = kPi * (3.0 - std::sqrt(5.0));  // 137.5°
   std::vector<Quat> catalogue;
   for (int i = 0; i < n; ++i)
-    catalogue.push_back(pose_with_up(up_directions()[static_cast<std::size_t>(i)],
-                                     plan.initial_yaw_deg * kRadPerDeg + golden * i));
+    catalogue.push_back(
+        pose_with_up(up_directions()[static_cast<std::size_t>(i)], plan.initial_yaw_deg * kRadPerDeg + golden * i));
   // Greedy nearest-neighbour order from the level pose: the smallest turn next (ties: the
   // lower catalogue index), so the turns stay moderate.
   std::vector<bool> used(catalogue.size(), false);
@@ -140,7 +138,7 @@ SimulationOutput simulate_calibration_sweep(const SimulationConfig& config, std:
   const double samples_per_mag = imu_rate / config.sensors.mag_rate_hz;
   const auto sample_count = static_cast<std::size_t>(std::llround(plan.duration_s * imu_rate));
   const Vec3 gravity_up(0.0, 0.0, config.vehicle.gravity_m_s2);  // specific force at rest, ENU
-  const Vec3 imu_position(0.0, 0.0, plan.hover_altitude_m);       // the fixed point, ENU
+  const Vec3 imu_position(0.0, 0.0, plan.hover_altitude_m);      // the fixed point, ENU
   const Vec3 earth_field_enu = truth.earth_field_enu_uT;
   const std::array<double, 4> no_current{};  // motors off
   const RotorVibrationInput no_vibration{};  // rotors stopped
@@ -203,7 +201,7 @@ SimulationOutput simulate_calibration_sweep(const SimulationConfig& config, std:
   add_vector(c, "mag_motor_coeff", Vec3::Zero(), "_uT_per_A");
   c.emplace_back("motor_current_a", 0.0);
   append_field_and_noise(truth, c);
-  c.emplace_back("mean_yaw_rate_rad_s", rate_z_sum / samples);  // body z rate, whole recording
+  c.emplace_back("mean_yaw_rate_rad_s", rate_z_sum / samples);       // body z rate, whole recording
   c.emplace_back("mean_tilt_deg", tilt_sum / samples * kDegPerRad);  // body z from vertical
   c.emplace_back("max_tilt_deg", tilt_max * kDegPerRad);
   c.emplace_back("max_position_error_m", 0.0);  // the IMU is held exactly at its point

@@ -12,8 +12,8 @@ namespace {
 
 // Largest λ in [0, 1] with lower <= base + λ·delta <= upper for every entry (base inside).
 template <int N>
-double feasible_fraction(const Eigen::Matrix<double, N, 1>& base,
-                         const Eigen::Matrix<double, N, 1>& delta, double lower, double upper) {
+double feasible_fraction(const Eigen::Matrix<double, N, 1>& base, const Eigen::Matrix<double, N, 1>& delta,
+                         double lower, double upper) {
   double lambda = 1.0;
   for (int i = 0; i < N; ++i) {
     const double end = base[i] + delta[i];
@@ -26,8 +26,8 @@ double feasible_fraction(const Eigen::Matrix<double, N, 1>& base,
 // Rotor speed for a thrust, within the speed limits.
 double speed_for_thrust(const VehicleModel& model, double thrust) {
   const auto& p = model.params;
-  return std::clamp(std::sqrt(std::max(thrust, 0.0) / p.thrust_coefficient),
-                    p.rotor_speed_min_rad_s, p.rotor_speed_max_rad_s);
+  return std::clamp(std::sqrt(std::max(thrust, 0.0) / p.thrust_coefficient), p.rotor_speed_min_rad_s,
+                    p.rotor_speed_max_rad_s);
 }
 
 Vec3 rotor_momentum(const VehicleModel& model, const VehicleVector& x) {
@@ -39,17 +39,15 @@ Vec3 rotor_momentum(const VehicleModel& model, const VehicleVector& x) {
 
 // Torque that realises ω̇_d: τ = J ω̇_d + ω × (J ω + h) + c ∘ ω ∘ |ω| (NDI of the Euler
 // equation; ḣ, which only acts about z_B, is left out).
-Vec3 inverse_dynamics_torque(const VehicleModel& model, const Vec3& rate, const Vec3& h,
-                             const Vec3& angular_accel) {
+Vec3 inverse_dynamics_torque(const VehicleModel& model, const Vec3& rate, const Vec3& h, const Vec3& angular_accel) {
   return model.inertia * angular_accel + rate.cross(model.inertia * rate + h) +
          model.body_drag.cwiseProduct(rate.cwiseProduct(rate.cwiseAbs()));
 }
 
 }  // namespace
 
-Vec3 position_loop_force(const PositionLoopParams& params, double gravity, const Vec3& position,
-                         const Vec3& velocity, const FlightReference& ref, double dt,
-                         Vec3* integral) {
+Vec3 position_loop_force(const PositionLoopParams& params, double gravity, const Vec3& position, const Vec3& velocity,
+                         const FlightReference& ref, double dt, Vec3* integral) {
   const double kp = params.natural_frequency_rad_s * params.natural_frequency_rad_s;
   const double kd = 2.0 * params.damping_ratio * params.natural_frequency_rad_s;
   const Vec3 position_error = ref.position_m - position;
@@ -68,8 +66,7 @@ Vec3 position_loop_force(const PositionLoopParams& params, double gravity, const
 
 // ---- Healthy vehicle ------------------------------------------------------------------
 
-HealthyController::HealthyController(const VehicleModel& model,
-                                     const HealthyControllerParams& params)
+HealthyController::HealthyController(const VehicleModel& model, const HealthyControllerParams& params)
     : model_(&model), params_(params) {
   Eigen::Matrix4d allocation;
   const double kappa = model.params.torque_coefficient / model.params.thrust_coefficient;
@@ -80,15 +77,14 @@ HealthyController::HealthyController(const VehicleModel& model,
   allocation_inverse_ = allocation.inverse();
 }
 
-std::array<double, kRotorCount> HealthyController::update(const VehicleVector& x,
-                                                          const FlightReference& ref, double dt) {
+std::array<double, kRotorCount> HealthyController::update(const VehicleVector& x, const FlightReference& ref,
+                                                          double dt) {
   const VehicleModel& model = *model_;
   const Quat attitude = vehicle_attitude(x).normalized();
   const Mat3 rotation = attitude.toRotationMatrix();
   const Vec3 rate = x.segment<3>(kRate);
-  const Vec3 force = position_loop_force(params_.position, model.params.gravity_m_s2,
-                                         x.segment<3>(kPos), x.segment<3>(kVel), ref, dt,
-                                         &integral_);
+  const Vec3 force = position_loop_force(params_.position, model.params.gravity_m_s2, x.segment<3>(kPos),
+                                         x.segment<3>(kVel), ref, dt, &integral_);
 
   // Desired attitude: z_B along the force, x_B towards the reference yaw.
   const Vec3 z_desired = force.normalized();
@@ -105,8 +101,7 @@ std::array<double, kRotorCount> HealthyController::update(const VehicleVector& x
   const Vec3 kd(2.0 * params_.attitude_damping * wa, 2.0 * params_.attitude_damping * wa,
                 2.0 * params_.yaw_damping * wy);
   const Vec3 angular_accel = kp.cwiseProduct(error) + kd.cwiseProduct(rate_desired - rate);
-  const Vec3 torque =
-      inverse_dynamics_torque(model, rate, rotor_momentum(model, x), angular_accel);
+  const Vec3 torque = inverse_dynamics_torque(model, rate, rotor_momentum(model, x), angular_accel);
   const double thrust = std::max(force.dot(rotation.col(2)), 0.0);
 
   // Allocation with priorities: collective thrust, then roll/pitch, yaw given up first.
@@ -116,8 +111,7 @@ std::array<double, kRotorCount> HealthyController::update(const VehicleVector& x
   const V4 yaw = allocation_inverse_ * V4(0.0, 0.0, 0.0, torque.z());
   const double lambda_rp = feasible_fraction<4>(base, roll_pitch, 0.0, model.thrust_max_n);
   const double lambda_yaw =
-      lambda_rp < 1.0 ? 0.0
-                      : feasible_fraction<4>(V4(base + roll_pitch), yaw, 0.0, model.thrust_max_n);
+      lambda_rp < 1.0 ? 0.0 : feasible_fraction<4>(V4(base + roll_pitch), yaw, 0.0, model.thrust_max_n);
   const V4 thrusts = base + lambda_rp * roll_pitch + lambda_yaw * yaw;
 
   std::array<double, kRotorCount> command{};

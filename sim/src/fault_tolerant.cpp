@@ -29,16 +29,14 @@ struct RotorSet {
   int a = 0, b = 0, opposite = 0;
 };
 
-Vec3 basis_vector(const Vec3& axis) {
-  return (Vec3::UnitX() - Vec3::UnitX().dot(axis) * axis).normalized();
-}
+Vec3 basis_vector(const Vec3& axis) { return (Vec3::UnitX() - Vec3::UnitX().dot(axis) * axis).normalized(); }
 
 // Reduced dynamics about a schedule point: x = [ω·e1, ω·e2, h·e1, h·e2, ΔΩ_diff, ΔΩ_opp],
 // u = [ΔΩ_diff command, ΔΩ_opp command]; ω = r n + x0 e1 + x1 e2, h = R^T n_d (the desired
 // axis in body axes, ḣ = h × ω), pair speeds Ω_p ± x4, opposite Ω_o + x5.
 Vec6 reduced_derivative(const VehicleModel& model, const RotorSet& rotors,
-                        const FaultTolerantController::SchedulePoint& point, double pair_speed,
-                        double opposite_speed, const Vec6& x, const Eigen::Vector2d& u) {
+                        const FaultTolerantController::SchedulePoint& point, double pair_speed, double opposite_speed,
+                        const Vec6& x, const Eigen::Vector2d& u) {
   const auto& p = model.params;
   const Vec3& n = point.axis;
   const Vec3 rate = point.spin_rate_rad_s * n + x[0] * point.basis1 + x[1] * point.basis2;
@@ -52,35 +50,31 @@ Vec6 reduced_derivative(const VehicleModel& model, const RotorSet& rotors,
     const int i = index[j];
     const double thrust = p.thrust_coefficient * speeds[j] * speeds[j];
     const Vec3& r = model.rotor_position_m[i];
-    torque += Vec3(r.y() * thrust, -r.x() * thrust,
-                   -model.spin_sign[i] * p.torque_coefficient * speeds[j] * speeds[j]);
+    torque += Vec3(r.y() * thrust, -r.x() * thrust, -model.spin_sign[i] * p.torque_coefficient * speeds[j] * speeds[j]);
     const double speed_rate = (commands[j] - speeds[j]) / p.rotor_time_constant_s;
     momentum += model.spin_sign[i] * p.propeller_inertia_kg_m2 * speeds[j];
     momentum_rate += model.spin_sign[i] * p.propeller_inertia_kg_m2 * speed_rate;
   }
   torque -= model.body_drag.cwiseProduct(rate.cwiseProduct(rate.cwiseAbs()));
-  const Vec3 accel = angular_acceleration(model.inertia, model.inertia_inverse, rate, torque,
-                                          Vec3(0.0, 0.0, momentum), Vec3(0.0, 0.0, momentum_rate));
+  const Vec3 accel = angular_acceleration(model.inertia, model.inertia_inverse, rate, torque, Vec3(0.0, 0.0, momentum),
+                                          Vec3(0.0, 0.0, momentum_rate));
   const Vec3 h_rate = h.cross(rate);
   Vec6 dx;
-  dx << accel.dot(point.basis1), accel.dot(point.basis2), h_rate.dot(point.basis1),
-      h_rate.dot(point.basis2), (u[0] - x[4]) / p.rotor_time_constant_s,
-      (u[1] - x[5]) / p.rotor_time_constant_s;
+  dx << accel.dot(point.basis1), accel.dot(point.basis2), h_rate.dot(point.basis1), h_rate.dot(point.basis2),
+      (u[0] - x[4]) / p.rotor_time_constant_s, (u[1] - x[5]) / p.rotor_time_constant_s;
   return dx;
 }
 
 }  // namespace
 
-FaultTolerantController::FaultTolerantController(const VehicleModel& model,
-                                                 const FaultTolerantControllerParams& params,
+FaultTolerantController::FaultTolerantController(const VehicleModel& model, const FaultTolerantControllerParams& params,
                                                  int failed_rotor, double control_period_s)
     : model_(&model), params_(params) {
-  if (failed_rotor < 0 || failed_rotor >= kRotorCount)
-    throw std::invalid_argument("failed rotor must be 1..4");
+  if (failed_rotor < 0 || failed_rotor >= kRotorCount) throw std::invalid_argument("failed rotor must be 1..4");
   equilibrium_ = solve_relaxed_hover(model, failed_rotor, params.rho);
   if (!equilibrium_.converged)
-    throw std::invalid_argument("no relaxed hover for rho = " + std::to_string(params.rho) +
-                                " with rotor " + std::to_string(failed_rotor + 1) + " lost");
+    throw std::invalid_argument("no relaxed hover for rho = " + std::to_string(params.rho) + " with rotor " +
+                                std::to_string(failed_rotor + 1) + " lost");
   const RotorSet rotors{(failed_rotor + 1) % kRotorCount, (failed_rotor + 3) % kRotorCount,
                         equilibrium_.opposite_rotor};
   alive_ = {rotors.a, rotors.b, rotors.opposite};
@@ -125,8 +119,7 @@ FaultTolerantController::FaultTolerantController(const VehicleModel& model,
                   std::sqrt(equilibrium_.opposite_thrust_n / p.thrust_coefficient);
       const Vec3 needed = rate.cross(model.inertia * rate + Vec3(0.0, 0.0, momentum)) +
                           model.body_drag.cwiseProduct(rate.cwiseProduct(rate.cwiseAbs()));
-      const Vec3 thrusts = allocation_inverse *
-                           Vec3(p.mass_kg * p.gravity_m_s2 / axis.z(), needed.x(), needed.y());
+      const Vec3 thrusts = allocation_inverse * Vec3(p.mass_kg * p.gravity_m_s2 / axis.z(), needed.x(), needed.y());
       pair_thrust = 0.5 * (thrusts[0] + thrusts[1]);
       // Where the balance wants (almost) nothing from the opposite rotor it would have no
       // authority at all (dT/dΩ = 2 k_f Ω = 0): keep half the design ratio as a floor.
@@ -147,14 +140,16 @@ FaultTolerantController::FaultTolerantController(const VehicleModel& model,
       xp[j] += step;
       xm[j] -= step;
       a.col(j) = (reduced_derivative(model, rotors, point, pair_speed, opposite_speed, xp, u0) -
-                  reduced_derivative(model, rotors, point, pair_speed, opposite_speed, xm, u0)) / (2.0 * step);
+                  reduced_derivative(model, rotors, point, pair_speed, opposite_speed, xm, u0)) /
+                 (2.0 * step);
     }
     for (int j = 0; j < 2; ++j) {
       Eigen::Vector2d up = u0, um = u0;
       up[j] += 1e-3;
       um[j] -= 1e-3;
       b.col(j) = (reduced_derivative(model, rotors, point, pair_speed, opposite_speed, x0, up) -
-                  reduced_derivative(model, rotors, point, pair_speed, opposite_speed, x0, um)) / 2e-3;
+                  reduced_derivative(model, rotors, point, pair_speed, opposite_speed, x0, um)) /
+                 2e-3;
     }
     Eigen::MatrixXd a_d, b_d;
     discretize_zoh(a, b, control_period_s, &a_d, &b_d);
@@ -166,8 +161,7 @@ FaultTolerantController::FaultTolerantController(const VehicleModel& model,
   }
 }
 
-std::array<double, kRotorCount> FaultTolerantController::update(const VehicleVector& x,
-                                                                const FlightReference& ref,
+std::array<double, kRotorCount> FaultTolerantController::update(const VehicleVector& x, const FlightReference& ref,
                                                                 double dt) {
   const VehicleModel& model = *model_;
   const auto& p = model.params;
@@ -176,7 +170,8 @@ std::array<double, kRotorCount> FaultTolerantController::update(const VehicleVec
   const Vec3 rate = x.segment<3>(kRate);
 
   // Schedule point for the current spin rate (linear interpolation).
-  const double spin_ratio = std::clamp(rate.dot(equilibrium_.primary_axis_body) / equilibrium_.yaw_rate_rad_s, 0.0, 1.0);
+  const double spin_ratio =
+      std::clamp(rate.dot(equilibrium_.primary_axis_body) / equilibrium_.yaw_rate_rad_s, 0.0, 1.0);
   const double position = spin_ratio * static_cast<double>(schedule_.size() - 1);
   const std::size_t i0 = std::min(static_cast<std::size_t>(position), schedule_.size() - 2);
   const double f = position - static_cast<double>(i0);
@@ -189,8 +184,8 @@ std::array<double, kRotorCount> FaultTolerantController::update(const VehicleVec
 
   // Outer loop: desired mean thrust direction n_d (ENU) and magnitude; thrust acts along
   // z_B, its mean over a revolution is T (n · z_B) along n.
-  const Vec3 force = position_loop_force(params_.position, p.gravity_m_s2, x.segment<3>(kPos),
-                                         x.segment<3>(kVel), ref, dt, &integral_);
+  const Vec3 force = position_loop_force(params_.position, p.gravity_m_s2, x.segment<3>(kPos), x.segment<3>(kVel), ref,
+                                         dt, &integral_);
   const Vec3 axis_desired_body = rotation.transpose() * force.normalized();
   // In the relaxed hover z_B · n_d = n_z; while the vehicle still wobbles (spin-up) the
   // instantaneous value keeps the thrust along n_d, so the altitude does not sag.
@@ -203,8 +198,7 @@ std::array<double, kRotorCount> FaultTolerantController::update(const VehicleVec
 
   Vec6 state;
   state << rate.dot(e1), rate.dot(e2), axis_desired_body.dot(e1), axis_desired_body.dot(e2),
-      0.5 * (x[kRotorSpeed + alive_[0]] - x[kRotorSpeed + alive_[1]]),
-      x[kRotorSpeed + alive_[2]] - opposite_speed;
+      0.5 * (x[kRotorSpeed + alive_[0]] - x[kRotorSpeed + alive_[1]]), x[kRotorSpeed + alive_[2]] - opposite_speed;
   const Eigen::Vector2d u = -gain * state;
 
   std::array<double, kRotorCount> command{};

@@ -6,8 +6,8 @@
 
 namespace afckf::sim {
 
-void discretize_zoh(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double dt,
-                    Eigen::MatrixXd* a_d, Eigen::MatrixXd* b_d) {
+void discretize_zoh(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double dt, Eigen::MatrixXd* a_d,
+                    Eigen::MatrixXd* b_d) {
   const Eigen::Index n = a.rows(), m = b.cols();
   Eigen::MatrixXd augmented = Eigen::MatrixXd::Zero(n + m, n + m);
   augmented.topLeftCorner(n, n) = a * dt;
@@ -28,8 +28,8 @@ void discretize_zoh(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double d
   *b_d = result.topRightCorner(n, m);
 }
 
-bool solve_dare(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Eigen::MatrixXd& q,
-                const Eigen::MatrixXd& r, Eigen::MatrixXd* p) {
+bool solve_dare(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Eigen::MatrixXd& q, const Eigen::MatrixXd& r,
+                Eigen::MatrixXd* p) {
   const Eigen::Index n = a.rows();
   const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(n, n);
   Eigen::MatrixXd a_k = a;
@@ -56,8 +56,8 @@ bool solve_dare(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Eigen:
   return false;
 }
 
-Eigen::MatrixXd discrete_lqr_gain(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b,
-                                  const Eigen::MatrixXd& q, const Eigen::MatrixXd& r) {
+Eigen::MatrixXd discrete_lqr_gain(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const Eigen::MatrixXd& q,
+                                  const Eigen::MatrixXd& r) {
   Eigen::MatrixXd p;
   if (!solve_dare(a, b, q, r, &p)) return {};
   return (r + b.transpose() * p * b).fullPivLu().solve(b.transpose() * p * a);

@@ -27,14 +27,13 @@ RigidBodyVector rigid_body_derivative(const RigidBodyVector& x, const RigidBodyP
   dx.segment<3>(0) = x.segment<3>(3);
   dx.segment<3>(3) = loads.force_enu_n / body.mass_kg;
   dx.segment<4>(6) = quaternion_rate(x.segment<4>(6), rate);
-  dx.segment<3>(10) =
-      angular_acceleration(body.inertia_kg_m2, inertia_inverse, rate, loads.torque_body_n_m,
-                           loads.internal_momentum_body, loads.internal_momentum_rate_body);
+  dx.segment<3>(10) = angular_acceleration(body.inertia_kg_m2, inertia_inverse, rate, loads.torque_body_n_m,
+                                           loads.internal_momentum_body, loads.internal_momentum_rate_body);
   return dx;
 }
 
-RigidBodyState rigid_body_rk4_step(const RigidBodyState& s, const RigidBodyParams& body,
-                                   const RigidBodyLoads& loads, double dt) {
+RigidBodyState rigid_body_rk4_step(const RigidBodyState& s, const RigidBodyParams& body, const RigidBodyLoads& loads,
+                                   double dt) {
   const Mat3 inertia_inverse = body.inertia_kg_m2.inverse();
   RigidBodyVector x = rk4_step(to_vector(s), dt, [&](const RigidBodyVector& y) {
     return rigid_body_derivative(y, body, inertia_inverse, loads);

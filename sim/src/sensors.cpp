@@ -23,8 +23,7 @@ std::uint64_t derive_stream_seed(std::uint64_t seed, const std::string& name) {
   return z ^ (z >> 31);
 }
 
-RandomStream::RandomStream(std::uint64_t seed, const std::string& name)
-    : engine_(derive_stream_seed(seed, name)) {}
+RandomStream::RandomStream(std::uint64_t seed, const std::string& name) : engine_(derive_stream_seed(seed, name)) {}
 
 double RandomStream::uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
 
@@ -42,13 +41,11 @@ std::string SensorParams::validate() const {
   auto nonneg = [](double v) { return std::isfinite(v) && v >= 0.0; };
   auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!positive(imu_rate_hz)) return "imu_rate_hz must be > 0";
-  if (!positive(mag_rate_hz) || mag_rate_hz > imu_rate_hz)
-    return "mag_rate_hz must be in (0, imu_rate_hz]";
+  if (!positive(mag_rate_hz) || mag_rate_hz > imu_rate_hz) return "mag_rate_hz must be in (0, imu_rate_hz]";
   const auto& g = gyro;
   if (!nonneg(g.bias_max_rad_s)) return "gyro bias bound must be >= 0";
   if (!nonneg(g.scale_max) || g.scale_max >= 0.5) return "gyro scale bound must be in [0, 0.5)";
-  if (!nonneg(g.misalignment_max) || g.misalignment_max >= 0.2)
-    return "gyro misalignment bound must be in [0, 0.2)";
+  if (!nonneg(g.misalignment_max) || g.misalignment_max >= 0.2) return "gyro misalignment bound must be in [0, 0.2)";
   if (!nonneg(g.g_sensitivity_rad_s_per_m_s2)) return "gyro g-sensitivity must be >= 0";
   if (!nonneg(g.noise_density_rad_s_sqrt_hz) || !positive(g.noise_bandwidth_hz))
     return "gyro noise density must be >= 0 and its bandwidth > 0";
@@ -59,8 +56,7 @@ std::string SensorParams::validate() const {
   const auto& a = acc;
   if (!nonneg(a.bias_max_xy_m_s2) || !nonneg(a.bias_max_z_m_s2)) return "acc bias bounds must be >= 0";
   if (!nonneg(a.scale_max) || a.scale_max >= 0.5) return "acc scale bound must be in [0, 0.5)";
-  if (!nonneg(a.misalignment_max) || a.misalignment_max >= 0.2)
-    return "acc misalignment bound must be in [0, 0.2)";
+  if (!nonneg(a.misalignment_max) || a.misalignment_max >= 0.2) return "acc misalignment bound must be in [0, 0.2)";
   if (!nonneg(a.noise_density_m_s2_sqrt_hz) || !positive(a.noise_bandwidth_hz))
     return "acc noise density must be >= 0 and its bandwidth > 0";
   if (!nonneg(a.bias_walk_m_s2_sqrt_s)) return "acc bias walk must be >= 0";
@@ -121,8 +117,7 @@ SensorParams sensor_preset(const std::string& name) {
     m.noise_on = m.quantisation_on = false;
     return p;
   }
-  throw std::invalid_argument("unknown sensor preset '" + name +
-                              "'; valid: calibrated, uncalibrated, ideal");
+  throw std::invalid_argument("unknown sensor preset '" + name + "'; valid: calibrated, uncalibrated, ideal");
 }
 
 // ---- Constants -----------------------------------------------------------------------------
@@ -135,8 +130,8 @@ Vec3 draw_vector(RandomStream& s, const Vec3& bound) {
 
 // diag(1 + s) (I + K): scale factors and cross-axis coupling of an inertial triad
 // (the distortion D = M⁻¹ of raw = D·true + b).
-Mat3 draw_inertial_distortion(std::uint64_t seed, const std::string& prefix, bool scale_on,
-                              double scale_max, bool cross_on, double cross_max) {
+Mat3 draw_inertial_distortion(std::uint64_t seed, const std::string& prefix, bool scale_on, double scale_max,
+                              bool cross_on, double cross_max) {
   RandomStream scale_stream(seed, prefix + "_scale");
   RandomStream cross_stream(seed, prefix + "_misalignment");
   Mat3 scale = Mat3::Identity();
@@ -172,8 +167,7 @@ Vec3 round_to_lsb(const Vec3& v, double lsb, bool saturate, double range, bool q
 
 }  // namespace
 
-SensorSuite::SensorSuite(const SensorParams& params, std::uint64_t seed,
-                         const std::array<Vec3, 4>& rotor_hubs_body_m)
+SensorSuite::SensorSuite(const SensorParams& params, std::uint64_t seed, const std::array<Vec3, 4>& rotor_hubs_body_m)
     : params_(params),
       gyro_noise_(seed, "gyro_noise"),
       gyro_walk_stream_(seed, "gyro_bias_walk"),
@@ -191,8 +185,8 @@ SensorSuite::SensorSuite(const SensorParams& params, std::uint64_t seed,
   {
     RandomStream bias_stream(seed, "gyro_bias");
     const Vec3 bias = draw_vector(bias_stream, Vec3::Constant(g.bias_max_rad_s));
-    const Mat3 distortion = draw_inertial_distortion(seed, "gyro", g.scale_on, g.scale_max,
-                                                     g.misalignment_on, g.misalignment_max);
+    const Mat3 distortion =
+        draw_inertial_distortion(seed, "gyro", g.scale_on, g.scale_max, g.misalignment_on, g.misalignment_max);
     truth_.gyro.matrix = distortion.inverse();
     truth_.gyro.offset = g.bias_on ? bias : Vec3::Zero();
     RandomStream gs_stream(seed, "gyro_g_sensitivity");
@@ -205,8 +199,8 @@ SensorSuite::SensorSuite(const SensorParams& params, std::uint64_t seed,
   {
     RandomStream bias_stream(seed, "acc_bias");
     const Vec3 bias = draw_vector(bias_stream, Vec3(a.bias_max_xy_m_s2, a.bias_max_xy_m_s2, a.bias_max_z_m_s2));
-    const Mat3 distortion = draw_inertial_distortion(seed, "acc", a.scale_on, a.scale_max,
-                                                     a.misalignment_on, a.misalignment_max);
+    const Mat3 distortion =
+        draw_inertial_distortion(seed, "acc", a.scale_on, a.scale_max, a.misalignment_on, a.misalignment_max);
     truth_.acc.matrix = distortion.inverse();
     truth_.acc.offset = a.bias_on ? bias : Vec3::Zero();
     truth_.lever_arm_m = a.lever_arm_on ? a.lever_arm_m : Vec3::Zero();
@@ -217,8 +211,7 @@ SensorSuite::SensorSuite(const SensorParams& params, std::uint64_t seed,
     RandomStream mount_stream(seed, "mag_mounting");
     const Vec3 residual = draw_vector(mount_stream, Vec3::Constant(m.mount_residual_max_rad));
     const Quat sensor_to_body = quat_multiply(
-        quat_from_euler(m.mount_roll_deg * kRadPerDeg, m.mount_pitch_deg * kRadPerDeg,
-                        m.mount_yaw_deg * kRadPerDeg),
+        quat_from_euler(m.mount_roll_deg * kRadPerDeg, m.mount_pitch_deg * kRadPerDeg, m.mount_yaw_deg * kRadPerDeg),
         quat_exp(residual));
     truth_.mag_sensor_from_body =
         m.mounting_on ? Mat3(to_rotation_matrix(sensor_to_body).transpose()) : Mat3::Identity();
@@ -244,15 +237,12 @@ SensorSuite::SensorSuite(const SensorParams& params, std::uint64_t seed,
     const Vec3 direction = m.field_direction_ned.normalized();
     truth_.earth_field_enu_uT = m.field_strength_uT * ned_to_enu(direction);
   }
-  truth_.gyro_noise_rad_s =
-      g.noise_on ? g.noise_density_rad_s_sqrt_hz * std::sqrt(g.noise_bandwidth_hz) : 0.0;
-  truth_.acc_noise_m_s2 =
-      a.noise_on ? a.noise_density_m_s2_sqrt_hz * std::sqrt(a.noise_bandwidth_hz) : 0.0;
+  truth_.gyro_noise_rad_s = g.noise_on ? g.noise_density_rad_s_sqrt_hz * std::sqrt(g.noise_bandwidth_hz) : 0.0;
+  truth_.acc_noise_m_s2 = a.noise_on ? a.noise_density_m_s2_sqrt_hz * std::sqrt(a.noise_bandwidth_hz) : 0.0;
   truth_.mag_noise_uT = m.noise_on ? m.noise_uT : 0.0;
 }
 
-Vec3 SensorSuite::gyro(const Vec3& rate_true, const Vec3& specific_force_imu,
-                       const RotorVibrationInput& vib) {
+Vec3 SensorSuite::gyro(const Vec3& rate_true, const Vec3& specific_force_imu, const RotorVibrationInput& vib) {
   const auto& g = params_.gyro;
   Vec3 raw = truth_.gyro.distort(rate_true) + truth_.gyro_g_sensitivity * specific_force_imu;
   // Draw every stream every sample so switches never shift other samples' draws.

@@ -65,8 +65,7 @@ void describe_sensors(const SimulationConfig& config, const SensorTruth& truth, 
 void apply_eval_from(const FlightPlan& plan, Trial& trial) {
   if (!(plan.eval_from_s > 0.0)) return;
   trial.eval.resize(trial.samples.size());
-  for (std::size_t i = 0; i < trial.samples.size(); ++i)
-    trial.eval[i] = trial.samples[i].t >= plan.eval_from_s ? 1 : 0;
+  for (std::size_t i = 0; i < trial.samples.size(); ++i) trial.eval[i] = trial.samples[i].t >= plan.eval_from_s ? 1 : 0;
 }
 
 void append_sensor_constants(const SensorSuite& sensors, const SimulationConfig& config, TruthConstants& c) {
@@ -121,8 +120,7 @@ SimulationOutput simulate(const SimulationConfig& config, std::uint64_t seed) {
   HealthyController healthy(model, config.healthy);
   std::optional<FaultTolerantController> fault_tolerant;
   if (plan.rotor_failure) fault_tolerant.emplace(model, config.fault_tolerant, failed, imu_dt);
-  const Vec3 primary_axis =
-      fault_tolerant ? fault_tolerant->equilibrium().primary_axis_body : Vec3::UnitZ();
+  const Vec3 primary_axis = fault_tolerant ? fault_tolerant->equilibrium().primary_axis_body : Vec3::UnitZ();
 
   const Quat start_attitude = quat_from_euler(0.0, 0.0, plan.initial_yaw_deg * kRadPerDeg);
   VehicleVector x = hover_state(model, flight_reference(plan, 0.0).position_m, start_attitude);

@@ -50,8 +50,7 @@ bool parse_bool(const std::string& key, const std::string& text) {
 using DoubleRef = std::function<double&(SimulationConfig&)>;
 
 // A real-valued key shown in `unit`; internal value = shown value × to_internal.
-KeyEntry real_key(std::string name, std::string unit, std::string meaning, DoubleRef ref,
-                  double to_internal = 1.0) {
+KeyEntry real_key(std::string name, std::string unit, std::string meaning, DoubleRef ref, double to_internal = 1.0) {
   KeyEntry e{std::move(name), std::move(unit), std::move(meaning), nullptr, nullptr};
   e.get = [ref, to_internal](const SimulationConfig& c) {
     return short_number(ref(const_cast<SimulationConfig&>(c)) / to_internal);
@@ -67,14 +66,11 @@ KeyEntry bool_key(std::string name, std::string meaning, std::function<bool&(Sim
   e.get = [ref](const SimulationConfig& c) {
     return std::string(ref(const_cast<SimulationConfig&>(c)) ? "on" : "off");
   };
-  e.set = [ref, key = e.name](SimulationConfig& c, const std::string& text) {
-    ref(c) = parse_bool(key, text);
-  };
+  e.set = [ref, key = e.name](SimulationConfig& c, const std::string& text) { ref(c) = parse_bool(key, text); };
   return e;
 }
 
-KeyEntry int_key(std::string name, std::string meaning, std::function<int&(SimulationConfig&)> ref,
-                 int lo, int hi) {
+KeyEntry int_key(std::string name, std::string meaning, std::function<int&(SimulationConfig&)> ref, int lo, int hi) {
   KeyEntry e{std::move(name), "integer", std::move(meaning), nullptr, nullptr};
   e.get = [ref](const SimulationConfig& c) { return std::to_string(ref(const_cast<SimulationConfig&>(c))); };
   e.set = [ref, lo, hi, key = e.name](SimulationConfig& c, const std::string& text) {
@@ -91,65 +87,99 @@ const std::vector<KeyEntry>& key_table() {
   static const std::vector<KeyEntry> table = [] {
     std::vector<KeyEntry> k;
     auto plan = [](auto member) {
-      return [member](SimulationConfig& c) -> auto& { return c.plan.*member; };
+      return [member](SimulationConfig & c) -> auto& { return c.plan.*member; };
     };
     // Flight plan.
-    k.push_back(real_key("duration_s", "s", "flight duration (calibration-sweep: defaults to the sweep's length; shorter cuts the sweep, longer holds the last pose)", plan(&FlightPlan::duration_s)));
+    k.push_back(real_key("duration_s", "s",
+                         "flight duration (calibration-sweep: defaults to the sweep's length; shorter cuts the sweep, "
+                         "longer holds the last pose)",
+                         plan(&FlightPlan::duration_s)));
     k.push_back(bool_key("rotor_failure", "lose one rotor during the flight", plan(&FlightPlan::rotor_failure)));
     k.push_back(int_key("failed_rotor", "rotor lost: 1 front-left, 2 front-right, 3 rear-right, 4 rear-left",
                         plan(&FlightPlan::failed_rotor), 1, 4));
-    k.push_back(real_key("failure_time_s", "s", "time the rotor is lost (0: from the start)", plan(&FlightPlan::failure_time_s)));
-    k.push_back(real_key("ftc_delay_s", "s", "failure-detection delay before the fault-tolerant controller takes over", plan(&FlightPlan::ftc_delay_s)));
-    k.push_back(real_key("settle_time_s", "s", "time after the failure at which the 'spinning phase' statistics start", plan(&FlightPlan::settle_time_s)));
-    k.push_back(real_key("hover_altitude_m", "m", "start position (0, 0, h) in ENU (calibration-sweep: the IMU's fixed point)", plan(&FlightPlan::hover_altitude_m)));
-    k.push_back(real_key("initial_yaw_deg", "deg", "initial heading (ENU yaw, from east; calibration-sweep: heading of the first, level pose)", plan(&FlightPlan::initial_yaw_deg)));
+    k.push_back(real_key("failure_time_s", "s", "time the rotor is lost (0: from the start)",
+                         plan(&FlightPlan::failure_time_s)));
+    k.push_back(real_key("ftc_delay_s", "s", "failure-detection delay before the fault-tolerant controller takes over",
+                         plan(&FlightPlan::ftc_delay_s)));
+    k.push_back(real_key("settle_time_s", "s", "time after the failure at which the 'spinning phase' statistics start",
+                         plan(&FlightPlan::settle_time_s)));
+    k.push_back(real_key("hover_altitude_m", "m",
+                         "start position (0, 0, h) in ENU (calibration-sweep: the IMU's fixed point)",
+                         plan(&FlightPlan::hover_altitude_m)));
+    k.push_back(real_key("initial_yaw_deg", "deg",
+                         "initial heading (ENU yaw, from east; calibration-sweep: heading of the first, level pose)",
+                         plan(&FlightPlan::initial_yaw_deg)));
     k.push_back(real_key("first_move_s", "s", "start of the first translation", plan(&FlightPlan::first_move_s)));
     k.push_back(real_key("move_distance_m", "m", "side of the square path flown", plan(&FlightPlan::move_distance_m)));
-    k.push_back(real_key("move_duration_s", "s", "duration of each translation (quintic profile; calibration-sweep: of each turn between poses)", plan(&FlightPlan::move_duration_s)));
-    k.push_back(real_key("hold_duration_s", "s", "hover between translations (calibration-sweep: still time in each pose)", plan(&FlightPlan::hold_duration_s)));
+    k.push_back(
+        real_key("move_duration_s", "s",
+                 "duration of each translation (quintic profile; calibration-sweep: of each turn between poses)",
+                 plan(&FlightPlan::move_duration_s)));
+    k.push_back(real_key("hold_duration_s", "s",
+                         "hover between translations (calibration-sweep: still time in each pose)",
+                         plan(&FlightPlan::hold_duration_s)));
     k.push_back(real_key("climb_m", "m", "altitude change on alternate legs", plan(&FlightPlan::climb_m)));
-    k.push_back(real_key("yaw_step_deg", "deg", "healthy flight: heading change per leg (+,+,−,−)", plan(&FlightPlan::yaw_step_deg)));
-    k.push_back(real_key("eval_from_s", "s", "samples before this time are marked not evaluated", plan(&FlightPlan::eval_from_s)));
-    k.push_back(real_key("wind_east_m_s", "m/s", "steady wind, east", [](SimulationConfig& c) -> double& { return c.plan.wind_mean_enu_m_s.x(); }));
-    k.push_back(real_key("wind_north_m_s", "m/s", "steady wind, north", [](SimulationConfig& c) -> double& { return c.plan.wind_mean_enu_m_s.y(); }));
-    k.push_back(real_key("wind_up_m_s", "m/s", "steady wind, up", [](SimulationConfig& c) -> double& { return c.plan.wind_mean_enu_m_s.z(); }));
-    k.push_back(real_key("gust_sigma_m_s", "m/s", "gust standard deviation per axis (0: no gusts)", plan(&FlightPlan::gust_sigma_m_s)));
-    k.push_back(real_key("gust_time_constant_s", "s", "gust correlation time (first-order Gauss-Markov)", plan(&FlightPlan::gust_time_constant_s)));
-    k.push_back(int_key("sweep_orientations",
-                        "calibration-sweep: rest poses held (in order 6 faces, 8 corners, 12 edges of a cube down, varied headings)",
-                        plan(&FlightPlan::sweep_orientations), 1, kMaxSweepOrientations));
+    k.push_back(real_key("yaw_step_deg", "deg", "healthy flight: heading change per leg (+,+,−,−)",
+                         plan(&FlightPlan::yaw_step_deg)));
+    k.push_back(real_key("eval_from_s", "s", "samples before this time are marked not evaluated",
+                         plan(&FlightPlan::eval_from_s)));
+    k.push_back(real_key("wind_east_m_s", "m/s", "steady wind, east",
+                         [](SimulationConfig& c) -> double& { return c.plan.wind_mean_enu_m_s.x(); }));
+    k.push_back(real_key("wind_north_m_s", "m/s", "steady wind, north",
+                         [](SimulationConfig& c) -> double& { return c.plan.wind_mean_enu_m_s.y(); }));
+    k.push_back(real_key("wind_up_m_s", "m/s", "steady wind, up",
+                         [](SimulationConfig& c) -> double& { return c.plan.wind_mean_enu_m_s.z(); }));
+    k.push_back(real_key("gust_sigma_m_s", "m/s", "gust standard deviation per axis (0: no gusts)",
+                         plan(&FlightPlan::gust_sigma_m_s)));
+    k.push_back(real_key("gust_time_constant_s", "s", "gust correlation time (first-order Gauss-Markov)",
+                         plan(&FlightPlan::gust_time_constant_s)));
+    k.push_back(int_key(
+        "sweep_orientations",
+        "calibration-sweep: rest poses held (in order 6 faces, 8 corners, 12 edges of a cube down, varied headings)",
+        plan(&FlightPlan::sweep_orientations), 1, kMaxSweepOrientations));
     k.push_back(int_key("substeps", "RK4 steps per IMU sample (step rate = imu_rate_hz x substeps >= 2 kHz)",
                         plan(&FlightPlan::substeps), 1, 64));
 
     // Vehicle.
-    auto veh = [](auto member) {
-      return [member](SimulationConfig& c) -> double& { return c.vehicle.*member; };
-    };
+    auto veh = [](auto member) { return [member](SimulationConfig& c) -> double& { return c.vehicle.*member; }; };
     k.push_back(real_key("mass_kg", "kg", "vehicle mass (Sun's Bebop 2 model)", veh(&VehicleParams::mass_kg)));
     k.push_back(real_key("inertia_xx_kg_m2", "kg m^2", "inertia about body x", veh(&VehicleParams::inertia_xx_kg_m2)));
     k.push_back(real_key("inertia_yy_kg_m2", "kg m^2", "inertia about body y", veh(&VehicleParams::inertia_yy_kg_m2)));
     k.push_back(real_key("inertia_zz_kg_m2", "kg m^2", "inertia about body z", veh(&VehicleParams::inertia_zz_kg_m2)));
-    k.push_back(real_key("inertia_xz_kg_m2", "kg m^2", "inertia tensor element J_xz", veh(&VehicleParams::inertia_xz_kg_m2)));
+    k.push_back(
+        real_key("inertia_xz_kg_m2", "kg m^2", "inertia tensor element J_xz", veh(&VehicleParams::inertia_xz_kg_m2)));
     k.push_back(real_key("rotor_arm_x_m", "m", "rotor hub |x| offset", veh(&VehicleParams::rotor_arm_x_m)));
     k.push_back(real_key("rotor_arm_y_m", "m", "rotor hub |y| offset", veh(&VehicleParams::rotor_arm_y_m)));
-    k.push_back(real_key("propeller_inertia_kg_m2", "kg m^2", "axial inertia of one propeller", veh(&VehicleParams::propeller_inertia_kg_m2)));
-    k.push_back(real_key("thrust_coefficient", "N/(rad/s)^2", "rotor thrust coefficient k_f", veh(&VehicleParams::thrust_coefficient)));
-    k.push_back(real_key("torque_coefficient", "N m/(rad/s)^2", "rotor drag-torque coefficient k_tau", veh(&VehicleParams::torque_coefficient)));
-    k.push_back(real_key("rotor_speed_min_rad_s", "rad/s", "rotor speed lower limit", veh(&VehicleParams::rotor_speed_min_rad_s)));
-    k.push_back(real_key("rotor_speed_max_rad_s", "rad/s", "rotor speed upper limit", veh(&VehicleParams::rotor_speed_max_rad_s)));
-    k.push_back(real_key("rotor_time_constant_s", "s", "first-order motor time constant", veh(&VehicleParams::rotor_time_constant_s)));
-    k.push_back(real_key("rotor_acceleration_max_rad_s2", "rad/s^2", "rotor speed slew-rate limit", veh(&VehicleParams::rotor_acceleration_max_rad_s2)));
-    k.push_back(real_key("body_drag_roll", "N m s^2", "body rotational drag about x", veh(&VehicleParams::body_drag_roll)));
-    k.push_back(real_key("body_drag_pitch", "N m s^2", "body rotational drag about y", veh(&VehicleParams::body_drag_pitch)));
-    k.push_back(real_key("body_drag_yaw", "N m s^2", "body rotational drag about z (sets the damaged spin rate)", veh(&VehicleParams::body_drag_yaw)));
-    k.push_back(real_key("translational_drag_n_s_m", "N s/m", "linear air drag on the air-relative velocity", veh(&VehicleParams::translational_drag_n_s_m)));
+    k.push_back(real_key("propeller_inertia_kg_m2", "kg m^2", "axial inertia of one propeller",
+                         veh(&VehicleParams::propeller_inertia_kg_m2)));
+    k.push_back(real_key("thrust_coefficient", "N/(rad/s)^2", "rotor thrust coefficient k_f",
+                         veh(&VehicleParams::thrust_coefficient)));
+    k.push_back(real_key("torque_coefficient", "N m/(rad/s)^2", "rotor drag-torque coefficient k_tau",
+                         veh(&VehicleParams::torque_coefficient)));
+    k.push_back(real_key("rotor_speed_min_rad_s", "rad/s", "rotor speed lower limit",
+                         veh(&VehicleParams::rotor_speed_min_rad_s)));
+    k.push_back(real_key("rotor_speed_max_rad_s", "rad/s", "rotor speed upper limit",
+                         veh(&VehicleParams::rotor_speed_max_rad_s)));
+    k.push_back(real_key("rotor_time_constant_s", "s", "first-order motor time constant",
+                         veh(&VehicleParams::rotor_time_constant_s)));
+    k.push_back(real_key("rotor_acceleration_max_rad_s2", "rad/s^2", "rotor speed slew-rate limit",
+                         veh(&VehicleParams::rotor_acceleration_max_rad_s2)));
+    k.push_back(
+        real_key("body_drag_roll", "N m s^2", "body rotational drag about x", veh(&VehicleParams::body_drag_roll)));
+    k.push_back(
+        real_key("body_drag_pitch", "N m s^2", "body rotational drag about y", veh(&VehicleParams::body_drag_pitch)));
+    k.push_back(real_key("body_drag_yaw", "N m s^2", "body rotational drag about z (sets the damaged spin rate)",
+                         veh(&VehicleParams::body_drag_yaw)));
+    k.push_back(real_key("translational_drag_n_s_m", "N s/m", "linear air drag on the air-relative velocity",
+                         veh(&VehicleParams::translational_drag_n_s_m)));
     k.push_back(real_key("gravity_m_s2", "m/s^2", "gravitational acceleration", veh(&VehicleParams::gravity_m_s2)));
 
     // Controllers (the position loop is shared by both).
-    auto both_position = [](double PositionLoopParams::*member, std::string name, std::string unit,
-                            std::string meaning, double scale) {
-      KeyEntry e = real_key(std::move(name), std::move(unit), std::move(meaning),
-                            [member](SimulationConfig& c) -> double& { return c.healthy.position.*member; }, scale);
+    auto both_position = [](double PositionLoopParams::*member, std::string name, std::string unit, std::string meaning,
+                            double scale) {
+      KeyEntry e = real_key(
+          std::move(name), std::move(unit), std::move(meaning),
+          [member](SimulationConfig& c) -> double& { return c.healthy.position.*member; }, scale);
       auto set_healthy = e.set;
       e.set = [set_healthy, member](SimulationConfig& c, const std::string& text) {
         set_healthy(c, text);
@@ -157,25 +187,45 @@ const std::vector<KeyEntry>& key_table() {
       };
       return e;
     };
-    k.push_back(both_position(&PositionLoopParams::natural_frequency_rad_s, "position_frequency_rad_s", "rad/s", "position loop natural frequency", 1.0));
-    k.push_back(both_position(&PositionLoopParams::damping_ratio, "position_damping", "1", "position loop damping ratio", 1.0));
-    k.push_back(both_position(&PositionLoopParams::integral_gain, "position_integral_gain", "1/s^3", "position loop integral gain", 1.0));
-    k.push_back(both_position(&PositionLoopParams::integral_limit_m_s2, "position_integral_limit_m_s2", "m/s^2", "clamp of the position integral term", 1.0));
-    k.push_back(both_position(&PositionLoopParams::max_tilt_rad, "max_tilt_deg", "deg", "largest commanded thrust tilt", kRadPerDeg));
-    k.push_back(both_position(&PositionLoopParams::controller_mass_kg, "controller_mass_kg", "kg", "mass the controllers assume (Sun: 0.375)", 1.0));
-    k.push_back(real_key("attitude_frequency_rad_s", "rad/s", "healthy: roll/pitch loop natural frequency", [](SimulationConfig& c) -> double& { return c.healthy.attitude_frequency_rad_s; }));
-    k.push_back(real_key("attitude_damping", "1", "healthy: roll/pitch loop damping", [](SimulationConfig& c) -> double& { return c.healthy.attitude_damping; }));
-    k.push_back(real_key("yaw_frequency_rad_s", "rad/s", "healthy: yaw loop natural frequency", [](SimulationConfig& c) -> double& { return c.healthy.yaw_frequency_rad_s; }));
-    k.push_back(real_key("yaw_damping", "1", "healthy: yaw loop damping", [](SimulationConfig& c) -> double& { return c.healthy.yaw_damping; }));
-    k.push_back(real_key("rho", "1", "damaged: thrust of the rotor opposite the failed one / thrust of each diagonal-pair rotor", [](SimulationConfig& c) -> double& { return c.fault_tolerant.rho; }));
+    k.push_back(both_position(&PositionLoopParams::natural_frequency_rad_s, "position_frequency_rad_s", "rad/s",
+                              "position loop natural frequency", 1.0));
+    k.push_back(
+        both_position(&PositionLoopParams::damping_ratio, "position_damping", "1", "position loop damping ratio", 1.0));
+    k.push_back(both_position(&PositionLoopParams::integral_gain, "position_integral_gain", "1/s^3",
+                              "position loop integral gain", 1.0));
+    k.push_back(both_position(&PositionLoopParams::integral_limit_m_s2, "position_integral_limit_m_s2", "m/s^2",
+                              "clamp of the position integral term", 1.0));
+    k.push_back(both_position(&PositionLoopParams::max_tilt_rad, "max_tilt_deg", "deg", "largest commanded thrust tilt",
+                              kRadPerDeg));
+    k.push_back(both_position(&PositionLoopParams::controller_mass_kg, "controller_mass_kg", "kg",
+                              "mass the controllers assume (Sun: 0.375)", 1.0));
+    k.push_back(real_key("attitude_frequency_rad_s", "rad/s", "healthy: roll/pitch loop natural frequency",
+                         [](SimulationConfig& c) -> double& { return c.healthy.attitude_frequency_rad_s; }));
+    k.push_back(real_key("attitude_damping", "1", "healthy: roll/pitch loop damping",
+                         [](SimulationConfig& c) -> double& { return c.healthy.attitude_damping; }));
+    k.push_back(real_key("yaw_frequency_rad_s", "rad/s", "healthy: yaw loop natural frequency",
+                         [](SimulationConfig& c) -> double& { return c.healthy.yaw_frequency_rad_s; }));
+    k.push_back(real_key("yaw_damping", "1", "healthy: yaw loop damping",
+                         [](SimulationConfig& c) -> double& { return c.healthy.yaw_damping; }));
+    k.push_back(real_key("rho", "1",
+                         "damaged: thrust of the rotor opposite the failed one / thrust of each diagonal-pair rotor",
+                         [](SimulationConfig& c) -> double& { return c.fault_tolerant.rho; }));
     auto ftc = [](double FaultTolerantControllerParams::*member) {
       return [member](SimulationConfig& c) -> double& { return c.fault_tolerant.*member; };
     };
-    k.push_back(real_key("axis_error_scale_deg", "deg", "damaged: LQR scale of the primary-axis error", ftc(&FaultTolerantControllerParams::axis_error_scale_rad), kRadPerDeg));
-    k.push_back(real_key("transverse_rate_scale_rad_s", "rad/s", "damaged: LQR scale of the body rate normal to the primary axis", ftc(&FaultTolerantControllerParams::transverse_rate_scale_rad_s)));
-    k.push_back(real_key("pair_command_scale_rad_s", "rad/s", "damaged: LQR scale of the diagonal pair's differential speed", ftc(&FaultTolerantControllerParams::pair_command_scale_rad_s)));
-    k.push_back(real_key("opposite_command_scale_rad_s", "rad/s", "damaged: LQR scale of the opposite rotor's speed change", ftc(&FaultTolerantControllerParams::opposite_command_scale_rad_s)));
-    k.push_back(real_key("schedule_points", "1", "damaged: gain-schedule points over the spin-up", ftc(&FaultTolerantControllerParams::schedule_points)));
+    k.push_back(real_key("axis_error_scale_deg", "deg", "damaged: LQR scale of the primary-axis error",
+                         ftc(&FaultTolerantControllerParams::axis_error_scale_rad), kRadPerDeg));
+    k.push_back(real_key("transverse_rate_scale_rad_s", "rad/s",
+                         "damaged: LQR scale of the body rate normal to the primary axis",
+                         ftc(&FaultTolerantControllerParams::transverse_rate_scale_rad_s)));
+    k.push_back(real_key("pair_command_scale_rad_s", "rad/s",
+                         "damaged: LQR scale of the diagonal pair's differential speed",
+                         ftc(&FaultTolerantControllerParams::pair_command_scale_rad_s)));
+    k.push_back(real_key("opposite_command_scale_rad_s", "rad/s",
+                         "damaged: LQR scale of the opposite rotor's speed change",
+                         ftc(&FaultTolerantControllerParams::opposite_command_scale_rad_s)));
+    k.push_back(real_key("schedule_points", "1", "damaged: gain-schedule points over the spin-up",
+                         ftc(&FaultTolerantControllerParams::schedule_points)));
 
     // Sensors.
     {
@@ -189,75 +239,120 @@ const std::vector<KeyEntry>& key_table() {
       k.push_back(e);
     }
     auto sens = [](auto getter) { return getter; };
-    k.push_back(real_key("imu_rate_hz", "Hz", "IMU sampling rate", sens([](SimulationConfig& c) -> double& { return c.sensors.imu_rate_hz; })));
-    k.push_back(real_key("mag_rate_hz", "Hz", "magnetometer sampling rate", sens([](SimulationConfig& c) -> double& { return c.sensors.mag_rate_hz; })));
-#define AFCKF_GYRO(member) [](SimulationConfig& c) -> auto& { return c.sensors.gyro.member; }
-#define AFCKF_ACC(member) [](SimulationConfig& c) -> auto& { return c.sensors.acc.member; }
-#define AFCKF_MAG(member) [](SimulationConfig& c) -> auto& { return c.sensors.mag.member; }
+    k.push_back(real_key("imu_rate_hz", "Hz", "IMU sampling rate",
+                         sens([](SimulationConfig& c) -> double& { return c.sensors.imu_rate_hz; })));
+    k.push_back(real_key("mag_rate_hz", "Hz", "magnetometer sampling rate",
+                         sens([](SimulationConfig& c) -> double& { return c.sensors.mag_rate_hz; })));
+#define AFCKF_GYRO(member) \
+  [](SimulationConfig & c) -> auto& { return c.sensors.gyro.member; }
+#define AFCKF_ACC(member) \
+  [](SimulationConfig & c) -> auto& { return c.sensors.acc.member; }
+#define AFCKF_MAG(member) \
+  [](SimulationConfig & c) -> auto& { return c.sensors.mag.member; }
     k.push_back(bool_key("gyro_bias", "gyro constant bias", AFCKF_GYRO(bias_on)));
-    k.push_back(real_key("gyro_bias_max_deg_s", "deg/s", "gyro bias bound per axis (calibrated 0.5; datasheet 20)", AFCKF_GYRO(bias_max_rad_s), kRadPerDeg));
+    k.push_back(real_key("gyro_bias_max_deg_s", "deg/s", "gyro bias bound per axis (calibrated 0.5; datasheet 20)",
+                         AFCKF_GYRO(bias_max_rad_s), kRadPerDeg));
     k.push_back(bool_key("gyro_scale", "gyro scale-factor error", AFCKF_GYRO(scale_on)));
-    k.push_back(real_key("gyro_scale_max", "1", "gyro scale-factor error bound (calibrated 0.003; datasheet 0.03)", AFCKF_GYRO(scale_max)));
+    k.push_back(real_key("gyro_scale_max", "1", "gyro scale-factor error bound (calibrated 0.003; datasheet 0.03)",
+                         AFCKF_GYRO(scale_max)));
     k.push_back(bool_key("gyro_misalignment", "gyro cross-axis coupling", AFCKF_GYRO(misalignment_on)));
-    k.push_back(real_key("gyro_misalignment_max", "1", "gyro cross-axis bound (calibrated 0.003; datasheet 0.02)", AFCKF_GYRO(misalignment_max)));
+    k.push_back(real_key("gyro_misalignment_max", "1", "gyro cross-axis bound (calibrated 0.003; datasheet 0.02)",
+                         AFCKF_GYRO(misalignment_max)));
     k.push_back(bool_key("gyro_g_sensitivity", "gyro linear-acceleration sensitivity", AFCKF_GYRO(g_sensitivity_on)));
-    k.push_back(real_key("gyro_g_sensitivity_deg_s_per_g", "deg/s/g", "g-sensitivity bound per matrix entry (datasheet 0.1)", AFCKF_GYRO(g_sensitivity_rad_s_per_m_s2), kRadPerDeg / kStandardGravity));
+    k.push_back(real_key("gyro_g_sensitivity_deg_s_per_g", "deg/s/g",
+                         "g-sensitivity bound per matrix entry (datasheet 0.1)",
+                         AFCKF_GYRO(g_sensitivity_rad_s_per_m_s2), kRadPerDeg / kStandardGravity));
     k.push_back(bool_key("gyro_noise", "gyro white noise", AFCKF_GYRO(noise_on)));
-    k.push_back(real_key("gyro_noise_density_deg_s_sqrt_hz", "deg/s/sqrt(Hz)", "gyro noise density (datasheet 0.005)", AFCKF_GYRO(noise_density_rad_s_sqrt_hz), kRadPerDeg));
-    k.push_back(real_key("gyro_noise_bandwidth_hz", "Hz", "gyro noise bandwidth (256 Hz low-pass)", AFCKF_GYRO(noise_bandwidth_hz)));
+    k.push_back(real_key("gyro_noise_density_deg_s_sqrt_hz", "deg/s/sqrt(Hz)", "gyro noise density (datasheet 0.005)",
+                         AFCKF_GYRO(noise_density_rad_s_sqrt_hz), kRadPerDeg));
+    k.push_back(real_key("gyro_noise_bandwidth_hz", "Hz", "gyro noise bandwidth (256 Hz low-pass)",
+                         AFCKF_GYRO(noise_bandwidth_hz)));
     k.push_back(bool_key("gyro_bias_walk", "gyro bias random walk", AFCKF_GYRO(bias_walk_on)));
-    k.push_back(real_key("gyro_bias_walk_deg_s_sqrt_s", "deg/s/sqrt(s)", "gyro bias random walk (assumption)", AFCKF_GYRO(bias_walk_rad_s_sqrt_s), kRadPerDeg));
+    k.push_back(real_key("gyro_bias_walk_deg_s_sqrt_s", "deg/s/sqrt(s)", "gyro bias random walk (assumption)",
+                         AFCKF_GYRO(bias_walk_rad_s_sqrt_s), kRadPerDeg));
     k.push_back(bool_key("gyro_saturation", "gyro clips at its full-scale range", AFCKF_GYRO(saturation_on)));
-    k.push_back(real_key("gyro_range_deg_s", "deg/s", "gyro full-scale range (Bebop 2: 1000; option 2000)", AFCKF_GYRO(range_rad_s), kRadPerDeg));
+    k.push_back(real_key("gyro_range_deg_s", "deg/s", "gyro full-scale range (Bebop 2: 1000; option 2000)",
+                         AFCKF_GYRO(range_rad_s), kRadPerDeg));
     k.push_back(bool_key("gyro_quantisation", "gyro ADC quantisation", AFCKF_GYRO(quantisation_on)));
     k.push_back(real_key("gyro_bits", "bits", "gyro ADC resolution (LSB = range / 2^(bits-1))", AFCKF_GYRO(bits)));
     k.push_back(bool_key("gyro_vibration", "rotor-frequency angular vibration", AFCKF_GYRO(vibration_on)));
-    k.push_back(real_key("gyro_vibration_rad_s", "rad/s", "angular vibration per rotor at 1000 rad/s (assumption)", AFCKF_GYRO(vibration_rad_s)));
+    k.push_back(real_key("gyro_vibration_rad_s", "rad/s", "angular vibration per rotor at 1000 rad/s (assumption)",
+                         AFCKF_GYRO(vibration_rad_s)));
     k.push_back(bool_key("acc_bias", "accelerometer offset", AFCKF_ACC(bias_on)));
-    k.push_back(real_key("acc_bias_max_xy_mg", "mg", "accelerometer x/y offset bound (calibrated 20; datasheet 50)", AFCKF_ACC(bias_max_xy_m_s2), 1e-3 * kStandardGravity));
-    k.push_back(real_key("acc_bias_max_z_mg", "mg", "accelerometer z offset bound (calibrated 20; datasheet 80)", AFCKF_ACC(bias_max_z_m_s2), 1e-3 * kStandardGravity));
+    k.push_back(real_key("acc_bias_max_xy_mg", "mg", "accelerometer x/y offset bound (calibrated 20; datasheet 50)",
+                         AFCKF_ACC(bias_max_xy_m_s2), 1e-3 * kStandardGravity));
+    k.push_back(real_key("acc_bias_max_z_mg", "mg", "accelerometer z offset bound (calibrated 20; datasheet 80)",
+                         AFCKF_ACC(bias_max_z_m_s2), 1e-3 * kStandardGravity));
     k.push_back(bool_key("acc_scale", "accelerometer scale-factor error", AFCKF_ACC(scale_on)));
-    k.push_back(real_key("acc_scale_max", "1", "accelerometer scale bound (calibrated 0.003; datasheet 0.03)", AFCKF_ACC(scale_max)));
+    k.push_back(real_key("acc_scale_max", "1", "accelerometer scale bound (calibrated 0.003; datasheet 0.03)",
+                         AFCKF_ACC(scale_max)));
     k.push_back(bool_key("acc_misalignment", "accelerometer cross-axis coupling", AFCKF_ACC(misalignment_on)));
-    k.push_back(real_key("acc_misalignment_max", "1", "accelerometer cross-axis bound (calibrated 0.003; datasheet 0.02)", AFCKF_ACC(misalignment_max)));
+    k.push_back(real_key("acc_misalignment_max", "1",
+                         "accelerometer cross-axis bound (calibrated 0.003; datasheet 0.02)",
+                         AFCKF_ACC(misalignment_max)));
     k.push_back(bool_key("acc_noise", "accelerometer white noise", AFCKF_ACC(noise_on)));
-    k.push_back(real_key("acc_noise_density_ug_sqrt_hz", "ug/sqrt(Hz)", "accelerometer noise density (datasheet 400)", AFCKF_ACC(noise_density_m_s2_sqrt_hz), 1e-6 * kStandardGravity));
-    k.push_back(real_key("acc_noise_bandwidth_hz", "Hz", "accelerometer noise bandwidth (260 Hz low-pass)", AFCKF_ACC(noise_bandwidth_hz)));
+    k.push_back(real_key("acc_noise_density_ug_sqrt_hz", "ug/sqrt(Hz)", "accelerometer noise density (datasheet 400)",
+                         AFCKF_ACC(noise_density_m_s2_sqrt_hz), 1e-6 * kStandardGravity));
+    k.push_back(real_key("acc_noise_bandwidth_hz", "Hz", "accelerometer noise bandwidth (260 Hz low-pass)",
+                         AFCKF_ACC(noise_bandwidth_hz)));
     k.push_back(bool_key("acc_bias_walk", "accelerometer offset random walk", AFCKF_ACC(bias_walk_on)));
-    k.push_back(real_key("acc_bias_walk_ug_sqrt_s", "ug/sqrt(s)", "accelerometer offset random walk (assumption)", AFCKF_ACC(bias_walk_m_s2_sqrt_s), 1e-6 * kStandardGravity));
+    k.push_back(real_key("acc_bias_walk_ug_sqrt_s", "ug/sqrt(s)", "accelerometer offset random walk (assumption)",
+                         AFCKF_ACC(bias_walk_m_s2_sqrt_s), 1e-6 * kStandardGravity));
     k.push_back(bool_key("acc_saturation", "accelerometer clips at its range", AFCKF_ACC(saturation_on)));
-    k.push_back(real_key("acc_range_g", "g", "accelerometer full-scale range", AFCKF_ACC(range_m_s2), kStandardGravity));
+    k.push_back(
+        real_key("acc_range_g", "g", "accelerometer full-scale range", AFCKF_ACC(range_m_s2), kStandardGravity));
     k.push_back(bool_key("acc_quantisation", "accelerometer ADC quantisation", AFCKF_ACC(quantisation_on)));
     k.push_back(real_key("acc_bits", "bits", "accelerometer ADC resolution", AFCKF_ACC(bits)));
     k.push_back(bool_key("acc_vibration", "rotor-frequency vibration", AFCKF_ACC(vibration_on)));
-    k.push_back(real_key("acc_vibration_m_s2", "m/s^2", "in-plane vibration per rotor at 1000 rad/s (assumption)", AFCKF_ACC(vibration_m_s2)));
-    k.push_back(real_key("acc_vibration_vertical_ratio", "1", "vertical / in-plane vibration amplitude", AFCKF_ACC(vibration_vertical_ratio)));
-    k.push_back(bool_key("lever_arm", "IMU offset from the centre of mass (centrifugal and angular-acceleration terms)", AFCKF_ACC(lever_arm_on)));
-    k.push_back(real_key("lever_arm_x_m", "m", "IMU offset from the CoM, body x", [](SimulationConfig& c) -> double& { return c.sensors.acc.lever_arm_m.x(); }));
-    k.push_back(real_key("lever_arm_y_m", "m", "IMU offset from the CoM, body y", [](SimulationConfig& c) -> double& { return c.sensors.acc.lever_arm_m.y(); }));
-    k.push_back(real_key("lever_arm_z_m", "m", "IMU offset from the CoM, body z", [](SimulationConfig& c) -> double& { return c.sensors.acc.lever_arm_m.z(); }));
-    k.push_back(real_key("mag_field_north", "1", "earth-field direction, north component (NED, normalised internally)", [](SimulationConfig& c) -> double& { return c.sensors.mag.field_direction_ned.x(); }));
-    k.push_back(real_key("mag_field_east", "1", "earth-field direction, east component", [](SimulationConfig& c) -> double& { return c.sensors.mag.field_direction_ned.y(); }));
-    k.push_back(real_key("mag_field_down", "1", "earth-field direction, down component", [](SimulationConfig& c) -> double& { return c.sensors.mag.field_direction_ned.z(); }));
-    k.push_back(real_key("mag_field_strength_uT", "uT", "earth-field magnitude (Delft: 49)", AFCKF_MAG(field_strength_uT)));
+    k.push_back(real_key("acc_vibration_m_s2", "m/s^2", "in-plane vibration per rotor at 1000 rad/s (assumption)",
+                         AFCKF_ACC(vibration_m_s2)));
+    k.push_back(real_key("acc_vibration_vertical_ratio", "1", "vertical / in-plane vibration amplitude",
+                         AFCKF_ACC(vibration_vertical_ratio)));
+    k.push_back(bool_key("lever_arm", "IMU offset from the centre of mass (centrifugal and angular-acceleration terms)",
+                         AFCKF_ACC(lever_arm_on)));
+    k.push_back(real_key("lever_arm_x_m", "m", "IMU offset from the CoM, body x",
+                         [](SimulationConfig& c) -> double& { return c.sensors.acc.lever_arm_m.x(); }));
+    k.push_back(real_key("lever_arm_y_m", "m", "IMU offset from the CoM, body y",
+                         [](SimulationConfig& c) -> double& { return c.sensors.acc.lever_arm_m.y(); }));
+    k.push_back(real_key("lever_arm_z_m", "m", "IMU offset from the CoM, body z",
+                         [](SimulationConfig& c) -> double& { return c.sensors.acc.lever_arm_m.z(); }));
+    k.push_back(real_key("mag_field_north", "1", "earth-field direction, north component (NED, normalised internally)",
+                         [](SimulationConfig& c) -> double& { return c.sensors.mag.field_direction_ned.x(); }));
+    k.push_back(real_key("mag_field_east", "1", "earth-field direction, east component",
+                         [](SimulationConfig& c) -> double& { return c.sensors.mag.field_direction_ned.y(); }));
+    k.push_back(real_key("mag_field_down", "1", "earth-field direction, down component",
+                         [](SimulationConfig& c) -> double& { return c.sensors.mag.field_direction_ned.z(); }));
+    k.push_back(
+        real_key("mag_field_strength_uT", "uT", "earth-field magnitude (Delft: 49)", AFCKF_MAG(field_strength_uT)));
     k.push_back(bool_key("mag_hard_iron", "magnetometer hard-iron offset", AFCKF_MAG(hard_iron_on)));
-    k.push_back(real_key("mag_hard_iron_max_uT", "uT", "hard-iron bound per axis (calibrated 3; raw up to 0.8 x field)", AFCKF_MAG(hard_iron_max_uT)));
+    k.push_back(real_key("mag_hard_iron_max_uT", "uT", "hard-iron bound per axis (calibrated 3; raw up to 0.8 x field)",
+                         AFCKF_MAG(hard_iron_max_uT)));
     k.push_back(bool_key("mag_soft_iron", "magnetometer soft-iron distortion", AFCKF_MAG(soft_iron_on)));
     k.push_back(real_key("mag_soft_iron_max", "1", "soft-iron bound per symmetric entry", AFCKF_MAG(soft_iron_max)));
     k.push_back(bool_key("mag_mounting", "magnetometer mounting rotation", AFCKF_MAG(mounting_on)));
     k.push_back(real_key("mag_mount_roll_deg", "deg", "magnetometer mounting roll", AFCKF_MAG(mount_roll_deg)));
-    k.push_back(real_key("mag_mount_pitch_deg", "deg", "magnetometer mounting pitch (raw Bebop 2: 8.5)", AFCKF_MAG(mount_pitch_deg)));
-    k.push_back(real_key("mag_mount_yaw_deg", "deg", "magnetometer mounting yaw (raw Bebop 2: 180)", AFCKF_MAG(mount_yaw_deg)));
-    k.push_back(real_key("mag_mount_residual_max_deg", "deg", "random mounting residual bound per axis", AFCKF_MAG(mount_residual_max_rad), kRadPerDeg));
+    k.push_back(real_key("mag_mount_pitch_deg", "deg", "magnetometer mounting pitch (raw Bebop 2: 8.5)",
+                         AFCKF_MAG(mount_pitch_deg)));
+    k.push_back(
+        real_key("mag_mount_yaw_deg", "deg", "magnetometer mounting yaw (raw Bebop 2: 180)", AFCKF_MAG(mount_yaw_deg)));
+    k.push_back(real_key("mag_mount_residual_max_deg", "deg", "random mounting residual bound per axis",
+                         AFCKF_MAG(mount_residual_max_rad), kRadPerDeg));
     k.push_back(bool_key("mag_motor_field", "body-fixed field of the motor currents", AFCKF_MAG(motor_field_on)));
-    k.push_back(real_key("mag_motor_field_uT_per_A", "uT/A", "motor-current field per motor per ampere (assumption)", AFCKF_MAG(motor_field_uT_per_A)));
-    k.push_back(real_key("mag_position_x_m", "m", "magnetometer position, body x", [](SimulationConfig& c) -> double& { return c.sensors.mag.position_m.x(); }));
-    k.push_back(real_key("mag_position_y_m", "m", "magnetometer position, body y", [](SimulationConfig& c) -> double& { return c.sensors.mag.position_m.y(); }));
-    k.push_back(real_key("mag_position_z_m", "m", "magnetometer position, body z", [](SimulationConfig& c) -> double& { return c.sensors.mag.position_m.z(); }));
-    k.push_back(real_key("motor_efficiency", "1", "motor efficiency for the current model", AFCKF_MAG(motor_efficiency)));
-    k.push_back(real_key("battery_voltage_v", "V", "battery voltage for the current model", AFCKF_MAG(battery_voltage_v)));
+    k.push_back(real_key("mag_motor_field_uT_per_A", "uT/A", "motor-current field per motor per ampere (assumption)",
+                         AFCKF_MAG(motor_field_uT_per_A)));
+    k.push_back(real_key("mag_position_x_m", "m", "magnetometer position, body x",
+                         [](SimulationConfig& c) -> double& { return c.sensors.mag.position_m.x(); }));
+    k.push_back(real_key("mag_position_y_m", "m", "magnetometer position, body y",
+                         [](SimulationConfig& c) -> double& { return c.sensors.mag.position_m.y(); }));
+    k.push_back(real_key("mag_position_z_m", "m", "magnetometer position, body z",
+                         [](SimulationConfig& c) -> double& { return c.sensors.mag.position_m.z(); }));
+    k.push_back(
+        real_key("motor_efficiency", "1", "motor efficiency for the current model", AFCKF_MAG(motor_efficiency)));
+    k.push_back(
+        real_key("battery_voltage_v", "V", "battery voltage for the current model", AFCKF_MAG(battery_voltage_v)));
     k.push_back(bool_key("mag_noise", "magnetometer white noise", AFCKF_MAG(noise_on)));
-    k.push_back(real_key("mag_noise_uT", "uT", "magnetometer noise per sample (assumption: 2 LSB)", AFCKF_MAG(noise_uT)));
+    k.push_back(
+        real_key("mag_noise_uT", "uT", "magnetometer noise per sample (assumption: 2 LSB)", AFCKF_MAG(noise_uT)));
     k.push_back(bool_key("mag_quantisation", "magnetometer quantisation", AFCKF_MAG(quantisation_on)));
     k.push_back(real_key("mag_lsb_uT", "uT", "magnetometer resolution (AK8963 16 bit: 0.15)", AFCKF_MAG(lsb_uT)));
 #undef AFCKF_GYRO
@@ -320,8 +415,7 @@ std::string validate_plan(const FlightPlan& p, double imu_rate_hz) {
     return "move_distance_m, climb_m and yaw_step_deg must be finite";
   if (!(p.gust_sigma_m_s >= 0.0) || !(p.gust_time_constant_s > 0.0))
     return "gust_sigma_m_s must be >= 0 and gust_time_constant_s > 0";
-  if (imu_rate_hz * p.substeps < 2000.0)
-    return "imu_rate_hz x substeps must be >= 2000 Hz (RK4 step rate)";
+  if (imu_rate_hz * p.substeps < 2000.0) return "imu_rate_hz x substeps must be >= 2000 Hz (RK4 step rate)";
   return "";
 }
 
@@ -382,8 +476,8 @@ SimulationConfig make_config(const std::string& scenario,
   if (problem.empty() && !(f.axis_error_scale_rad > 0.0 && f.transverse_rate_scale_rad_s > 0.0 &&
                            f.pair_command_scale_rad_s > 0.0 && f.opposite_command_scale_rad_s > 0.0))
     problem = "the LQR scales (axis_error_scale_deg, ..._scale_rad_s) must be > 0";
-  if (problem.empty() && !(f.schedule_points >= 2 && f.schedule_points <= 64 &&
-                           f.schedule_points == std::floor(f.schedule_points)))
+  if (problem.empty() &&
+      !(f.schedule_points >= 2 && f.schedule_points <= 64 && f.schedule_points == std::floor(f.schedule_points)))
     problem = "schedule_points must be an integer in [2, 64]";
   for (const PositionLoopParams* loop : {&std::as_const(c.healthy.position), &f.position})
     if (problem.empty() && !(loop->natural_frequency_rad_s > 0.0 && loop->damping_ratio > 0.0 &&
@@ -411,8 +505,7 @@ FlightReference flight_reference(const FlightPlan& plan, double t) {
     const double start = plan.first_move_s + leg * period;
     if (start + plan.move_duration_s > last_end || start > t) break;
     const int k = leg % 4;
-    const Vec3 delta(kDirX[k] * plan.move_distance_m, kDirY[k] * plan.move_distance_m,
-                     kClimb[k] * plan.climb_m);
+    const Vec3 delta(kDirX[k] * plan.move_distance_m, kDirY[k] * plan.move_distance_m, kClimb[k] * plan.climb_m);
     const double yaw_delta = kYaw[k] * plan.yaw_step_deg * kRadPerDeg;
     double s, ds, dds;
     quintic((t - start) / plan.move_duration_s, &s, &ds, &dds);

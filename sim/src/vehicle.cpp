@@ -12,8 +12,7 @@ std::string VehicleParams::validate() const {
   if (!positive(mass_kg)) return "mass_kg must be > 0";
   if (!positive(inertia_xx_kg_m2) || !positive(inertia_yy_kg_m2) || !positive(inertia_zz_kg_m2))
     return "inertia_xx/yy/zz_kg_m2 must be > 0";
-  if (!std::isfinite(inertia_xz_kg_m2) ||
-      inertia_xz_kg_m2 * inertia_xz_kg_m2 >= inertia_xx_kg_m2 * inertia_zz_kg_m2)
+  if (!std::isfinite(inertia_xz_kg_m2) || inertia_xz_kg_m2 * inertia_xz_kg_m2 >= inertia_xx_kg_m2 * inertia_zz_kg_m2)
     return "inertia_xz_kg_m2 makes the inertia indefinite";
   if (!positive(rotor_arm_x_m) || !positive(rotor_arm_y_m)) return "rotor_arm_x/y_m must be > 0";
   if (!(propeller_inertia_kg_m2 >= 0.0)) return "propeller_inertia_kg_m2 must be >= 0";
@@ -32,12 +31,11 @@ std::string VehicleParams::validate() const {
 
 VehicleModel::VehicleModel(const VehicleParams& p) : params(p) {
   inertia << p.inertia_xx_kg_m2, 0.0, p.inertia_xz_kg_m2,  //
-      0.0, p.inertia_yy_kg_m2, 0.0,                       //
+      0.0, p.inertia_yy_kg_m2, 0.0,                        //
       p.inertia_xz_kg_m2, 0.0, p.inertia_zz_kg_m2;
   inertia_inverse = inertia.inverse();
   const double ax = p.rotor_arm_x_m, ay = p.rotor_arm_y_m;
-  rotor_position_m = {Vec3(ax, ay, 0.0), Vec3(ax, -ay, 0.0), Vec3(-ax, -ay, 0.0),
-                      Vec3(-ax, ay, 0.0)};
+  rotor_position_m = {Vec3(ax, ay, 0.0), Vec3(ax, -ay, 0.0), Vec3(-ax, -ay, 0.0), Vec3(-ax, ay, 0.0)};
   spin_sign = {+1.0, -1.0, +1.0, -1.0};
   thrust_max_n = p.thrust_coefficient * p.rotor_speed_max_rad_s * p.rotor_speed_max_rad_s;
   body_drag = Vec3(p.body_drag_roll, p.body_drag_pitch, p.body_drag_yaw);
@@ -51,12 +49,11 @@ double rotor_speed_rate(const VehicleModel& model, double speed, double command,
                     p.rotor_acceleration_max_rad_s2);
 }
 
-VehicleVector vehicle_derivative(const VehicleModel& model, const VehicleVector& x,
-                                 const VehicleInputs& in, VehicleLoads* loads) {
+VehicleVector vehicle_derivative(const VehicleModel& model, const VehicleVector& x, const VehicleInputs& in,
+                                 VehicleLoads* loads) {
   const auto& p = model.params;
   const Vec4 q_wxyz = x.segment<4>(kQuat);
-  const Mat3 rotation = Quat(q_wxyz[0], q_wxyz[1], q_wxyz[2], q_wxyz[3]).normalized()
-                            .toRotationMatrix();
+  const Mat3 rotation = Quat(q_wxyz[0], q_wxyz[1], q_wxyz[2], q_wxyz[3]).normalized().toRotationMatrix();
   const Vec3 velocity = x.segment<3>(kVel);
   const Vec3 rate = x.segment<3>(kRate);
 
@@ -66,8 +63,7 @@ VehicleVector vehicle_derivative(const VehicleModel& model, const VehicleVector&
   VehicleVector dx;
   for (int i = 0; i < kRotorCount; ++i) {
     const double speed = x[kRotorSpeed + i];
-    const double speed_rate =
-        rotor_speed_rate(model, speed, in.rotor_speed_command_rad_s[i], in.rotor_alive[i]);
+    const double speed_rate = rotor_speed_rate(model, speed, in.rotor_speed_command_rad_s[i], in.rotor_alive[i]);
     dx[kRotorSpeed + i] = speed_rate;
     dx[kRotorAngle + i] = in.rotor_alive[i] ? model.spin_sign[i] * speed : 0.0;
     if (!in.rotor_alive[i]) continue;
@@ -89,8 +85,7 @@ VehicleVector vehicle_derivative(const VehicleModel& model, const VehicleVector&
   const Vec3 gravity_enu(0.0, 0.0, -p.mass_kg * p.gravity_m_s2);
   const Vec3 accel = (thrust_enu + drag_enu + gravity_enu) / p.mass_kg;
   const Vec3 h(0.0, 0.0, momentum_z), h_rate(0.0, 0.0, momentum_rate_z);
-  const Vec3 angular_accel =
-      angular_acceleration(model.inertia, model.inertia_inverse, rate, torque, h, h_rate);
+  const Vec3 angular_accel = angular_acceleration(model.inertia, model.inertia_inverse, rate, torque, h, h_rate);
 
   dx.segment<3>(kPos) = velocity;
   dx.segment<3>(kVel) = accel;
@@ -107,16 +102,14 @@ VehicleVector vehicle_derivative(const VehicleModel& model, const VehicleVector&
   return dx;
 }
 
-VehicleVector vehicle_rk4_step(const VehicleModel& model, const VehicleVector& x,
-                               const VehicleInputs& in, double dt) {
-  VehicleVector next = rk4_step(
-      x, dt, [&](const VehicleVector& y) { return vehicle_derivative(model, y, in, nullptr); });
+VehicleVector vehicle_rk4_step(const VehicleModel& model, const VehicleVector& x, const VehicleInputs& in, double dt) {
+  VehicleVector next =
+      rk4_step(x, dt, [&](const VehicleVector& y) { return vehicle_derivative(model, y, in, nullptr); });
   next.segment<4>(kQuat).normalize();
   for (int i = 0; i < kRotorCount; ++i) {
-    next[kRotorSpeed + i] = in.rotor_alive[i]
-                                ? std::clamp(next[kRotorSpeed + i], model.params.rotor_speed_min_rad_s,
-                                             model.params.rotor_speed_max_rad_s)
-                                : 0.0;
+    next[kRotorSpeed + i] = in.rotor_alive[i] ? std::clamp(next[kRotorSpeed + i], model.params.rotor_speed_min_rad_s,
+                                                           model.params.rotor_speed_max_rad_s)
+                                              : 0.0;
     next[kRotorAngle + i] = std::remainder(next[kRotorAngle + i], 2.0 * kPi);
   }
   return next;
@@ -135,8 +128,8 @@ VehicleVector hover_state(const VehicleModel& model, const Vec3& position, const
 namespace {
 
 // Residual of the relaxed-hover conditions for u = (n_x, n_y, r, T_pair).
-Eigen::Vector4d relaxed_hover_residual(const VehicleModel& model, int failed, int opposite,
-                                       double rho, const Eigen::Vector4d& u) {
+Eigen::Vector4d relaxed_hover_residual(const VehicleModel& model, int failed, int opposite, double rho,
+                                       const Eigen::Vector4d& u) {
   const auto& p = model.params;
   const double nz2 = 1.0 - u[0] * u[0] - u[1] * u[1];
   const Vec3 n(u[0], u[1], std::sqrt(std::max(nz2, 1e-12)));
@@ -149,8 +142,7 @@ Eigen::Vector4d relaxed_hover_residual(const VehicleModel& model, int failed, in
     const double thrust_i = (i == opposite ? rho : 1.0) * pair_thrust;
     const double speed = std::sqrt(std::max(thrust_i, 0.0) / p.thrust_coefficient);
     const Vec3& r = model.rotor_position_m[i];
-    torque += Vec3(r.y() * thrust_i, -r.x() * thrust_i,
-                   -model.spin_sign[i] * p.torque_coefficient * speed * speed);
+    torque += Vec3(r.y() * thrust_i, -r.x() * thrust_i, -model.spin_sign[i] * p.torque_coefficient * speed * speed);
     momentum_z += model.spin_sign[i] * p.propeller_inertia_kg_m2 * speed;
     total_thrust += thrust_i;
   }
@@ -176,8 +168,7 @@ RelaxedHover solve_relaxed_hover(const VehicleModel& model, int failed_rotor, do
   // Net reaction torque: the pair spins opposite to the failed rotor, the opposite rotor
   // like it, so the body turns against the failed rotor's spin direction.
   const double yaw_sign = model.spin_sign[failed_rotor];  // pair has −s_f; reaction −s·k_τΩ²
-  const double yaw_torque =
-      p.torque_coefficient / p.thrust_coefficient * pair_thrust0 * (2.0 - rho);
+  const double yaw_torque = p.torque_coefficient / p.thrust_coefficient * pair_thrust0 * (2.0 - rho);
   const double r0 = yaw_sign * std::sqrt(yaw_torque / std::max(p.body_drag_yaw, 1e-9));
   Eigen::Vector4d u(0.0, 0.0, r0, pair_thrust0);
   for (int iteration = 0; iteration < 100; ++iteration) {
@@ -207,16 +198,15 @@ RelaxedHover solve_relaxed_hover(const VehicleModel& model, int failed_rotor, do
   out.pair_thrust_n = u[3];
   out.opposite_thrust_n = rho * u[3];
   out.tilt_rad = std::acos(std::clamp(out.primary_axis_body.z(), -1.0, 1.0));
-  if (!std::isfinite(u.sum()) || u[3] <= 0.0 || u[3] > model.thrust_max_n ||
-      out.opposite_thrust_n > model.thrust_max_n)
+  if (!std::isfinite(u.sum()) || u[3] <= 0.0 || u[3] > model.thrust_max_n || out.opposite_thrust_n > model.thrust_max_n)
     out.converged = false;
   return out;
 }
 
 double motor_current_a(const VehicleModel& model, double rotor_speed_rad_s, double efficiency,
                        double battery_voltage_v) {
-  const double power_w = model.params.torque_coefficient * std::abs(rotor_speed_rad_s) *
-                         rotor_speed_rad_s * rotor_speed_rad_s;
+  const double power_w =
+      model.params.torque_coefficient * std::abs(rotor_speed_rad_s) * rotor_speed_rad_s * rotor_speed_rad_s;
   return power_w / (efficiency * battery_voltage_v);
 }
 

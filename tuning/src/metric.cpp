@@ -65,8 +65,7 @@ double trial_error(const ErrorMetrics& m, Metric metric, const std::vector<doubl
     case Metric::kPaper:
       return w.at(0) * m.euler_rms_deg.roll + w.at(1) * m.euler_rms_deg.pitch + w.at(2) * m.euler_rms_deg.yaw;
     case Metric::kBroadTotal: return w.at(0) * m.total_rmse_deg;
-    case Metric::kBroadHeadingInclination:
-      return w.at(0) * m.heading_rmse_deg + w.at(1) * m.inclination_rmse_deg;
+    case Metric::kBroadHeadingInclination: return w.at(0) * m.heading_rmse_deg + w.at(1) * m.inclination_rmse_deg;
     case Metric::kInclination: return w.at(0) * m.inclination_rmse_deg;
   }
   return std::numeric_limits<double>::quiet_NaN();

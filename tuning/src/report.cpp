@@ -28,8 +28,8 @@ std::string Summary::brief_report() const {
   if (best_test)
     os << ", test " << fixed(*initial_test, 4) << " -> " << fixed(*best_test, 4) << " (improvement "
        << percent(*test_improvement()) << ")";
-  os << "; " << evaluations << " evaluations in " << fixed(elapsed_s, 1) << " s (" << algorithm << ", metric "
-     << metric << ")";
+  os << "; " << evaluations << " evaluations in " << fixed(elapsed_s, 1) << " s (" << algorithm << ", metric " << metric
+     << ")";
   return os.str();
 }
 
@@ -43,8 +43,8 @@ void settings_table(const Summary& s, std::ostream& os) {
   os << "| seed | " << s.seed << " |\n";
   os << "| evaluation budget | " << s.max_evals << " |\n";
   os << "| time budget | " << fixed(s.max_time_s, 1) << " s |\n";
-  os << "| evaluations | " << s.evaluations << " (global " << s.global_evaluations << ", local "
-     << s.local_evaluations << ", invalid " << s.invalid_evaluations << ") |\n";
+  os << "| evaluations | " << s.evaluations << " (global " << s.global_evaluations << ", local " << s.local_evaluations
+     << ", invalid " << s.invalid_evaluations << ") |\n";
   os << "| elapsed | " << fixed(s.elapsed_s, 2) << " s |\n";
   if (!s.global_termination.empty()) os << "| global phase ended | " << s.global_termination << " |\n";
   if (!s.local_termination.empty()) os << "| local phase ended | " << s.local_termination << " |\n";
@@ -80,8 +80,11 @@ void parameter_table(const Summary& s, std::ostream& os) {
     const bool is_free = it != s.free_parameters.end();
     os << "| " << spec.name << " | " << (is_free ? "yes" : "no") << " | " << format_exact(s.initial.get(spec.name))
        << " | " << format_exact(s.best.get(spec.name)) << " | "
-       << (is_free ? detail::range_text(it->lower, it->upper) : std::string("fixed"))
-       << " | " << (spec.scale == ParamScale::kLog ? "log" : "linear") << (spec.kind == ParamKind::kInteger ? ", integer" : spec.kind == ParamKind::kBoolean ? ", boolean" : "")
+       << (is_free ? detail::range_text(it->lower, it->upper) : std::string("fixed")) << " | "
+       << (spec.scale == ParamScale::kLog ? "log" : "linear")
+       << (spec.kind == ParamKind::kInteger   ? ", integer"
+           : spec.kind == ParamKind::kBoolean ? ", boolean"
+                                              : "")
        << " | " << spec.unit << " |\n";
   }
 }
@@ -108,15 +111,15 @@ std::string Summary::trace_csv() const {
 
 std::string Summary::best_ini() const {
   std::ostringstream os;
-  os << "afckf tune: filter " << filter << ", metric " << metric << " (weights " << join_numbers(weights)
-     << "), init " << init << "\n";
-  os << "algorithm " << algorithm << ", max evals " << max_evals << ", max time " << fixed(max_time_s, 1)
-     << " s, seed " << seed << "\n";
+  os << "afckf tune: filter " << filter << ", metric " << metric << " (weights " << join_numbers(weights) << "), init "
+     << init << "\n";
+  os << "algorithm " << algorithm << ", max evals " << max_evals << ", max time " << fixed(max_time_s, 1) << " s, seed "
+     << seed << "\n";
   os << "train objective: defaults " << format_exact(initial_train) << ", tuned " << format_exact(best_train) << " ("
      << train_trials.size() << " trials: " << join(train_trials, " ") << ")\n";
   if (best_test)
-    os << "test objective: defaults " << format_exact(*initial_test) << ", tuned " << format_exact(*best_test)
-       << " (" << test_trials.size() << " trials: " << join(test_trials, " ") << ")\n";
+    os << "test objective: defaults " << format_exact(*initial_test) << ", tuned " << format_exact(*best_test) << " ("
+       << test_trials.size() << " trials: " << join(test_trials, " ") << ")\n";
   os << evaluations << " evaluations in " << fixed(elapsed_s, 1) << " s";
   return best.to_ini(os.str());
 }
@@ -131,8 +134,8 @@ std::string CrossValidationSummary::report() const {
     os << "| " << k + 1 << " | " << join(r.test_trials, ", ") << " | " << fixed(r.initial_train, 4) << " | "
        << fixed(r.best_train, 4) << " | " << fixed(*r.initial_test, 4) << " | " << fixed(*r.best_test, 4) << " |\n";
   }
-  const double gain = mean_initial_heldout != 0.0 ? (mean_initial_heldout - mean_best_heldout) / mean_initial_heldout
-                                                  : 0.0;
+  const double gain =
+      mean_initial_heldout != 0.0 ? (mean_initial_heldout - mean_best_heldout) / mean_initial_heldout : 0.0;
   os << "\nMean held-out objective: defaults " << fixed(mean_initial_heldout, 4) << ", tuned "
      << fixed(mean_best_heldout, 4) << " (improvement " << percent(gain) << ")\n";
   return os.str();

@@ -56,8 +56,7 @@ std::vector<std::string> SearchSpace::apply_fixes(const std::vector<std::string>
   return fixed_names;
 }
 
-void SearchSpace::choose_free(const std::vector<std::string>& free_names,
-                              const std::vector<std::string>& fixed_names) {
+void SearchSpace::choose_free(const std::vector<std::string>& free_names, const std::vector<std::string>& fixed_names) {
   std::vector<std::string> wanted;
   for (const auto& name : free_names) {
     require_known(base_, name, "--free");
@@ -134,7 +133,8 @@ ParamSet SearchSpace::params_at(const std::vector<double>& u) const {
     throw Error("search point has " + std::to_string(u.size()) + " coordinates, space has " +
                 std::to_string(dims_.size()));
   ParamSet p = base_;
-  for (std::size_t k = 0; k < dims_.size(); ++k) p.set(dims_[k].name, value_at(k, u[k]), ParamOrigin{ParamSource::kTuner, "tuner"});
+  for (std::size_t k = 0; k < dims_.size(); ++k)
+    p.set(dims_[k].name, value_at(k, u[k]), ParamOrigin{ParamSource::kTuner, "tuner"});
   return p;
 }
 

@@ -72,8 +72,7 @@ class Run {
     return e.value;
   }
 
-  static double callback(const std::vector<double>& u, std::vector<double>& /*grad: derivative-free*/,
-                         void* data) {
+  static double callback(const std::vector<double>& u, std::vector<double>& /*grad: derivative-free*/, void* data) {
     return static_cast<Run*>(data)->evaluate_unit(u);
   }
 
@@ -166,8 +165,7 @@ Summary start_summary(const FilterInfo& filter, const std::vector<const Trial*>&
 
 /// The global phase: `global_fraction` of what is left when a local polish follows, all of
 /// it otherwise. Returns how it ended ("" when there was no budget for it).
-std::string global_phase(Run& run, const detail::AlgorithmChoice& algorithm, const TunerOptions& options,
-                         unsigned n) {
+std::string global_phase(Run& run, const detail::AlgorithmChoice& algorithm, const TunerOptions& options, unsigned n) {
   const int budget = algorithm.local ? static_cast<int>(std::lround(options.global_fraction * run.evaluations_left()))
                                      : run.evaluations_left();
   const double seconds = algorithm.local ? options.global_fraction * run.time_left() : run.time_left();
@@ -176,8 +174,8 @@ std::string global_phase(Run& run, const detail::AlgorithmChoice& algorithm, con
   nlopt::opt opt = detail::make_optimizer(*algorithm.global, n, budget, seconds);
   if (*algorithm.global == nlopt::G_MLSL_LDS) {
     // Each MLSL local search is a short BOBYQA run, so several starts fit the budget.
-    nlopt::opt local = detail::make_optimizer(nlopt::LN_BOBYQA, n, std::max(static_cast<int>(4 * n + 10), budget / 8),
-                                              0.0);
+    nlopt::opt local =
+        detail::make_optimizer(nlopt::LN_BOBYQA, n, std::max(static_cast<int>(4 * n + 10), budget / 8), 0.0);
     local.set_xtol_abs(1e-3);
     local.set_ftol_rel(1e-4);
     opt.set_local_optimizer(local);

@@ -119,13 +119,12 @@ inline Quat timing_initial_attitude(const Trial& trial) {
 
 /// Registers BM_Step/<filter>/<label> for every name in `filters` (all must be in
 /// `registry`), each timing update + attitude over `trial` with the filter's parameters in
-/// `params` (its defaults when it has no entry there). The benchmarks keep `trial` and the factory alive themselves. Returns the
-/// registered benchmarks so callers can set MinTime, Repetitions, ... on them.
-/// Throws std::invalid_argument for an unknown filter or an empty trial.
+/// `params` (its defaults when it has no entry there). The benchmarks keep `trial` and the factory alive themselves.
+/// Returns the registered benchmarks so callers can set MinTime, Repetitions, ... on them. Throws std::invalid_argument
+/// for an unknown filter or an empty trial.
 inline std::vector<benchmark::internal::Benchmark*> register_step_benchmarks(
-    const Registry& registry, const std::vector<std::string>& filters,
-    std::shared_ptr<const Trial> trial, const std::string& label,
-    const std::map<std::string, ParamSet>& params = {}) {
+    const Registry& registry, const std::vector<std::string>& filters, std::shared_ptr<const Trial> trial,
+    const std::string& label, const std::map<std::string, ParamSet>& params = {}) {
   if (!trial || trial->samples.empty())
     throw std::invalid_argument("register_step_benchmarks: trial '" + label + "' has no samples");
   const Quat q0 = timing_initial_attitude(*trial);
@@ -158,8 +157,7 @@ inline std::vector<benchmark::internal::Benchmark*> register_step_benchmarks(
       state.counters[kSamplesPerSecond] = benchmark::Counter(steps, benchmark::Counter::kIsRate);
     };
     registered.push_back(
-        benchmark::RegisterBenchmark(step_benchmark_name(name, label).c_str(), body)
-            ->Unit(benchmark::kNanosecond));
+        benchmark::RegisterBenchmark(step_benchmark_name(name, label).c_str(), body)->Unit(benchmark::kNanosecond));
   }
   return registered;
 }
@@ -167,14 +165,14 @@ inline std::vector<benchmark::internal::Benchmark*> register_step_benchmarks(
 /// Median per-step time of one filter on one trial.
 struct StepTiming {
   std::string filter;
-  std::string label;               ///< the trial label in the benchmark name
-  std::string benchmark_name;      ///< BM_Step/<filter>/<label>
-  double ns_per_sample = 0.0;      ///< median over the repetitions, ns (CPU time)
-  double ns_per_sample_min = 0.0;  ///< fastest repetition, ns
-  double ns_per_sample_max = 0.0;  ///< slowest repetition, ns
-  double samples_per_second = 0.0; ///< 1e9 / ns_per_sample
-  int repetitions = 0;             ///< repetitions that ran without error
-  std::int64_t iterations = 0;     ///< steps timed in one repetition (the last)
+  std::string label;                ///< the trial label in the benchmark name
+  std::string benchmark_name;       ///< BM_Step/<filter>/<label>
+  double ns_per_sample = 0.0;       ///< median over the repetitions, ns (CPU time)
+  double ns_per_sample_min = 0.0;   ///< fastest repetition, ns
+  double ns_per_sample_max = 0.0;   ///< slowest repetition, ns
+  double samples_per_second = 0.0;  ///< 1e9 / ns_per_sample
+  int repetitions = 0;              ///< repetitions that ran without error
+  std::int64_t iterations = 0;      ///< steps timed in one repetition (the last)
 };
 
 /// A Google Benchmark reporter that records the time per sample (ns) of every
@@ -182,8 +180,7 @@ struct StepTiming {
 /// optional display reporter (e.g. a ConsoleReporter for progress).
 class StepTimingCollector : public benchmark::BenchmarkReporter {
  public:
-  explicit StepTimingCollector(benchmark::BenchmarkReporter* forward = nullptr)
-      : forward_(forward) {}
+  explicit StepTimingCollector(benchmark::BenchmarkReporter* forward = nullptr) : forward_(forward) {}
 
   bool ReportContext(const Context& context) override {
     return forward_ == nullptr || forward_->ReportContext(context);
@@ -233,10 +230,8 @@ inline double median_of(std::vector<double> values) {
 /// `display` (optional) also receives the runs, e.g. a benchmark::ConsoleReporter.
 /// Throws std::invalid_argument for an unknown filter, an empty trial, min_time_s ≤ 0 or
 /// repetitions < 1, and std::runtime_error when a filter produced no timing.
-inline std::vector<StepTiming> measure_step_times(const Registry& registry,
-                                                  const std::vector<std::string>& filters,
-                                                  const Trial& trial, double min_time_s,
-                                                  int repetitions,
+inline std::vector<StepTiming> measure_step_times(const Registry& registry, const std::vector<std::string>& filters,
+                                                  const Trial& trial, double min_time_s, int repetitions,
                                                   const std::map<std::string, ParamSet>& params = {},
                                                   benchmark::BenchmarkReporter* display = nullptr) {
   if (!(min_time_s > 0.0) || !std::isfinite(min_time_s))

@@ -21,8 +21,7 @@ namespace afckf {
 
 /// corrected = M (raw − b), for any scalar (double or ceres::Jet).
 template <typename T>
-Eigen::Matrix<T, 3, 1> apply_calibration(const Eigen::Matrix<T, 3, 3>& matrix,
-                                         const Eigen::Matrix<T, 3, 1>& offset,
+Eigen::Matrix<T, 3, 1> apply_calibration(const Eigen::Matrix<T, 3, 3>& matrix, const Eigen::Matrix<T, 3, 1>& offset,
                                          const Eigen::Matrix<T, 3, 1>& raw) {
   return matrix * (raw - offset);
 }
@@ -31,8 +30,7 @@ Eigen::Matrix<T, 3, 1> apply_calibration(const Eigen::Matrix<T, 3, 3>& matrix,
 /// reads (the simulator's error model). Identification residuals that must live in the
 /// sensor's own space (where its noise is white) predict raw readings with it.
 template <typename T>
-Eigen::Matrix<T, 3, 1> apply_distortion(const Eigen::Matrix<T, 3, 3>& distortion,
-                                        const Eigen::Matrix<T, 3, 1>& offset,
+Eigen::Matrix<T, 3, 1> apply_distortion(const Eigen::Matrix<T, 3, 3>& distortion, const Eigen::Matrix<T, 3, 1>& offset,
                                         const Eigen::Matrix<T, 3, 1>& truth) {
   return distortion * truth + offset;
 }

@@ -31,8 +31,7 @@ void write_csv_trial(const Trial& trial, const std::string& path);
 std::string format_csv_trial(const Trial& trial);
 
 /// Writes estimates: t, q_w, q_x, q_y, q_z, roll_deg, pitch_deg, yaw_deg.
-void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& estimates,
-                         const std::string& path);
+void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& estimates, const std::string& path);
 
 /// A trace: the estimates and a filter's diagnostic signals per sample, as CSV:
 ///   t, eval, q_w, q_x, q_y, q_z, roll_deg, pitch_deg, yaw_deg,
@@ -40,8 +39,7 @@ void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& 
 ///    err_inclination_deg when the trial has truth], then one column per signal.
 /// Errors as in metrics.hpp (Euler est − ref wrapped; BROAD angles); eval is the trial's
 /// evaluation flag (1 when absent). Throws std::invalid_argument when the sizes disagree.
-std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estimates,
-                             const DiagnosticTrace& trace);
+std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estimates, const DiagnosticTrace& trace);
 
 /// Writes `text` to `path` atomically (temporary file, then rename): readers never see a
 /// half-written file. Throws std::runtime_error naming the path on failure.

@@ -19,9 +19,9 @@ struct AxisTriple {
 };
 
 struct ErrorMetrics {
-  std::size_t samples = 0;     ///< samples evaluated
-  AxisTriple euler_rms_deg;    ///< paper: RMS of Euler-angle errors, deg
-  AxisTriple euler_var_deg2;   ///< paper: variance of Euler-angle errors, deg²
+  std::size_t samples = 0;            ///< samples evaluated
+  AxisTriple euler_rms_deg;           ///< paper: RMS of Euler-angle errors, deg
+  AxisTriple euler_var_deg2;          ///< paper: variance of Euler-angle errors, deg²
   double total_rmse_deg = 0.0;        ///< BROAD
   double heading_rmse_deg = 0.0;      ///< BROAD
   double inclination_rmse_deg = 0.0;  ///< BROAD

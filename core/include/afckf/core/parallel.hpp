@@ -37,7 +37,7 @@ class ThreadPool {
   void parallel_for(std::size_t n, const std::function<void(std::size_t)>& body);
 
  private:
-  void work();             // takes indices of the current loop until none is left
+  void work();  // takes indices of the current loop until none is left
   void worker_main();
 
   std::vector<std::thread> workers_;

@@ -29,16 +29,16 @@ enum class ParamKind {
 enum class ParamScale { kLinear, kLog };
 
 struct ParamSpec {
-  std::string name = {};                   ///< identifier, [a-z0-9_]+
+  std::string name = {};  ///< identifier, [a-z0-9_]+
   ParamKind kind = ParamKind::kReal;
   double default_value = 0.0;
-  double lower = 0.0;                      ///< inclusive bound (booleans 0, choices 0)
-  double upper = 0.0;                      ///< inclusive bound (booleans 1, choices n − 1)
+  double lower = 0.0;  ///< inclusive bound (booleans 0, choices 0)
+  double upper = 0.0;  ///< inclusive bound (booleans 1, choices n − 1)
   ParamScale scale = ParamScale::kLinear;
-  std::string unit = {};                   ///< e.g. "rad/s"; "1" for unitless, "" for flags
-  std::string meaning = {};                ///< one line: what it does and why it exists
-  bool tunable = true;                     ///< false for constants that describe the sensor or switch parts
-  std::vector<std::string> choices = {};   ///< labels of a kChoice parameter
+  std::string unit = {};                  ///< e.g. "rad/s"; "1" for unitless, "" for flags
+  std::string meaning = {};               ///< one line: what it does and why it exists
+  bool tunable = true;                    ///< false for constants that describe the sensor or switch parts
+  std::vector<std::string> choices = {};  ///< labels of a kChoice parameter
 
   /// Integer, boolean or choice: only whole numbers.
   bool discrete() const { return kind != ParamKind::kReal; }

@@ -44,7 +44,7 @@ std::optional<double> calibration_quantity(const Calibration& calibration, Senso
 /// unless a parameter file or --set gives it: priority default < sensor/calibration < file <
 /// command line (ParamSource).
 struct FilterInput {
-  std::string param = {};   ///< the parameter it sets
+  std::string param = {};                                ///< the parameter it sets
   SensorQuantity quantity = SensorQuantity::kGyroNoise;  ///< where the value comes from
 };
 
@@ -142,12 +142,11 @@ ParamField<Params> param(T Params::*member, ParamSpec spec) {
     spec.kind = ParamKind::kReal;
   }
   spec.default_value = static_cast<double>(Params{}.*member);
-  return ParamField<Params>{
-      std::move(spec), [member](const Params& p) { return static_cast<double>(p.*member); },
-      [member](Params& p, double v) {
-        if constexpr (std::is_same_v<T, bool>) p.*member = v != 0.0;
-        else p.*member = static_cast<T>(v);
-      }};
+  return ParamField<Params>{std::move(spec), [member](const Params& p) { return static_cast<double>(p.*member); },
+                            [member](Params& p, double v) {
+                              if constexpr (std::is_same_v<T, bool>) p.*member = v != 0.0;
+                              else p.*member = static_cast<T>(v);
+                            }};
 }
 
 /// The Params struct for a ParamSet of this schema.

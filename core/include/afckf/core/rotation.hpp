@@ -35,10 +35,8 @@ inline Quat from_wxyz(const Vec4& v) { return Quat(v[0], v[1], v[2], v[3]); }
 /// Hamilton product p ⊗ r of two [w, x, y, z] 4-vectors (for filters that keep the
 /// quaternion as a 4-vector state; same convention as quat_multiply).
 inline Vec4 quat_multiply_wxyz(const Vec4& p, const Vec4& r) {
-  return {p[0] * r[0] - p[1] * r[1] - p[2] * r[2] - p[3] * r[3],
-          p[0] * r[1] + p[1] * r[0] + p[2] * r[3] - p[3] * r[2],
-          p[0] * r[2] - p[1] * r[3] + p[2] * r[0] + p[3] * r[1],
-          p[0] * r[3] + p[1] * r[2] - p[2] * r[1] + p[3] * r[0]};
+  return {p[0] * r[0] - p[1] * r[1] - p[2] * r[2] - p[3] * r[3], p[0] * r[1] + p[1] * r[0] + p[2] * r[3] - p[3] * r[2],
+          p[0] * r[2] - p[1] * r[3] + p[2] * r[0] + p[3] * r[1], p[0] * r[3] + p[1] * r[2] - p[2] * r[1] + p[3] * r[0]};
 }
 
 /// Hamilton product p ⊗ r (paper eq. 6 with its first factor read as [p1 p2 p3 p4]).
@@ -74,9 +72,7 @@ inline Quat from_rotation_matrix(const Mat3& r) {
 }
 
 /// Returns q or −q, whichever has w >= 0 (both are the same rotation).
-inline Quat canonical(const Quat& q) {
-  return q.w() < 0 ? Quat(-q.w(), -q.x(), -q.y(), -q.z()) : q;
-}
+inline Quat canonical(const Quat& q) { return q.w() < 0 ? Quat(-q.w(), -q.x(), -q.y(), -q.z()) : q; }
 
 /// Exact exponential map: rotation vector (axis·angle, rad) to unit quaternion.
 /// Uses the series of sin(x)/x near zero so tiny rotations keep full precision.
@@ -98,9 +94,7 @@ inline Vec3 quat_log(const Quat& q_in) {
 }
 
 /// Rotation angle of q in [0, π] (rad).
-inline double rotation_angle(const Quat& q) {
-  return 2.0 * std::atan2(q.vec().norm(), std::abs(q.w()));
-}
+inline double rotation_angle(const Quat& q) { return 2.0 * std::atan2(q.vec().norm(), std::abs(q.w())); }
 
 /// Wraps an angle to (−π, π].
 inline double wrap_pi(double a) {
@@ -120,8 +114,8 @@ inline Quat quat_from_euler(double roll, double pitch, double yaw) {
   const double cr = std::cos(0.5 * roll), sr = std::sin(0.5 * roll);
   const double cp = std::cos(0.5 * pitch), sp = std::sin(0.5 * pitch);
   const double cy = std::cos(0.5 * yaw), sy = std::sin(0.5 * yaw);
-  return Quat(cy * cp * cr + sy * sp * sr, cy * cp * sr - sy * sp * cr,
-              cy * sp * cr + sy * cp * sr, sy * cp * cr - cy * sp * sr);
+  return Quat(cy * cp * cr + sy * sp * sr, cy * cp * sr - sy * sp * cr, cy * sp * cr + sy * cp * sr,
+              sy * cp * cr - cy * sp * sr);
 }
 inline Quat quat_from_euler(const EulerZYX& e) { return quat_from_euler(e.roll, e.pitch, e.yaw); }
 
@@ -162,13 +156,9 @@ inline Quat q_nwu_from_enu() { return Quat(std::sqrt(0.5), 0.0, 0.0, -std::sqrt(
 inline Quat q_ned_from_enu() { return Quat(0.0, std::sqrt(0.5), std::sqrt(0.5), 0.0); }
 
 inline Quat attitude_enu_to_nwu(const Quat& q_enu) { return quat_multiply(q_nwu_from_enu(), q_enu); }
-inline Quat attitude_nwu_to_enu(const Quat& q_nwu) {
-  return quat_multiply(quat_conjugate(q_nwu_from_enu()), q_nwu);
-}
+inline Quat attitude_nwu_to_enu(const Quat& q_nwu) { return quat_multiply(quat_conjugate(q_nwu_from_enu()), q_nwu); }
 inline Quat attitude_enu_to_ned(const Quat& q_enu) { return quat_multiply(q_ned_from_enu(), q_enu); }
-inline Quat attitude_ned_to_enu(const Quat& q_ned) {
-  return quat_multiply(quat_conjugate(q_ned_from_enu()), q_ned);
-}
+inline Quat attitude_ned_to_enu(const Quat& q_ned) { return quat_multiply(quat_conjugate(q_ned_from_enu()), q_ned); }
 
 /// True when every component of v is finite.
 inline bool all_finite(const Vec3& v) { return v.allFinite(); }

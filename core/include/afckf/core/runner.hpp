@@ -24,8 +24,7 @@ Quat initial_attitude(const Trial& trial, InitMode mode);
 
 /// Runs a fresh estimator from `info` with `params` over the trial; returns one attitude
 /// per sample (after its update).
-std::vector<Quat> run_filter(const FilterInfo& info, const ParamSet& params, const Trial& trial,
-                             InitMode mode);
+std::vector<Quat> run_filter(const FilterInfo& info, const ParamSet& params, const Trial& trial, InitMode mode);
 /// Resets `estimator` to the initial attitude of `mode` and runs it over the trial; one
 /// attitude per sample.
 std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, InitMode mode);
@@ -51,7 +50,6 @@ struct DiagnosticTrace {
 
 /// run_estimator from `q0` that also records the estimator's diagnostics into `trace`
 /// (cleared first). The estimates are the same as without a trace.
-std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const Quat& q0,
-                                DiagnosticTrace& trace);
+std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const Quat& q0, DiagnosticTrace& trace);
 
 }  // namespace afckf

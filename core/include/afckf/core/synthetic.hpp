@@ -15,10 +15,10 @@ namespace afckf {
 
 struct SyntheticOptions {
   std::string name = "synthetic";
-  double duration_s = 10.0;   ///< s
-  double rate_hz = 200.0;     ///< IMU rate, Hz
-  int mag_every = 1;          ///< a fresh magnetometer sample every N IMU samples (≥ 1)
-  bool with_mag = true;       ///< false gives a 6D trial
+  double duration_s = 10.0;                  ///< s
+  double rate_hz = 200.0;                    ///< IMU rate, Hz
+  int mag_every = 1;                         ///< a fresh magnetometer sample every N IMU samples (≥ 1)
+  bool with_mag = true;                      ///< false gives a 6D trial
   Quat initial_attitude = Quat::Identity();  ///< body → ENU at t = 0
   /// Body angular rate, rad/s, as a function of time; zero when empty.
   std::function<Vec3(double)> body_rate_rad_s;

@@ -24,13 +24,13 @@ struct MargSample {
 /// What is known about the sensors of a trial: used by filters (rates, range, field norm)
 /// and written in the CSV header as `# key = value` lines (see README).
 struct SensorDescription {
-  double imu_rate_hz = 100.0;         ///< nominal IMU sampling rate, Hz
-  double mag_rate_hz = 0.0;           ///< magnetometer rate, Hz; 0 when the trial has none
-  bool has_mag = false;               ///< false for 6D (IMU-only) trials
-  double gyro_noise_rad_s = 0.0;      ///< white-noise sigma per sample, rad/s (0: unknown)
-  double acc_noise_m_s2 = 0.0;        ///< white-noise sigma per sample, m/s² (0: unknown)
-  double mag_noise = 0.0;             ///< white-noise sigma per sample, mag unit (0: unknown)
-  double gyro_range_rad_s = 0.0;      ///< full-scale gyro range, rad/s (0: unknown)
+  double imu_rate_hz = 100.0;              ///< nominal IMU sampling rate, Hz
+  double mag_rate_hz = 0.0;                ///< magnetometer rate, Hz; 0 when the trial has none
+  bool has_mag = false;                    ///< false for 6D (IMU-only) trials
+  double gyro_noise_rad_s = 0.0;           ///< white-noise sigma per sample, rad/s (0: unknown)
+  double acc_noise_m_s2 = 0.0;             ///< white-noise sigma per sample, m/s² (0: unknown)
+  double mag_noise = 0.0;                  ///< white-noise sigma per sample, mag unit (0: unknown)
+  double gyro_range_rad_s = 0.0;           ///< full-scale gyro range, rad/s (0: unknown)
   double gravity_m_s2 = kStandardGravity;  ///< local |g|, m/s²
   /// Local earth field in ENU, magnetometer unit; zero when unknown. Its norm is the
   /// reference the magnetic-disturbance detectors compare against.
@@ -46,11 +46,11 @@ struct SensorDescription {
 
 /// A recording: samples, optional truth, optional evaluation mask, sensor description.
 struct Trial {
-  std::string name;                 ///< e.g. file stem "02_undisturbed_slow_rotation_B"
-  std::string source;               ///< path it was read from, or "sim:<scenario>"
+  std::string name;    ///< e.g. file stem "02_undisturbed_slow_rotation_B"
+  std::string source;  ///< path it was read from, or "sim:<scenario>"
   std::vector<MargSample> samples;
-  std::vector<Quat> truth;          ///< body→ENU attitude per sample; empty when unknown
-  std::vector<std::uint8_t> eval;   ///< 1 where errors count; empty means all samples
+  std::vector<Quat> truth;         ///< body→ENU attitude per sample; empty when unknown
+  std::vector<std::uint8_t> eval;  ///< 1 where errors count; empty means all samples
   SensorDescription sensor;
   /// Free `# key = value` header lines that are not sensor keys (scenario, seed, ...),
   /// kept in order and written back.

@@ -194,42 +194,42 @@ struct AfckfParams {
 /// What one update computed, kept for the diagnostics (Estimator::read_diagnostics) and
 /// the accessors below. Reset to these values at every step before they are computed.
 struct AfckfStepSignals {
-  bool norm_test_passed = false;  ///< |ξ| ≤ λ_a (eq. 35–36) this sample
-  bool accelerometer_used = false;  ///< the EKF update of eq. 32–35 was made
-  Vec3 acc_corrected = Vec3::Zero();  ///< â_cor of eq. 15 (units of g); 0 without acc
-  Vec4 q_previous = Vec4(1, 0, 0, 0);  ///< q_{t−1}, whose up direction the step compares
-  Vec3 acc_measured = Vec3::Zero();  ///< what B and D used: â_cor or its low-pass; 0 without
-  bool at_rest = false;           ///< RestDetector: at rest, the bias follows the gyro
-  double step_size = 0.0;         ///< μ_t (eq. 24); 0 when the gate was closed
-  bool magnetometer_used = false; ///< a fresh magnetometer sample entered eq. 46
-  double field_error = 0.0;       ///< |‖m_t‖ − ‖b_e‖| before the clip of eq. 50, mag unit
-  double field_membership = 0.0;  ///< y(ρ_|m|) of eq. 47
-  double rate_membership = 0.0;   ///< y(ω_ψ) of eq. 48
-  double yaw_gain = 0.0;          ///< κ of eq. 51 (0 when no magnetometer update)
-  double yaw_innovation_rad = 0.0;  ///< wrap(ψ_m − ψ_ω) entering eq. 46
+  bool norm_test_passed = false;          ///< |ξ| ≤ λ_a (eq. 35–36) this sample
+  bool accelerometer_used = false;        ///< the EKF update of eq. 32–35 was made
+  Vec3 acc_corrected = Vec3::Zero();      ///< â_cor of eq. 15 (units of g); 0 without acc
+  Vec4 q_previous = Vec4(1, 0, 0, 0);     ///< q_{t−1}, whose up direction the step compares
+  Vec3 acc_measured = Vec3::Zero();       ///< what B and D used: â_cor or its low-pass; 0 without
+  bool at_rest = false;                   ///< RestDetector: at rest, the bias follows the gyro
+  double step_size = 0.0;                 ///< μ_t (eq. 24); 0 when the gate was closed
+  bool magnetometer_used = false;         ///< a fresh magnetometer sample entered eq. 46
+  double field_error = 0.0;               ///< |‖m_t‖ − ‖b_e‖| before the clip of eq. 50, mag unit
+  double field_membership = 0.0;          ///< y(ρ_|m|) of eq. 47
+  double rate_membership = 0.0;           ///< y(ω_ψ) of eq. 48
+  double yaw_gain = 0.0;                  ///< κ of eq. 51 (0 when no magnetometer update)
+  double yaw_innovation_rad = 0.0;        ///< wrap(ψ_m − ψ_ω) entering eq. 46
   afckf_parts::YawRateFraction yaw_rate;  ///< ψ̇ of eq. 43/53, rad/s, as a fraction
-  int window = 1;                 ///< i of eq. 53, samples
+  int window = 1;                         ///< i of eq. 53, samples
 };
 
 struct AfckfState {
-  Vec4 q = Vec4(1, 0, 0, 0);    ///< C's quaternion [w, x, y, z] (roll/pitch source)
-  Mat4 covariance = Mat4::Identity();  ///< P of the AEKF
+  Vec4 q = Vec4(1, 0, 0, 0);            ///< C's quaternion [w, x, y, z] (roll/pitch source)
+  Mat4 covariance = Mat4::Identity();   ///< P of the AEKF
   Vec3 gyro_bias_rad_s = Vec3::Zero();  ///< b_ω,t of eq. 40
   /// δ_t = ψ_t − ψ_C,t: the blended yaw of eq. 46 (not averaged) relative to the Z-Y-X
   /// yaw of C's quaternion. ψ_t = ψ_C,t + δ_t is what eq. 43 propagates at the next step.
   double yaw_offset_rad = 0.0;
   afckf_parts::Vec2 yaw_offset_dir = afckf_parts::Vec2(1.0, 0.0);  ///< (cos δ_t, sin δ_t)
-  afckf_parts::CircularYawAverage yaw_window;  ///< eq. 52 ring buffer of δ_i (see afckf.cpp)
+  afckf_parts::CircularYawAverage yaw_window;                      ///< eq. 52 ring buffer of δ_i (see afckf.cpp)
   Vec3 acc_lowpass = Vec3::Zero();  ///< acc_lowpass_tau_s: the low-passed â_cor, body frame
   bool acc_lowpass_valid = false;   ///< false until the first usable accelerometer sample
   afckf_parts::RestDetector rest;   ///< rest_bias_tau_s
-  double t_mag_prev = std::numeric_limits<double>::quiet_NaN();  ///< last fresh magnetometer sample, s
-  double field_norm = 0.0;       ///< ‖b_e‖ in use (eq. 50); 0 until known
-  Quat attitude = Quat::Identity();  ///< output, body → ENU
+  double t_mag_prev = std::numeric_limits<double>::quiet_NaN();      ///< last fresh magnetometer sample, s
+  double field_norm = 0.0;                                           ///< ‖b_e‖ in use (eq. 50); 0 until known
+  Quat attitude = Quat::Identity();                                  ///< output, body → ENU
   afckf_parts::Vec2 output_turn = afckf_parts::Vec2(1.0, 0.0);       ///< (cos δ̄, sin δ̄) of the output
   afckf_parts::Vec2 output_half_turn = afckf_parts::Vec2(1.0, 0.0);  ///< its half angle
-  double gate_open_s = 0.0;      ///< time |‖â_cor‖ − 1| ≤ λ_a has held without a break, s
-  AfckfStepSignals last;         ///< what the last update computed (the diagnostics)
+  double gate_open_s = 0.0;  ///< time |‖â_cor‖ − 1| ≤ λ_a has held without a break, s
+  AfckfStepSignals last;     ///< what the last update computed (the diagnostics)
 };
 
 class Afckf final : public FilterBase<Afckf, AfckfParams, AfckfState> {
@@ -260,18 +260,18 @@ class Afckf final : public FilterBase<Afckf, AfckfParams, AfckfState> {
   void step(const MargSample& sample, double dt);
   // Derived coefficients (constant after construction).
   double gravity_m_s2_;
-  double inv_gravity_m_s2_;    ///< 1 / |g|
-  double acc_sigma_g_;         ///< σ_a / |g|
-  double gate_width_;          ///< λ_a, eq. 38 as read
-  afckf_parts::AccelerometerGate gate_;  ///< eq. 35–36 with λ_a
-  double rho_;                 ///< eq. 42
-  double windup_limit_;        ///< bias_windup_limit · λ_a (0: off)
+  double inv_gravity_m_s2_;                    ///< 1 / |g|
+  double acc_sigma_g_;                         ///< σ_a / |g|
+  double gate_width_;                          ///< λ_a, eq. 38 as read
+  afckf_parts::AccelerometerGate gate_;        ///< eq. 35–36 with λ_a
+  double rho_;                                 ///< eq. 42
+  double windup_limit_;                        ///< bias_windup_limit · λ_a (0: off)
   afckf_parts::LowPassGain acc_lowpass_gain_;  ///< Δt/(τ_acc + Δt)
   afckf_parts::LowPassGain rest_bias_gain_;    ///< Δt/(τ_rest + Δt)
-  double field_error_limit_;   ///< λ_m, eq. 49
-  double inv_field_error_limit_;  ///< 1/λ_m
-  double inv_gyro_saturation_;    ///< 1/ω_ψ,sat
-  double sensor_field_norm_;   ///< SensorDescription::field_norm (0: learn it)
+  double field_error_limit_;                   ///< λ_m, eq. 49
+  double inv_field_error_limit_;               ///< 1/λ_m
+  double inv_gyro_saturation_;                 ///< 1/ω_ψ,sat
+  double sensor_field_norm_;                   ///< SensorDescription::field_norm (0: learn it)
   bool use_magnetometer_;
   afckf_parts::MovingAverageWindow window_;  ///< eq. 53 with the paper's t in samples
   afckf_parts::FuzzyMembership field_membership_;

@@ -60,8 +60,8 @@ inline Vec3 centrifugal_acceleration(double yaw_rate_rad_s, double omega_1_m, do
 /// Eq. 14–15: a_cor = (a_measured − a_C) / |g|, dimensionless (1 = one g), with 1/|g| given
 /// (the filter divides once, at construction). Not re-normalised to unit length: its norm
 /// feeds the gate of eq. 35–36.
-inline Vec3 corrected_accelerometer(const Vec3& acc_m_s2, double yaw_rate_rad_s,
-                                    double omega_1_m, double omega_2_m, double inv_gravity_m_s2) {
+inline Vec3 corrected_accelerometer(const Vec3& acc_m_s2, double yaw_rate_rad_s, double omega_1_m, double omega_2_m,
+                                    double inv_gravity_m_s2) {
   return (acc_m_s2 - centrifugal_acceleration(yaw_rate_rad_s, omega_1_m, omega_2_m)) * inv_gravity_m_s2;
 }
 
@@ -85,8 +85,8 @@ inline Vec3 transport_body_vector(const Vec3& v, const Vec3& rate_rad_s, double 
 /// and a horizontal acceleration a changes it by ≈ a²/2g², so accelerations of up to ≈ 0.23 g
 /// (α = 3, σ_a = 0.05 m/s²) pass the gate and each accepted sample steps the tilt towards a
 /// wrong vertical.
-inline Vec3 transported_lowpass_step(const Vec3& state, const Vec3& sample, const Vec3& rate_rad_s,
-                                     double dt, double gain) {
+inline Vec3 transported_lowpass_step(const Vec3& state, const Vec3& sample, const Vec3& rate_rad_s, double dt,
+                                     double gain) {
   const Vec3 carried = transport_body_vector(state, rate_rad_s, dt);
   return carried + gain * (sample - carried);
 }
@@ -122,9 +122,7 @@ inline Vec3 gravity_direction_body(const Vec4& q) {
 }
 
 /// Eq. 21: f_g(q, ĝ, â_cor) = q* ⊗ ĝ ⊗ q − â_cor (vector part), ĝ = [0 0 0 1] (eq. 19).
-inline Vec3 gravity_residual(const Vec4& q, const Vec3& a_cor) {
-  return gravity_direction_body(q) - a_cor;
-}
+inline Vec3 gravity_residual(const Vec4& q, const Vec3& a_cor) { return gravity_direction_body(q) - a_cor; }
 
 /// Eq. 22: the 3×4 Jacobian J_g = ∂f_g/∂q of eq. 21 (the paper prints it as "J_gᵀ",
 /// docs/afckf.md; the gradient of eq. 18/23 is ∇f = J_gᵀ f_g).
@@ -135,8 +133,7 @@ inline Mat34 gravity_jacobian(const Vec4& q) { return gravity_objective_jacobian
 /// μ_t/Δt that this project adds: eq. 24 alone gives μ = 0 at rest, so the accelerometer
 /// could never correct a stationary filter. Expressing the floor per second keeps it
 /// independent of the sampling rate; mu_min_per_s = 0 is the paper's eq. 24 exactly.
-inline double gradient_step_size(const Vec3& rate_rad_s, double dt, double beta,
-                                 double mu_min_per_s) {
+inline double gradient_step_size(const Vec3& rate_rad_s, double dt, double beta, double mu_min_per_s) {
   return std::max(beta * 0.5 * rate_rad_s.norm(), mu_min_per_s) * dt;
 }
 
@@ -145,7 +142,7 @@ struct GradientStep {
   Vec4 quaternion = Vec4(1, 0, 0, 0);  ///< q_∇,t, re-normalised (eq. 3)
   Mat34 jacobian = Mat34::Zero();      ///< J_g(q_{t−1}) (eq. 22), reused by eq. 33
   double gradient_norm = 0.0;          ///< ‖∇f_g‖
-  bool valid = false;  ///< false when ∇f_g vanishes or is not finite (no direction)
+  bool valid = false;                  ///< false when ∇f_g vanishes or is not finite (no direction)
 };
 
 /// q_∇,t = q_{t−1} − μ ∇f_g/‖∇f_g‖ with ∇f_g = J_gᵀ(q_{t−1}) f_g(q_{t−1}, â_cor,t) (eq. 23),
@@ -188,9 +185,7 @@ inline Mat43 xi_matrix(const Vec4& q) {
 }
 
 /// Eq. 25: q̇_ω = ½ q ⊗ [0, ω].
-inline Vec4 quaternion_rate(const Vec4& q, const Vec3& rate_rad_s) {
-  return 0.5 * (xi_matrix(q) * rate_rad_s);
-}
+inline Vec4 quaternion_rate(const Vec4& q, const Vec3& rate_rad_s) { return 0.5 * (xi_matrix(q) * rate_rad_s); }
 
 /// Eq. 26/31 and the first AEKF step: q_ω,t = q_{t−1} + ½ q_{t−1} ⊗ [0, ω_cor,t] Δt, then
 /// normalised. Returns q_prev when the result has no direction.
@@ -220,8 +215,7 @@ inline Mat4 process_noise(const Vec4& q, double dt, double gyro_sigma_rad_s) {
 /// Eq. 33: R_t = μ_t²/‖∇f_g‖² · J_gᵀ Σ_acc² J_g (4×4), with Σ_acc = σ·I₃ (eq. 34) in units
 /// of g because â_cor is (eq. 15). R_t is singular along the direction that rotates q
 /// about earth z (the null space of J_g): gravity says nothing about yaw.
-inline Mat4 measurement_noise(const Mat34& jacobian, double step, double gradient_norm,
-                              double acc_sigma_g) {
+inline Mat4 measurement_noise(const Mat34& jacobian, double step, double gradient_norm, double acc_sigma_g) {
   const double scale = step * acc_sigma_g / gradient_norm;
   return (scale * scale) * (jacobian.transpose() * jacobian);
 }
@@ -274,8 +268,7 @@ inline constexpr double kCovarianceFloor = 1e-18;
 /// Jacobian once the update ignores the radial direction (see ekf_update), so the paper's
 /// choice is kept (test_afckf_accel_correction.cpp runs that spin).
 /// Q_t is evaluated at q_{t−1}, as eq. 30–31 define it (e_q,ω = ½ q_{t−1} ⊗ [0, e_ω] Δt).
-inline void ekf_predict(Vec4& q, Mat4& covariance, const Vec3& rate_rad_s, double dt,
-                        double gyro_sigma_rad_s) {
+inline void ekf_predict(Vec4& q, Mat4& covariance, const Vec3& rate_rad_s, double dt, double gyro_sigma_rad_s) {
   covariance += process_noise(q, dt, gyro_sigma_rad_s);
   q = predict_quaternion(q, rate_rad_s, dt);
 }
@@ -397,8 +390,8 @@ inline bool ekf_update(Vec4& q, Mat4& covariance, const Vec4& q_measured, const 
   if (!ldlt_factor(s, &factor)) return false;
   const Mat4 k = kalman_gain(covariance, factor);
   const Vec4 innovation = z - q;
-  const Vec4 q_new = q + k.col(0) * innovation[0] + k.col(1) * innovation[1] +
-                     k.col(2) * innovation[2] + k.col(3) * innovation[3];
+  const Vec4 q_new =
+      q + k.col(0) * innovation[0] + k.col(1) * innovation[1] + k.col(2) * innovation[2] + k.col(3) * innovation[3];
   const double n = q_new.norm();
   if (!(n > 1e-12) || !std::isfinite(n) || !k.allFinite()) return false;
   // P = (I − K) P, symmetric in exact arithmetic (P S⁻¹ P): its lower triangle is mirrored
@@ -438,15 +431,14 @@ inline bool ekf_update(Vec4& q, Mat4& covariance, const Vec4& q_measured, const 
 /// A 2×2 solve instead of 4×4, and q_∇ needs no yaw alignment (Bᵀ drops its heading).
 /// Returns false (and changes nothing) when S is not positive definite or the result is not
 /// finite.
-inline bool ekf_update_tilt(Vec4& q, Mat4& covariance, const Vec4& q_measured, const Mat34& jacobian,
-                            double r_scale) {
+inline bool ekf_update_tilt(Vec4& q, Mat4& covariance, const Vec4& q_measured, const Mat34& jacobian, double r_scale) {
   const double w = q[0], x = q[1], y = q[2], z = q[3];
   const Vec4 e_x(-x, w, -z, y), e_y(-y, z, w, -x), e_heading(-z, -y, x, w);
   const Vec4 meas = q.dot(q_measured) < 0.0 ? Vec4(-q_measured) : q_measured;
   const Vec4 d = meas - q;
   const double nu_x = e_x.dot(d), nu_y = e_y.dot(d);
   const Vec4 p_x = covariance * e_x, p_y = covariance * e_y;  // P B
-  const Vec3 j_x = jacobian * e_x, j_y = jacobian * e_y;       // J_g B
+  const Vec3 j_x = jacobian * e_x, j_y = jacobian * e_y;      // J_g B
   const double r2 = r_scale * r_scale;
   double s_xx = e_x.dot(p_x) + r2 * j_x.squaredNorm();
   double s_yy = e_y.dot(p_y) + r2 * j_y.squaredNorm();
@@ -494,14 +486,10 @@ inline double bias_integral_gain(double omega_d) { return std::sqrt(0.75) * omeg
 
 /// Eq. 40: ω_e,t = â_cor × (q_{t−1}* ⊗ [0, ĝ] ⊗ q_{t−1}), measured × predicted up direction
 /// in the body frame (Mahony's ω_mes). Zero along gravity: yaw bias is not observable.
-inline Vec3 gravity_error(const Vec3& a_cor, const Vec4& q_prev) {
-  return a_cor.cross(gravity_direction_body(q_prev));
-}
+inline Vec3 gravity_error(const Vec3& a_cor, const Vec4& q_prev) { return a_cor.cross(gravity_direction_body(q_prev)); }
 
 /// Angle between two non-zero vectors, rad (atan2 of |a × b| and a·b: accurate near 0 and π).
-inline double tilt_angle(const Vec3& a, const Vec3& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b));
-}
+inline double tilt_angle(const Vec3& a, const Vec3& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
 
 /// Anti-windup (added by this project): ω_e with its norm clipped at `limit`. The integral
 /// is meant to learn a slowly drifting bias, which shows as a small steady gravity error;
@@ -520,8 +508,7 @@ inline Vec3 clip_gravity_error(const Vec3& omega_e, double limit) {
 /// direction becomes [0, sin ε, cos ε] and â × ĝ = [−sin ε, 0, 0], so "+" would push the
 /// bias estimate away from the truth. The integral converges with the minus sign (as in
 /// Mahony's ḃ = −k_I ω_mes); tests/test_afckf_bias.cpp pins it.
-inline Vec3 bias_integral_step(const Vec3& bias_rad_s, const Vec3& omega_e, double rho,
-                               double dt) {
+inline Vec3 bias_integral_step(const Vec3& bias_rad_s, const Vec3& omega_e, double rho, double dt) {
   return bias_rad_s - (rho * dt) * omega_e;
 }
 
@@ -533,8 +520,8 @@ inline Vec3 bias_integral_step(const Vec3& bias_rad_s, const Vec3& omega_e, doub
 /// the component along the vertical; part E then integrates that component into the heading
 /// forever, and the magnetometer gain has to be large enough to pull it back. Sign: a bias
 /// along up that is too small makes ψ_ω run ahead of ψ_m (e < 0), which raises b along up.
-inline Vec3 heading_bias_step(const Vec3& bias_rad_s, double yaw_innovation_rad, double weight,
-                              double gain, double dt_mag, const Vec3& up_body) {
+inline Vec3 heading_bias_step(const Vec3& bias_rad_s, double yaw_innovation_rad, double weight, double gain,
+                              double dt_mag, const Vec3& up_body) {
   return bias_rad_s - (gain * weight * yaw_innovation_rad * dt_mag) * up_body;
 }
 
@@ -629,8 +616,7 @@ inline double euler_yaw_rate(const Vec3& rate_rad_s, const TiltTrig& tilt) {
 /// ψ̇ = (ω_y g_y + ω_z g_z)/(g_y² + g_z²), the same as euler_yaw_rate without computing the
 /// angles (|cos θ| floored at kMinCosPitch likewise).
 inline double euler_yaw_rate_from_gravity(const Vec3& rate_rad_s, const Vec3& up_body) {
-  const double c2 = std::max(up_body.y() * up_body.y() + up_body.z() * up_body.z(),
-                             kMinCosPitch * kMinCosPitch);
+  const double c2 = std::max(up_body.y() * up_body.y() + up_body.z() * up_body.z(), kMinCosPitch * kMinCosPitch);
   return (rate_rad_s.y() * up_body.y() + rate_rad_s.z() * up_body.z()) / c2;
 }
 
@@ -651,8 +637,7 @@ inline YawRateFraction euler_yaw_rate_fraction(const Vec3& rate_rad_s, const Vec
 inline Vec3 tilt_compensated_field(const Vec3& mag, const TiltTrig& t) {
   const double my_r = t.cos_roll * mag.y() - t.sin_roll * mag.z();  // R_x(φ) m, y
   const double mz_r = t.sin_roll * mag.y() + t.cos_roll * mag.z();  // R_x(φ) m, z
-  return {t.cos_pitch * mag.x() + t.sin_pitch * mz_r, my_r,
-          -t.sin_pitch * mag.x() + t.cos_pitch * mz_r};
+  return {t.cos_pitch * mag.x() + t.sin_pitch * mz_r, my_r, -t.sin_pitch * mag.x() + t.cos_pitch * mz_r};
 }
 
 /// Eq. 45 for ENU: the yaw ψ_m (Z-Y-X, from east towards north) that the levelled field
@@ -663,8 +648,7 @@ inline Vec3 tilt_compensated_field(const Vec3& mag, const TiltTrig& t) {
 ///     ψ_m = atan2(m_hx, m_hy) − ν.
 /// (The paper's "arctan(m_y/m_x) + ν" is the NED heading, clockwise from north; in ENU
 /// yaw, counter-clockwise from east, the declination enters with the opposite sign.)
-inline bool magnetometer_yaw(const Vec3& mag, const TiltTrig& tilt, double declination_rad,
-                             double* yaw_rad) {
+inline bool magnetometer_yaw(const Vec3& mag, const TiltTrig& tilt, double declination_rad, double* yaw_rad) {
   const Vec3 m_h = tilt_compensated_field(mag, tilt);
   const double h2 = m_h.x() * m_h.x() + m_h.y() * m_h.y();
   if (!(h2 > 1e-12 * mag.squaredNorm()) || !std::isfinite(h2)) return false;
@@ -682,14 +666,13 @@ inline bool magnetometer_yaw(const Vec3& mag, const TiltTrig& tilt, double decli
 /// form makes the yaw channel jump there, and BROAD's hand-held trials pass through it;
 /// docs/afckf.md has the jump measured).
 /// False when the field has no horizontal part in the earth frame.
-inline bool magnetometer_heading_offset(const Vec3& mag, const Vec4& q, double declination_rad,
-                                        double* offset_rad) {
+inline bool magnetometer_heading_offset(const Vec3& mag, const Vec4& q, double declination_rad, double* offset_rad) {
   const double w = q[0], x = q[1], y = q[2], z = q[3];
   // First two rows of R(q) (v_E = R v_B).
-  const double m_ex = (1.0 - 2.0 * (y * y + z * z)) * mag.x() + 2.0 * (x * y - w * z) * mag.y() +
-                      2.0 * (x * z + w * y) * mag.z();
-  const double m_ey = 2.0 * (x * y + w * z) * mag.x() + (1.0 - 2.0 * (x * x + z * z)) * mag.y() +
-                      2.0 * (y * z - w * x) * mag.z();
+  const double m_ex =
+      (1.0 - 2.0 * (y * y + z * z)) * mag.x() + 2.0 * (x * y - w * z) * mag.y() + 2.0 * (x * z + w * y) * mag.z();
+  const double m_ey =
+      2.0 * (x * y + w * z) * mag.x() + (1.0 - 2.0 * (x * x + z * z)) * mag.y() + 2.0 * (y * z - w * x) * mag.z();
   const double h2 = m_ex * m_ex + m_ey * m_ey;
   if (!(h2 > 1e-12 * mag.squaredNorm()) || !std::isfinite(h2)) return false;
   *offset_rad = wrap_angle(std::atan2(m_ex, m_ey) - declination_rad);
@@ -748,8 +731,7 @@ inline double fuzzy_gain(double y_field, double y_rate, const FuzzyRuleGains& g)
   const double yf = y_field, nf = 1.0 - y_field, yr = y_rate, nr = 1.0 - y_rate;
   const double w1 = std::min(yf, yr), w2 = std::min(yf, nr);
   const double w3 = std::min(nf, yr), w4 = std::min(nf, nr);
-  return (w1 * g.kappa_1 + w2 * g.kappa_2 + w3 * g.kappa_3 + w4 * g.kappa_4) /
-         (w1 + w2 + w3 + w4);
+  return (w1 * g.kappa_1 + w2 * g.kappa_2 + w3 * g.kappa_3 + w4 * g.kappa_4) / (w1 + w2 + w3 + w4);
 }
 
 /// Eq. 46 on the circle: ψ = ψ_ω + κ · wrap(ψ_m − ψ_ω), wrapped. Equal to the printed
@@ -764,8 +746,7 @@ inline constexpr int kMaxYawWindow = 64;
 
 /// Eq. 53: window i = t e^{−|ψ̇|}, rounded and clamped to [1, max_window]; t is in
 /// samples and ψ̇ in rad/s (the window shrinks as the yaw rate grows).
-inline int moving_average_window(double yaw_rate_rad_s, double scale_samples,
-                                 int max_window = kMaxYawWindow) {
+inline int moving_average_window(double yaw_rate_rad_s, double scale_samples, int max_window = kMaxYawWindow) {
   const double i = scale_samples * std::exp(-std::abs(yaw_rate_rad_s));
   if (!(i >= 1.0)) return 1;  // also NaN
   if (i >= static_cast<double>(max_window)) return max_window;
@@ -787,9 +768,7 @@ class MovingAverageWindow {
   int operator()(double yaw_rate_rad_s) const { return window_for(std::abs(yaw_rate_rad_s), 1.0); }
   /// The window for the rate |numerator| / denominator (denominator > 0), without dividing:
   /// r ≤ threshold ⇔ |numerator| ≤ threshold · denominator.
-  int operator()(double numerator, double denominator) const {
-    return window_for(std::abs(numerator), denominator);
-  }
+  int operator()(double numerator, double denominator) const { return window_for(std::abs(numerator), denominator); }
 
  private:
   int window_for(double n, double d) const {
@@ -798,13 +777,13 @@ class MovingAverageWindow {
     int lo = 0, hi = kMaxYawWindow - 2;  // threshold_[lo] ≥ r
     while (lo < hi) {
       const int mid = (lo + hi + 1) / 2;
-      if (n <= threshold_[mid] * d) lo = mid; else hi = mid - 1;
+      if (n <= threshold_[mid] * d) lo = mid;
+      else hi = mid - 1;
     }
     return lo + 2;
   }
 
  public:
-
  private:
   std::array<double, kMaxYawWindow - 1> threshold_{};
 };
@@ -904,17 +883,15 @@ inline Vec4 apply_half_turn(const Vec4& q, const Vec2& half) {
   return Vec4(hc * w - hs * z, hc * x - hs * y, hc * y + hs * x, hc * z + hs * w);
 }
 
-inline Vec4 turn_about_vertical(const Vec4& q, const Vec2& turn_dir) {
-  return apply_half_turn(q, half_turn(turn_dir));
-}
+inline Vec4 turn_about_vertical(const Vec4& q, const Vec2& turn_dir) { return apply_half_turn(q, half_turn(turn_dir)); }
 
 /// q with its Z-Y-X yaw replaced: quat_from_euler(φ(q), θ(q), ψ) for the yaw whose unit
 /// vector is `yaw_dir`, computed as R_z(ψ − ψ_q) ⊗ q. No trigonometric calls.
 inline Vec4 with_yaw(const Vec4& q, const Vec2& yaw_dir) {
   const Vec2 cur = yaw_direction(q);
   // e^{i(ψ − ψ_q)} = e^{iψ} e^{−iψ_q}
-  return turn_about_vertical(q, Vec2(yaw_dir.x() * cur.x() + yaw_dir.y() * cur.y(),
-                                     yaw_dir.y() * cur.x() - yaw_dir.x() * cur.y()));
+  return turn_about_vertical(
+      q, Vec2(yaw_dir.x() * cur.x() + yaw_dir.y() * cur.y(), yaw_dir.y() * cur.x() - yaw_dir.x() * cur.y()));
 }
 
 }  // namespace afckf::afckf_parts

@@ -21,8 +21,7 @@ struct GyroIntegrationState {
   Quat attitude = Quat::Identity();
 };
 
-class GyroIntegration final
-    : public FilterBase<GyroIntegration, GyroIntegrationParams, GyroIntegrationState> {
+class GyroIntegration final : public FilterBase<GyroIntegration, GyroIntegrationParams, GyroIntegrationState> {
  public:
   GyroIntegration(const GyroIntegrationParams& params, const SensorDescription& sensor);
   Quat attitude() const override { return state_.attitude; }

@@ -81,8 +81,8 @@ inline Vec3 madgwick_objective_gravity(const Vec4& q, const Vec3& acc_unit) {
 inline Mat34 madgwick_jacobian_gravity(const Vec4& q) { return gravity_objective_jacobian(q); }
 
 /// Eq. 31: f_g,b = [f_g(q, a); f_b(q, b, m)], f_b = q* ⊗ b ⊗ q − m.
-inline Vec6 madgwick_objective_marg(const Vec4& q, const MadgwickFieldReference& b,
-                                    const Vec3& acc_unit, const Vec3& mag_unit) {
+inline Vec6 madgwick_objective_marg(const Vec4& q, const MadgwickFieldReference& b, const Vec3& acc_unit,
+                                    const Vec3& mag_unit) {
   const double q1 = q[0], q2 = q[1], q3 = q[2], q4 = q[3];
   const double bx = b.north, bz = b.up;
   Vec6 f;
@@ -99,12 +99,10 @@ inline Mat64 madgwick_jacobian_marg(const Vec4& q, const MadgwickFieldReference&
   const double bx = b.north, bz = b.up;
   Mat64 j;
   j.topRows<3>() = madgwick_jacobian_gravity(q);
-  j.row(3) << -2.0 * bz * q3, 2.0 * bz * q4, -4.0 * bx * q3 - 2.0 * bz * q1,
-      -4.0 * bx * q4 + 2.0 * bz * q2;
-  j.row(4) << -2.0 * bx * q4 + 2.0 * bz * q2, 2.0 * bx * q3 + 2.0 * bz * q1,
-      2.0 * bx * q2 + 2.0 * bz * q4, -2.0 * bx * q1 + 2.0 * bz * q3;
-  j.row(5) << 2.0 * bx * q3, 2.0 * bx * q4 - 4.0 * bz * q2, 2.0 * bx * q1 - 4.0 * bz * q3,
-      2.0 * bx * q2;
+  j.row(3) << -2.0 * bz * q3, 2.0 * bz * q4, -4.0 * bx * q3 - 2.0 * bz * q1, -4.0 * bx * q4 + 2.0 * bz * q2;
+  j.row(4) << -2.0 * bx * q4 + 2.0 * bz * q2, 2.0 * bx * q3 + 2.0 * bz * q1, 2.0 * bx * q2 + 2.0 * bz * q4,
+      -2.0 * bx * q1 + 2.0 * bz * q3;
+  j.row(5) << 2.0 * bx * q3, 2.0 * bx * q4 - 4.0 * bz * q2, 2.0 * bx * q1 - 4.0 * bz * q3, 2.0 * bx * q2;
   return j;
 }
 
@@ -113,27 +111,26 @@ inline Mat64 madgwick_jacobian_marg(const Vec4& q, const MadgwickFieldReference&
 inline Vec4 madgwick_gradient_gravity(const Vec4& q, const Vec3& acc_unit) {
   const double q1 = q[0], q2 = q[1], q3 = q[2], q4 = q[3];
   const Vec3 f = madgwick_objective_gravity(q, acc_unit);
-  return 2.0 * Vec4(-q3 * f[0] + q2 * f[1],                       //
-                    q4 * f[0] + q1 * f[1] - 2.0 * q2 * f[2],      //
-                    -q1 * f[0] + q4 * f[1] - 2.0 * q3 * f[2],     //
+  return 2.0 * Vec4(-q3 * f[0] + q2 * f[1],                    //
+                    q4 * f[0] + q1 * f[1] - 2.0 * q2 * f[2],   //
+                    -q1 * f[0] + q4 * f[1] - 2.0 * q3 * f[2],  //
                     q2 * f[0] + q3 * f[1]);
 }
 
 /// Eq. 34, MARG: ∇f = J_g,bᵀ f_g,b (the gradient of ½‖f_g,b‖² with respect to q),
 /// multiplied out (eqs. 31, 32) so the per-step cost stays low.
-inline Vec4 madgwick_gradient_marg(const Vec4& q, const MadgwickFieldReference& b,
-                                   const Vec3& acc_unit, const Vec3& mag_unit) {
+inline Vec4 madgwick_gradient_marg(const Vec4& q, const MadgwickFieldReference& b, const Vec3& acc_unit,
+                                   const Vec3& mag_unit) {
   const double q1 = q[0], q2 = q[1], q3 = q[2], q4 = q[3];
   const double bx = b.north, bz = b.up;
   const Vec6 f = madgwick_objective_marg(q, b, acc_unit, mag_unit);
-  return 2.0 * Vec4(-q3 * f[0] + q2 * f[1] - bz * q3 * f[3] + (bz * q2 - bx * q4) * f[4] +
-                        bx * q3 * f[5],
-                    q4 * f[0] + q1 * f[1] - 2.0 * q2 * f[2] + bz * q4 * f[3] +
-                        (bx * q3 + bz * q1) * f[4] + (bx * q4 - 2.0 * bz * q2) * f[5],
-                    -q1 * f[0] + q4 * f[1] - 2.0 * q3 * f[2] - (2.0 * bx * q3 + bz * q1) * f[3] +
-                        (bx * q2 + bz * q4) * f[4] + (bx * q1 - 2.0 * bz * q3) * f[5],
-                    q2 * f[0] + q3 * f[1] + (bz * q2 - 2.0 * bx * q4) * f[3] +
-                        (bz * q3 - bx * q1) * f[4] + bx * q2 * f[5]);
+  return 2.0 *
+         Vec4(-q3 * f[0] + q2 * f[1] - bz * q3 * f[3] + (bz * q2 - bx * q4) * f[4] + bx * q3 * f[5],
+              q4 * f[0] + q1 * f[1] - 2.0 * q2 * f[2] + bz * q4 * f[3] + (bx * q3 + bz * q1) * f[4] +
+                  (bx * q4 - 2.0 * bz * q2) * f[5],
+              -q1 * f[0] + q4 * f[1] - 2.0 * q3 * f[2] - (2.0 * bx * q3 + bz * q1) * f[3] + (bx * q2 + bz * q4) * f[4] +
+                  (bx * q1 - 2.0 * bz * q3) * f[5],
+              q2 * f[0] + q3 * f[1] + (bz * q2 - 2.0 * bx * q4) * f[3] + (bz * q3 - bx * q1) * f[4] + bx * q2 * f[5]);
 }
 
 // ---- The filter -----------------------------------------------------------------------------
@@ -172,10 +169,10 @@ struct MadgwickState {
   // What the last update used, kept for the diagnostics (read_diagnostics derives the
   // residuals from them; update itself computes nothing extra).
   Vec4 last_q_prev = Vec4(1.0, 0.0, 0.0, 0.0);  ///< q̂_est,t−1 the objective was evaluated at
-  Vec3 last_acc_unit = Vec3::Zero();             ///< normalised accelerometer; 0 when unusable
-  Vec3 last_mag_unit = Vec3::Zero();             ///< normalised magnetometer; 0 when not used
-  MadgwickFieldReference last_field;             ///< b of eq. 46 used
-  double last_acc_norm_m_s2 = 0.0;               ///< ‖a‖, m/s²; 0 when unusable
+  Vec3 last_acc_unit = Vec3::Zero();            ///< normalised accelerometer; 0 when unusable
+  Vec3 last_mag_unit = Vec3::Zero();            ///< normalised magnetometer; 0 when not used
+  MadgwickFieldReference last_field;            ///< b of eq. 46 used
+  double last_acc_norm_m_s2 = 0.0;              ///< ‖a‖, m/s²; 0 when unusable
 };
 
 class Madgwick final : public FilterBase<Madgwick, MadgwickParams, MadgwickState> {

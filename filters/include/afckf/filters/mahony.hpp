@@ -43,8 +43,8 @@ namespace afckf {
 /// when `use_mag`, a magnetometer reading (any unit; only its direction is used).
 /// Returns zero contributions for directions it cannot use (magnetometer parallel to the
 /// estimated vertical).
-Vec3 mahony_innovation(const Quat& q, const Vec3& acc_unit, const Vec3& mag, bool use_mag,
-                       double acc_weight, double mag_weight);
+Vec3 mahony_innovation(const Quat& q, const Vec3& acc_unit, const Vec3& mag, bool use_mag, double acc_weight,
+                       double mag_weight);
 
 struct MahonyParams {
   /// k_P, 1/s: proportional gain on ω_mes (eq. 32a). Default 1, the gain of the paper's
@@ -74,8 +74,8 @@ struct MahonyParams {
 };
 
 struct MahonyState {
-  Quat attitude = Quat::Identity();    ///< q̂, body → ENU
-  Vec3 gyro_bias_rad_s = Vec3::Zero(); ///< b̂, rad/s, body frame (gyro reads ω + b)
+  Quat attitude = Quat::Identity();     ///< q̂, body → ENU
+  Vec3 gyro_bias_rad_s = Vec3::Zero();  ///< b̂, rad/s, body frame (gyro reads ω + b)
 };
 
 class Mahony final : public FilterBase<Mahony, MahonyParams, MahonyState> {

@@ -95,18 +95,18 @@ struct RoetenbergParams {
 
 struct RoetenbergState {
   using Covariance = Eigen::Matrix<double, 9, 9>;
-  Quat attitude = Quat::Identity();               ///< body → ENU
-  Vec3 gyro_bias_rad_s = Vec3::Zero();            ///< offset subtracted from the gyro, body
-  Vec3 disturbance_body = Vec3::Zero();           ///< magnetic disturbance, sensor frame
-  Covariance covariance = Covariance::Zero();     ///< of [θ_ε, b_ε, d_ε]
-  Vec3 reference_field_enu = Vec3::Zero();        ///< undisturbed field, ENU, mag unit
+  Quat attitude = Quat::Identity();            ///< body → ENU
+  Vec3 gyro_bias_rad_s = Vec3::Zero();         ///< offset subtracted from the gyro, body
+  Vec3 disturbance_body = Vec3::Zero();        ///< magnetic disturbance, sensor frame
+  Covariance covariance = Covariance::Zero();  ///< of [θ_ε, b_ε, d_ε]
+  Vec3 reference_field_enu = Vec3::Zero();     ///< undisturbed field, ENU, mag unit
   bool have_reference = false;
   int learning_count = 0;
   Vec3 learning_sum_enu = Vec3::Zero();
   double decay_dt = 0.0;           ///< step length c_d was computed for, s (0: none yet)
   double disturbance_decay = 1.0;  ///< c_d = exp(−decay_dt/τ_d)
   // What the last update used, kept for the diagnostics.
-  double last_inclination_variance = 0.0;         ///< rad²; 0 without an inclination update
+  double last_inclination_variance = 0.0;           ///< rad²; 0 without an inclination update
   Vec3 last_inclination_innovation = Vec3::Zero();  ///< z_incl
   Vec3 last_magnetic_innovation = Vec3::Zero();     ///< z_mag; 0 without a magnetometer update
   bool last_magnetometer_used = false;
@@ -122,9 +122,7 @@ class Roetenberg final : public FilterBase<Roetenberg, RoetenbergParams, Roetenb
   /// Current magnetic disturbance estimate, sensor frame, magnetometer unit.
   Vec3 magnetic_disturbance() const { return state_.disturbance_body; }
   /// Reference earth field in use (ENU); zero while it is still being learned.
-  Vec3 reference_field_enu() const {
-    return state_.have_reference ? state_.reference_field_enu : Vec3::Zero();
-  }
+  Vec3 reference_field_enu() const { return state_.have_reference ? state_.reference_field_enu : Vec3::Zero(); }
   /// Error covariance of [θ_ε (rad), b_ε (rad/s), d_ε (mag unit)].
   const RoetenbergState::Covariance& covariance() const { return state_.covariance; }
 
@@ -137,18 +135,17 @@ class Roetenberg final : public FilterBase<Roetenberg, RoetenbergParams, Roetenb
   void step(const MargSample& sample, double dt);
   void predict(const Vec3& gyr, bool gyro_ok, double dt);
   /// One 3-D measurement update z = H δx + v with H = [h_attitude, 0, h_disturbance].
-  void correct(const Vec3& innovation, const Mat3& h_attitude, bool with_disturbance,
-               double noise_variance);
+  void correct(const Vec3& innovation, const Mat3& h_attitude, bool with_disturbance, double noise_variance);
 
   double gravity_m_s2_;
-  double field_norm_;              ///< from SensorDescription, 0 when unknown
-  Vec3 sensor_field_enu_;          ///< earth_field_enu from SensorDescription (may be zero)
+  double field_norm_;      ///< from SensorDescription, 0 when unknown
+  Vec3 sensor_field_enu_;  ///< earth_field_enu from SensorDescription (may be zero)
 };
 
 /// Gravity-direction noise variance of the acceleration magnitude model, rad²:
 /// acc_noise² + (gain·|‖a‖ − g|/g)².
-double roetenberg_inclination_variance(double acc_norm_m_s2, double gravity_m_s2,
-                                       double acc_noise, double magnitude_gain);
+double roetenberg_inclination_variance(double acc_norm_m_s2, double gravity_m_s2, double acc_noise,
+                                       double magnitude_gain);
 
 FilterInfo roetenberg_info();
 

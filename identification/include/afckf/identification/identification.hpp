@@ -41,7 +41,7 @@ class IdentificationError : public Error {
 
 /// One identified constant with its standard deviation from the Ceres covariance.
 struct Constant {
-  std::string key;   ///< truth-file key, e.g. "gyro_offset_x_rad_s"
+  std::string key;  ///< truth-file key, e.g. "gyro_offset_x_rad_s"
   double value = 0.0;
   double std = 0.0;  ///< 1σ, same unit
   /// True when the data barely determine it: its posterior std is more than
@@ -58,7 +58,7 @@ struct ProblemReport {
   double residual_rms = 0.0;               ///< RMS of the data residuals, in residual_unit
   std::string residual_unit;
   std::vector<Constant> constants;
-  std::vector<std::string> notes;          ///< gauges fixed, priors, weakly determined constants
+  std::vector<std::string> notes;  ///< gauges fixed, priors, weakly determined constants
 
   const Constant& constant(const std::string& key) const;  ///< throws std::out_of_range
 };
@@ -66,8 +66,8 @@ struct ProblemReport {
 // ---- Shared pre-processing -----------------------------------------------------------------
 
 struct RestOptions {
-  double window_s = 0.5;              ///< analysis block length, s
-  double min_duration_s = 1.0;        ///< shortest rest segment kept, s
+  double window_s = 0.5;        ///< analysis block length, s
+  double min_duration_s = 1.0;  ///< shortest rest segment kept, s
   /// Largest per-axis standard deviation of the gyro inside a block, rad/s. 0.02 rad/s
   /// (1.1 °/s) is ten times the noise of consumer MEMS gyros and far below any motion.
   double gyro_std_max_rad_s = 0.02;
@@ -93,8 +93,8 @@ struct RestSegment {
   std::size_t end = 0;
   Vec3 mean_gyr = Vec3::Zero();
   Vec3 mean_acc = Vec3::Zero();
-  Vec3 mean_mag = Vec3::Zero();   ///< mean of the fresh samples (zero without magnetometer)
-  std::size_t mag_samples = 0;    ///< fresh magnetometer samples inside
+  Vec3 mean_mag = Vec3::Zero();  ///< mean of the fresh samples (zero without magnetometer)
+  std::size_t mag_samples = 0;   ///< fresh magnetometer samples inside
   std::size_t size() const { return end - begin; }
 };
 
@@ -107,8 +107,7 @@ std::vector<RestSegment> detect_rest_segments(const Trial& trial, const RestOpti
 std::vector<Vec3> smooth(const std::vector<double>& t, const std::vector<Vec3>& x, double window_s);
 /// Derivative by a local least-squares line over `window_s` (centred), i.e. the first
 /// derivative of a Savitzky–Golay filter of order 1–2 for uniform sampling.
-std::vector<Vec3> smoothed_derivative(const std::vector<double>& t, const std::vector<Vec3>& x,
-                                      double window_s);
+std::vector<Vec3> smoothed_derivative(const std::vector<double>& t, const std::vector<Vec3>& x, double window_s);
 
 // ---- Problems --------------------------------------------------------------------------------
 
@@ -243,9 +242,9 @@ struct IdentifyOptions {
 };
 
 struct IdentifyResult {
-  Calibration calibration;               ///< every identified constant, stds and statistics
-  std::vector<ProblemReport> reports;    ///< in the order solved
-  std::vector<std::string> skipped;      ///< "acc: <why>" for problems skipped
+  Calibration calibration;             ///< every identified constant, stds and statistics
+  std::vector<ProblemReport> reports;  ///< in the order solved
+  std::vector<std::string> skipped;    ///< "acc: <why>" for problems skipped
 };
 
 /// Runs the problems in dependency order (noise, gyro, acc, then centrifugal and lever arm

@@ -299,8 +299,7 @@ struct CentrifugalResidual {
   template <typename T>
   bool operator()(const T* omega2, const T* bias2, T* residual) const {
     const Vector3T<T> bias(bias2[0], bias2[1], T(0.0));
-    const Vector3T<T> centre =
-        apply_calibration<T>(Matrix3T<T>::Identity(), bias, specific_force_m_s2.cast<T>());
+    const Vector3T<T> centre = apply_calibration<T>(Matrix3T<T>::Identity(), bias, specific_force_m_s2.cast<T>());
     const T rate2 = T(yaw_rate_rad_s * yaw_rate_rad_s);
     residual[0] = (centre[0] - rate2 * omega2[0]) * T(inv_sigma);
     residual[1] = (centre[1] - rate2 * omega2[1]) * T(inv_sigma);
@@ -346,9 +345,8 @@ struct MeanAccelerationResidual {
     Vector3T<T> sum = Vector3T<T>::Zero();
     double duration = 0.0;
     for (const auto& s : samples) {
-      const Vector3T<T> centre =
-          apply_calibration<T>(Matrix3T<T>::Identity(), bias, s.specific_force_m_s2.cast<T>()) -
-          lever_arm_acceleration<T>(s.rate_rad_s, s.angular_acceleration_rad_s2, r);
+      const Vector3T<T> centre = apply_calibration<T>(Matrix3T<T>::Identity(), bias, s.specific_force_m_s2.cast<T>()) -
+                                 lever_arm_acceleration<T>(s.rate_rad_s, s.angular_acceleration_rad_s2, r);
       sum += (s.earth_from_body.cast<T>() * centre) * T(s.dt_s);
       duration += s.dt_s;
     }

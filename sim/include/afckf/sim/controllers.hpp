@@ -32,19 +32,19 @@ struct FlightReference {
   Vec3 position_m = Vec3::Zero();
   Vec3 velocity_m_s = Vec3::Zero();
   Vec3 acceleration_m_s2 = Vec3::Zero();
-  double yaw_rad = 0.0;           ///< healthy flight only
-  double yaw_rate_rad_s = 0.0;    ///< healthy flight only
+  double yaw_rad = 0.0;         ///< healthy flight only
+  double yaw_rate_rad_s = 0.0;  ///< healthy flight only
 };
 
 struct PositionLoopParams {
   /// Natural frequency of the position loop, rad/s (a second-order response; 1.5 rad/s is
   /// a gentle loop well below the attitude bandwidth).
   double natural_frequency_rad_s = 1.5;
-  double damping_ratio = 0.9;            ///< unitless
+  double damping_ratio = 0.9;  ///< unitless
   /// Integral gain on the position error, 1/s³ (removes the offset of the mass error).
   double integral_gain = 0.5;
-  double integral_limit_m_s2 = 2.0;      ///< clamp of the integral term, m/s²
-  double max_tilt_rad = 0.45;            ///< limit of the commanded thrust tilt (~26°)
+  double integral_limit_m_s2 = 2.0;  ///< clamp of the integral term, m/s²
+  double max_tilt_rad = 0.45;        ///< limit of the commanded thrust tilt (~26°)
   /// Mass the controller believes in, kg. sim/README.md: Sun's controller uses 0.375 kg
   /// for the 0.374 kg vehicle.
   double controller_mass_kg = 0.375;
@@ -54,7 +54,7 @@ struct HealthyControllerParams {
   PositionLoopParams position;
   double attitude_frequency_rad_s = 14.0;  ///< roll/pitch attitude loop, rad/s
   double attitude_damping = 0.8;
-  double yaw_frequency_rad_s = 4.0;        ///< yaw loop, rad/s
+  double yaw_frequency_rad_s = 4.0;  ///< yaw loop, rad/s
   double yaw_damping = 0.9;
 };
 
@@ -80,16 +80,14 @@ struct FaultTolerantControllerParams {
 
 /// Desired force (ENU, N) of the outer loop: m (a_ref + PID(position) + g), tilt-limited.
 /// Updates `integral` (m/s²). Shared by both controllers.
-Vec3 position_loop_force(const PositionLoopParams& params, double gravity, const Vec3& position,
-                         const Vec3& velocity, const FlightReference& ref, double dt,
-                         Vec3* integral);
+Vec3 position_loop_force(const PositionLoopParams& params, double gravity, const Vec3& position, const Vec3& velocity,
+                         const FlightReference& ref, double dt, Vec3* integral);
 
 class HealthyController {
  public:
   HealthyController(const VehicleModel& model, const HealthyControllerParams& params);
   /// Rotor speed commands for the state x (dt: control period, s).
-  std::array<double, kRotorCount> update(const VehicleVector& x, const FlightReference& ref,
-                                         double dt);
+  std::array<double, kRotorCount> update(const VehicleVector& x, const FlightReference& ref, double dt);
   /// The outer loop's integral term, m/s² (handed to the fault-tolerant controller).
   const Vec3& integral() const { return integral_; }
 
@@ -104,10 +102,9 @@ class FaultTolerantController {
  public:
   /// Throws std::invalid_argument when the relaxed hover for `failed_rotor` (0-based) and
   /// params.rho does not exist for this vehicle or the LQR design fails.
-  FaultTolerantController(const VehicleModel& model, const FaultTolerantControllerParams& params,
-                          int failed_rotor, double control_period_s);
-  std::array<double, kRotorCount> update(const VehicleVector& x, const FlightReference& ref,
-                                         double dt);
+  FaultTolerantController(const VehicleModel& model, const FaultTolerantControllerParams& params, int failed_rotor,
+                          double control_period_s);
+  std::array<double, kRotorCount> update(const VehicleVector& x, const FlightReference& ref, double dt);
   const RelaxedHover& equilibrium() const { return equilibrium_; }
   /// Starts the outer loop's integrator (handed over from the healthy controller).
   void set_integral(const Vec3& integral) { integral_ = integral; }
@@ -116,8 +113,8 @@ class FaultTolerantController {
   /// transverse torque balance holds, the spin itself may still accelerate).
   struct SchedulePoint {
     double spin_rate_rad_s = 0.0;
-    double rho = 0.0;                     ///< opposite/pair thrust ratio at this point
-    Vec3 axis = Vec3::UnitZ();            ///< primary axis n (body)
+    double rho = 0.0;                                     ///< opposite/pair thrust ratio at this point
+    Vec3 axis = Vec3::UnitZ();                            ///< primary axis n (body)
     Vec3 basis1 = Vec3::UnitX(), basis2 = Vec3::UnitY();  ///< ⊥ n
     Eigen::Matrix<double, 2, 6> gain = Eigen::Matrix<double, 2, 6>::Zero();
   };
@@ -127,7 +124,7 @@ class FaultTolerantController {
   const VehicleModel* model_;
   FaultTolerantControllerParams params_;
   RelaxedHover equilibrium_;
-  std::array<int, 3> alive_{};      ///< working rotors: the diagonal pair (a, b), then the opposite
+  std::array<int, 3> alive_{};  ///< working rotors: the diagonal pair (a, b), then the opposite
   std::vector<SchedulePoint> schedule_;
   Vec3 integral_ = Vec3::Zero();
 };

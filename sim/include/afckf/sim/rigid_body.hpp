@@ -21,10 +21,10 @@ namespace afckf::sim {
 using RigidBodyVector = Eigen::Matrix<double, 13, 1>;
 
 struct RigidBodyState {
-  Vec3 position_m = Vec3::Zero();        ///< centre of mass, ENU, m
-  Vec3 velocity_m_s = Vec3::Zero();      ///< centre of mass, ENU, m/s
-  Quat attitude = Quat::Identity();      ///< body → ENU
-  Vec3 rate_rad_s = Vec3::Zero();        ///< body angular rate, body axes, rad/s
+  Vec3 position_m = Vec3::Zero();    ///< centre of mass, ENU, m
+  Vec3 velocity_m_s = Vec3::Zero();  ///< centre of mass, ENU, m/s
+  Quat attitude = Quat::Identity();  ///< body → ENU
+  Vec3 rate_rad_s = Vec3::Zero();    ///< body angular rate, body axes, rad/s
 };
 
 RigidBodyVector to_vector(const RigidBodyState& s);
@@ -37,9 +37,9 @@ struct RigidBodyParams {
 
 /// Loads applied over one step (held constant across the RK4 stages).
 struct RigidBodyLoads {
-  Vec3 force_enu_n = Vec3::Zero();            ///< total external force incl. gravity, ENU, N
-  Vec3 torque_body_n_m = Vec3::Zero();        ///< total external torque about the CoM, body, N·m
-  Vec3 internal_momentum_body = Vec3::Zero(); ///< h: angular momentum of internal rotors, N·m·s
+  Vec3 force_enu_n = Vec3::Zero();                  ///< total external force incl. gravity, ENU, N
+  Vec3 torque_body_n_m = Vec3::Zero();              ///< total external torque about the CoM, body, N·m
+  Vec3 internal_momentum_body = Vec3::Zero();       ///< h: angular momentum of internal rotors, N·m·s
   Vec3 internal_momentum_rate_body = Vec3::Zero();  ///< ḣ, N·m
 };
 
@@ -47,14 +47,12 @@ struct RigidBodyLoads {
 inline Vec4 quaternion_rate(const Vec4& q_wxyz, const Vec3& rate_body) {
   const double w = q_wxyz[0], x = q_wxyz[1], y = q_wxyz[2], z = q_wxyz[3];
   const double p = rate_body.x(), q = rate_body.y(), r = rate_body.z();
-  return 0.5 * Vec4(-x * p - y * q - z * r, w * p + y * r - z * q, w * q - x * r + z * p,
-                    w * r + x * q - y * p);
+  return 0.5 * Vec4(-x * p - y * q - z * r, w * p + y * r - z * q, w * q - x * r + z * p, w * r + x * q - y * p);
 }
 
 /// Body angular acceleration from the Euler equation J ω̇ = τ − ω×(Jω + h) − ḣ.
-inline Vec3 angular_acceleration(const Mat3& inertia, const Mat3& inertia_inverse,
-                                 const Vec3& rate, const Vec3& torque, const Vec3& h,
-                                 const Vec3& h_rate) {
+inline Vec3 angular_acceleration(const Mat3& inertia, const Mat3& inertia_inverse, const Vec3& rate, const Vec3& torque,
+                                 const Vec3& h, const Vec3& h_rate) {
   return inertia_inverse * (torque - rate.cross(inertia * rate + h) - h_rate);
 }
 
@@ -75,8 +73,8 @@ Vector rk4_step(const Vector& x, double dt, Derivative&& f) {
 
 /// One RK4 step of the bare rigid body; the quaternion is renormalised after the step
 /// (RK4 does not preserve |q| = 1 exactly; the projection is the usual remedy).
-RigidBodyState rigid_body_rk4_step(const RigidBodyState& s, const RigidBodyParams& body,
-                                   const RigidBodyLoads& loads, double dt);
+RigidBodyState rigid_body_rk4_step(const RigidBodyState& s, const RigidBodyParams& body, const RigidBodyLoads& loads,
+                                   double dt);
 
 /// Kinetic energy of rotation ½ ωᵀJω, J.
 double rotational_energy(const RigidBodyState& s, const RigidBodyParams& body);

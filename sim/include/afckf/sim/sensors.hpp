@@ -36,9 +36,9 @@ namespace afckf::sim {
 class RandomStream {
  public:
   RandomStream(std::uint64_t seed, const std::string& name);
-  double uniform();                  ///< [0, 1)
-  double symmetric(double bound);    ///< uniform in [−bound, bound)
-  double normal();                   ///< N(0, 1), Box–Muller
+  double uniform();                ///< [0, 1)
+  double symmetric(double bound);  ///< uniform in [−bound, bound)
+  double normal();                 ///< N(0, 1), Box–Muller
   Vec3 normal3() { return {normal(), normal(), normal()}; }
 
  private:
@@ -95,9 +95,9 @@ struct AccelErrorParams {
   double bias_max_xy_m_s2 = 0.020 * kStandardGravity;
   double bias_max_z_m_s2 = 0.020 * kStandardGravity;
   bool scale_on = true;
-  double scale_max = 0.003;          ///< calibrated 0.3 %; datasheet ±3 %
+  double scale_max = 0.003;  ///< calibrated 0.3 %; datasheet ±3 %
   bool misalignment_on = true;
-  double misalignment_max = 0.003;   ///< calibrated 0.3 %; datasheet ±2 %
+  double misalignment_max = 0.003;  ///< calibrated 0.3 %; datasheet ±2 %
   bool noise_on = true;
   /// Noise density, m/s²/√Hz: 400 µg/√Hz (datasheet).
   double noise_density_m_s2_sqrt_hz = 400e-6 * kStandardGravity;
@@ -180,11 +180,11 @@ std::vector<std::string> sensor_preset_names();
 
 /// The constants a trial was simulated with (what identification should recover).
 struct SensorTruth {
-  AxisCalibration gyro;          ///< rad/s
-  AxisCalibration acc;           ///< m/s²
-  AxisCalibration mag;           ///< µT, hard iron incl. mounting, without the motor field
-  Mat3 gyro_g_sensitivity = Mat3::Zero();  ///< raw-frame rad/s per body m/s²
-  Mat3 mag_sensor_from_body = Mat3::Identity();  ///< mounting rotation
+  AxisCalibration gyro;                             ///< rad/s
+  AxisCalibration acc;                              ///< m/s²
+  AxisCalibration mag;                              ///< µT, hard iron incl. mounting, without the motor field
+  Mat3 gyro_g_sensitivity = Mat3::Zero();           ///< raw-frame rad/s per body m/s²
+  Mat3 mag_sensor_from_body = Mat3::Identity();     ///< mounting rotation
   std::array<Vec3, 4> motor_field_body_uT_per_A{};  ///< per motor, body frame
   Vec3 lever_arm_m = Vec3::Zero();
   Vec3 earth_field_enu_uT = Vec3::Zero();
@@ -196,8 +196,8 @@ struct SensorTruth {
 /// Specific force at a point at offset r from the CoM of a rigid body (body axes):
 /// f_r = f_CoM + ω̇ × r + ω × (ω × r)   (paper eq. 10 without the Coriolis term of a
 /// body-fixed sensor).
-inline Vec3 specific_force_at_offset(const Vec3& specific_force_com, const Vec3& rate,
-                                     const Vec3& angular_accel, const Vec3& offset) {
+inline Vec3 specific_force_at_offset(const Vec3& specific_force_com, const Vec3& rate, const Vec3& angular_accel,
+                                     const Vec3& offset) {
   return specific_force_com + angular_accel.cross(offset) + rate.cross(rate.cross(offset));
 }
 
@@ -212,8 +212,7 @@ class SensorSuite {
  public:
   /// `rotor_hubs_body_m`: rotor hub positions (the sources of the motor-current field).
   /// Throws std::invalid_argument with the validate() message on bad parameters.
-  SensorSuite(const SensorParams& params, std::uint64_t seed,
-              const std::array<Vec3, 4>& rotor_hubs_body_m);
+  SensorSuite(const SensorParams& params, std::uint64_t seed, const std::array<Vec3, 4>& rotor_hubs_body_m);
   const SensorTruth& truth() const { return truth_; }
   const SensorParams& params() const { return params_; }
 

@@ -34,27 +34,27 @@ namespace afckf::sim {
 
 /// What the flight does (everything but the vehicle, controllers and sensors).
 struct FlightPlan {
-  double duration_s = 60.0;         ///< flight length, s
-  bool rotor_failure = true;        ///< lose one rotor during the flight
+  double duration_s = 60.0;   ///< flight length, s
+  bool rotor_failure = true;  ///< lose one rotor during the flight
   /// 1..4 (layout in vehicle.hpp). Rotor 1: with the inertia product as entered, its loss
   /// has a relaxed hover with a small tilt (rotor 3's needs about twice the tilt).
   int failed_rotor = 1;
-  double failure_time_s = 2.0;      ///< when the rotor is lost, s (0: from the start)
-  double ftc_delay_s = 0.0;         ///< failure detection delay before the FTC takes over, s
-  double settle_time_s = 8.0;       ///< after the failure: start of the "spinning phase", s
-  double hover_altitude_m = 1.5;    ///< start position (0, 0, h), ENU, m
-  double initial_yaw_deg = 30.0;    ///< initial heading (yaw, ENU, from east), deg
-  double first_move_s = 15.0;       ///< start of the first translation, s
-  double move_distance_m = 1.0;     ///< side of the square path, m
-  double move_duration_s = 6.0;     ///< duration of each translation (quintic), s
-  double hold_duration_s = 6.0;     ///< hold between translations, s
-  double climb_m = 0.3;             ///< altitude change on alternate legs, m
-  double yaw_step_deg = 0.0;        ///< healthy flight: heading change per leg, deg
-  double eval_from_s = 0.0;         ///< samples before this time are not evaluated, s
+  double failure_time_s = 2.0;            ///< when the rotor is lost, s (0: from the start)
+  double ftc_delay_s = 0.0;               ///< failure detection delay before the FTC takes over, s
+  double settle_time_s = 8.0;             ///< after the failure: start of the "spinning phase", s
+  double hover_altitude_m = 1.5;          ///< start position (0, 0, h), ENU, m
+  double initial_yaw_deg = 30.0;          ///< initial heading (yaw, ENU, from east), deg
+  double first_move_s = 15.0;             ///< start of the first translation, s
+  double move_distance_m = 1.0;           ///< side of the square path, m
+  double move_duration_s = 6.0;           ///< duration of each translation (quintic), s
+  double hold_duration_s = 6.0;           ///< hold between translations, s
+  double climb_m = 0.3;                   ///< altitude change on alternate legs, m
+  double yaw_step_deg = 0.0;              ///< healthy flight: heading change per leg, deg
+  double eval_from_s = 0.0;               ///< samples before this time are not evaluated, s
   Vec3 wind_mean_enu_m_s = Vec3::Zero();  ///< steady wind, ENU, m/s
-  double gust_sigma_m_s = 0.0;      ///< gust standard deviation per axis (0: no gusts), m/s
-  double gust_time_constant_s = 2.0;  ///< first-order Gauss–Markov gust correlation time, s
-  int substeps = 8;                 ///< RK4 steps per IMU sample (≥ 4 so the step rate ≥ 2 kHz)
+  double gust_sigma_m_s = 0.0;            ///< gust standard deviation per axis (0: no gusts), m/s
+  double gust_time_constant_s = 2.0;      ///< first-order Gauss–Markov gust correlation time, s
+  int substeps = 8;                       ///< RK4 steps per IMU sample (≥ 4 so the step rate ≥ 2 kHz)
   /// calibration-sweep: rest orientations held (1..kMaxSweepOrientations; CalibrationSweep).
   int sweep_orientations = 24;
 };
@@ -135,8 +135,8 @@ inline constexpr int kMaxSweepOrientations = 26;
 
 /// State of the sweep at one instant.
 struct SweepMotion {
-  Quat attitude = Quat::Identity();          ///< body → ENU
-  Vec3 rate_rad_s = Vec3::Zero();            ///< body rate (the exact rate of the profile)
+  Quat attitude = Quat::Identity();                 ///< body → ENU
+  Vec3 rate_rad_s = Vec3::Zero();                   ///< body rate (the exact rate of the profile)
   Vec3 angular_acceleration_rad_s2 = Vec3::Zero();  ///< body frame
 };
 

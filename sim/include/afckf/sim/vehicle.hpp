@@ -99,12 +99,12 @@ struct VehicleInputs {
 
 /// Forces and accelerations at a state (for the sensors and the controllers).
 struct VehicleLoads {
-  Vec3 acceleration_enu_m_s2 = Vec3::Zero();       ///< v̇ of the CoM
-  Vec3 angular_acceleration_rad_s2 = Vec3::Zero(); ///< ω̇, body
-  Vec3 specific_force_body_m_s2 = Vec3::Zero();    ///< (F − m g)/m in body axes at the CoM
+  Vec3 acceleration_enu_m_s2 = Vec3::Zero();        ///< v̇ of the CoM
+  Vec3 angular_acceleration_rad_s2 = Vec3::Zero();  ///< ω̇, body
+  Vec3 specific_force_body_m_s2 = Vec3::Zero();     ///< (F − m g)/m in body axes at the CoM
   double total_thrust_n = 0.0;
-  Vec3 torque_body_n_m = Vec3::Zero();             ///< rotor + drag torque (no gyroscopic)
-  Vec3 rotor_momentum_body = Vec3::Zero();         ///< h = Σ s_i I_p Ω_i ẑ
+  Vec3 torque_body_n_m = Vec3::Zero();      ///< rotor + drag torque (no gyroscopic)
+  Vec3 rotor_momentum_body = Vec3::Zero();  ///< h = Σ s_i I_p Ω_i ẑ
 };
 
 // Layout of VehicleVector.
@@ -114,12 +114,11 @@ inline constexpr int kPos = 0, kVel = 3, kQuat = 6, kRate = 10, kRotorSpeed = 13
 double rotor_speed_rate(const VehicleModel& model, double speed, double command, bool alive);
 
 /// ẋ and the loads at x.
-VehicleVector vehicle_derivative(const VehicleModel& model, const VehicleVector& x,
-                                 const VehicleInputs& in, VehicleLoads* loads = nullptr);
+VehicleVector vehicle_derivative(const VehicleModel& model, const VehicleVector& x, const VehicleInputs& in,
+                                 VehicleLoads* loads = nullptr);
 
 /// One RK4 step, quaternion renormalised, rotor speeds clamped to their limits.
-VehicleVector vehicle_rk4_step(const VehicleModel& model, const VehicleVector& x,
-                               const VehicleInputs& in, double dt);
+VehicleVector vehicle_rk4_step(const VehicleModel& model, const VehicleVector& x, const VehicleInputs& in, double dt);
 
 /// Hover state at `position` with attitude `attitude`: rotor speeds of a level hover.
 VehicleVector hover_state(const VehicleModel& model, const Vec3& position, const Quat& attitude);

@@ -43,8 +43,8 @@ class SearchSpace {
   /// a name both fixed and freed, a malformed entry, a fixed value outside the schema
   /// bounds, or invalid bounds (non-finite, lo ≥ hi, log scale with lo ≤ 0, outside the
   /// schema's, a discrete range with no whole number).
-  SearchSpace(const ParamSet& base, const std::vector<std::string>& free_names,
-              const std::vector<std::string>& fixes, const std::vector<std::string>& bounds);
+  SearchSpace(const ParamSet& base, const std::vector<std::string>& free_names, const std::vector<std::string>& fixes,
+              const std::vector<std::string>& bounds);
 
   std::size_t size() const { return dims_.size(); }
   const std::vector<SearchDimension>& dimensions() const { return dims_; }

@@ -63,11 +63,11 @@ struct TunerOptions {
 
 /// One objective evaluation of a run.
 struct TraceEntry {
-  int evaluation = 0;     ///< 0: the defaults
+  int evaluation = 0;  ///< 0: the defaults
   double objective = 0.0;
-  double best = 0.0;      ///< best so far, this entry included
+  double best = 0.0;  ///< best so far, this entry included
   double elapsed_s = 0.0;
-  std::string phase;      ///< "defaults", "global" or "local"
+  std::string phase;  ///< "defaults", "global" or "local"
 };
 
 /// Results of a run (Ceres-style Summary).
@@ -90,10 +90,10 @@ struct Summary {
   std::vector<double> initial_train_per_trial, best_train_per_trial;
   std::vector<double> initial_test_per_trial, best_test_per_trial;
 
-  int evaluations = 0;         ///< objective evaluations on the training set
+  int evaluations = 0;  ///< objective evaluations on the training set
   int global_evaluations = 0;
   int local_evaluations = 0;
-  int invalid_evaluations = 0; ///< evaluations that returned the penalty
+  int invalid_evaluations = 0;  ///< evaluations that returned the penalty
   double elapsed_s = 0.0;
   std::string global_termination;  ///< NLopt's result of the global phase ("" if none)
   std::string local_termination;   ///< NLopt's result of the local phase ("" if none)
@@ -114,21 +114,21 @@ struct Summary {
 /// Tunes `filter` on `train`, and evaluates the start and best points on `test` (may be
 /// empty). Throws afckf::Error on invalid options or search space; NLopt failures
 /// end a phase (its result is recorded) but the best point seen is still returned.
-Summary tune(const FilterInfo& filter, const std::vector<const Trial*>& train,
-             const std::vector<const Trial*>& test, const TunerOptions& options);
+Summary tune(const FilterInfo& filter, const std::vector<const Trial*>& train, const std::vector<const Trial*>& test,
+             const TunerOptions& options);
 
 /// K-fold cross-validation over trials: trial i belongs to fold i mod K; each fold is
 /// held out once, the filter tuned on the others and evaluated on it.
 struct CrossValidationSummary {
   int folds = 0;
-  std::vector<Summary> runs;  ///< one per fold; its test set is the held-out fold
+  std::vector<Summary> runs;          ///< one per fold; its test set is the held-out fold
   double mean_initial_heldout = 0.0;  ///< mean over folds of the start point's held-out objective
   double mean_best_heldout = 0.0;     ///< mean over folds of the tuned held-out objective
-  std::string report() const;  ///< Markdown table, one row per fold, and the means
+  std::string report() const;         ///< Markdown table, one row per fold, and the means
 };
 
 /// Throws afckf::Error unless 2 ≤ folds ≤ trials.size().
-CrossValidationSummary cross_validate(const FilterInfo& filter, const std::vector<const Trial*>& trials,
-                                      int folds, const TunerOptions& options);
+CrossValidationSummary cross_validate(const FilterInfo& filter, const std::vector<const Trial*>& trials, int folds,
+                                      const TunerOptions& options);
 
 }  // namespace afckf::tuning
