@@ -255,35 +255,31 @@ void Roetenberg::read_diagnostics(std::span<double> out) const {
 
 FilterInfo roetenberg_info() {
   using P = RoetenbergParams;
-  auto real = [](double P::*member, const char* name, double lo, double hi, ParamScale scale, const char* unit,
-                 const char* meaning) {
-    return param(member, {.name = name, .lower = lo, .upper = hi, .scale = scale, .unit = unit, .meaning = meaning});
-  };
-  constexpr ParamScale kLin = ParamScale::kLinear;
-  constexpr ParamScale kLog = ParamScale::kLog;
   return make_filter_info<P, Roetenberg>(
       "roetenberg",
       "complementary error-state Kalman filter with gyro offset and Gauss-Markov magnetic "
       "disturbance states (Roetenberg et al. 2005)",
       "D. Roetenberg, H. Luinge, C. Baten, P. Veltink, IEEE TNSRE 13(3):395-405, 2005 "
       "(AFCKF ref. [21])",
-      {real(&P::gyro_noise_density, "gyro_noise_density", 1e-5, 1.0, kLog, "rad/s/sqrt(Hz)",
-            "gyro white noise density (orientation process noise)"),
-       real(&P::gyro_bias_walk, "gyro_bias_walk", 1e-7, 1e-1, kLog, "rad/s/sqrt(s)", "gyro offset random walk"),
-       real(&P::disturbance_time_constant_s, "disturbance_time_constant_s", 0.1, 1000.0, kLog, "s",
-            "time constant of the Gauss-Markov magnetic disturbance"),
-       real(&P::disturbance_sigma, "disturbance_sigma", 1e-3, 10.0, kLog, "1",
-            "stationary std of the disturbance / field norm"),
-       real(&P::mag_noise, "mag_noise", 1e-4, 1.0, kLog, "1", "magnetometer noise std / field norm"),
-       real(&P::acc_noise, "acc_noise", 1e-4, 1.0, kLog, "rad", "static noise of the accelerometer gravity direction"),
-       real(&P::acc_magnitude_noise_gain, "acc_magnitude_noise_gain", 0.0, 100.0, kLin, "1",
-            "gravity-direction noise per relative |a|-g error"),
-       real(&P::initial_attitude_sigma_rad, "initial_attitude_sigma_rad", 1e-3, 3.2, kLog, "rad",
-            "initial orientation error std"),
-       real(&P::initial_bias_sigma_rad_s, "initial_bias_sigma_rad_s", 1e-5, 1.0, kLog, "rad/s",
-            "initial gyro offset std"),
-       real(&P::initial_disturbance_sigma, "initial_disturbance_sigma", 0.0, 10.0, kLin, "1",
-            "initial disturbance std / field norm (0: start undisturbed)"),
+      {real_param(&P::gyro_noise_density, "gyro_noise_density", 1e-5, 1.0, ParamScale::kLog, "rad/s/sqrt(Hz)",
+                  "gyro white noise density (orientation process noise)"),
+       real_param(&P::gyro_bias_walk, "gyro_bias_walk", 1e-7, 1e-1, ParamScale::kLog, "rad/s/sqrt(s)",
+                  "gyro offset random walk"),
+       real_param(&P::disturbance_time_constant_s, "disturbance_time_constant_s", 0.1, 1000.0, ParamScale::kLog, "s",
+                  "time constant of the Gauss-Markov magnetic disturbance"),
+       real_param(&P::disturbance_sigma, "disturbance_sigma", 1e-3, 10.0, ParamScale::kLog, "1",
+                  "stationary std of the disturbance / field norm"),
+       real_param(&P::mag_noise, "mag_noise", 1e-4, 1.0, ParamScale::kLog, "1", "magnetometer noise std / field norm"),
+       real_param(&P::acc_noise, "acc_noise", 1e-4, 1.0, ParamScale::kLog, "rad",
+                  "static noise of the accelerometer gravity direction"),
+       real_param(&P::acc_magnitude_noise_gain, "acc_magnitude_noise_gain", 0.0, 100.0, ParamScale::kLinear, "1",
+                  "gravity-direction noise per relative |a|-g error"),
+       real_param(&P::initial_attitude_sigma_rad, "initial_attitude_sigma_rad", 1e-3, 3.2, ParamScale::kLog, "rad",
+                  "initial orientation error std"),
+       real_param(&P::initial_bias_sigma_rad_s, "initial_bias_sigma_rad_s", 1e-5, 1.0, ParamScale::kLog, "rad/s",
+                  "initial gyro offset std"),
+       real_param(&P::initial_disturbance_sigma, "initial_disturbance_sigma", 0.0, 10.0, ParamScale::kLinear, "1",
+                  "initial disturbance std / field norm (0: start undisturbed)"),
        param(&P::field_learning_samples, {.name = "field_learning_samples",
                                           .lower = 1.0,
                                           .upper = 10000.0,

@@ -220,40 +220,33 @@ void Valenti::step(const MargSample& sample, double dt) {
 
 FilterInfo valenti_info() {
   using P = ValentiParams;
-  auto real = [](double P::*member, const char* name, double lo, double hi, ParamScale scale, const char* unit,
-                 const char* meaning) {
-    return param(member, {.name = name, .lower = lo, .upper = hi, .scale = scale, .unit = unit, .meaning = meaning});
-  };
-  auto flag = [](bool P::*member, const char* name, const char* meaning) {
-    return param(member, {.name = name, .meaning = meaning, .tunable = false});
-  };
-  constexpr ParamScale kLin = ParamScale::kLinear;
-  constexpr ParamScale kLog = ParamScale::kLog;
   return make_filter_info<P, Valenti>(
       "valenti",
       "quaternion complementary filter with algebraic delta quaternions, adaptive gain and "
       "steady-state gyro bias (Valenti et al. 2015)",
       "R. G. Valenti, I. Dryanovski, J. Xiao, Sensors 15(8):19302-19330, 2015 (AFCKF ref. [20])",
-      {real(&P::acc_gain, "acc_gain", 1e-4, 1.0, kLog, "1", "accelerometer interpolation gain per sample (eqs. 50-52)"),
-       real(&P::mag_gain, "mag_gain", 1e-5, 1.0, kLog, "1", "magnetometer interpolation gain per fresh sample"),
-       real(&P::interpolation_threshold, "interpolation_threshold", 0.0, 0.999, kLin, "1",
-            "LERP above, SLERP below this scalar part of dq"),
-       flag(&P::adaptive_gain, "adaptive_gain", "true: accelerometer gain falls with |a|-g (eqs. 60-61)"),
-       real(&P::gain_threshold_low, "gain_threshold_low", 0.0, 1.0, kLin, "1",
-            "t1: magnitude error where the gain starts to fall"),
-       real(&P::gain_threshold_high, "gain_threshold_high", 0.01, 2.0, kLin, "1",
-            "t2: magnitude error where the gain reaches 0"),
-       flag(&P::bias_estimation, "bias_estimation", "true: estimate the gyro bias in steady state"),
-       real(&P::bias_gain, "bias_gain", 1e-5, 1.0, kLog, "1",
-            "low-pass gain of the steady-state bias update per sample"),
-       real(&P::steady_acc_threshold_m_s2, "steady_acc_threshold_m_s2", 1e-3, 5.0, kLog, "m/s^2",
-            "steady state: |a|-g below this"),
-       real(&P::steady_rate_threshold_rad_s, "steady_rate_threshold_rad_s", 1e-3, 2.0, kLog, "rad/s",
-            "steady state: |w-b| below this on every axis"),
-       real(&P::steady_rate_change_threshold_rad_s, "steady_rate_change_threshold_rad_s", 1e-4, 1.0, kLog, "rad/s",
-            "steady state: sample-to-sample rate change below this on every axis"),
-       flag(&P::use_magnetometer, "use_magnetometer",
-            "true: fresh magnetometer samples correct heading; false: gravity only")});
+      {real_param(&P::acc_gain, "acc_gain", 1e-4, 1.0, ParamScale::kLog, "1",
+                  "accelerometer interpolation gain per sample (eqs. 50-52)"),
+       real_param(&P::mag_gain, "mag_gain", 1e-5, 1.0, ParamScale::kLog, "1",
+                  "magnetometer interpolation gain per fresh sample"),
+       real_param(&P::interpolation_threshold, "interpolation_threshold", 0.0, 0.999, ParamScale::kLinear, "1",
+                  "LERP above, SLERP below this scalar part of dq"),
+       switch_param(&P::adaptive_gain, "adaptive_gain", "true: accelerometer gain falls with |a|-g (eqs. 60-61)"),
+       real_param(&P::gain_threshold_low, "gain_threshold_low", 0.0, 1.0, ParamScale::kLinear, "1",
+                  "t1: magnitude error where the gain starts to fall"),
+       real_param(&P::gain_threshold_high, "gain_threshold_high", 0.01, 2.0, ParamScale::kLinear, "1",
+                  "t2: magnitude error where the gain reaches 0"),
+       switch_param(&P::bias_estimation, "bias_estimation", "true: estimate the gyro bias in steady state"),
+       real_param(&P::bias_gain, "bias_gain", 1e-5, 1.0, ParamScale::kLog, "1",
+                  "low-pass gain of the steady-state bias update per sample"),
+       real_param(&P::steady_acc_threshold_m_s2, "steady_acc_threshold_m_s2", 1e-3, 5.0, ParamScale::kLog, "m/s^2",
+                  "steady state: |a|-g below this"),
+       real_param(&P::steady_rate_threshold_rad_s, "steady_rate_threshold_rad_s", 1e-3, 2.0, ParamScale::kLog, "rad/s",
+                  "steady state: |w-b| below this on every axis"),
+       real_param(&P::steady_rate_change_threshold_rad_s, "steady_rate_change_threshold_rad_s", 1e-4, 1.0,
+                  ParamScale::kLog, "rad/s", "steady state: sample-to-sample rate change below this on every axis"),
+       switch_param(&P::use_magnetometer, "use_magnetometer",
+                    "true: fresh magnetometer samples correct heading; false: gravity only")});
 }
 
 }  // namespace afckf

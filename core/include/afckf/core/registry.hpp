@@ -149,6 +149,25 @@ ParamField<Params> param(T Params::*member, ParamSpec spec) {
                             }};
 }
 
+/// Shorthands for the two commonest entries, for schemas with many parameters: a real in
+/// [lower, upper] explored on `scale`, and an on/off switch of a part (a boolean that tuning
+/// holds unless freed).
+template <class Params>
+ParamField<Params> real_param(double Params::*member, const char* name, double lower, double upper, ParamScale scale,
+                              const char* unit, const char* meaning, bool tunable = true) {
+  return param(member, {.name = name,
+                        .lower = lower,
+                        .upper = upper,
+                        .scale = scale,
+                        .unit = unit,
+                        .meaning = meaning,
+                        .tunable = tunable});
+}
+template <class Params>
+ParamField<Params> switch_param(bool Params::*member, const char* name, const char* meaning) {
+  return param(member, {.name = name, .meaning = meaning, .tunable = false});
+}
+
 /// The Params struct for a ParamSet of this schema.
 template <class Params>
 Params to_params(const std::vector<ParamField<Params>>& fields, const ParamSet& values) {
