@@ -132,7 +132,7 @@ std::string ParamSet::to_ini(const std::string& header_comment) const {
   }
   for (std::size_t i = 0; i < schema_.size(); ++i) {
     const ParamSpec& s = schema_[i];
-    os << "# " << s.meaning << " [" << s.unit << "], default " << s.format(s.default_value);
+    os << "# " << s.meaning << (s.unit.empty() ? "" : " [" + s.unit + "]") << ", default " << s.format(s.default_value);
     if (s.kind == ParamKind::kChoice) {
       os << ", one of " << join(s.choices, ", ") << "\n";
     } else if (s.kind == ParamKind::kBoolean) {
