@@ -343,7 +343,7 @@ TEST_CASE("tuning: discrete parameters stay fixed unless freed, and are then rou
   options.max_evals = 80;
 
   // Tunable but discrete: not in the default free set, so it keeps its value.
-  REQUIRE(is_discrete(f.schema[1]));
+  REQUIRE(f.schema[1].discrete());
   const Summary only_x = tune(f, trials, {}, options);
   REQUIRE(only_x.free_parameters.size() == 1);
   CHECK(only_x.free_parameters[0].name == "x");

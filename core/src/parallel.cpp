@@ -1,7 +1,5 @@
 #include "afckf/core/parallel.hpp"
 
-#include <algorithm>
-
 namespace afckf {
 
 unsigned thread_count(unsigned requested) {
@@ -85,8 +83,8 @@ void ThreadPool::parallel_for(std::size_t n, const std::function<void(std::size_
 
 void parallel_for(std::size_t n, unsigned threads, const std::function<void(std::size_t)>& body) {
   if (n == 0) return;
-  const unsigned used =
-      std::min<unsigned>(thread_count(threads), static_cast<unsigned>(std::min<std::size_t>(n, 1u << 16)));
+  const unsigned requested = thread_count(threads);
+  const unsigned used = n < requested ? static_cast<unsigned>(n) : requested;
   if (used <= 1) {
     for (std::size_t i = 0; i < n; ++i) body(i);
     return;

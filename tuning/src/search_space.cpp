@@ -9,8 +9,6 @@
 
 namespace afckf::tuning {
 
-bool is_discrete(const ParamSpec& spec) { return spec.discrete(); }
-
 namespace {
 
 const ParamSpec& require_known(const ParamSet& base, const std::string& name, const std::string& option) {
@@ -65,9 +63,9 @@ void SearchSpace::choose_free(const std::vector<std::string>& free_names, const 
   }
   for (const auto& spec : base_.schema()) {
     // Discrete parameters are switches and counts, not gains: searched only when asked for.
-    const bool is_free = wanted.empty() ? spec.tunable && !is_discrete(spec) && !contains(fixed_names, spec.name)
+    const bool is_free = wanted.empty() ? spec.tunable && !spec.discrete() && !contains(fixed_names, spec.name)
                                         : contains(wanted, spec.name);
-    if (is_free) dims_.push_back(SearchDimension{spec.name, spec.lower, spec.upper, spec.scale, is_discrete(spec)});
+    if (is_free) dims_.push_back(SearchDimension{spec.name, spec.lower, spec.upper, spec.scale, spec.discrete()});
   }
 }
 

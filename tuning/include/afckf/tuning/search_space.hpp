@@ -17,17 +17,13 @@
 
 namespace afckf::tuning {
 
-/// Whether `spec` takes only whole-number values, so the search rounds it and the default
-/// free set leaves it out. The one place the tuner asks a schema this.
-bool is_discrete(const ParamSpec& spec);
-
 /// One free dimension of the search.
 struct SearchDimension {
   std::string name;
   double lower = 0.0;
   double upper = 1.0;
   ParamScale scale = ParamScale::kLinear;
-  bool discrete = false;  ///< is_discrete of its spec: values are rounded
+  bool discrete = false;  ///< ParamSpec::discrete() of its spec: values are rounded
 };
 
 /// The free parameters (in schema order) and the values of all the others.
