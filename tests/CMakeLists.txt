@@ -5,6 +5,8 @@ include(Catch)
 add_executable(afckf_tests
   main.cpp
   test_rotation.cpp
+  test_text.cpp
+  test_parallel.cpp
   test_params.cpp
   test_io_csv.cpp
   test_io_broad.cpp
