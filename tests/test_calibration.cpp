@@ -84,6 +84,45 @@ TEST_CASE("Calibration INI errors name the file, line and the missing keys", "[c
   CHECK_THROWS_WITH(parse_calibration_ini(singular, "e.ini"), Catch::Contains("singular"));
 }
 
+TEST_CASE("Calibration values outside what a sensor can need are refused with file and line", "[calibration]") {
+  const auto matrix = [](const std::string& prefix, double diagonal, double entry_01) {
+    std::string text;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        text += prefix + "_matrix_" + std::to_string(i) + std::to_string(j) + " = " +
+                (i == j             ? std::to_string(diagonal)
+                 : i == 0 && j == 1 ? std::to_string(entry_01)
+                                    : "0") +
+                "\n";
+    return text;
+  };
+  // One entry of 1e300 turned every later result into a 180 deg error.
+  CHECK_THROWS_WITH(parse_calibration_ini(matrix("acc", 1.0, 1e300), "m.ini"),
+                    Catch::Contains("m.ini:2") && Catch::Contains("'acc_matrix_01'") && Catch::Contains("outside"));
+  // Entries in range but a matrix that nearly collapses a direction.
+  CHECK_THROWS_WITH(parse_calibration_ini(matrix("gyro", 0.01, 0.0), "g.ini"),
+                    Catch::Contains("g.ini") && Catch::Contains("singular values"));
+  CHECK_NOTHROW(parse_calibration_ini(matrix("gyro", 1.05, 0.01), "ok.ini"));
+  CHECK_THROWS_WITH(parse_calibration_ini("omega1_m = 1e6\n", "o.ini"), Catch::Contains("o.ini:1"));
+  CHECK_THROWS_WITH(parse_calibration_ini("field_norm_uT = 0\n", "f.ini"), Catch::Contains("f.ini:1"));
+  CHECK_THROWS_WITH(parse_calibration_ini("# c\ngyro_noise_rad_s = -1\n", "n.ini"), Catch::Contains("n.ini:2"));
+  CHECK_THROWS_WITH(parse_calibration_ini("mag_offset_x_uT = 1e5\nmag_offset_y_uT = 0\nmag_offset_z_uT = 0\n", "h.ini"),
+                    Catch::Contains("h.ini:1") && Catch::Contains("4900"));
+  // Statistics are not constants: any number is kept.
+  CHECK(parse_calibration_ini("omega1_m = 0.01\nomega1_m_std = 1e20\n", "s.ini").statistic("omega1_m_std") == 1e20);
+  // A byte order mark is no part of the first key; garbage is quoted as a short excerpt.
+  CHECK(parse_calibration_ini("\xef\xbb\xbfomega1_m = 0.01\n", "b.ini").omega1_m == 0.01);
+  try {
+    (void)parse_calibration_ini(std::string("\x01\x02\0\x1b", 4) + std::string(1000, 'x') + "\n", "bin.ini");
+    FAIL("no error raised");
+  } catch (const std::exception& e) {
+    const std::string msg = e.what();
+    CHECK(msg.find("bin.ini:1") == 0);
+    CHECK(msg.find("\\x01\\x02\\x00\\x1b") != std::string::npos);
+    CHECK(msg.size() < 200);
+  }
+}
+
 TEST_CASE("apply_calibration undoes AxisCalibration distort and sets the field norm", "[calibration]") {
   SyntheticOptions o;
   o.duration_s = 2.0;

@@ -116,6 +116,89 @@ TEST_CASE("cli: errors name what is wrong", "[cli]") {
   }
 }
 
+TEST_CASE("cli: bad input of every kind exits 1, names the file and the line, and leaves the output untouched",
+          "[cli]") {
+  const auto dir = test::scratch_dir("cli_bad_input");
+  SyntheticOptions o;
+  o.duration_s = 1;
+  const std::string good = format_csv_trial(make_synthetic_trial(o));
+  const auto header_end = good.find("\nt,") + 1;
+  const std::string header = good.substr(0, header_end);
+  const std::string rows = good.substr(good.find('\n', header_end) + 1);  // the data rows
+  const auto file = [&](const std::string& name, const std::string& text) {
+    const std::string path = (dir / name).string();
+    std::ofstream(path, std::ios::binary) << text;
+    return path;
+  };
+  const std::string good_csv = file("good.csv", good);
+  std::filesystem::create_directories(dir / "params_dir");
+  // Each line of the header is `# key = value`: replace one key's line.
+  const auto with_header_line = [&](const std::string& key, const std::string& line) {
+    std::string text = good;
+    const auto at = text.find("# " + key + " = ");
+    REQUIRE(at != std::string::npos);
+    return text.replace(at, text.find('\n', at) - at, line);
+  };
+  struct Case {
+    std::string what, args, file_and_line, message;
+  };
+  const std::vector<Case> cases = {
+      {"gravity 0", "eval --data " + file("g0.csv", with_header_line("gravity_m_s2", "# gravity_m_s2 = 0")),
+       "g0.csv:", "'gravity_m_s2' = 0 must be > 0"},
+      {"negative sigma",
+       "eval --data " + file("neg.csv", with_header_line("gyro_noise_rad_s", "# gyro_noise_rad_s = -1")),
+       "neg.csv:", "must be >= 0"},
+      {"duplicate header key", "eval --data " + file("dup.csv", "# imu_rate_hz = 100\n" + good),
+       "dup.csv:", "given twice"},
+      {"gap of 1e6 s",
+       "eval --data " +
+           file("gap.csv", good + "1000000" + rows.substr(rows.find(','), rows.find('\n') - rows.find(',')) + "\n"),
+       "gap.csv:", "steps longer than 1 s"},
+      {"binary garbage",
+       "eval --data " + file("bin.csv", std::string("\x7f"
+                                                    "ELF\x02\x01\x01\0\0\x1b[2J\n",
+                                                    14)),
+       "bin.csv:1:1", "\\x7fELF\\x02\\x01\\x01\\x00\\x00\\x1b[2J"},
+      {"a 2 MB field", "eval --data " + file("wide.csv", header + "t," + std::string(2'000'000, 'g') + "\n"),
+       "wide.csv:", "line longer than"},
+      {"a directory for a parameter file",
+       "eval --data " + good_csv + " --params madgwick=" + (dir / "params_dir").string(), "params_dir",
+       "is a directory"},
+      {"a parameter given twice",
+       "eval --data " + good_csv + " --params madgwick=" + file("twice.ini", "beta = 0.1\nbeta = 0.2\n"), "twice.ini:2",
+       "given twice"},
+      {"a calibration entry of 1e300",
+       "eval --data " + good_csv + " --calibration " +
+           file("cal.ini", "acc_offset_x_m_s2 = 0\nacc_offset_y_m_s2 = 0\nacc_offset_z_m_s2 = 1e300\n"),
+       "cal.ini:3", "outside"},
+      {"a non-finite --set", "eval --data " + good_csv + " --set madgwick.beta=nan", "madgwick", "not finite"},
+      {"a non-finite option", "simulate --duration inf", "--duration", "not finite"},
+      {"a negative field norm", "identify --data " + good_csv + " --field-norm -5", "reference_field_norm", ">= 0"},
+  };
+  const std::string out = (dir / "out.md").string();
+  for (const Case& c : cases) {
+    INFO(c.what << ": afckf " << c.args);
+    file("out.md", "old results\n");
+    const bool eval = c.args.rfind("eval", 0) == 0;
+    const Run plain = cli(c.args + (eval ? " --filter madgwick" : "") + " --out " + out);
+    INFO(plain.out);
+    CHECK(plain.code == 1);
+    CHECK(plain.out.find(c.file_and_line) != std::string::npos);
+    CHECK(plain.out.find(c.message) != std::string::npos);
+    CHECK(plain.out.size() < 1000);
+    CHECK(plain.out.find('\0') == std::string::npos);
+    CHECK(read_file(out) == "old results\n");
+  }
+  // What is no error: a byte order mark and CRLF line endings.
+  std::string crlf;
+  for (char ch : good) crlf += ch == '\n' ? std::string("\r\n") : std::string(1, ch);
+  const Run bom =
+      cli("eval --filter madgwick --format csv --data " + file("bom.csv", "\xef\xbb\xbf" + crlf) + " " + good_csv);
+  INFO(bom.out);
+  CHECK(bom.code == 0);
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cli: eval --show-params says where each value came from, in priority order", "[cli]") {
   // The built-in trial declares its noise sigmas; a calibration gives omega_1_m; --set wins
   // over both, and a parameter file over the calibration.

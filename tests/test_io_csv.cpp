@@ -102,6 +102,89 @@ TEST_CASE("CSV rejections name file, line and column", "[io][csv]") {
   expect_error(kHeader + "# late comment\n", "trial.csv:2", "before the header");
 }
 
+TEST_CASE("CSV header keys are range-checked, given once, and a gap longer than a filter step is refused",
+          "[io][csv]") {
+  const std::string row = "0,0,0,0,0,0,9.8\n";
+  expect_error("# gravity_m_s2 = 0\n" + kHeader + row, "trial.csv:1:", "'gravity_m_s2' = 0 must be > 0");
+  expect_error("# gyro_noise_rad_s = -1\n" + kHeader + row, "trial.csv:1:", "must be >= 0");
+  expect_error("# acc_noise_m_s2 = -0.1\n" + kHeader + row, "trial.csv:1:", "'acc_noise_m_s2'");
+  expect_error("# field_norm = -49\n" + kHeader + row, "trial.csv:1:", "'field_norm'");
+  expect_error("# imu_rate_hz = 0\n" + kHeader + row, "trial.csv:1:", "'imu_rate_hz'");
+  expect_error("# mag_rate_hz = -100\n" + kHeader + row, "trial.csv:1:", "'mag_rate_hz'");
+  expect_error("# imu_rate_hz = 100\n# imu_rate_hz = 200\n" + kHeader + row,
+               "trial.csv:2:", "given twice (first on line 1)");
+  expect_error("# scenario = a\n# scenario = b\n" + kHeader + row, "trial.csv:2:", "'scenario' given twice");
+  // A negative earth-field component is a direction, not an error.
+  CHECK(parse_csv_trial("# earth_field_u = -45\n" + kHeader + row, "trial.csv").sensor.earth_field_enu.z() == -45);
+  // The longest step a filter integrates is allowed; a longer gap is not bridged silently.
+  CHECK(parse_csv_trial(kHeader + row + "1,0,0,0,0,0,9.8\n", "trial.csv").size() == 2);
+  expect_error(kHeader + row + "1000000,0,0,0,0,0,9.8\n", "trial.csv:3:1", "steps longer than 1 s");
+  expect_error(kHeader + row + "1.5,0,0,0,0,0,9.8\n", "trial.csv:3:1", "split the recording");
+}
+
+TEST_CASE("CSV with a byte order mark, CRLF endings and no final newline reads as without", "[io][csv]") {
+  const Trial plain =
+      parse_csv_trial("# imu_rate_hz = 100\n" + kHeader + "0,0,0,0,0,0,9.8\n0.01,0,0,0,0,0,9.8\n", "a.csv");
+  const Trial bom =
+      parse_csv_trial("\xef\xbb\xbf# imu_rate_hz = 100\r\n" + std::string("t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\r\n") +
+                          "0,0,0,0,0,0,9.8\r\n0.01,0,0,0,0,0,9.8",
+                      "b.csv");
+  CHECK(bom.size() == plain.size());
+  CHECK(bom.sensor.imu_rate_hz == 100);
+  CHECK(parse_csv_trial("\xef\xbb\xbf" + kHeader + "0,0,0,0,0,0,9.8\n", "c.csv").size() == 1);
+}
+
+TEST_CASE("CSV messages quote garbage as a short printable excerpt", "[io][csv]") {
+  // A 50 MB header field is not echoed whole, and binary is escaped (a NUL no longer cuts
+  // the message short, no escape sequence reaches the terminal).
+  try {
+    (void)parse_csv_trial("t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z," + std::string(500'000, 'z') + "\n", "trial.csv");
+    FAIL("no error raised");
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    CHECK(msg.size() < 400);
+    CHECK(msg.find("trial.csv:1:8: column 'zzzz") != std::string::npos);
+  }
+  try {
+    static constexpr char kBinary[] =
+        "\x7f"
+        "ELF\x02\x01\0\x1b[31m,x\n";
+    (void)parse_csv_trial(std::string(kBinary, sizeof kBinary - 1), "trial.csv");
+    FAIL("no error raised");
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    INFO(msg);
+    CHECK(msg.find("\\x7fELF\\x02\\x01\\x00\\x1b[31m") != std::string::npos);
+    CHECK(msg.find('\0') == std::string::npos);
+    CHECK(msg.find('\x1b') == std::string::npos);
+  }
+  // A line longer than the reader holds is refused before it is held whole.
+  expect_error(kHeader + std::string(2'000'000, '1') + "\n", "trial.csv:2:", "line longer than");
+}
+
+TEST_CASE("reading a directory, a huge line or garbage from a file fails naming the file", "[io][csv]") {
+  const auto dir = test::scratch_dir("csv_files");
+  CHECK_THROWS_WITH(read_trial(dir.string() + "/"), Catch::Contains("unknown file type"));
+  std::filesystem::create_directories(dir / "looks_like.csv");
+  CHECK_THROWS_WITH(read_trial((dir / "looks_like.csv").string()), Catch::Contains("is a directory"));
+  CHECK_THROWS_WITH(read_file(dir.string()), Catch::Contains("is a directory"));
+  // Streamed: a line spanning many read chunks is still found too long, with its number.
+  const auto garbage = (dir / "garbage.csv").string();
+  write_file_atomic(garbage, kHeader + "0,0,0,0,0,0,9.8\n" + std::string(3'000'000, '\xaa'));
+  CHECK_THROWS_WITH(read_trial(garbage), Catch::StartsWith(garbage + ":3:") && Catch::Contains("line longer than"));
+  // Lines across chunk boundaries read exactly as from memory.
+  std::string text = kHeader;
+  for (int i = 0; i < 5000; ++i) text += std::to_string(i) + "e-3,0.125,0,0,0,0,9.8\n";
+  const auto many = (dir / "many.csv").string();
+  write_file_atomic(many, text);
+  const Trial from_file = read_trial(many);
+  const Trial from_text = parse_csv_trial(text, many);
+  REQUIRE(from_file.size() == 5000);
+  for (std::size_t i = 0; i < from_file.size(); ++i) CHECK(from_file.samples[i].t == from_text.samples[i].t);
+  CHECK_THROWS_WITH(read_file(many, 1000), Catch::Contains("larger than 1000 bytes"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("reading a missing file or unknown extension is a clear error", "[io][csv]") {
   CHECK_THROWS_WITH(read_trial("/nonexistent/x.csv"),
                     Catch::Contains("/nonexistent/x.csv") && Catch::Contains("cannot open"));

@@ -35,6 +35,27 @@ TEST_CASE("number_error says whether a text is no number or a non-finite one, sh
   CHECK(number_error(std::string(100, 'a')) == "'" + std::string(40, 'a') + "...' is not a number");
 }
 
+TEST_CASE("excerpt quotes binary, control characters and long fields safely; strip_bom drops a BOM", "[text]") {
+  CHECK(excerpt("gyr_x") == "gyr_x");
+  // A NUL no longer ends the message, and nothing reaches the terminal raw.
+  CHECK(excerpt(std::string("a\0b\x1b[2J", 7)) == "a\\x00b\\x1b[2J");
+  CHECK(excerpt("\xff\xfe\x80") == "\\xff\\xfe\\x80");
+  // Valid UTF-8 stays readable; a C1 control character (U+009B, CSI) and an overlong or
+  // truncated sequence do not pass.
+  CHECK(excerpt("\xc2\xb5T") == "\xc2\xb5T");
+  CHECK(excerpt("\xc2\x9b") == "\\xc2\\x9b");
+  CHECK(excerpt("\xe0\x80\xaf") == "\\xe0\\x80\\xaf");
+  CHECK(excerpt("\xe2\x82") == "\\xe2\\x82");
+  // A 50 MB field is cut to max_chars characters.
+  const std::string huge(50'000'000, 'x');
+  CHECK(excerpt(huge) == std::string(40, 'x') + "...");
+  CHECK(excerpt("abcdef", 3) == "abc...");
+  CHECK(number_error(std::string("1\0", 2)) == "'1\\x00' is not a number");
+  CHECK(strip_bom("\xef\xbb\xbft,gyr_x") == "t,gyr_x");
+  CHECK(strip_bom("t,gyr_x") == "t,gyr_x");
+  CHECK(strip_bom("\xef\xbb") == "\xef\xbb");
+}
+
 TEST_CASE("trim, join and format_exact", "[text]") {
   CHECK(trim(" \t a b \r\n") == "a b");
   CHECK(trim("   ").empty());

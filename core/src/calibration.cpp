@@ -2,6 +2,7 @@
 #include "afckf/core/calibration.hpp"
 #include "afckf/core/text.hpp"
 
+#include <Eigen/SVD>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -17,10 +18,14 @@ namespace afckf {
 
 namespace {
 
-/// One triad's key names, as the simulator's truth file spells them.
+/// One triad's key names, as the simulator's truth file spells them, and the largest offset
+/// and noise sigma a file may give for it: a typical full-scale range of a MEMS sensor of
+/// the kind (2000 deg/s, 16 g, 4900 uT). A larger value is a unit mistake or a corrupted
+/// file, and applied it turns every result into noise.
 struct TriadKeys {
   std::string prefix;  ///< "gyro", "acc", "mag"
   std::string unit;    ///< offset unit suffix: "rad_s", "m_s2", "uT"
+  double largest_value;
 
   std::string offset(int axis) const {
     static const char* kAxis[3] = {"x", "y", "z"};
@@ -30,8 +35,8 @@ struct TriadKeys {
 };
 
 const std::array<TriadKeys, 3>& triads() {
-  static const std::array<TriadKeys, 3> t = {TriadKeys{"gyro", "rad_s"}, TriadKeys{"acc", "m_s2"},
-                                             TriadKeys{"mag", "uT"}};
+  static const std::array<TriadKeys, 3> t = {TriadKeys{"gyro", "rad_s", 35.0}, TriadKeys{"acc", "m_s2", 160.0},
+                                             TriadKeys{"mag", "uT", 4900.0}};
   return t;
 }
 
@@ -42,6 +47,42 @@ const std::optional<AxisCalibration>& triad_member(const Calibration& c, int i) 
 
 const char* kLeverKeys[3] = {"lever_arm_x_m", "lever_arm_y_m", "lever_arm_z_m"};
 const char* kEarthFieldKeys[3] = {"earth_field_e_uT", "earth_field_n_uT", "earth_field_u_uT"};
+
+/// A matrix M corrects scale, misalignment and soft iron of a sensor already in SI units: one
+/// that stretches or shrinks any direction by more than 10x is no calibration.
+constexpr double kLargestMatrixGain = 10.0;
+/// Lever arms and the centrifugal constants are distances on a vehicle, m.
+constexpr double kLargestDistanceM = 10.0;
+/// The earth's field is 22-67 uT everywhere; a local field above 1000 uT is a unit mistake.
+constexpr double kLargestFieldUT = 1000.0;
+
+/// The values a calibration key accepts: [lowest, highest], lowest excluded when
+/// `positive`. Keys the reader does not use (statistics, ignored keys) accept any number.
+struct KeyRange {
+  double lowest;
+  double highest;
+  bool positive = false;
+};
+
+std::optional<KeyRange> key_range(const std::string& key) {
+  for (const TriadKeys& keys : triads()) {
+    for (int a = 0; a < 3; ++a)
+      if (key == keys.offset(a)) return KeyRange{-keys.largest_value, keys.largest_value};
+    for (int r = 0; r < 3; ++r)
+      for (int col = 0; col < 3; ++col)
+        if (key == keys.matrix(r, col)) return KeyRange{-kLargestMatrixGain, kLargestMatrixGain};
+  }
+  for (const char* k : kLeverKeys)
+    if (key == k) return KeyRange{-kLargestDistanceM, kLargestDistanceM};
+  for (const char* k : kEarthFieldKeys)
+    if (key == k) return KeyRange{-kLargestFieldUT, kLargestFieldUT};
+  if (key == "omega1_m" || key == "omega2_m") return KeyRange{-kLargestDistanceM, kLargestDistanceM};
+  if (key == "field_norm_uT") return KeyRange{0.0, kLargestFieldUT, true};
+  if (key == "gyro_noise_rad_s") return KeyRange{0.0, triads()[0].largest_value};
+  if (key == "acc_noise_m_s2") return KeyRange{0.0, triads()[1].largest_value};
+  if (key == "mag_noise_uT") return KeyRange{0.0, triads()[2].largest_value};
+  return std::nullopt;
+}
 
 bool is_statistic_key(const std::string& key) {
   auto ends_with = [&](const std::string& suffix) {
@@ -141,7 +182,7 @@ Calibration parse_calibration_ini(const std::string& text, const std::string& wh
   std::map<std::string, double> values;
   std::map<std::string, int> line_of;
   std::vector<std::string> order;
-  std::istringstream in(text);
+  std::istringstream in{std::string(strip_bom(text))};
   std::string line;
   for (int line_no = 1; std::getline(in, line); ++line_no) {
     const std::string t(trim(line));
@@ -149,15 +190,20 @@ Calibration parse_calibration_ini(const std::string& text, const std::string& wh
     if (t.front() == '[' && t.back() == ']') continue;
     const std::string at = where + ":" + std::to_string(line_no);
     const auto eq = t.find('=');
-    if (eq == std::string::npos) throw std::runtime_error(at + ": expected 'key = value', got '" + t + "'");
+    if (eq == std::string::npos) throw InputError(at + ": expected 'key = value', got '" + excerpt(t) + "'");
     const std::string key(trim(std::string_view(t).substr(0, eq)));
     const std::string text_value(trim(std::string_view(t).substr(eq + 1)));
     if (key.empty()) throw std::runtime_error(at + ": empty key");
     const std::optional<double> parsed = parse_real(text_value);
-    if (!parsed) throw std::runtime_error(at + ": '" + key + "': " + number_error(text_value));
+    if (!parsed) throw InputError(at + ": '" + excerpt(key) + "': " + number_error(text_value));
     const double v = *parsed;
+    if (const auto range = key_range(key);
+        range && !((range->positive ? v > range->lowest : v >= range->lowest) && v <= range->highest))
+      throw InputError(at + ": '" + key + "' = " + format_exact(v) + " is outside " + (range->positive ? "(" : "[") +
+                       format_exact(range->lowest) + ", " + format_exact(range->highest) + "]");
     if (values.count(key))
-      throw std::runtime_error(at + ": '" + key + "' given twice (first on line " + std::to_string(line_of[key]) + ")");
+      throw InputError(at + ": '" + excerpt(key) + "' given twice (first on line " + std::to_string(line_of[key]) +
+                       ")");
     values[key] = v;
     line_of[key] = line_no;
     order.push_back(key);
@@ -199,10 +245,14 @@ Calibration parse_calibration_ini(const std::string& text, const std::string& wh
       throw std::runtime_error(where + ": " + keys.prefix + " offset incomplete, missing " + missing);
     if (entries != 0 && entries != 9)
       throw std::runtime_error(where + ": " + keys.prefix + " matrix incomplete, missing " + missing_matrix);
-    const double det = axis.matrix.determinant();
-    if (!(std::abs(det) > 1e-9))
-      throw std::runtime_error(where + ": " + keys.prefix + " matrix is singular (determinant " + format_exact(det) +
-                               ")");
+    // Singular values bound how much M stretches or shrinks a direction; the entries' range
+    // alone lets a nearly singular M through, whose inverse (distort) explodes.
+    const Vec3 gains = Eigen::JacobiSVD<Mat3>(axis.matrix).singularValues();
+    if (!(gains.minCoeff() >= 1.0 / kLargestMatrixGain && gains.maxCoeff() <= kLargestMatrixGain))
+      throw InputError(where + ": " + keys.prefix + " matrix is singular or scales by more than " +
+                       format_exact(kLargestMatrixGain) + "x (its singular values are " + format_exact(gains[0]) +
+                       ", " + format_exact(gains[1]) + ", " + format_exact(gains[2]) + "; they must lie in [" +
+                       format_exact(1.0 / kLargestMatrixGain) + ", " + format_exact(kLargestMatrixGain) + "])");
     triad_member(c, i) = axis;
   }
   {
@@ -234,14 +284,11 @@ Calibration parse_calibration_ini(const std::string& text, const std::string& wh
     }
   }
   c.field_norm_uT = take("field_norm_uT");
-  if (c.field_norm_uT && !(*c.field_norm_uT > 0.0)) throw std::runtime_error(where + ": field_norm_uT must be > 0");
   c.omega1_m = take("omega1_m");
   c.omega2_m = take("omega2_m");
   c.gyro_noise_rad_s = take("gyro_noise_rad_s");
   c.acc_noise_m_s2 = take("acc_noise_m_s2");
   c.mag_noise_uT = take("mag_noise_uT");
-  for (const auto* sigma : {&c.gyro_noise_rad_s, &c.acc_noise_m_s2, &c.mag_noise_uT})
-    if (*sigma && !(**sigma >= 0.0)) throw std::runtime_error(where + ": noise sigmas must be >= 0");
   for (const auto& key : order) {
     if (used.count(key)) continue;
     if (is_statistic_key(key)) c.statistics.emplace_back(key, values[key]);

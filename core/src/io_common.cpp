@@ -1,5 +1,8 @@
 #include <algorithm>
+#include <array>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -7,16 +10,87 @@
 #include "afckf/core/io.hpp"
 #include "afckf/core/metrics.hpp"
 #include "afckf/core/params.hpp"
+#include "afckf/core/text.hpp"
 #include "io_internal.hpp"
 
 namespace afckf {
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open for reading");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+namespace detail {
+
+InputFile::InputFile(const std::string& path) {
+  // An ifstream opens a directory and then reads nothing: a directory given for a file
+  // (--params afckf=DIR) read as an empty file and ran with the defaults.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory, not a file");
+  in_.open(path, std::ios::binary);
+  if (!in_) throw InputError(path + ": cannot open for reading: " + std::strerror(errno));
+}
+
+LineReader::LineReader(std::istream& in, const std::string& where) : in_(&in), where_(where) {}
+LineReader::LineReader(std::string_view text, const std::string& where) : text_(text), where_(where), eof_(true) {}
+
+bool LineReader::refill() {
+  if (eof_) return false;
+  in_->read(chunk_.data(), static_cast<std::streamsize>(chunk_.size()));
+  const auto got = static_cast<std::size_t>(in_->gcount());
+  if (in_->bad()) throw InputError(where_ + ": read error after line " + std::to_string(line_number_));
+  if (got < chunk_.size()) eof_ = true;
+  text_ = std::string_view(chunk_.data(), got);
+  return got > 0;
+}
+
+void LineReader::too_long() const {
+  throw InputError(where_ + ":" + std::to_string(line_number_ + 1) + ": line longer than " +
+                   std::to_string(kMaxLineBytes) + " bytes (not a text file of this kind?)");
+}
+
+bool LineReader::next(std::string_view& line) {
+  pending_.clear();
+  bool spans = false;  // the line started in an earlier chunk and is in pending_
+  while (true) {
+    const std::size_t end = text_.find('\n');
+    if (end != std::string_view::npos) {
+      if (end > kMaxLineBytes || pending_.size() + end > kMaxLineBytes) too_long();
+      if (spans) {
+        pending_.append(text_.substr(0, end));
+        line = pending_;
+      } else {
+        line = text_.substr(0, end);
+      }
+      text_.remove_prefix(end + 1);
+      break;
+    }
+    if (text_.size() > kMaxLineBytes || pending_.size() + text_.size() > kMaxLineBytes) too_long();
+    pending_.append(text_);
+    spans = true;
+    text_ = {};
+    if (!refill()) {
+      if (pending_.empty()) return false;  // the text ended with a line ending
+      line = pending_;
+      break;
+    }
+  }
+  ++line_number_;
+  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  if (line_number_ == 1) line = strip_bom(line);
+  return true;
+}
+
+}  // namespace detail
+
+std::string read_file(const std::string& path, std::size_t max_bytes) {
+  detail::InputFile file(path);
+  std::string text;
+  std::array<char, 1 << 16> chunk;
+  while (file.stream()) {
+    file.stream().read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    const auto got = static_cast<std::size_t>(file.stream().gcount());
+    if (text.size() + got > max_bytes)
+      throw InputError(path + ": larger than " + std::to_string(max_bytes) + " bytes (not a file of this kind?)");
+    text.append(chunk.data(), got);
+  }
+  if (file.stream().bad()) throw InputError(path + ": read error");
+  return text;
 }
 
 void write_file_atomic(const std::string& path, const std::string& text) {

@@ -3,10 +3,12 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
 
+#include "afckf/core/estimator.hpp"
 #include "afckf/core/io.hpp"
 #include "afckf/core/params.hpp"
 #include "afckf/core/text.hpp"
@@ -45,25 +47,32 @@ std::string all_column_names() {
   return s;
 }
 
-/// Sensor-description keys of the `# key = value` header.
+/// Sensor-description keys of the `# key = value` header, with the values each accepts.
 struct SensorKey {
   const char* name;
   const char* meaning;
+  double minimum;       ///< smallest value allowed (or just above it, when `exclusive`)
+  bool exclusive;       ///< the minimum itself is not allowed
+  bool numeric = true;  ///< false: free text
 };
+constexpr double kAny = -std::numeric_limits<double>::max();
 constexpr SensorKey kSensorKeys[] = {
-    {"imu_rate_hz", "nominal IMU rate, Hz (default: from the median time step)"},
-    {"mag_rate_hz", "magnetometer rate, Hz"},
-    {"gyro_noise_rad_s", "gyro white-noise sigma per sample, rad/s"},
-    {"acc_noise_m_s2", "accelerometer white-noise sigma per sample, m/s^2"},
-    {"mag_noise", "magnetometer white-noise sigma per sample, mag unit"},
-    {"gyro_range_rad_s", "gyro full-scale range, rad/s"},
-    {"gravity_m_s2", "local gravity, m/s^2"},
-    {"earth_field_e", "local field, east component, mag unit"},
-    {"earth_field_n", "local field, north component, mag unit"},
-    {"earth_field_u", "local field, up component, mag unit"},
-    {"field_norm", "local field norm, mag unit"},
-    {"mag_unit", "magnetometer unit (text)"},
+    {"imu_rate_hz", "nominal IMU rate, Hz (default: from the median time step)", 0.0, true},
+    {"mag_rate_hz", "magnetometer rate, Hz (0: unknown)", 0.0, false},
+    {"gyro_noise_rad_s", "gyro white-noise sigma per sample, rad/s (0: unknown)", 0.0, false},
+    {"acc_noise_m_s2", "accelerometer white-noise sigma per sample, m/s^2 (0: unknown)", 0.0, false},
+    {"mag_noise", "magnetometer white-noise sigma per sample, mag unit (0: unknown)", 0.0, false},
+    {"gyro_range_rad_s", "gyro full-scale range, rad/s (0: unknown)", 0.0, false},
+    {"gravity_m_s2", "local gravity, m/s^2", 0.0, true},
+    {"earth_field_e", "local field, east component, mag unit", kAny, false},
+    {"earth_field_n", "local field, north component, mag unit", kAny, false},
+    {"earth_field_u", "local field, up component, mag unit", kAny, false},
+    {"field_norm", "local field norm, mag unit (0: unknown)", 0.0, false},
+    {"mag_unit", "magnetometer unit (text)", 0.0, false, false},
 };
+
+/// Header lines that are no sensor key are kept as metadata; a file with more is no trial.
+constexpr std::size_t kMaxMetadataLines = 1000;
 
 [[noreturn]] void fail(const std::string& where, std::size_t line, const std::string& what) {
   throw InputError(where + ":" + std::to_string(line) + ": " + what);
@@ -74,160 +83,206 @@ constexpr SensorKey kSensorKeys[] = {
                    "': " + what);
 }
 
-void apply_sensor_key(SensorDescription& s, const std::string& key, const std::string& value, const std::string& where,
+const SensorKey* find_sensor_key(std::string_view key) {
+  for (const auto& k : kSensorKeys)
+    if (key == k.name) return &k;
+  return nullptr;
+}
+
+void apply_sensor_key(SensorDescription& s, const SensorKey& key, const std::string& value, const std::string& where,
                       std::size_t line, bool& rate_given) {
-  if (key == "mag_unit") {
+  const std::string name = key.name;
+  if (!key.numeric) {
     s.mag_unit = value;
     return;
   }
   const std::optional<double> parsed = parse_real(value);
-  if (!parsed) fail(where, line, "header key '" + key + "': " + number_error(value));
+  if (!parsed) fail(where, line, "header key '" + name + "': " + number_error(value));
   const double v = *parsed;
-  if (key == "imu_rate_hz") {
-    if (v <= 0) fail(where, line, "header key 'imu_rate_hz' must be positive");
+  if (key.exclusive ? !(v > key.minimum) : !(v >= key.minimum))
+    fail(where, line,
+         "header key '" + name + "' = " + format_exact(v) + " must be " + (key.exclusive ? "> " : ">= ") +
+             format_exact(key.minimum) + " (" + key.meaning + ")");
+  if (name == "imu_rate_hz") {
     s.imu_rate_hz = v;
     rate_given = true;
-  } else if (key == "mag_rate_hz") s.mag_rate_hz = v;
-  else if (key == "gyro_noise_rad_s") s.gyro_noise_rad_s = v;
-  else if (key == "acc_noise_m_s2") s.acc_noise_m_s2 = v;
-  else if (key == "mag_noise") s.mag_noise = v;
-  else if (key == "gyro_range_rad_s") s.gyro_range_rad_s = v;
-  else if (key == "gravity_m_s2") s.gravity_m_s2 = v;
-  else if (key == "earth_field_e") s.earth_field_enu.x() = v;
-  else if (key == "earth_field_n") s.earth_field_enu.y() = v;
-  else if (key == "earth_field_u") s.earth_field_enu.z() = v;
-  else if (key == "field_norm") s.field_norm = v;
+  } else if (name == "mag_rate_hz") s.mag_rate_hz = v;
+  else if (name == "gyro_noise_rad_s") s.gyro_noise_rad_s = v;
+  else if (name == "acc_noise_m_s2") s.acc_noise_m_s2 = v;
+  else if (name == "mag_noise") s.mag_noise = v;
+  else if (name == "gyro_range_rad_s") s.gyro_range_rad_s = v;
+  else if (name == "gravity_m_s2") s.gravity_m_s2 = v;
+  else if (name == "earth_field_e") s.earth_field_enu.x() = v;
+  else if (name == "earth_field_n") s.earth_field_enu.y() = v;
+  else if (name == "earth_field_u") s.earth_field_enu.z() = v;
+  else if (name == "field_norm") s.field_norm = v;
 }
 
-bool is_sensor_key(const std::string& key) {
-  for (const auto& k : kSensorKeys)
-    if (key == k.name) return true;
-  return false;
-}
+/// Builds a trial from the lines of the project's CSV, one at a time, so that a file is
+/// never held whole: a reader keeps only the samples (and fails on the first bad line).
+class CsvTrialBuilder {
+ public:
+  explicit CsvTrialBuilder(const std::string& where) : where_(where) {
+    trial_.source = where;
+    trial_.name = std::filesystem::path(where).stem().string();
+    index_.fill(-1);
+  }
 
-}  // namespace
+  void add_line(std::string_view line, std::size_t line_no) {
+    const std::string_view trimmed = trim(line);
+    if (trimmed.empty()) return;
+    if (trimmed[0] == '#') return add_comment(trimmed.substr(1), line_no);
+    split(line);
+    if (!have_header_) return add_header(line_no);
+    add_row(line_no);
+  }
 
-Trial read_csv_trial(const std::string& path) {
-  Trial t = parse_csv_trial(read_file(path), path);
-  t.name = std::filesystem::path(path).stem().string();
-  return t;
-}
+  Trial finish() {
+    if (!have_header_) throw InputError(where_ + ": empty file (no header line)");
+    if (trial_.samples.empty()) throw InputError(where_ + ": no data rows after the header");
+    detail::finish_sensor_description(trial_, rate_given_);
+    return std::move(trial_);
+  }
 
-Trial parse_csv_trial(const std::string& text, const std::string& where) {
-  Trial trial;
-  trial.source = where;
-  trial.name = std::filesystem::path(where).stem().string();
-  bool rate_given = false;
-
-  std::array<int, kColumnCount> index;
-  index.fill(-1);
-  std::size_t n_columns = 0;
-  std::vector<std::string> header;
-  bool have_header = false;
-
-  std::size_t pos = 0, line_no = 0;
-  std::vector<std::string_view> fields;
-  while (pos < text.size()) {
-    std::size_t end = text.find('\n', pos);
-    if (end == std::string::npos) end = text.size();
-    std::string_view line(text.data() + pos, end - pos);
-    pos = end + 1;
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    const std::string trimmed = std::string(trim(line));
-    if (trimmed.empty()) continue;
-    if (trimmed[0] == '#') {
-      if (have_header) fail(where, line_no, "comment lines are only allowed before the header");
-      const std::string body = std::string(trim(std::string_view(trimmed).substr(1)));
-      const auto eq = body.find('=');
-      if (eq == std::string::npos) continue;  // a free comment
-      const std::string key = std::string(trim(std::string_view(body).substr(0, eq)));
-      const std::string value = std::string(trim(std::string_view(body).substr(eq + 1)));
-      if (is_sensor_key(key)) apply_sensor_key(trial.sensor, key, value, where, line_no, rate_given);
-      else trial.metadata.emplace_back(key, value);
-      continue;
+ private:
+  void add_comment(std::string_view text, std::size_t line_no) {
+    if (have_header_) fail(where_, line_no, "comment lines are only allowed before the header");
+    const std::string_view body = trim(text);
+    const auto eq = body.find('=');
+    if (eq == std::string_view::npos) return;  // a free comment
+    const std::string key(trim(body.substr(0, eq)));
+    const std::string value(trim(body.substr(eq + 1)));
+    if (const auto first = key_lines_.find(key); first != key_lines_.end())
+      fail(where_, line_no,
+           "header key '" + excerpt(key) + "' given twice (first on line " + std::to_string(first->second) + ")");
+    key_lines_.emplace(key, line_no);
+    if (const SensorKey* sensor_key = find_sensor_key(key)) {
+      apply_sensor_key(trial_.sensor, *sensor_key, value, where_, line_no, rate_given_);
+      return;
     }
-    // Split on commas.
-    fields.clear();
+    if (trial_.metadata.size() >= kMaxMetadataLines)
+      fail(where_, line_no, "more than " + std::to_string(kMaxMetadataLines) + " 'key = value' header lines");
+    trial_.metadata.emplace_back(key, value);
+  }
+
+  void split(std::string_view line) {
+    fields_.clear();
     std::size_t a = 0;
     while (true) {
       const std::size_t b = line.find(',', a);
-      fields.push_back(line.substr(a, b == std::string_view::npos ? std::string_view::npos : b - a));
+      fields_.push_back(line.substr(a, b == std::string_view::npos ? std::string_view::npos : b - a));
       if (b == std::string_view::npos) break;
       a = b + 1;
     }
-    if (!have_header) {
-      have_header = true;
-      n_columns = fields.size();
-      for (std::size_t c = 0; c < fields.size(); ++c) {
-        const std::string name = std::string(trim(fields[c]));
-        int found = -1;
-        for (int k = 0; k < kColumnCount; ++k)
-          if (name == kColumnNames[k]) found = k;
-        if (found < 0) fail_col(where, line_no, c + 1, name, "unknown column; valid columns: " + all_column_names());
-        if (index[found] >= 0) fail_col(where, line_no, c + 1, name, "column appears twice");
-        index[found] = static_cast<int>(c);
-        header.push_back(name);
-      }
-      for (int k : {kT, kGyrX, kGyrY, kGyrZ, kAccX, kAccY, kAccZ})
-        if (index[k] < 0) fail(where, line_no, std::string("missing required column '") + kColumnNames[k] + "'");
-      auto group = [&](std::initializer_list<int> ks, const char* what) {
-        int present = 0;
-        for (int k : ks) present += index[k] >= 0;
-        if (present != 0 && present != static_cast<int>(ks.size()))
-          fail(where, line_no, std::string("incomplete column group: ") + what + " must all be present");
-        return present != 0;
-      };
-      trial.sensor.has_mag = group({kMagX, kMagY, kMagZ}, "mag_x, mag_y, mag_z");
-      if (index[kMagFresh] >= 0 && !trial.sensor.has_mag)
-        fail(where, line_no, "column 'mag_fresh' given without mag_x, mag_y, mag_z");
-      group({kQw, kQx, kQy, kQz}, "q_w, q_x, q_y, q_z");
-      continue;
+  }
+
+  void add_header(std::size_t line_no) {
+    have_header_ = true;
+    n_columns_ = fields_.size();
+    for (std::size_t c = 0; c < fields_.size(); ++c) {
+      const std::string_view name = trim(fields_[c]);
+      int found = -1;
+      for (int k = 0; k < kColumnCount; ++k)
+        if (name == kColumnNames[k]) found = k;
+      if (found < 0)
+        fail_col(where_, line_no, c + 1, excerpt(name), "unknown column; valid columns: " + all_column_names());
+      if (index_[found] >= 0) fail_col(where_, line_no, c + 1, std::string(name), "column appears twice");
+      index_[found] = static_cast<int>(c);
     }
-    if (fields.size() != n_columns)
-      fail(where, line_no,
-           "expected " + std::to_string(n_columns) + " columns, found " + std::to_string(fields.size()));
+    for (int k : {kT, kGyrX, kGyrY, kGyrZ, kAccX, kAccY, kAccZ})
+      if (index_[k] < 0) fail(where_, line_no, std::string("missing required column '") + kColumnNames[k] + "'");
+    auto group = [&](std::initializer_list<int> ks, const char* what) {
+      int present = 0;
+      for (int k : ks) present += index_[k] >= 0;
+      if (present != 0 && present != static_cast<int>(ks.size()))
+        fail(where_, line_no, std::string("incomplete column group: ") + what + " must all be present");
+      return present != 0;
+    };
+    trial_.sensor.has_mag = group({kMagX, kMagY, kMagZ}, "mag_x, mag_y, mag_z");
+    if (index_[kMagFresh] >= 0 && !trial_.sensor.has_mag)
+      fail(where_, line_no, "column 'mag_fresh' given without mag_x, mag_y, mag_z");
+    group({kQw, kQx, kQy, kQz}, "q_w, q_x, q_y, q_z");
+  }
+
+  void add_row(std::size_t line_no) {
+    if (fields_.size() != n_columns_)
+      fail(where_, line_no,
+           "expected " + std::to_string(n_columns_) + " columns, found " + std::to_string(fields_.size()));
     std::array<double, kColumnCount> v{};
     for (int k = 0; k < kColumnCount; ++k) {
-      if (index[k] < 0) continue;
-      const std::size_t c = static_cast<std::size_t>(index[k]);
-      const std::optional<double> parsed = parse_real(fields[c]);
-      if (!parsed) fail_col(where, line_no, c + 1, kColumnNames[k], number_error(fields[c]));
+      if (index_[k] < 0) continue;
+      const std::size_t c = static_cast<std::size_t>(index_[k]);
+      const std::optional<double> parsed = parse_real(fields_[c]);
+      if (!parsed) fail_col(where_, line_no, c + 1, kColumnNames[k], number_error(fields_[c]));
       v[k] = *parsed;
     }
     auto flag = [&](int k) {
-      if (v[k] != 0.0 && v[k] != 1.0) fail_col(where, line_no, index[k] + 1, kColumnNames[k], "must be 0 or 1");
+      if (v[k] != 0.0 && v[k] != 1.0) fail_col(where_, line_no, index_[k] + 1, kColumnNames[k], "must be 0 or 1");
       return v[k] != 0.0;
     };
     MargSample s;
     s.t = v[kT];
-    if (!trial.samples.empty() && !(s.t > trial.samples.back().t))
-      fail_col(where, line_no, index[kT] + 1, "t",
-               "time " + format_exact(s.t) + " is not after the previous " + format_exact(trial.samples.back().t) +
-                   " (must strictly increase)");
+    if (!trial_.samples.empty()) {
+      const double t_prev = trial_.samples.back().t;
+      if (!(s.t > t_prev))
+        fail_col(where_, line_no, index_[kT] + 1, "t",
+                 "time " + format_exact(s.t) + " is not after the previous " + format_exact(t_prev) +
+                     " (must strictly increase)");
+      // A filter integrates at most kLongestStepSeconds at once (step_seconds): a longer gap
+      // would be bridged by one nominal step, which no recording means.
+      if (!(s.t - t_prev <= kLongestStepSeconds))
+        fail_col(where_, line_no, index_[kT] + 1, "t",
+                 "time " + format_exact(s.t) + " is " + format_exact(s.t - t_prev) + " s after the previous " +
+                     format_exact(t_prev) + "; steps longer than " + format_exact(kLongestStepSeconds) +
+                     " s are not allowed (split the recording at the gap)");
+    }
     s.gyr = {v[kGyrX], v[kGyrY], v[kGyrZ]};
     s.acc = {v[kAccX], v[kAccY], v[kAccZ]};
-    if (trial.sensor.has_mag) {
+    if (trial_.sensor.has_mag) {
       s.mag = {v[kMagX], v[kMagY], v[kMagZ]};
-      s.mag_fresh = index[kMagFresh] >= 0 ? flag(kMagFresh) : true;
+      s.mag_fresh = index_[kMagFresh] >= 0 ? flag(kMagFresh) : true;
     }
-    if (index[kQw] >= 0) {
+    if (index_[kQw] >= 0) {
       Quat q(v[kQw], v[kQx], v[kQy], v[kQz]);
       const double n = q.norm();
       if (std::abs(n - 1.0) > kTruthNormTolerance)
-        fail_col(where, line_no, index[kQw] + 1, "q_w",
+        fail_col(where_, line_no, index_[kQw] + 1, "q_w",
                  "truth quaternion has norm " + format_exact(n) + " (must be 1 within " +
                      format_exact(kTruthNormTolerance) + ")");
       // Unit to double precision already: keep the bits (exact round trip); else normalise.
-      trial.truth.push_back(std::abs(n - 1.0) < 1e-12 ? q : Quat(q.w() / n, q.x() / n, q.y() / n, q.z() / n));
+      trial_.truth.push_back(std::abs(n - 1.0) < 1e-12 ? q : Quat(q.w() / n, q.x() / n, q.y() / n, q.z() / n));
     }
-    if (index[kEval] >= 0) trial.eval.push_back(flag(kEval) ? 1 : 0);
-    trial.samples.push_back(s);
+    if (index_[kEval] >= 0) trial_.eval.push_back(flag(kEval) ? 1 : 0);
+    trial_.samples.push_back(s);
   }
-  if (!have_header) throw InputError(where + ": empty file (no header line)");
-  if (trial.samples.empty()) throw InputError(where + ": no data rows after the header");
-  detail::finish_sensor_description(trial, rate_given);
-  return trial;
+
+  const std::string& where_;
+  Trial trial_;
+  bool rate_given_ = false;
+  std::array<int, kColumnCount> index_;
+  std::size_t n_columns_ = 0;
+  bool have_header_ = false;
+  std::vector<std::string_view> fields_;
+  std::map<std::string, std::size_t> key_lines_;
+};
+
+}  // namespace
+
+Trial read_csv_trial(const std::string& path) {
+  detail::InputFile file(path);
+  CsvTrialBuilder builder(path);
+  detail::LineReader lines(file.stream(), path);
+  std::string_view line;
+  while (lines.next(line)) builder.add_line(line, lines.line_number());
+  return builder.finish();
+}
+
+Trial parse_csv_trial(const std::string& text, const std::string& where) {
+  CsvTrialBuilder builder(where);
+  detail::LineReader lines(text, where);
+  std::string_view line;
+  while (lines.next(line)) builder.add_line(line, lines.line_number());
+  return builder.finish();
 }
 
 std::string format_csv_trial(const Trial& trial) {

@@ -147,11 +147,11 @@ std::string ParamSet::to_ini(const std::string& header_comment) const {
 
 void ParamSet::apply_assignment(const std::string& assignment, const std::string& where, ParamSource source) {
   const auto eq = assignment.find('=');
-  if (eq == std::string::npos) throw Error(where + ": expected 'name = value', got '" + assignment + "'");
+  if (eq == std::string::npos) throw Error(where + ": expected 'name = value', got '" + excerpt(assignment) + "'");
   const std::string name(trim(std::string_view(assignment).substr(0, eq)));
   const std::string value_text(trim(std::string_view(assignment).substr(eq + 1)));
   const int i = index_of(name);
-  if (i < 0) throw Error(where + ": unknown parameter '" + name + "'; valid: " + valid_names());
+  if (i < 0) throw Error(where + ": unknown parameter '" + excerpt(name) + "'; valid: " + valid_names());
   const ParamSpec& s = schema_[static_cast<std::size_t>(i)];
   const std::optional<double> value = s.parse(value_text);
   if (!value) {
@@ -159,13 +159,13 @@ void ParamSet::apply_assignment(const std::string& assignment, const std::string
     const std::string expected = s.kind == ParamKind::kBoolean  ? "true or false"
                                  : s.kind == ParamKind::kChoice ? "one of " + join(s.choices, ", ")
                                                                 : "a whole number";
-    throw Error(where + ": parameter '" + name + "': '" + value_text + "' is not " + expected);
+    throw Error(where + ": parameter '" + name + "': '" + excerpt(value_text) + "' is not " + expected);
   }
   set(name, *value, ParamOrigin{source, where});
 }
 
 void ParamSet::apply_ini(const std::string& text, const std::string& where, ParamSource source) {
-  std::istringstream in(text);
+  std::istringstream in{std::string(strip_bom(text))};
   std::map<std::string, int> first_line;
   std::string line;
   for (int line_no = 1; std::getline(in, line); ++line_no) {
@@ -178,7 +178,8 @@ void ParamSet::apply_ini(const std::string& text, const std::string& where, Para
     if (eq != std::string::npos) {
       const auto [it, inserted] = first_line.emplace(name, line_no);
       if (!inserted)
-        throw Error(at + ": parameter '" + name + "' given twice (first on line " + std::to_string(it->second) + ")");
+        throw Error(at + ": parameter '" + excerpt(name) + "' given twice (first on line " +
+                    std::to_string(it->second) + ")");
     }
     apply_assignment(t, at, source);
   }

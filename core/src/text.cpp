@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 
 namespace afckf {
 
@@ -25,8 +26,7 @@ std::optional<double> parse_real(std::string_view text) {
 
 std::string number_error(std::string_view text) {
   text = trim(text);
-  std::string shown(text.substr(0, 40));
-  if (text.size() > 40) shown += "...";
+  const std::string shown = excerpt(text);
   double value = 0.0;
   std::string_view unsigned_text = text;
   if (!unsigned_text.empty() && unsigned_text.front() == '+') unsigned_text.remove_prefix(1);
@@ -45,6 +45,61 @@ std::optional<std::int64_t> parse_integer(std::string_view text, std::int64_t mi
   if (error != std::errc() || end != text.data() + text.size()) return std::nullopt;
   if (value < minimum || value > maximum) return std::nullopt;
   return value;
+}
+
+namespace {
+
+/// Length of the valid UTF-8 sequence at the start of `s` that is no control character
+/// (U+0080–U+009F), or 0.
+std::size_t printable_utf8_length(std::string_view s) {
+  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(s[i]); };
+  const unsigned char lead = byte(0);
+  std::size_t length = 0;
+  std::uint32_t code = 0;
+  if (lead >= 0xc2 && lead <= 0xdf) length = 2, code = lead & 0x1fu;
+  else if (lead >= 0xe0 && lead <= 0xef) length = 3, code = lead & 0x0fu;
+  else if (lead >= 0xf0 && lead <= 0xf4) length = 4, code = lead & 0x07u;
+  else return 0;
+  if (s.size() < length) return 0;
+  for (std::size_t i = 1; i < length; ++i) {
+    if ((byte(i) & 0xc0u) != 0x80u) return 0;
+    code = (code << 6) | (byte(i) & 0x3fu);
+  }
+  const bool overlong = (length == 3 && code < 0x800) || (length == 4 && code < 0x10000);
+  const bool surrogate = code >= 0xd800 && code <= 0xdfff;
+  if (overlong || surrogate || code > 0x10ffff || (code >= 0x80 && code <= 0x9f)) return 0;
+  return length;
+}
+
+}  // namespace
+
+std::string excerpt(std::string_view text, std::size_t max_chars) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  std::size_t chars = 0, i = 0;
+  while (i < text.size() && chars < max_chars) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+      ++i;
+    } else if (const std::size_t n = c >= 0x80 ? printable_utf8_length(text.substr(i)) : 0; n > 0) {
+      out.append(text.substr(i, n));
+      i += n;
+    } else {
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 0xfu];
+      ++i;
+    }
+    ++chars;
+  }
+  if (i < text.size()) out += "...";
+  return out;
+}
+
+std::string_view strip_bom(std::string_view text) {
+  constexpr std::string_view kBom = "\xef\xbb\xbf";
+  return text.substr(0, kBom.size()) == kBom ? text.substr(kBom.size()) : text;
 }
 
 std::string join(const std::vector<std::string>& items, std::string_view separator) {

@@ -26,18 +26,18 @@ namespace {
 /// `key = value` lines of a truth (or any INI) file.
 std::map<std::string, double> read_key_values(const std::string& path) {
   std::map<std::string, double> out;
-  std::istringstream in(read_file(path));
+  std::istringstream in{std::string(strip_bom(read_file(path)))};
   std::string line;
   for (int n = 1; std::getline(in, line); ++n) {
     const std::string_view text = trim(line);
     if (text.empty() || text[0] == '#' || text[0] == ';' || text[0] == '[') continue;
     const auto eq = text.find('=');
     const std::string where = path + ":" + std::to_string(n) + ": ";
-    if (eq == std::string_view::npos) throw InputError(where + "expected 'key = value'");
+    if (eq == std::string_view::npos) throw InputError(where + "expected 'key = value', got '" + excerpt(text) + "'");
     const std::string key(trim(text.substr(0, eq)));
     const auto v = parse_real(text.substr(eq + 1));
-    if (!v) throw InputError(where + "'" + key + "': " + number_error(text.substr(eq + 1)));
-    out[key] = *v;
+    if (!v) throw InputError(where + "'" + excerpt(key) + "': " + number_error(text.substr(eq + 1)));
+    if (!out.emplace(key, *v).second) throw InputError(where + "'" + excerpt(key) + "' given twice");
   }
   return out;
 }

@@ -1,9 +1,10 @@
 #pragma once
-// Unsigned command-line options read with the project's integer parser (core/text.hpp).
-// Boost.Program_options' default reads them with lexical_cast, which takes "-1" and wraps it
-// to the largest value (--threads -1 asked for 4294967295 threads, --seed -1 simulated seed
-// 18446744073709551615). These overloads are found by argument-dependent lookup on
-// boost::any, and win over Boost's generic validator by their exact last parameter.
+// Numeric command-line options read with the project's number parsers (core/text.hpp), the
+// same rules as in every file. Boost.Program_options' default reads them with lexical_cast,
+// which takes "-1" for an unsigned and wraps it to the largest value (--threads -1 asked for
+// 4294967295 threads, --seed -1 simulated seed 18446744073709551615) and takes "nan" and
+// "inf" for a real. These overloads are found by argument-dependent lookup on boost::any,
+// and win over Boost's generic validator by their exact last parameter.
 #include <boost/any.hpp>
 #include <boost/program_options/errors.hpp>
 #include <boost/program_options/value_semantic.hpp>
@@ -44,6 +45,20 @@ inline void validate(boost::any& value, const std::vector<std::string>& tokens, 
   const auto n = afckf::parse_integer(text, 0, afckf::kLargestExactInteger);
   if (!n) throw_not_a_count(text, "0 to 9007199254740992");
   value = boost::any(static_cast<std::uint64_t>(*n));
+}
+
+/// A finite decimal number (parse_real's rules), or the option is invalid.
+inline void validate(boost::any& value, const std::vector<std::string>& tokens, double*, int) {
+  namespace po = boost::program_options;
+  po::validators::check_first_occurrence(value);
+  const std::string& text = po::validators::get_single_string(tokens);
+  const auto v = afckf::parse_real(text);
+  if (!v) {
+    po::validation_error error(po::validation_error::invalid_option_value);
+    error.m_error_template = "the argument for option '%canonical_option%' is invalid: " + afckf::number_error(text);
+    throw error;
+  }
+  value = boost::any(*v);
 }
 
 }  // namespace boost

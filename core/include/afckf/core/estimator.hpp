@@ -57,14 +57,19 @@ inline void write_diagnostics(std::span<double> out, const DiagnosticSignal (&ta
   for (std::size_t i = 0; i < N && i < out.size(); ++i) out[i] = v[i];
 }
 
+/// The longest time step a filter integrates at once. The readers refuse recordings with a
+/// longer gap, so a gap a filter bridges with the nominal step can only come from a caller
+/// that built a trial by hand.
+inline constexpr double kLongestStepSeconds = 1.0;
+
 /// Time step for a sample: 0 for the first sample after reset (`t_prev` NaN: the attitude
 /// given to reset is the attitude at that sample, so there is nothing to integrate yet);
-/// t − t_prev when that is finite and in (0, 1 s]; otherwise (repeated, backward, missing
-/// or far-apart time stamps) the nominal step.
+/// t − t_prev when that is finite and in (0, kLongestStepSeconds]; otherwise (repeated,
+/// backward, missing or far-apart time stamps) the nominal step.
 inline double step_seconds(double t, double t_prev, double nominal_dt) {
   if (std::isnan(t_prev)) return 0.0;
   const double dt = t - t_prev;
-  return (std::isfinite(dt) && dt > 0.0 && dt <= 1.0) ? dt : nominal_dt;
+  return (std::isfinite(dt) && dt > 0.0 && dt <= kLongestStepSeconds) ? dt : nominal_dt;
 }
 
 /// The step a filter assumes when a sample's time stamp is unusable (step_seconds): one IMU

@@ -8,6 +8,7 @@
 //   t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z[,mag_x,mag_y,mag_z,mag_fresh][,q_w,q_x,q_y,q_z][,eval]
 // Columns may come in any order; unknown columns are rejected.
 
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -44,7 +45,14 @@ std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estima
 /// Writes `text` to `path` atomically (temporary file, then rename): readers never see a
 /// half-written file. Throws std::runtime_error naming the path on failure.
 void write_file_atomic(const std::string& path, const std::string& text);
-std::string read_file(const std::string& path);
+
+/// Largest file read_file reads by default: parameter, calibration and trials.json files are
+/// kilobytes, and a bound keeps a wrong path (a 2 GB recording) from filling memory.
+inline constexpr std::size_t kMaxTextFileBytes = std::size_t{16} << 20;
+
+/// The whole of a (small) text file. Throws InputError naming the path when it is missing,
+/// unreadable, a directory, or longer than `max_bytes`.
+std::string read_file(const std::string& path, std::size_t max_bytes = kMaxTextFileBytes);
 
 /// Tolerance on |q| − 1 for truth quaternions.
 inline constexpr double kTruthNormTolerance = 1e-3;

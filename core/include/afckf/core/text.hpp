@@ -21,8 +21,7 @@ std::string_view trim(std::string_view text);
 std::optional<double> parse_real(std::string_view text);
 
 /// Why parse_real rejected `text`, for a message: "'<text>' is not finite" when it reads as
-/// an infinity or a NaN, otherwise "'<text>' is not a number" (the text shortened to 40
-/// characters).
+/// an infinity or a NaN, otherwise "'<text>' is not a number" (the text as an excerpt).
 std::string number_error(std::string_view text);
 
 /// 2⁵³: every integer up to it is exact as a double, so counts and seeds that result files
@@ -32,6 +31,16 @@ inline constexpr std::int64_t kLargestExactInteger = std::int64_t{1} << 53;
 /// A whole number in [minimum, maximum] written in decimal digits (optional sign, white space
 /// around allowed), or nullopt: "3" is, "3.0", "1e3", "0x10" and out-of-range values are not.
 std::optional<std::int64_t> parse_integer(std::string_view text, std::int64_t minimum, std::int64_t maximum);
+
+/// `text` fit to quote in a message on a terminal: at most `max_chars` characters (then
+/// "..."), valid UTF-8 kept, every other byte and every control character written as \xNN.
+/// Input files can hold anything (binary, a NUL, a 50 MB field); a message quotes them only
+/// through this.
+std::string excerpt(std::string_view text, std::size_t max_chars = 40);
+
+/// `text` without a leading UTF-8 byte order mark (some editors write one into CSV and INI
+/// files).
+std::string_view strip_bom(std::string_view text);
 
 /// The items separated by `separator`.
 std::string join(const std::vector<std::string>& items, std::string_view separator);

@@ -212,6 +212,10 @@ struct MagOptions {
   std::size_t min_samples = 100;
   /// A hard-iron component whose std exceeds this fraction of the field norm is reported weak.
   double weak_offset_fraction = 0.01;
+
+  /// Empty when valid, else a message naming the field: a negative or non-finite field norm
+  /// or prior sigma, or min_samples of 0.
+  std::string validate() const;
 };
 /// Hard iron b, soft iron S (symmetric) and field norm by ellipsoid fitting ‖S(m − b)‖ = F;
 /// with a reference attitude, then M = C·S and the earth field B_E from
