@@ -1,4 +1,6 @@
-cmake_minimum_required(VERSION 3.25)
+# 3.19: the lowest CMake whose FindHDF5 defines the imported targets (hdf5::hdf5,
+# hdf5::hdf5_cpp) the BROAD reader links; nothing else here needs more than 3.16.
+cmake_minimum_required(VERSION 3.19)
 project(afckf VERSION 0.1.0 LANGUAGES C CXX
         DESCRIPTION "Attitude estimation with MARG sensors: the AFCKF and its baselines")
 
@@ -6,34 +8,77 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# The parts. core and filters (the estimators and their registry) need Eigen alone; every
+# other part brings its own dependencies and can be switched off. The defaults build
+# everything; with all of these OFF, a configure and build needs only Eigen.
+option(AFCKF_BUILD_IO "BROAD HDF5 reader, afckf::io (HDF5)" ON)
+option(AFCKF_BUILD_SIM "flight and sensor simulator, afckf::sim" ON)
+option(AFCKF_BUILD_IDENTIFICATION "calibration from data, afckf::identification (Ceres)" ON)
+option(AFCKF_BUILD_TUNING "parameter tuning, afckf::tuning (NLopt)" ON)
+option(AFCKF_BUILD_BENCH "per-step benchmarks, afckf_bench (Google Benchmark)" ON)
+option(AFCKF_BUILD_TOOLS "the afckf command line (needs every part above; Boost.Program_options, nlohmann-json)" ON)
+option(AFCKF_BUILD_TESTS "the Catch2 test suite (needs every part)" ON)
 option(AFCKF_NATIVE "Compile with -march=native (off: portable binaries, the default)" OFF)
-option(AFCKF_BUILD_TESTS "Build the Catch2 test suite" ON)
 
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(Ceres REQUIRED)
-find_package(NLopt REQUIRED)
-find_package(benchmark REQUIRED)
-find_package(Boost REQUIRED COMPONENTS program_options)
-find_package(HDF5 REQUIRED COMPONENTS C CXX)
-find_package(Threads REQUIRED)
+# What a part needs of the others, checked here so that a wrong combination fails at once
+# with the option to change rather than with a missing target later.
+set(_afckf_parts IO SIM IDENTIFICATION TUNING BENCH)
+foreach(_needs IN ITEMS TOOLS TESTS)
+  if(AFCKF_BUILD_${_needs})
+    foreach(_part IN LISTS _afckf_parts)
+      if(NOT AFCKF_BUILD_${_part})
+        message(FATAL_ERROR "AFCKF_BUILD_${_needs}=ON needs AFCKF_BUILD_${_part}=ON "
+                            "(or set AFCKF_BUILD_${_needs}=OFF)")
+      endif()
+    endforeach()
+  endif()
+endforeach()
+if(AFCKF_BUILD_TESTS AND NOT AFCKF_BUILD_TOOLS)
+  message(FATAL_ERROR "AFCKF_BUILD_TESTS=ON needs AFCKF_BUILD_TOOLS=ON (the tests run the command line)")
+endif()
+
+include(GNUInstallDirs)
 
 # Project-wide compile settings live on an interface target that each project target links
 # privately: no global flags, and third-party headers stay SYSTEM (imported targets are).
+# It is installed with the libraries only because static libraries name their private
+# link dependencies in the exported targets.
 add_library(afckf_options INTERFACE)
 target_compile_features(afckf_options INTERFACE cxx_std_20)
-target_compile_options(afckf_options INTERFACE -Wall -Wextra -Werror)
+target_compile_options(afckf_options INTERFACE $<BUILD_INTERFACE:-Wall -Wextra -Werror>)
 if(AFCKF_NATIVE)
-  target_compile_options(afckf_options INTERFACE -march=native)
+  target_compile_options(afckf_options INTERFACE $<BUILD_INTERFACE:-march=native>)
 endif()
+install(TARGETS afckf_options EXPORT afckfTargets)
 
 add_subdirectory(core)
 add_subdirectory(filters)
-add_subdirectory(sim)
-add_subdirectory(identification)
-add_subdirectory(tuning)
-add_subdirectory(experiments)
-add_subdirectory(bench)
+foreach(_part IN ITEMS io sim identification tuning bench)
+  string(TOUPPER ${_part} _option)
+  if(AFCKF_BUILD_${_option})
+    if(_part STREQUAL "io")
+      add_subdirectory(core/io)
+    else()
+      add_subdirectory(${_part})
+    endif()
+  endif()
+endforeach()
+if(AFCKF_BUILD_TOOLS)
+  add_subdirectory(experiments)
+endif()
 if(AFCKF_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# The CMake package: find_package(afckf) gives afckf::core, afckf::filters and whichever
+# of afckf::io, afckf::sim, afckf::identification, afckf::tuning were built.
+include(CMakePackageConfigHelpers)
+set(AFCKF_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/afckf)
+install(EXPORT afckfTargets NAMESPACE afckf:: DESTINATION ${AFCKF_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/afckfConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/afckfConfig.cmake
+                              INSTALL_DESTINATION ${AFCKF_INSTALL_CMAKEDIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/afckfConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/afckfConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/afckfConfigVersion.cmake
+        DESTINATION ${AFCKF_INSTALL_CMAKEDIR})

@@ -1,4 +1,5 @@
 # Google Benchmark per-step timing (the paper's Table V). See README "## Benchmarks".
+find_package(benchmark REQUIRED)
 
 # The measurement code shared by `afckf_bench` and `afckf paper` (Table V): header-only.
 add_library(afckf_bench_timing INTERFACE)

@@ -1,9 +1,13 @@
+# afckf::core: types, rotations, the estimator contract and registry, parameters, metrics,
+# the runner, calibration, the project's CSV and the writers. Needs Eigen alone.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+
 add_library(afckf_core
   src/params.cpp
   src/registry.cpp
   src/io_common.cpp
   src/io_csv.cpp
-  src/io_broad.cpp
   src/metrics.cpp
   src/runner.cpp
   src/synthetic.cpp
@@ -12,10 +16,14 @@ add_library(afckf_core
   src/parallel.cpp
   src/progress.cpp
 )
-target_include_directories(afckf_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(afckf_core
-  PUBLIC Eigen3::Eigen
-  PRIVATE afckf_options hdf5::hdf5_cpp hdf5::hdf5)
+add_library(afckf::core ALIAS afckf_core)
+set_target_properties(afckf_core PROPERTIES EXPORT_NAME core)
+target_include_directories(afckf_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(afckf_core PUBLIC cxx_std_20)
-find_package(Threads REQUIRED)
-target_link_libraries(afckf_core PUBLIC Threads::Threads)
+target_link_libraries(afckf_core
+  PUBLIC Eigen3::Eigen Threads::Threads
+  PRIVATE afckf_options)
+install(TARGETS afckf_core EXPORT afckfTargets)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

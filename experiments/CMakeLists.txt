@@ -1,5 +1,7 @@
 # Results files (results.json) and BROAD's trials.json are read and written with nlohmann/json.
 find_package(nlohmann_json 3 REQUIRED)
+find_package(Boost REQUIRED COMPONENTS program_options)
+find_package(Threads REQUIRED)
 
 # The subcommands live in a library so the tests can reach the table writers directly;
 # the `afckf` executable is main.cpp's dispatch table on top of it.
@@ -23,7 +25,7 @@ add_library(afckf_experiments STATIC
 )
 target_include_directories(afckf_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(afckf_experiments
-  PUBLIC afckf_core afckf_filters Boost::program_options Threads::Threads nlohmann_json::nlohmann_json
+  PUBLIC afckf_core afckf_io afckf_filters Boost::program_options Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE afckf_options)
 target_compile_definitions(afckf_experiments PRIVATE AFCKF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # afckf tune; sim: trial specs simulate in memory when the simulator is built.
@@ -41,3 +43,4 @@ target_link_libraries(afckf_experiments PUBLIC afckf_sim afckf_bench_timing)
 
 add_executable(afckf src/main.cpp)
 target_link_libraries(afckf PRIVATE afckf_experiments afckf_options)
+install(TARGETS afckf)

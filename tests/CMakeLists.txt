@@ -40,13 +40,15 @@ add_executable(afckf_tests
   test_sim_physics.cpp
   test_sim_sensors.cpp
   test_sim_sweep.cpp
+  test_readme.cpp
 )
 # The worked example of docs/estimator-contract.md ("Adding an estimator"): a filter written
 # as those in filters/ are, compiled into the tests only (not into the product) and
 # registered in a local registry by test_adding_an_estimator.cpp.
 target_sources(afckf_tests PRIVATE ${PROJECT_SOURCE_DIR}/docs/examples/tilt_complementary.cpp)
 target_include_directories(afckf_tests PRIVATE ${PROJECT_SOURCE_DIR}/docs/examples)
-target_link_libraries(afckf_tests PRIVATE afckf_core afckf_filters Catch2::Catch2 hdf5::hdf5_cpp hdf5::hdf5 afckf_options)
+find_package(HDF5 REQUIRED COMPONENTS C CXX)
+target_link_libraries(afckf_tests PRIVATE afckf_core afckf_io afckf_filters Catch2::Catch2 hdf5::hdf5_cpp hdf5::hdf5 afckf_options)
 # Per-step timing code of bench/ (test_step_timing.cpp).
 target_link_libraries(afckf_tests PRIVATE afckf_bench_timing)
 # Tuning (test_tuning.cpp).

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "afckf/core/io.hpp"
+#include "afckf/io/trial.hpp"
 #include "afckf/core/metrics.hpp"
 #include "afckf/core/runner.hpp"
 #include "afckf/filters/afckf.hpp"

@@ -14,6 +14,7 @@
 
 #include "afckf/core/calibration.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/io/trial.hpp"
 #include "afckf/core/metrics.hpp"
 #include "afckf/core/runner.hpp"
 #include "afckf/core/synthetic.hpp"

@@ -6,6 +6,7 @@
 #include <functional>
 
 #include "afckf/core/io.hpp"
+#include "afckf/io/trial.hpp"
 #include "test_support.hpp"
 
 using namespace afckf;

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "afckf/core/io.hpp"
+#include "afckf/io/trial.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "test_support.hpp"
 

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include "afckf/core/io.hpp"
+#include "afckf/io/trial.hpp"
 #include "afckf/core/metrics.hpp"
 #include "afckf/core/runner.hpp"
 #include "afckf/core/synthetic.hpp"

@@ -7,6 +7,7 @@
 #include <functional>
 
 #include "afckf/core/io.hpp"
+#include "afckf/io/trial.hpp"
 #include "afckf/core/metrics.hpp"
 #include "afckf/core/runner.hpp"
 #include "afckf/core/synthetic.hpp"

@@ -1,4 +1,7 @@
 # Tuning with NLopt: any registered filter's parameters against ground truth.
+find_package(NLopt REQUIRED)
+find_package(Threads REQUIRED)
+
 add_library(afckf_tuning
   src/format.cpp
   src/metric.cpp
@@ -8,8 +11,10 @@ add_library(afckf_tuning
   src/search_space.cpp
   src/tuner.cpp
 )
-target_include_directories(afckf_tuning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-# The top-level find_package(NLopt) may have found the C package (target NLopt::nlopt)
+target_include_directories(afckf_tuning PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# find_package(NLopt) may have found the C package (target NLopt::nlopt)
 # rather than the C++ one (NLopt::nlopt_cxx); nlopt.hpp only needs the C library, so use
 # whichever of the two is there, the C++ one first.
 if(TARGET NLopt::nlopt_cxx)
@@ -20,3 +25,8 @@ endif()
 target_link_libraries(afckf_tuning
   PUBLIC afckf_core afckf_filters
   PRIVATE ${AFCKF_NLOPT_TARGET} Threads::Threads afckf_options)
+add_library(afckf::tuning ALIAS afckf_tuning)
+set_target_properties(afckf_tuning PROPERTIES EXPORT_NAME tuning)
+install(TARGETS afckf_tuning EXPORT afckfTargets)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+

@@ -115,14 +115,6 @@ void write_file_atomic(const std::string& path, const std::string& text) {
   }
 }
 
-Trial read_trial(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (ext == ".csv") return read_csv_trial(path);
-  if (ext == ".hdf5" || ext == ".h5") return read_broad_hdf5(path);
-  throw InputError(path + ": unknown file type '" + ext + "' (expected .csv, .hdf5 or .h5)");
-}
-
 void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& estimates, const std::string& path) {
   if (t.size() != estimates.size())
     throw std::invalid_argument("write_estimates_csv: " + std::to_string(t.size()) + " times but " +
@@ -176,8 +168,6 @@ std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estima
   return out;
 }
 
-namespace detail {
-
 void finish_sensor_description(Trial& trial, bool rate_given) {
   auto& s = trial.sensor;
   const auto n = trial.samples.size();
@@ -208,5 +198,4 @@ void finish_sensor_description(Trial& trial, bool rate_given) {
   }
 }
 
-}  // namespace detail
 }  // namespace afckf

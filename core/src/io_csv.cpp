@@ -140,7 +140,7 @@ class CsvTrialBuilder {
   Trial finish() {
     if (!have_header_) throw InputError(where_ + ": empty file (no header line)");
     if (trial_.samples.empty()) throw InputError(where_ + ": no data rows after the header");
-    detail::finish_sensor_description(trial_, rate_given_);
+    finish_sensor_description(trial_, rate_given_);
     return std::move(trial_);
   }
 

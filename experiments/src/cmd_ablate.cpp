@@ -14,6 +14,7 @@
 #include "ablate.hpp"
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/io/trial.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "afckf/sim/simulator.hpp"
 #include "cli_common.hpp"

@@ -6,6 +6,7 @@
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/io/trial.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "broad.hpp"
 #include "commands.hpp"

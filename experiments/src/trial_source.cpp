@@ -5,6 +5,7 @@
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/io/trial.hpp"
 #include "afckf/core/text.hpp"
 #include "cli_common.hpp"
 

@@ -1,7 +1,8 @@
 #pragma once
-// Readers and writers. Every reader validates the whole file before returning: on bad
-// input it throws afckf::InputError with "<file>:<line>:<column>: <what>" (HDF5: the
-// dataset name instead of line/column) and returns nothing half-read.
+// Readers and writers of the formats that need no library beyond Eigen (the project's CSV;
+// BROAD HDF5 files are afckf/io/trial.hpp's, in afckf::io). Every reader validates the whole file before returning: on
+// bad input it throws afckf::InputError with "<file>:<line>:<column>: <what>" (HDF5: the dataset name instead of
+// line/column) and returns nothing half-read.
 //
 // The project's CSV (documented in README.md):
 //   # key = value        sensor description lines before the header (see kSensorKeys)
@@ -19,12 +20,16 @@
 
 namespace afckf {
 
-/// Reads a trial, choosing the format by extension: .csv, or .hdf5/.h5 (BROAD).
-Trial read_trial(const std::string& path);
+/// Reads a trial in the project's CSV. (afckf/io/trial.hpp's read_trial also reads BROAD
+/// HDF5 files and chooses by extension.)
 Trial read_csv_trial(const std::string& path);
 /// Parses CSV text; `where` names the source in error messages.
 Trial parse_csv_trial(const std::string& text, const std::string& where);
-Trial read_broad_hdf5(const std::string& path);
+
+/// What every reader fills in that a file may omit: the IMU rate from the median time step
+/// (unless `rate_given`) and the field norm (from earth_field_enu, else the median of the
+/// first second of fresh magnetometer norms).
+void finish_sensor_description(Trial& trial, bool rate_given);
 
 /// Writes a trial (with truth and sensor description when present) as the project's CSV.
 /// Numbers are written so that reading them back gives the same doubles.

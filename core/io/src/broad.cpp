@@ -10,9 +10,9 @@
 #include <cmath>
 #include <filesystem>
 
-#include "afckf/core/io.hpp"
 #include "afckf/core/params.hpp"
-#include "io_internal.hpp"
+#include "afckf/core/text.hpp"
+#include "afckf/io/trial.hpp"
 
 namespace afckf {
 
@@ -144,7 +144,7 @@ Trial read_broad_hdf5(const std::string& path) {
   } catch (const H5::Exception& e) {
     fail(path, "cannot read HDF5 file: " + e.getDetailMsg());
   }
-  detail::finish_sensor_description(trial, true);
+  finish_sensor_description(trial, true);
   return trial;
 }
 

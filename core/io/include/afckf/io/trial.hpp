@@ -1,0 +1,22 @@
+#pragma once
+// Reading trials in every format the framework knows: the project's CSV (afckf/core/io.hpp)
+// and the BROAD benchmark's HDF5 files. This part, afckf::io, is the one that needs HDF5;
+// core and filters do not.
+//
+// BROAD files are read as published (datasets imu_gyr, imu_acc, imu_mag, opt_quat,
+// movement; attribute sampling_rate). Every defect is an afckf::InputError naming the file
+// and the dataset; nothing half-read is returned.
+
+#include <string>
+
+#include "afckf/core/io.hpp"
+
+namespace afckf {
+
+/// Reads a trial, choosing the format by extension: .csv, or .hdf5/.h5 (BROAD).
+Trial read_trial(const std::string& path);
+
+/// Reads a BROAD HDF5 trial.
+Trial read_broad_hdf5(const std::string& path);
+
+}  // namespace afckf
