@@ -2,6 +2,7 @@ add_library(afckf_core
   src/params.cpp
   src/registry.cpp
   src/io_common.cpp
+  src/output.cpp
   src/io_csv.cpp
   src/io_broad.cpp
   src/metrics.cpp

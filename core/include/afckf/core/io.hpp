@@ -41,9 +41,14 @@ void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& 
 /// evaluation flag (1 when absent). Throws std::invalid_argument when the sizes disagree.
 std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estimates, const DiagnosticTrace& trace);
 
-/// Writes `text` to `path` atomically (temporary file, then rename): readers never see a
-/// half-written file. Throws std::runtime_error naming the path on failure.
+/// Writes `text` to `path` atomically: a unique temporary beside it (O_EXCL, never through a
+/// link), written, synced and renamed into place, then the folder synced, so that readers
+/// never see a half-written file. Creates missing parent folders. Refuses a `path` that is
+/// not a regular file or is an input of this run (output.hpp). Throws std::runtime_error
+/// naming the path and the system's reason on failure, after removing the temporary.
 void write_file_atomic(const std::string& path, const std::string& text);
+/// The whole file. Notes it as an input of this run (note_input in output.hpp). Throws
+/// afckf::InputError naming the path when it cannot be opened or read.
 std::string read_file(const std::string& path);
 
 /// Tolerance on |q| − 1 for truth quaternions.

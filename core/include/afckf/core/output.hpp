@@ -1,0 +1,107 @@
+#pragma once
+// Output files that never clobber, never half-write and never succeed silently (README,
+// "Output files"). Every file goes through write_file_atomic (io.hpp) or move_file_into_place;
+// a command that writes several files stages them in an OutputDirectory and commits them as
+// a whole. Failures throw std::runtime_error naming the path and the system's reason.
+//
+// - A target that exists and is not a regular file (symbolic link, directory, device, fifo,
+//   socket) is refused, never replaced; a symbolic link in the last component is not followed.
+// - A target that is an input of this run (note_input; hard links included) is refused, once
+//   the program has called track_inputs() (the CLI's main does; a library user may well
+//   rewrite a file it has read).
+// - Temporaries are unique names beside the target, removed on failure and, once the CLI has
+//   called install_output_cleanup_handlers(), on SIGINT, SIGTERM and SIGHUP.
+
+#include <cstddef>
+#include <string>
+
+namespace afckf {
+
+/// From now on note_input records inputs and no output may replace one: what makes a
+/// program's process one "run". Called once by the CLI's main, never implicitly.
+void track_inputs();
+/// Stops recording and forgets every noted input (tests).
+void stop_tracking_inputs();
+
+/// Records that this run reads `path` (by device and inode: hard links are the same file),
+/// so that no output replaces it; nothing without track_inputs(). The readers call it
+/// (read_file, read_trial); a file that cannot be stat'ed is ignored (reading it fails
+/// anyway). Thread-safe.
+void note_input(const std::string& path);
+/// The input noted under the file `path` now is, or "" when it is none. A noted input whose
+/// path no longer leads to the same inode (deleted or replaced since) no longer counts: its
+/// inode number may have been reused by another file.
+std::string noted_input_at(const std::string& path);
+
+/// Throws std::runtime_error when a file may not be written at `path`: it exists and is not a
+/// regular file, or it is an input of this run. Lets a command refuse before a long job.
+void check_output_file(const std::string& path);
+
+/// Moves the complete file `staged` to `target` with write_file_atomic's checks: syncs it,
+/// refuses as check_output_file does, renames (same file system), syncs the folder. On
+/// failure `staged` is left for its owner to remove.
+void move_file_into_place(const std::string& staged, const std::string& target);
+
+/// SIGINT, SIGTERM and SIGHUP handlers that remove every registered temporary file and
+/// staging folder and then re-raise the signal with its default action (so the exit status
+/// says which signal ended the run). A signal ignored at start (nohup, `&` in a script) stays
+/// ignored. Installed once by a program's main, never implicitly by the library.
+void install_output_cleanup_handlers();
+
+/// Temporaries registered for removal on a signal at this moment (tests).
+std::size_t registered_temporaries();
+
+/// A fresh folder `<beside>.afckf-tmp-XXXXXX` in `beside`'s parent folder (created when
+/// missing), mode 0777 & ~umask, registered for removal on a signal. The destructor removes
+/// it with everything in it unless release() was called.
+class StagingDirectory {
+ public:
+  explicit StagingDirectory(const std::string& beside);
+  ~StagingDirectory();
+  StagingDirectory(const StagingDirectory&) = delete;
+  StagingDirectory& operator=(const StagingDirectory&) = delete;
+
+  const std::string& path() const { return path_; }
+  /// `path()/name`.
+  std::string file(const std::string& name) const;
+  /// From now on the folder at path() is not ours to remove (it was moved into place).
+  void release();
+
+ private:
+  std::string path_;
+  std::size_t slot_;
+  bool released_ = false;
+};
+
+/// The output folder of a command that writes several files. The files are written into a
+/// staging folder beside `target` (path(), file()); commit() puts them in place at once:
+/// renamed into place when `target` is absent, else swapped with it atomically
+/// (renameat2 RENAME_EXCHANGE) and the old tree removed. An existing `target` is replaced
+/// only when it is an empty folder or one afckf wrote (it holds kOutputMarker) and holds no
+/// input of this run; a symbolic link or anything but a folder is refused. The constructor
+/// refuses what it can already see, so a long job fails at its start; commit() checks again.
+/// Without commit() the destructor removes the staging folder and leaves `target` as it was.
+class OutputDirectory {
+ public:
+  explicit OutputDirectory(const std::string& target);
+
+  const std::string& target() const { return target_; }
+  /// Where the files go until commit().
+  const std::string& path() const { return staging_.path(); }
+  std::string file(const std::string& name) const { return staging_.file(name); }
+  void commit();
+
+ private:
+  std::string target_;
+  StagingDirectory staging_;
+  bool committed_ = false;
+};
+
+/// The file in every folder an OutputDirectory writes: what lets a later run replace it.
+inline constexpr const char* kOutputMarker = ".afckf-output";
+
+/// Throws std::runtime_error unless `dir` may be replaced by an OutputDirectory: absent, an
+/// empty folder, or a folder holding kOutputMarker and no input of this run.
+void check_output_directory(const std::string& dir);
+
+}  // namespace afckf
