@@ -1,8 +1,17 @@
 // The afckf command line, end to end through the built binary.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <catch2/catch.hpp>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -296,4 +305,119 @@ TEST_CASE(
   const Run none = cli("ablate --filter madgwick --seeds 1 --duration 2 --out " + dir.string());
   CHECK(none.code == 1);
   CHECK(none.out.find("lists no ablations") != std::string::npos);
+}
+
+// Outputs: never clobber, never half-write, never succeed silently (README, "Output files").
+
+namespace {
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// A short synthetic trial with truth at `path`.
+void write_small_trial(const std::filesystem::path& path) {
+  SyntheticOptions o;
+  o.duration_s = 1;
+  o.body_rate_rad_s = [](double t) { return Vec3(0.2, 0.1 * t, 0.3); };
+  std::filesystem::create_directories(path.parent_path());
+  write_csv_trial(make_synthetic_trial(o), path.string());
+}
+
+/// Temporaries of this project left in `dir` (not below).
+std::vector<std::string> leftovers(const std::filesystem::path& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().filename().string().find(".afckf-tmp-") != std::string::npos) out.push_back(e.path().string());
+  return out;
+}
+
+/// Runs the CLI with its standard output on /dev/full; returns the exit code and stderr.
+Run cli_to_full_stdout(const std::string& args) {
+  const std::string cmd = std::string(AFCKF_CLI_PATH) + " " + args + " 2>&1 >/dev/full";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return {};
+  Run run;
+  char buf[4096];
+  for (std::size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) run.out.append(buf, n);
+  const int status = pclose(p);
+  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return run;
+}
+
+}  // namespace
+
+TEST_CASE("cli: a failed write to standard output exits 1 and says why, for every kind of command", "[cli][output]") {
+  const std::string full = std::string("writing standard output: ") + std::strerror(ENOSPC);
+  for (const std::string args :
+       {"filters", "filters --ini gyro", "eval --filter gyro", "eval --filter gyro --format json", "eval --help"}) {
+    INFO(args);
+    const Run r = cli_to_full_stdout(args);
+    CHECK(r.code == 1);
+    const std::string command = args.substr(0, args.find(' '));
+    CHECK_THAT(r.out, Catch::Contains("afckf " + command + ": error: " + full));
+  }
+  const Run usage = cli_to_full_stdout("--help");
+  CHECK(usage.code == 1);
+  CHECK_THAT(usage.out, Catch::Contains("afckf: error: " + full));
+  // The same commands with a working standard output succeed.
+  CHECK(cli("filters >/dev/null").code == 0);
+  CHECK(cli("eval --filter gyro >/dev/null").code == 0);
+}
+
+TEST_CASE("cli: --out refuses an input of the run, a hard link to it, a symbolic link and a device, and leaves them",
+          "[cli][output]") {
+  namespace fs = std::filesystem;
+  const auto dir = test::scratch_dir("cli_out_refused");
+  const auto trial = dir / "trial.csv";
+  write_small_trial(trial);
+  const std::string trial_text = slurp(trial);
+  const std::string data = " --filter gyro --data " + trial.string();
+
+  const Run same = cli("eval" + data + " --out " + trial.string());
+  CHECK(same.code == 1);
+  CHECK_THAT(same.out, Catch::Contains("refusing to write over " + trial.string() + ": it is an input of this run"));
+  fs::create_hard_link(trial, dir / "alias.csv");
+  const Run alias = cli("eval" + data + " --out " + (dir / "alias.csv").string());
+  CHECK(alias.code == 1);
+  CHECK_THAT(alias.out, Catch::Contains("it is an input of this run (read as " + trial.string() + ")"));
+  CHECK(slurp(trial) == trial_text);
+
+  // Parameter and calibration files are inputs too.
+  const auto params = dir / "gyro.ini", calibration = dir / "cal.ini";
+  std::ofstream(params) << "gyro_bias_x_rad_s = 0\n";
+  std::ofstream(calibration) << "omega1_m = 0.01\n";
+  for (const auto& [option, file] : {std::pair{" --params gyro=", params}, std::pair{" --calibration ", calibration}}) {
+    const std::string before = slurp(file);
+    const Run r = cli("eval" + data + option + file.string() + " --out " + file.string());
+    CHECK(r.code == 1);
+    CHECK_THAT(r.out, Catch::Contains("refusing to write over " + file.string()));
+    CHECK(slurp(file) == before);
+  }
+
+  const auto victim = dir / "victim.md", link = dir / "link.md";
+  std::ofstream(victim) << "precious\n";
+  fs::create_symlink(victim, link);
+  const Run linked = cli("eval" + data + " --out " + link.string());
+  CHECK(linked.code == 1);
+  CHECK_THAT(linked.out, Catch::Contains("refusing to write " + link.string() + ": it is a symbolic link"));
+  CHECK(fs::is_symlink(fs::symlink_status(link)));
+  CHECK(slurp(victim) == "precious\n");
+
+  // A device node of our own (the numbers of /dev/null), so that no real device is at stake.
+  const auto device = dir / "null";
+  if (::mknod(device.c_str(), S_IFCHR | 0666, makedev(1, 3)) == 0) {
+    const Run dev = cli("eval" + data + " --out " + device.string());
+    CHECK(dev.code == 1);
+    CHECK_THAT(dev.out, Catch::Contains("refusing to write " + device.string() + ": it is a character device"));
+    struct stat st {};
+    CHECK((::lstat(device.c_str(), &st) == 0 && S_ISCHR(st.st_mode)));
+  } else {
+    WARN("cannot make a device node here (" << std::strerror(errno) << "): device targets not tested");
+  }
+  CHECK(leftovers(dir).empty());
+  fs::remove_all(dir);
 }
