@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -16,6 +17,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -254,8 +256,9 @@ TEST_CASE("cli: plot renders a trace, and names the columns when asked for one i
   o.duration_s = 2;
   const std::string path = (dir / "trial.csv").string();
   write_csv_trial(make_synthetic_trial(o), path);
-  REQUIRE(cli("eval --data " + path + " --filter afckf --trace " + dir.string() + " --threads 1").code == 0);
-  const std::string trace = (dir / "trial.afckf.trace.csv").string();
+  REQUIRE(cli("eval --data " + path + " --filter afckf --trace " + (dir / "trace").string() + " --threads 1").code ==
+          0);
+  const std::string trace = (dir / "trace" / "trial.afckf.trace.csv").string();
   const Run missing = cli("plot " + trace + " --signals no_such_signal --out " + (dir / "x").string());
   if (missing.out.find("gnuplot is not installed") != std::string::npos) {
     WARN("gnuplot is absent: plot rendering not tested");
@@ -333,6 +336,14 @@ std::vector<std::string> leftovers(const std::filesystem::path& dir) {
   for (const auto& e : std::filesystem::directory_iterator(dir))
     if (e.path().filename().string().find(".afckf-tmp-") != std::string::npos) out.push_back(e.path().string());
   return out;
+}
+
+/// The names in `dir`, sorted.
+std::vector<std::string> listing(const std::filesystem::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
 /// Runs the CLI with its standard output on /dev/full; returns the exit code and stderr.
@@ -418,6 +429,164 @@ TEST_CASE("cli: --out refuses an input of the run, a hard link to it, a symbolic
   } else {
     WARN("cannot make a device node here (" << std::strerror(errno) << "): device targets not tested");
   }
+  CHECK(leftovers(dir).empty());
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: eval --estimates and --trace refuse two trials of one name before running, naming both files",
+          "[cli][output]") {
+  namespace fs = std::filesystem;
+  const auto dir = test::scratch_dir("cli_same_names");
+  const auto a = dir / "a" / "x.csv", b = dir / "b" / "x.csv";
+  write_small_trial(a);
+  write_small_trial(b);
+  for (const std::string option : {" --estimates ", " --trace "}) {
+    INFO(option);
+    const Run r = cli("eval --filter gyro --data " + a.string() + " " + b.string() + option + (dir / "out").string());
+    CHECK(r.code == 1);
+    CHECK_THAT(r.out,
+               Catch::Contains(a.string()) && Catch::Contains(b.string()) && Catch::Contains("have the same name 'x'"));
+    CHECK_FALSE(fs::exists(dir / "out"));
+    CHECK(leftovers(dir).empty());
+  }
+  // Without per-trial files the names do not matter.
+  CHECK(cli("eval --filter gyro --data " + a.string() + " " + b.string()).code == 0);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: an output folder is replaced as a whole, and only when it is empty or afckf wrote it",
+          "[cli][output]") {
+  namespace fs = std::filesystem;
+  const auto dir = test::scratch_dir("cli_out_folder");
+  const auto trial = dir / "in" / "trial.csv";
+  write_small_trial(trial);
+  const std::string data = " --data " + trial.string() + " --threads 1";
+  const auto est = dir / "est";
+  REQUIRE(cli("eval --filter gyro,accmag" + data + " --estimates " + est.string()).code == 0);
+  CHECK(listing(est) == std::vector<std::string>{".afckf-output", "trial.accmag.csv", "trial.gyro.csv"});
+  // A second run replaces the folder: no file of the first run is left beside the new ones.
+  REQUIRE(cli("eval --filter gyro" + data + " --estimates " + est.string()).code == 0);
+  CHECK(listing(est) == std::vector<std::string>{".afckf-output", "trial.gyro.csv"});
+  // --estimates and --trace may share a folder.
+  REQUIRE(cli("eval --filter gyro" + data + " --estimates " + est.string() + " --trace " + est.string()).code == 0);
+  CHECK(listing(est) == std::vector<std::string>{".afckf-output", "trial.gyro.csv", "trial.gyro.trace.csv"});
+
+  // A folder of the user's, a link to a folder, or a file: refused by every command that writes a folder.
+  const auto notes = dir / "notes";
+  fs::create_directory(notes);
+  std::ofstream(notes / "mine.txt") << "mine\n";
+  fs::create_directory_symlink(est, dir / "link");
+  std::ofstream(dir / "file.txt") << "file\n";
+  const std::vector<std::pair<std::string, std::string>> refusals = {
+      {notes.string(), "it is not empty and was not written by afckf"},
+      {(dir / "link").string(), "it is a symbolic link, not a directory"},
+      {(dir / "file.txt").string(), "it is a regular file, not a directory"}};
+  for (const auto& [target, why] : refusals) {
+    for (const std::string& command :
+         {"eval --filter gyro" + data + " --estimates ", "eval --filter gyro" + data + " --trace ",
+          std::string("paper --seeds 1 --duration 1 --filter gyro --out "),
+          std::string("ablate --seeds 1 --duration 1 --out "),
+          std::string("tune --filter gyro --train sim:healthy:1:1 --max-evals 2 --out ")}) {
+      INFO(command << target);
+      const Run r = cli(command + target);
+      CHECK(r.code == 1);
+      CHECK_THAT(r.out, Catch::Contains("refusing to replace " + target + ": " + why));
+    }
+  }
+  if (!test::shared_data_dir().empty()) {
+    const Run r = cli("broad --dir " + test::shared_data_dir().string() +
+                      " --trials 02_undisturbed_slow_rotation_B --filter gyro --out " + notes.string());
+    CHECK(r.code == 1);
+    CHECK_THAT(r.out, Catch::Contains("refusing to replace " + notes.string()));
+  }
+  CHECK(listing(notes) == std::vector<std::string>{"mine.txt"});
+  CHECK(slurp(notes / "mine.txt") == "mine\n");
+  CHECK(fs::is_symlink(fs::symlink_status(dir / "link")));
+  CHECK(slurp(dir / "file.txt") == "file\n");
+  CHECK(leftovers(dir).empty());
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: a run killed by SIGINT, SIGTERM or SIGHUP leaves no temporary and the previous output whole",
+          "[cli][output][signal]") {
+  namespace fs = std::filesystem;
+  const auto dir = test::scratch_dir("cli_killed");
+  const auto trial = dir / "trial.csv";
+  write_small_trial(trial);
+  const auto est = dir / "est";
+  REQUIRE(cli("eval --filter gyro --threads 1 --data " + trial.string() + " --estimates " + est.string()).code == 0);
+  const std::vector<std::string> before = listing(est);
+  const std::string before_text = slurp(est / "trial.gyro.csv");
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    INFO("signal " << sig);
+    // A long job: forty simulated flights, then the filter on each.
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      const int null = ::open("/dev/null", O_WRONLY);
+      ::dup2(null, 1);
+      ::dup2(null, 2);
+      // Start with the signals at their defaults, whatever the test runner set.
+      for (int s : {SIGINT, SIGTERM, SIGHUP}) ::signal(s, SIG_DFL);
+      ::execl(AFCKF_CLI_PATH, AFCKF_CLI_PATH, "eval", "--data", "sim:damaged-rotor:1-40", "--filter", "afckf",
+              "--threads", "1", "--estimates", est.c_str(), static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    REQUIRE(pid > 0);
+    // Until its staging folder is there (with the marker in it): then it is mid-run.
+    bool staged = false;
+    for (int i = 0; i < 3000 && !staged; ++i) {
+      for (const auto& name : leftovers(dir)) staged = staged || fs::exists(fs::path(name) / ".afckf-output");
+      if (!staged) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    CHECK(staged);
+    ::kill(pid, sig);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    CHECK((WIFSIGNALED(status) && WTERMSIG(status) == sig));
+    CHECK(leftovers(dir).empty());
+    CHECK(listing(est) == before);
+    CHECK(slurp(est / "trial.gyro.csv") == before_text);
+  }
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: eval --trace --plot renders in place, with scripts that name their files relative to their folder",
+          "[cli][output]") {
+  namespace fs = std::filesystem;
+  const auto dir = test::scratch_dir("cli_plot_relative");
+  const auto trial = dir / "trial.csv";
+  write_small_trial(trial);
+  const auto trace = dir / "trace";
+  const Run r =
+      cli("eval --filter gyro --threads 1 --data " + trial.string() + " --trace " + trace.string() + " --plot");
+  if (r.out.find("gnuplot is not installed") != std::string::npos) {
+    WARN("gnuplot is absent: plots not tested");
+    return;
+  }
+  INFO(r.out);
+  REQUIRE(r.code == 0);
+  CHECK(fs::file_size(trace / "trial.gyro.trace.png") > 1000);
+  const std::string script = slurp(trace / "trial.gyro.trace.gp");
+  CHECK(script.find(".afckf-tmp-") == std::string::npos);
+  CHECK(script.find(dir.string()) == std::string::npos);  // no path outside the folder
+  CHECK_THAT(script, Catch::Contains("set output 'trial.gyro.trace.png'"));
+  CHECK_THAT(script, Catch::Contains("'trial.gyro.trace.csv' every ::1"));
+  // The script renders again where it is, once its folder is moved into place.
+  fs::remove(trace / "trial.gyro.trace.png");
+  CHECK(std::system(("cd '" + trace.string() + "' && gnuplot trial.gyro.trace.gp 2>/dev/null").c_str()) == 0);
+  CHECK(fs::exists(trace / "trial.gyro.trace.png"));
+
+  // afckf plot stages its files too: a refused target stops it before gnuplot runs.
+  const auto chart = dir / "chart";
+  fs::create_symlink(trial, chart.string() + ".png");
+  const Run refused = cli("plot " + (trace / "trial.gyro.trace.csv").string() + " --out " + chart.string());
+  CHECK(refused.code == 1);
+  CHECK_THAT(refused.out, Catch::Contains("refusing to write " + chart.string() + ".png: it is a symbolic link"));
+  CHECK_FALSE(fs::exists(chart.string() + ".gp"));
+  fs::remove(chart.string() + ".png");
+  const Run ok = cli("plot " + (trace / "trial.gyro.trace.csv").string() + " --out " + chart.string());
+  CHECK(ok.code == 0);
+  CHECK(fs::file_size(chart.string() + ".png") > 1000);
   CHECK(leftovers(dir).empty());
   fs::remove_all(dir);
 }

@@ -14,6 +14,7 @@
 #include "ablate.hpp"
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "afckf/sim/simulator.hpp"
 #include "cli_common.hpp"
@@ -200,6 +201,8 @@ void run(const Settings& s) {
   if (info.ablations.empty()) throw Error("filter '" + s.filter + "' lists no ablations (see afckf filters)");
   const std::vector<Ablation> variants = variants_of(info);
   const std::vector<ParamSet> variant_params = variant_parameters(info, variants);
+  // Written into a staging folder that replaces s.out as a whole at the end.
+  OutputDirectory out(s.out);
 
   Progress progress("afckf ablate");
   std::vector<TrialGroup> groups;
@@ -215,10 +218,10 @@ void run(const Settings& s) {
 
   const Summary summary = summarize(s.filter, variants, groups, jobs, results);
   const std::string md = markdown(s, variants, groups, summary.table);
-  fs::create_directories(s.out);
-  write_file_atomic((fs::path(s.out) / "ablation.md").string(), md);
-  write_file_atomic((fs::path(s.out) / "ablation.csv").string(), number_table_csv(summary.table));
-  write_file_atomic((fs::path(s.out) / "ablation_trials.csv").string(), summary.trials_csv);
+  write_file_atomic(out.file("ablation.md"), md);
+  write_file_atomic(out.file("ablation.csv"), number_table_csv(summary.table));
+  write_file_atomic(out.file("ablation_trials.csv"), summary.trials_csv);
+  out.commit();
   std::cout << md;
   std::cerr << "afckf ablate: wrote " << (fs::path(s.out) / "ablation.md").string()
             << ", ablation.csv, ablation_trials.csv\n";

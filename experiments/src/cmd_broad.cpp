@@ -6,6 +6,7 @@
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "broad.hpp"
 #include "commands.hpp"
@@ -24,6 +25,8 @@ void run(const Settings& s) {
   const auto names = s.filter_options.names(registry);
   auto params = s.filter_options.parameters(registry, names);
   const auto paths = find_trial_files(s.dir, split_list(s.only));
+  // Everything is written into a staging folder and replaces s.out as a whole at the end.
+  OutputDirectory out(s.out);
 
   Progress progress("[broad] ");
   std::vector<Trial> trials = read_trials(paths, s.threads, progress);
@@ -35,7 +38,6 @@ void run(const Settings& s) {
   for (const auto& t : trials) results.trials.push_back(t.name);
   progress.done();
 
-  fs::create_directories(s.out);
   std::vector<Group> groups;
   const fs::path json_path = fs::path(s.dir) / "trials.json";
   if (fs::exists(json_path)) groups = read_groups(json_path, results.trials, std::cerr);
@@ -43,17 +45,18 @@ void run(const Settings& s) {
 
   std::string index = index_header(s, names, trials.size());
   for (int which = 0; which < 3; ++which) {
-    index += write_table(fs::path(s.out) / (std::string("per_trial_") + kMetricNames[which]),
+    index += write_table(fs::path(out.path()) / (std::string("per_trial_") + kMetricNames[which]),
                          per_trial_table(results, which));
     if (groups.empty()) continue;
     const NumberTable per_group = per_group_table(results, groups, which);
-    index += write_table(fs::path(s.out) / (std::string("groups_") + kMetricNames[which]), per_group);
-    if (which == 0) index += write_group_chart(s.out, per_group, names, std::cerr);
+    index += write_table(fs::path(out.path()) / (std::string("groups_") + kMetricNames[which]), per_group);
+    if (which == 0) index += write_group_chart(out.path(), per_group, names, std::cerr);
   }
   // Every number, machine-readable.
-  write_file_atomic((fs::path(s.out) / "results.json").string(), format_eval_json(results.rows));
+  write_file_atomic(out.file("results.json"), format_eval_json(results.rows));
   index += "`results.json` holds every metric of every run (the `afckf eval --format json` shape).\n";
-  write_file_atomic((fs::path(s.out) / "README.md").string(), index);
+  write_file_atomic(out.file("README.md"), index);
+  out.commit();
   std::cout << number_table_markdown(mean_table(results), 2) << "\nwrote " << s.out
             << "/README.md and the tables and chart it lists\n";
 }

@@ -1,10 +1,14 @@
 // afckf eval: run filters on trials and print error metrics.
+#include <algorithm>
 #include <boost/program_options.hpp>
 #include <filesystem>
 #include <iostream>
+#include <map>
+#include <memory>
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "cli_common.hpp"
@@ -35,7 +39,8 @@ Trial builtin_demo_trial() {
   return make_synthetic_trial(o);
 }
 
-/// run_filter that also writes DIR/<trial>.<filter>.trace.csv (and, with `plot`, renders it).
+/// run_filter that also writes DIR/<trial>.<filter>.trace.csv (and, with `plot`, renders it;
+/// the chart's script names the trace by its file name, so DIR may be a staging folder).
 std::vector<Quat> run_traced(const FilterInfo& info, const ParamSet& params, const Trial& trial, InitMode mode,
                              const std::string& trace_dir, bool plot) {
   const auto estimator = info.make(params, trial.sensor);
@@ -48,6 +53,57 @@ std::vector<Quat> run_traced(const FilterInfo& info, const ParamSet& params, con
     if (!render_strip_chart(trace_strip_chart(path, {}), path.substr(0, path.size() - 4), error)) throw Error(error);
   }
   return est;
+}
+
+/// `dir` as a comparable absolute path without a trailing separator.
+std::filesystem::path folder_key(const std::string& dir) {
+  std::filesystem::path p = std::filesystem::absolute(dir).lexically_normal();
+  return p.has_filename() ? p : p.parent_path();
+}
+
+/// The staging folders of --estimates and --trace: one when both name the same folder.
+struct EvalOutputs {
+  std::unique_ptr<OutputDirectory> estimates, trace;  // may point to one folder
+  std::shared_ptr<OutputDirectory> shared;
+
+  EvalOutputs(const std::string& estimates_dir, const std::string& trace_dir) {
+    if (!estimates_dir.empty() && !trace_dir.empty()) {
+      const auto a = folder_key(estimates_dir), b = folder_key(trace_dir);
+      if (a == b) {
+        shared = std::make_shared<OutputDirectory>(estimates_dir);
+        return;
+      }
+      // Each folder is replaced as a whole: one inside the other would be lost with it.
+      auto inside = [](const std::filesystem::path& outer, const std::filesystem::path& inner) {
+        const auto [o, i] = std::mismatch(outer.begin(), outer.end(), inner.begin(), inner.end());
+        return o == outer.end();
+      };
+      if (inside(a, b) || inside(b, a))
+        throw Error("--estimates " + estimates_dir + " and --trace " + trace_dir +
+                    ": one folder is inside the other; give the same folder or two separate ones");
+    }
+    if (!estimates_dir.empty()) estimates = std::make_unique<OutputDirectory>(estimates_dir);
+    if (!trace_dir.empty()) trace = std::make_unique<OutputDirectory>(trace_dir);
+  }
+  OutputDirectory* estimates_folder() const { return shared ? shared.get() : estimates.get(); }
+  OutputDirectory* trace_folder() const { return shared ? shared.get() : trace.get(); }
+  void commit() {
+    if (shared) shared->commit();
+    if (estimates) estimates->commit();
+    if (trace) trace->commit();
+  }
+};
+
+/// Per-trial files are named after the trial: two trials of one name would write the same
+/// files. Throws afckf::Error naming both sources.
+void require_distinct_names(const std::vector<Trial>& trials) {
+  std::map<std::string, const Trial*> seen;
+  for (const Trial& t : trials) {
+    const auto [it, fresh] = seen.emplace(t.name, &t);
+    if (!fresh)
+      throw Error("trials " + it->second->source + " and " + t.source + " have the same name '" + t.name +
+                  "': their --estimates/--trace files would overwrite each other (rename one)");
+  }
 }
 
 }  // namespace
@@ -88,6 +144,8 @@ int cmd_eval(int argc, char** argv) {
   const Registry& registry = builtin_registry();
   const auto names = filter_options.names(registry);
   auto param_sets = filter_options.parameters(registry, names);
+  // Staged until every run is done; refused here already when not ours to replace.
+  EvalOutputs outputs(estimates, trace_dir);
 
   std::vector<Trial> trials;
   if (data.empty()) {
@@ -98,7 +156,9 @@ int cmd_eval(int argc, char** argv) {
   }
   for (const auto& t : trials)
     if (!t.has_truth()) throw InputError(t.source + ": has no ground truth (q_w..q_z), nothing to evaluate");
+  if (!estimates.empty() || !trace_dir.empty()) require_distinct_names(trials);
   apply_calibration_option(filter_options, registry, trials, param_sets, std::cerr);
+  if (!out.empty()) check_output_file(out);  // every input is read by now
   if (show_params)
     for (const auto& trial : trials)
       for (const auto& name : names) std::cerr << describe_parameters(registry.get(name), param_sets.at(name), trial);
@@ -107,17 +167,18 @@ int cmd_eval(int argc, char** argv) {
   parallel_for(rows.size(), threads, [&](std::size_t job) {
     const Trial& trial = trials[job / names.size()];
     const std::string& name = names[job % names.size()];
-    const std::vector<Quat> est =
-        trace_dir.empty() ? run_filter(registry.get(name), param_sets.at(name), trial, mode)
-                          : run_traced(registry.get(name), param_sets.at(name), trial, mode, trace_dir, plot);
+    const std::vector<Quat> est = trace_dir.empty() ? run_filter(registry.get(name), param_sets.at(name), trial, mode)
+                                                    : run_traced(registry.get(name), param_sets.at(name), trial, mode,
+                                                                 outputs.trace_folder()->path(), plot);
     rows[job] = EvalRow{trial.name, name, compute_metrics(trial, est)};
     if (!estimates.empty()) {
       std::vector<double> t;
       t.reserve(trial.size());
       for (const auto& s : trial.samples) t.push_back(s.t);
-      write_estimates_csv(t, est, (std::filesystem::path(estimates) / (trial.name + "." + name + ".csv")).string());
+      write_estimates_csv(t, est, outputs.estimates_folder()->file(trial.name + "." + name + ".csv"));
     }
   });
+  outputs.commit();
 
   const std::string text = format == "md"    ? format_eval_markdown(rows)
                            : format == "csv" ? format_eval_csv(rows)

@@ -7,6 +7,7 @@
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "commands.hpp"
 #include "paper.hpp"
@@ -26,7 +27,8 @@ void run(const Settings& s) {
   const auto names = s.filter_options.names(registry);
   const SeedSetup setup = seed_setup(s, registry, names, std::cerr);
   const auto overrides = simulator_overrides(s.duration, s.sim_sets);
-  fs::create_directories(s.out);
+  // Everything is written into a staging folder and replaces s.out as a whole at the end.
+  OutputDirectory out(s.out);
   Progress progress("[paper] ");
 
   std::string index = index_header(s, names, overrides, setup.per_seed);
@@ -37,21 +39,22 @@ void run(const Settings& s) {
     if (&spec == &scenarios().front()) timing_trial = flights[0].trial;
     const ScenarioRuns r = run_filters(spec, flights, registry, names, setup, mode, s.threads, progress);
     const auto tables = axis_tables(spec, names, r.runs);
-    for (const AxisTable& t : tables) index += write_axis_table(s.out, t);
+    for (const AxisTable& t : tables) index += write_axis_table(out.path(), t);
     index += flight_statistics(spec, flights);
-    index += write_error_figures(s.out, spec, names, flights[0].trial, r.first_seed_estimates, std::cerr);
+    index += write_error_figures(out.path(), spec, names, flights[0].trial, r.first_seed_estimates, std::cerr);
     json["scenarios"][spec.name] = scenario_json(names, r.runs, tables);
   }
 
   progress.update("timing every filter (Table V)");
   const std::vector<TimingRow> timing = time_filters(registry, names, timing_trial, s, setup);
   progress.done();
-  index += write_timing_tables(s.out, timing);
+  index += write_timing_tables(out.path(), timing);
   json["table_V"] = timing_json(timing);
-  write_file_atomic((fs::path(s.out) / "results.json").string(), json_text(json));
+  write_file_atomic(out.file("results.json"), json_text(json));
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   index += "`results.json` holds every number (per seed, per filter). Run time: " + fixed(elapsed, 1) + " s.\n";
-  write_file_atomic((fs::path(s.out) / "README.md").string(), index);
+  write_file_atomic(out.file("README.md"), index);
+  out.commit();
 
   // The two RMS tables on stdout: what a person looks at first.
   std::cout << read_file((fs::path(s.out) / "table_I.md").string()) << "\n"

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "afckf/core/error.hpp"
+#include "afckf/core/output.hpp"
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "plot.hpp"
@@ -42,14 +43,28 @@ int cmd_plot(int argc, char** argv) {
   if (to > 0.0 && !(from < to)) throw Error("--from must be before --to");
   if (!gnuplot_available()) throw Error("gnuplot is not installed (Debian: gnuplot-nox)");
   for (const std::string& trace : traces) {
+    note_input(trace);  // read here and by gnuplot: no output may replace it
     StripChart chart = trace_strip_chart(trace, signals);
     chart.t_from = from;
     chart.svg = svg;
     chart.t_to = to > 0.0 ? to : 0.0;
     if (to <= 0.0 && from > 0.0) chart.t_to = 1e300;  // from a time to the end
     const std::string base = !out.empty() ? out : (std::filesystem::path(trace).replace_extension("")).string();
+    if (std::filesystem::path(base).filename().empty()) throw Error("--out '" + base + "' names no file");
+    std::vector<std::string> extensions = {".gp", ".png"};
+    if (svg) extensions.push_back(".svg");
+    for (const auto& ext : extensions) check_output_file(base + ext);  // refused before gnuplot runs
+    // gnuplot writes its files as it goes: it renders in a staging folder and each finished
+    // file is moved into place, so a failed or killed run leaves the old chart whole.
+    StagingDirectory staging(base);
+    const std::string staged = staging.file(std::filesystem::path(base).filename().string());
     std::string error;
-    if (!render_strip_chart(chart, base, error)) throw Error(error);
+    if (!render_strip_chart(chart, staged, error)) {
+      // The script and gnuplot's log are what the message points to: they are kept.
+      for (const std::string ext : {".gp", ".gp.log"}) move_file_into_place(staged + ext, base + ext);
+      throw Error(error);
+    }
+    for (const auto& ext : extensions) move_file_into_place(staged + ext, base + ext);
     std::cerr << "afckf plot: wrote " << base << ".png" << (svg ? " and .svg\n" : "\n");
   }
   return 0;

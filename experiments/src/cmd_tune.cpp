@@ -7,6 +7,7 @@
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/core/progress.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "afckf/tuning/tuner.hpp"
@@ -113,9 +114,10 @@ std::vector<const Trial*> pointers(const std::vector<Trial>& trials) {
 }
 
 /// Tunes one filter (and cross-validates it with --folds), writes NAME.ini, NAME.trace.csv
-/// and NAME.report.md to --out and prints the one-line report.
+/// and NAME.report.md to `out` (the staging folder of --out) and prints the one-line report.
 tuning::Summary tune_filter(const FilterInfo& info, const TuneArgs& a, tuning::TunerOptions run_options,
-                            const std::vector<Trial>& train, const std::vector<Trial>& test) {
+                            const std::vector<Trial>& train, const std::vector<Trial>& test,
+                            const OutputDirectory& out) {
   run_options.progress_label = info.name;
   std::string cv_report;
   if (a.folds > 0) {
@@ -125,10 +127,9 @@ tuning::Summary tune_filter(const FilterInfo& info, const TuneArgs& a, tuning::T
               << " -> " << fixed(cv.mean_best_heldout, 4) << "\n";
   }
   tuning::Summary summary = tuning::tune(info, pointers(train), pointers(test), run_options);
-  const std::filesystem::path dir(a.out);
-  write_file_atomic((dir / (info.name + ".ini")).string(), summary.best_ini());
-  write_file_atomic((dir / (info.name + ".trace.csv")).string(), summary.trace_csv());
-  write_file_atomic((dir / (info.name + ".report.md")).string(),
+  write_file_atomic(out.file(info.name + ".ini"), summary.best_ini());
+  write_file_atomic(out.file(info.name + ".trace.csv"), summary.trace_csv());
+  write_file_atomic(out.file(info.name + ".report.md"),
                     summary.full_report() + (cv_report.empty() ? "" : "\n" + cv_report));
   std::cout << summary.brief_report() << "\n" << std::flush;
   return summary;
@@ -152,14 +153,14 @@ std::string summary_table(const std::vector<tuning::Summary>& runs) {
 
 /// DIR/summary.md (and the table on stdout) when several filters were tuned.
 void write_summary(const TuneArgs& a, const std::vector<tuning::Summary>& results, std::size_t train_count,
-                   std::size_t test_count, double seconds) {
+                   std::size_t test_count, double seconds, const OutputDirectory& out) {
   std::ostringstream os;
   os << "# Tuning summary\n\nMetric " << a.metric << ", algorithm " << a.algorithm << ", " << a.max_evals
      << " evaluations and a shared " << fixed(a.max_time, 0) << " s budget, seed " << a.seed << ", init " << a.init
      << "; train: " << train_count << " trials, test: " << test_count << " trials. Total " << fixed(seconds, 1)
      << " s.\n\n"
      << summary_table(results);
-  write_file_atomic((std::filesystem::path(a.out) / "summary.md").string(), os.str());
+  write_file_atomic(out.file("summary.md"), os.str());
   std::cout << "\n" << summary_table(results);
 }
 
@@ -179,6 +180,8 @@ int cmd_tune(int argc, char** argv) {
   const Registry& registry = builtin_registry();
   const auto names = a.all ? registry.names() : resolve_filters(registry, a.filters);
   const tuning::TunerOptions options = tuner_options(a);
+  // Every file goes into a staging folder that replaces --out as a whole at the end.
+  OutputDirectory out(a.out);
 
   const auto load_start = std::chrono::steady_clock::now();
   const std::vector<Trial> train = load_trial_specs(a.train_specs, a.threads);
@@ -188,7 +191,6 @@ int cmd_tune(int argc, char** argv) {
   if (a.folds > 0 && static_cast<std::size_t>(a.folds) > train.size())
     throw Error("--folds " + std::to_string(a.folds) + " exceeds the number of training trials (" +
                 std::to_string(train.size()) + ")");
-  std::filesystem::create_directories(a.out);
 
   const auto command_start = std::chrono::steady_clock::now();
   std::vector<tuning::Summary> results;
@@ -199,9 +201,10 @@ int cmd_tune(int argc, char** argv) {
         std::max(1.0, (a.max_time - seconds_since(command_start)) / static_cast<double>(names.size() - f));
     tuning::TunerOptions run_options = options;
     run_options.max_time_s = share / (a.folds > 0 ? a.folds + 1 : 1);
-    results.push_back(tune_filter(registry.get(names[f]), a, run_options, train, test));
+    results.push_back(tune_filter(registry.get(names[f]), a, run_options, train, test, out));
   }
-  if (names.size() > 1) write_summary(a, results, train.size(), test.size(), seconds_since(command_start));
+  if (names.size() > 1) write_summary(a, results, train.size(), test.size(), seconds_since(command_start), out);
+  out.commit();
   return 0;
 }
 

@@ -27,23 +27,58 @@ std::string shell_quoted(const std::string& s) {
   return out + "'";
 }
 
+/// ": <first line gnuplot wrote to its log>", or "" when it wrote none.
+std::string first_log_line(const std::string& log_path) {
+  std::ifstream in(log_path);
+  std::string line;
+  while (std::getline(in, line))
+    if (!trim(line).empty()) return ": " + std::string(trim(line));
+  return "";
+}
+
+/// Runs the script in its own folder (its file names are relative to it, see reference()),
+/// so that it renders into whichever folder holds it: the staging folder of a command's
+/// output, and the final folder when a user runs it again.
 bool run_gnuplot(const std::string& script_path, std::string& error) {
-  const std::string cmd = "gnuplot " + shell_quoted(script_path) + " 2>" + shell_quoted(script_path + ".log");
+  const std::filesystem::path script(script_path);
+  const std::string folder = script.has_parent_path() ? script.parent_path().string() : ".";
+  const std::string name = script.filename().string();
+  const std::string cmd =
+      "cd " + shell_quoted(folder) + " && gnuplot " + shell_quoted(name) + " 2>" + shell_quoted(name + ".log");
   const int rc = std::system(cmd.c_str());
   if (rc != 0) {
-    error = "gnuplot failed on " + script_path + " (see " + script_path + ".log)";
+    error = "gnuplot failed on " + name + first_log_line(script_path + ".log") + " (see " + name + ".log)";
     return false;
   }
   std::remove((script_path + ".log").c_str());
   return true;
 }
 
+/// How a script written at `out_base` names `file`: by its name when both are in one folder
+/// (the script runs there, and the folder stays usable when moved into place), else by its
+/// absolute path.
+std::string reference(const std::string& file, const std::string& out_base) {
+  const std::filesystem::path f = std::filesystem::absolute(file).lexically_normal();
+  const std::filesystem::path b = std::filesystem::absolute(out_base).lexically_normal();
+  return f.parent_path() == b.parent_path() ? f.filename().string() : f.string();
+}
+
+std::string output_name(const std::string& out_base) { return std::filesystem::path(out_base).filename().string(); }
+
+/// The first line of every script: what it draws and how to run it again.
+std::string script_header(const std::string& out_base, const std::string& data) {
+  const std::string name = output_name(out_base);
+  return "# Renders " + name + ".png/.svg from " + reference(data, out_base) +
+         "; file names are relative to this script's folder: run it there (gnuplot " + name + ".gp)\n";
+}
+
 std::string terminals(const std::string& out_base, const std::string& body) {
   // The same plot body twice: once per terminal.
+  const std::string name = output_name(out_base);
   std::ostringstream os;
-  os << "set terminal pngcairo size 1200,600 enhanced font 'sans,11'\nset output " << quoted(out_base + ".png") << "\n"
+  os << "set terminal pngcairo size 1200,600 enhanced font 'sans,11'\nset output " << quoted(name + ".png") << "\n"
      << body << "set terminal svg size 1200,600 enhanced font 'sans,11' background rgb 'white'\nset output "
-     << quoted(out_base + ".svg") << "\nreplot\nunset output\n";
+     << quoted(name + ".svg") << "\nreplot\nunset output\n";
   return os.str();
 }
 
@@ -59,12 +94,11 @@ bool render_line_plot(const LinePlot& p, const std::string& out_base, std::strin
   if (p.y_min < p.y_max) body << "set yrange [" << p.y_min << ":" << p.y_max << "]\n";
   body << "plot ";
   for (std::size_t i = 0; i < p.series.size(); ++i)
-    body << (i ? ", \\\n     " : "") << quoted(p.data_csv) << " using 1:" << (i + 2) << " with lines lw 1.5 title "
-         << quoted(p.series[i]) << " noenhanced";
+    body << (i ? ", \\\n     " : "") << quoted(reference(p.data_csv, out_base)) << " using 1:" << (i + 2)
+         << " with lines lw 1.5 title " << quoted(p.series[i]) << " noenhanced";
   body << "\n";
   const std::string script = out_base + ".gp";
-  write_file_atomic(script,
-                    "# Renders " + out_base + ".png/.svg from " + p.data_csv + "\n" + terminals(out_base, body.str()));
+  write_file_atomic(script, script_header(out_base, p.data_csv) + terminals(out_base, body.str()));
   return run_gnuplot(script, error);
 }
 
@@ -122,23 +156,23 @@ bool render_strip_chart(const StripChart& c, const std::string& out_base, std::s
   for (std::size_t p = 0; p < n; ++p) {
     body << (p + 1 == n ? "set xlabel 't (s)'\n" : "unset xlabel\n") << "plot ";
     for (std::size_t k = 0; k < c.panels[p].size(); ++k)
-      body << (k ? ", \\\n     " : "") << quoted(c.data_csv) << " every ::1 using 1:" << column(c.panels[p][k])
-           << " with lines lw 1.2 title " << quoted(c.panels[p][k]);
+      body << (k ? ", \\\n     " : "") << quoted(reference(c.data_csv, out_base))
+           << " every ::1 using 1:" << column(c.panels[p][k]) << " with lines lw 1.2 title " << quoted(c.panels[p][k]);
     body << "\n";
   }
   body << "unset multiplot\n";
   const int height = static_cast<int>(std::min<std::size_t>(160 + 150 * n, 6000));
   std::ostringstream os;
   os << "set terminal pngcairo size 1400," << height << " enhanced font 'sans,10'\nset output "
-     << quoted(out_base + ".png") << "\n"
+     << quoted(output_name(out_base) + ".png") << "\n"
      << body.str();
   if (c.svg)
     os << "set terminal svg size 1400," << height << " enhanced font 'sans,10' background rgb 'white'\nset output "
-       << quoted(out_base + ".svg") << "\n"
+       << quoted(output_name(out_base) + ".svg") << "\n"
        << body.str();
   os << "unset output\n";
   const std::string script = out_base + ".gp";
-  write_file_atomic(script, "# Renders " + out_base + ".png/.svg from " + c.data_csv + "\n" + os.str());
+  write_file_atomic(script, script_header(out_base, c.data_csv) + os.str());
   return run_gnuplot(script, error);
 }
 
@@ -150,12 +184,11 @@ bool render_bar_plot(const BarPlot& p, const std::string& out_base, std::string&
        << "set xtics rotate by -35 noenhanced\nset title " << quoted(p.title) << " noenhanced\nset ylabel "
        << quoted(p.y_label) << "\nset yrange [0:*]\nplot ";
   for (std::size_t i = 0; i < p.series.size(); ++i)
-    body << (i ? ", \\\n     " : "") << quoted(p.data_csv) << " using " << (i + 2) << (i == 0 ? ":xtic(1)" : "")
-         << " title " << quoted(p.series[i]) << " noenhanced";
+    body << (i ? ", \\\n     " : "") << quoted(reference(p.data_csv, out_base)) << " using " << (i + 2)
+         << (i == 0 ? ":xtic(1)" : "") << " title " << quoted(p.series[i]) << " noenhanced";
   body << "\n";
   const std::string script = out_base + ".gp";
-  write_file_atomic(script,
-                    "# Renders " + out_base + ".png/.svg from " + p.data_csv + "\n" + terminals(out_base, body.str()));
+  write_file_atomic(script, script_header(out_base, p.data_csv) + terminals(out_base, body.str()));
   return run_gnuplot(script, error);
 }
 

@@ -1,7 +1,10 @@
 #pragma once
 // Figures with gnuplot: the data go to a CSV beside the figure, a .gp script that reads
 // it, and the script is run to write PNG and SVG. Without gnuplot the CSV and script are
-// still written and the call returns false (the caller says so in its index).
+// still written and the call returns false (the caller says so in its index). The script
+// names the files beside it by name alone and is run in its folder: it renders into the
+// staging folder of an output (output.hpp) and still works once that is moved into place.
+// A data file in another folder is named by its absolute path.
 
 #include <string>
 #include <vector>
