@@ -470,6 +470,12 @@ TEST_CASE("cli: an output folder is replaced as a whole, and only when it is emp
   // --estimates and --trace may share a folder.
   REQUIRE(cli("eval --filter gyro" + data + " --estimates " + est.string() + " --trace " + est.string()).code == 0);
   CHECK(listing(est) == std::vector<std::string>{".afckf-output", "trial.gyro.csv", "trial.gyro.trace.csv"});
+  // ... but not one inside the other: replacing the outer one would lose the inner one.
+  const Run nested =
+      cli("eval --filter gyro" + data + " --estimates " + est.string() + " --trace " + (est / "trace").string());
+  CHECK(nested.code == 1);
+  CHECK_THAT(nested.out, Catch::Contains("one folder is inside the other"));
+  CHECK(listing(est) == std::vector<std::string>{".afckf-output", "trial.gyro.csv", "trial.gyro.trace.csv"});
 
   // A folder of the user's, a link to a folder, or a file: refused by every command that writes a folder.
   const auto notes = dir / "notes";

@@ -63,32 +63,27 @@ std::filesystem::path folder_key(const std::string& dir) {
 
 /// The staging folders of --estimates and --trace: one when both name the same folder.
 struct EvalOutputs {
-  std::unique_ptr<OutputDirectory> estimates, trace;  // may point to one folder
-  std::shared_ptr<OutputDirectory> shared;
+  std::unique_ptr<OutputDirectory> estimates, trace;
+  bool shared = false;  ///< one folder for both: `estimates`
 
   EvalOutputs(const std::string& estimates_dir, const std::string& trace_dir) {
     if (!estimates_dir.empty() && !trace_dir.empty()) {
       const auto a = folder_key(estimates_dir), b = folder_key(trace_dir);
-      if (a == b) {
-        shared = std::make_shared<OutputDirectory>(estimates_dir);
-        return;
-      }
       // Each folder is replaced as a whole: one inside the other would be lost with it.
       auto inside = [](const std::filesystem::path& outer, const std::filesystem::path& inner) {
-        const auto [o, i] = std::mismatch(outer.begin(), outer.end(), inner.begin(), inner.end());
-        return o == outer.end();
+        return std::mismatch(outer.begin(), outer.end(), inner.begin(), inner.end()).first == outer.end();
       };
-      if (inside(a, b) || inside(b, a))
+      shared = a == b;
+      if (!shared && (inside(a, b) || inside(b, a)))
         throw Error("--estimates " + estimates_dir + " and --trace " + trace_dir +
                     ": one folder is inside the other; give the same folder or two separate ones");
     }
     if (!estimates_dir.empty()) estimates = std::make_unique<OutputDirectory>(estimates_dir);
-    if (!trace_dir.empty()) trace = std::make_unique<OutputDirectory>(trace_dir);
+    if (!trace_dir.empty() && !shared) trace = std::make_unique<OutputDirectory>(trace_dir);
   }
-  OutputDirectory* estimates_folder() const { return shared ? shared.get() : estimates.get(); }
-  OutputDirectory* trace_folder() const { return shared ? shared.get() : trace.get(); }
+  OutputDirectory* estimates_folder() const { return estimates.get(); }
+  OutputDirectory* trace_folder() const { return shared ? estimates.get() : trace.get(); }
   void commit() {
-    if (shared) shared->commit();
     if (estimates) estimates->commit();
     if (trace) trace->commit();
   }
