@@ -1,14 +1,12 @@
 #include <algorithm>
 #include <array>
 #include <cerrno>
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "afckf/core/io.hpp"
 #include "afckf/core/metrics.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/core/params.hpp"
 #include "afckf/core/text.hpp"
 #include "io_internal.hpp"
@@ -24,6 +22,7 @@ InputFile::InputFile(const std::string& path) {
   if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory, not a file");
   in_.open(path, std::ios::binary);
   if (!in_) throw InputError(path + ": cannot open for reading: " + std::strerror(errno));
+  note_input(path);  // no output of this run may replace it
 }
 
 LineReader::LineReader(std::istream& in, const std::string& where) : in_(&in), where_(where) {}
@@ -93,29 +92,8 @@ std::string read_file(const std::string& path, std::size_t max_bytes) {
   return text;
 }
 
-void write_file_atomic(const std::string& path, const std::string& text) {
-  const std::filesystem::path target(path);
-  if (target.has_parent_path()) std::filesystem::create_directories(target.parent_path());
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(path + ": cannot open for writing");
-    out << text;
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error(path + ": write failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, target, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot rename temporary file: " + ec.message());
-  }
-}
-
 Trial read_trial(const std::string& path) {
+  note_input(path);
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   if (ext == ".csv") return read_csv_trial(path);
