@@ -7,6 +7,7 @@ add_library(afckf_core
   src/params.cpp
   src/registry.cpp
   src/io_common.cpp
+  src/output.cpp
   src/io_csv.cpp
   src/metrics.cpp
   src/runner.cpp
