@@ -3,7 +3,8 @@
 set -euo pipefail
 
 packages=(cmake g++ make libeigen3-dev libceres-dev libnlopt-cxx-dev libbenchmark-dev catch2
-          libboost-program-options-dev libhdf5-dev gnuplot-nox nlohmann-json3-dev)
+          libboost-program-options-dev libhdf5-dev gnuplot-nox nlohmann-json3-dev
+          pybind11-dev python3-dev python3-numpy python3-pytest)
 
 missing=()
 for p in "${packages[@]}"; do

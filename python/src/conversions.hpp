@@ -1,0 +1,67 @@
+#pragma once
+// Python ⇄ C++ conversions of the module: NumPy arrays checked for shape and dtype, the
+// sensor description and trials as dicts, parameter values as Python objects. Everything
+// the user gives is checked here, once, so the C++ below sees only valid shapes.
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "afckf/core/params.hpp"
+#include "afckf/core/types.hpp"
+
+namespace afckf::python {
+
+namespace py = pybind11;
+
+/// A C-contiguous float64 array, converted (copied) only when the input is not one already.
+using RealArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using BoolArray = py::array_t<bool, py::array::c_style | py::array::forcecast>;
+
+/// `obj` as a C-contiguous float64 array of shape (rows, cols), or (rows,) when cols is 0;
+/// rows −1 accepts any number of rows. Integer and floating dtypes convert; any other dtype
+/// (complex, bool, strings, objects) raises TypeError, a wrong shape ValueError, both naming
+/// `name`.
+RealArray real_array(py::handle obj, const std::string& name, py::ssize_t rows, py::ssize_t cols);
+/// The same for a flag per sample (bool, or numbers: nonzero is true), shape (rows,).
+BoolArray bool_array(py::handle obj, const std::string& name, py::ssize_t rows);
+
+/// Python's truth of `obj` (bool(obj)).
+bool is_true(py::handle obj);
+
+/// Exactly `n` real numbers from a sequence or array (a quaternion w,x,y,z; a 3-vector).
+std::vector<double> real_vector(py::handle obj, const std::string& name, std::size_t n);
+
+/// A float from a Python number (int, float, NumPy scalar); TypeError naming `name` otherwise.
+double real_value(py::handle obj, const std::string& name);
+
+/// The SensorDescription fields as a dict (earth_field_enu a 3-tuple), and back: `base` with the
+/// keys of `d` set. An unknown key, a value of the wrong type or one the CSV reader would refuse
+/// (a rate that is not positive, a negative noise) raises afckf.Error naming the key.
+py::dict sensor_to_dict(const SensorDescription& s);
+SensorDescription sensor_from_dict(const py::dict& d, SensorDescription base = {});
+
+/// The text a parameter value gives to ParamSet::apply_assignment, so that a value from Python
+/// is read exactly like `--set`: bool → true/false, str as it is, a number → its shortest exact
+/// decimal.
+std::string param_text(py::handle value, const std::string& name);
+/// Applies `params` (name → value) to `values` as the command line's `--set` does
+/// (ParamSource::kCommandLine, "params" as the place in messages).
+void apply_params(ParamSet& values, const py::dict& params);
+/// A parameter value as Python has it: float (real), int (integer), bool (boolean), str (a
+/// choice's label).
+py::object param_value(const ParamSpec& spec, double value);
+/// name → param_value for every parameter of `values`, in schema order.
+py::dict params_to_dict(const ParamSet& values);
+
+/// A trial as a dict of NumPy arrays (see read_trial's docstring).
+py::dict trial_to_dict(const Trial& trial);
+/// A trial from such a dict (or any dict with at least gyr and acc); keys the dict may hold
+/// besides those read here (simulate's truth constants, positions) are ignored. `name`
+/// names it in messages when the dict has no "name".
+Trial trial_from_dict(const py::dict& d, const std::string& name);
+
+}  // namespace afckf::python
