@@ -1,0 +1,14 @@
+"""Read a trial, run two filters on it and print their errors (python3 quickstart.py [TRIAL])."""
+import sys
+
+import afckf
+
+# A BROAD .hdf5 or project .csv trial; without one, a simulated 20 s damaged-rotor flight.
+trial = afckf.read_trial(sys.argv[1]) if len(sys.argv) > 1 else afckf.simulate("damaged-rotor", seed=1, duration=20)
+for name in ("madgwick", "afckf"):
+    f = afckf.Filter(name, sensor=trial["sensor"])  # default parameters; params={...} sets some
+    q = f.run(trial["gyr"], trial["acc"], trial["mag"], trial["mag_fresh"], trial["t"])  # (N, 4) w, x, y, z
+    m = afckf.metrics(q, trial["truth"], trial["eval"])
+    rms, broad = m["euler_rms_deg"], m["broad_rmse_deg"]
+    print(f"{trial['name']} {name}: Euler RMS roll {rms['roll']:.2f} pitch {rms['pitch']:.2f} yaw {rms['yaw']:.2f} "
+          f"deg; BROAD total {broad['total']:.2f} deg")
