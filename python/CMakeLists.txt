@@ -25,6 +25,12 @@ if(NOT Python_EXECUTABLE)
                         "-DAFCKF_BUILD_PYTHON=OFF.")
   endif()
 endif()
+# A given interpreter is held to the same test, so the failure is here and not in the tests.
+execute_process(COMMAND "${Python_EXECUTABLE}" -c "import numpy" RESULT_VARIABLE no_numpy OUTPUT_QUIET ERROR_QUIET)
+if(NOT no_numpy EQUAL 0)
+  message(FATAL_ERROR "AFCKF_BUILD_PYTHON: ${Python_EXECUTABLE} cannot import NumPy (Debian: python3-numpy for "
+                      "/usr/bin/python3), or configure with -DAFCKF_BUILD_PYTHON=OFF.")
+endif()
 message(STATUS "afckf Python module for ${Python_EXECUTABLE}")
 
 find_package(Python 3.8 COMPONENTS Interpreter Development.Module)
@@ -65,11 +71,16 @@ if(AFCKF_BUILD_TESTS)
     message(FATAL_ERROR "AFCKF_BUILD_PYTHON: ${Python_EXECUTABLE} cannot import pytest (Debian: python3-pytest; "
                         "scripts/setup.sh installs it), or configure with -DAFCKF_BUILD_TESTS=OFF.")
   endif()
-  # The whole pytest suite is one ctest test; the tests compare against the command line
-  # (AFCKF_CLI) and find the BROAD data from the source folder (AFCKF_SOURCE_DIR). No cache or
-  # bytecode is written into the source tree.
-  add_test(NAME python_pytest
-           COMMAND "${Python_EXECUTABLE}" -m pytest -q -p no:cacheprovider -rs "${CMAKE_CURRENT_SOURCE_DIR}/tests")
-  set_tests_properties(python_pytest PROPERTIES
-    ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:afckf_python>;AFCKF_CLI=$<TARGET_FILE:afckf>;AFCKF_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+  # Two ctest tests: the tests that read BROAD trials (marker `broad`) apart, so that without
+  # the data ctest reports them as skipped (exit code 77, as tests/CMakeLists.txt does) while
+  # the others still pass. They compare against the command line (AFCKF_CLI) and find the data
+  # from the source folder (AFCKF_SOURCE_DIR); no cache or bytecode lands in the source tree.
+  set(pytest_command "${Python_EXECUTABLE}" -m pytest -q -p no:cacheprovider -rs "${CMAKE_CURRENT_SOURCE_DIR}/tests")
+  set(pytest_environment
+      "PYTHONPATH=$<TARGET_FILE_DIR:afckf_python>;AFCKF_CLI=$<TARGET_FILE:afckf>;AFCKF_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+      "PYTHONDONTWRITEBYTECODE=1;AFCKF_SKIP_EXIT_CODE=77")
+  add_test(NAME python_pytest COMMAND ${pytest_command} -m "not broad")
+  add_test(NAME python_pytest_broad COMMAND ${pytest_command} -m broad)
+  set_tests_properties(python_pytest python_pytest_broad PROPERTIES
+    ENVIRONMENT "${pytest_environment}" SKIP_RETURN_CODE 77)
 endif()

@@ -288,11 +288,14 @@ py::dict metrics_py(const py::object& est_obj, const py::object& ref_obj, const 
 
 /// The seed rule of `afckf simulate --seed` and `tune --seed`: a whole number in [0, 2^53].
 std::uint64_t seed_argument(const py::object& seed, const std::string& name) {
-  if (!py::isinstance<py::int_>(seed) || py::isinstance<py::bool_>(seed))
+  // Any integer (int, numpy.int64: what __index__ accepts), but no bool and no float.
+  PyObject* index = py::isinstance<py::bool_>(seed) ? nullptr : PyNumber_Index(seed.ptr());
+  if (index == nullptr) {
+    PyErr_Clear();
     throw py::type_error(name + " must be an int, got " + std::string(Py_TYPE(seed.ptr())->tp_name));
-  const py::int_ value = seed.cast<py::int_>();
-  const py::int_ largest(kLargestExactInteger);
-  if (value < py::int_(0) || value > largest)
+  }
+  const auto value = py::reinterpret_steal<py::int_>(index);
+  if (value < py::int_(0) || value > py::int_(kLargestExactInteger))
     throw Error(name + " " + py::cast<std::string>(py::str(py::object(value))) +
                 " is not a whole number from 0 to 9007199254740992");
   return value.cast<std::uint64_t>();
@@ -589,6 +592,11 @@ The filter starts at identity; run() and reset() set the initial attitude.)doc")
       .def(py::init<const std::string&, std::optional<double>, const py::dict&, const py::dict&, const py::object&>(),
            py::arg("name"), py::arg("imu_rate_hz") = py::none(), py::arg("params") = py::dict(),
            py::arg("sensor") = py::dict(), py::arg("params_file") = py::none())
+      .def("__repr__",
+           [](const Filter& f) {
+             return "afckf.Filter('" + f.name() + "', imu_rate_hz=" + afckf::format_exact(f.sensor().imu_rate_hz) +
+                    ", has_mag=" + (f.sensor().has_mag ? "True" : "False") + ")";
+           })
       .def_property_readonly("name", &Filter::name, "The registry name.")
       .def_property_readonly(
           "params", [](const Filter& f) { return params_to_dict(f.params()); },

@@ -17,6 +17,27 @@ SOURCE_DIR = pathlib.Path(os.environ.get("AFCKF_SOURCE_DIR", pathlib.Path(__file
 BROAD_TRIAL = "36_disturbed_attached_magnet_5cm"
 
 
+def pytest_configure(config):
+    config.addinivalue_line("markers", "broad: reads the BROAD trials of the shared folder (ctest runs these apart)")
+
+
+_skipped = []
+
+
+def pytest_runtest_logreport(report):
+    if report.skipped:
+        _skipped.append(report.nodeid)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    # As the C++ tests do under ctest (tests/CMakeLists.txt): a run whose tests passed but
+    # skipped some for want of data exits with AFCKF_SKIP_EXIT_CODE, which ctest reports as
+    # skipped rather than passed.
+    code = os.environ.get("AFCKF_SKIP_EXIT_CODE")
+    if code and _skipped and exitstatus == 0:
+        session.exitstatus = int(code)
+
+
 def cli_path():
     cli = os.environ.get("AFCKF_CLI")
     if not cli:

@@ -115,6 +115,10 @@ def test_seed_outside_zero_to_two_to_the_53_raises():
         afckf.simulate("healthy", -1)
     with pytest.raises(TypeError, match="seed must be an int"):
         afckf.simulate("healthy", 1.5)
+    with pytest.raises(TypeError, match="seed must be an int"):
+        afckf.simulate("healthy", True)
+    # NumPy integers are integers.
+    assert afckf.simulate("healthy", np.int64(2), duration=3)["name"] == afckf.simulate("healthy", 2, duration=3)["name"]
 
 
 def test_unknown_tuning_metric_raises_the_command_lines_message(tmp_path):

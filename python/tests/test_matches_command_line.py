@@ -30,6 +30,7 @@ def check_trial(trial, data, tmp_path):
         assert afckf.metrics(q, trial["truth"], trial["eval"]) == metrics[(trial["name"], name)], name
 
 
+@pytest.mark.broad
 def test_run_and_metrics_equal_eval_bitwise_on_a_broad_trial(tmp_path):
     path = broad_file()
     check_trial(afckf.read_trial(path), path, tmp_path)

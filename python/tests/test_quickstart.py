@@ -1,10 +1,12 @@
-"""The README's Python example is python/examples/quickstart.py, verbatim, and it runs."""
+"""The examples of python/examples run; the README's Python example is quickstart.py, verbatim."""
 
 import os
 import pathlib
 import re
 import subprocess
 import sys
+
+import pytest
 
 from conftest import SOURCE_DIR, broad_file
 
@@ -30,6 +32,16 @@ def test_quickstart_example_runs_on_a_simulated_flight():
     run_example()
 
 
+@pytest.mark.broad
 def test_quickstart_example_runs_on_a_broad_trial():
     lines = run_example(broad_file())
     assert all(line.startswith(pathlib.Path(broad_file()).stem) for line in lines)
+
+
+def test_throughput_example_prints_a_row_per_filter():
+    result = subprocess.run([sys.executable, str(SOURCE_DIR / "python" / "examples" / "throughput.py"), "--filters",
+                             "madgwick,vqf", "--repetitions", "1", "--duration", "5"],
+                            capture_output=True, text=True, env=os.environ)
+    assert result.returncode == 0, result.stderr
+    rows = [line for line in result.stdout.splitlines() if line.startswith("| madgwick") or line.startswith("| vqf")]
+    assert len(rows) == 2, result.stdout
