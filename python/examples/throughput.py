@@ -3,8 +3,9 @@
 python3 throughput.py [--filters madgwick,afckf,vqf] [--repetitions 5] [--duration 60]
 
 The trial is afckf_bench's `damaged`: the simulator's damaged-rotor flight, seed 1, 60 s at
-512 Hz. Each repetition runs the whole trial once; the median is printed beside ns per sample,
-the unit of `afckf_bench --benchmark_filter=BM_Step`.
+512 Hz. Each repetition runs the whole trial once; the medians of wall-clock and CPU time (the
+machine may be shared; afckf_bench prints both as well) are printed as samples per second
+and as ns per sample, the unit of `afckf_bench --benchmark_filter=BM_Step`.
 """
 import argparse
 import statistics
@@ -21,13 +22,14 @@ args = parser.parse_args()
 trial = afckf.simulate("damaged-rotor", seed=1, duration=args.duration)
 n = len(trial["t"])
 print(f"trial {trial['name']}: {n} samples; median of {args.repetitions} runs")
-print("| filter | samples/s | ns/sample |\n|---|---:|---:|")
+print("| filter | samples/s (wall) | ns/sample (wall) | samples/s (CPU) | ns/sample (CPU) |\n|---|---:|---:|---:|---:|")
 for name in args.filters.split(","):
     f = afckf.Filter(name, sensor=trial["sensor"])
-    seconds = []
+    wall, cpu = [], []
     for _ in range(args.repetitions):
-        start = time.perf_counter()
+        start_wall, start_cpu = time.perf_counter(), time.process_time()
         f.run(trial["gyr"], trial["acc"], trial["mag"], trial["mag_fresh"], trial["t"])
-        seconds.append(time.perf_counter() - start)
-    s = statistics.median(seconds)
-    print(f"| {name} | {n / s:.4g} | {1e9 * s / n:.1f} |")
+        wall.append(time.perf_counter() - start_wall)
+        cpu.append(time.process_time() - start_cpu)
+    w, c = statistics.median(wall), statistics.median(cpu)
+    print(f"| {name} | {n / w:.4g} | {1e9 * w / n:.1f} | {n / c:.4g} | {1e9 * c / n:.1f} |")
