@@ -19,6 +19,7 @@ option(AFCKF_BUILD_BENCH "per-step benchmarks, afckf_bench (Google Benchmark)" O
 option(AFCKF_BUILD_TOOLS "the afckf command line (needs every part above; Boost.Program_options, nlohmann-json)" ON)
 option(AFCKF_BUILD_TESTS "the Catch2 test suite (needs every part)" ON)
 option(AFCKF_NATIVE "Compile with -march=native (off: portable binaries, the default)" OFF)
+option(AFCKF_BUILD_PYTHON "the Python module afckf (pybind11, NumPy; needs io, sim, tuning)" ON)
 
 # What a part needs of the others, checked here so that a wrong combination fails at once
 # with the option to change rather than with a missing target later.
@@ -33,6 +34,13 @@ foreach(_needs IN ITEMS TOOLS TESTS)
     endforeach()
   endif()
 endforeach()
+if(AFCKF_BUILD_PYTHON)
+  foreach(_part IN ITEMS IO SIM TUNING)
+    if(NOT AFCKF_BUILD_${_part})
+      message(FATAL_ERROR "AFCKF_BUILD_PYTHON=ON needs AFCKF_BUILD_${_part}=ON (or set AFCKF_BUILD_PYTHON=OFF)")
+    endif()
+  endforeach()
+endif()
 if(AFCKF_BUILD_TESTS AND NOT AFCKF_BUILD_TOOLS)
   message(FATAL_ERROR "AFCKF_BUILD_TESTS=ON needs AFCKF_BUILD_TOOLS=ON (the tests run the command line)")
 endif()
@@ -69,6 +77,9 @@ endif()
 if(AFCKF_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(AFCKF_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 
 # The CMake package: find_package(afckf) gives afckf::core, afckf::filters and whichever
