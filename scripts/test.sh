@@ -22,6 +22,11 @@ cmake -S "$here/examples/cpp" -B "$scratch/example" -DCMAKE_BUILD_TYPE=Release \
 cmake --build "$scratch/example" -j "$jobs" >/dev/null
 "$scratch/prefix/bin/afckf" simulate --scenario damaged-rotor --seed 1 --duration 10 --out "$scratch/flight.csv" >/dev/null
 "$scratch/example/compare_filters" "$scratch/flight.csv" madgwick afckf
+python=$(sed -n 's/^Python_EXECUTABLE:[A-Z]*=//p' "$build/CMakeCache.txt")
+if [[ -n "$python" && -d "$scratch/prefix/lib/python3/dist-packages" ]]; then
+  echo "== the installed Python module"
+  PYTHONPATH="$scratch/prefix/lib/python3/dist-packages" "$python" "$here/python/examples/quickstart.py" "$scratch/flight.csv"
+fi
 
 echo "== core and filters with every optional part off (Eigen alone)"
 disabled=()
@@ -29,7 +34,7 @@ for p in HDF5 Ceres NLopt benchmark Boost nlohmann_json Catch2 pybind11 Python P
   disabled+=("-DCMAKE_DISABLE_FIND_PACKAGE_$p=ON")
 done
 start=$(date +%s)
-cmake -S "$here" -B "$scratch/minimal" -DCMAKE_BUILD_TYPE=Release "${disabled[@]}" \
+cmake -S "$here" -B "$scratch/minimal" --no-warn-unused-cli -DCMAKE_BUILD_TYPE=Release "${disabled[@]}" \
       -DAFCKF_BUILD_IO=OFF -DAFCKF_BUILD_SIM=OFF -DAFCKF_BUILD_IDENTIFICATION=OFF -DAFCKF_BUILD_TUNING=OFF \
       -DAFCKF_BUILD_BENCH=OFF -DAFCKF_BUILD_TOOLS=OFF -DAFCKF_BUILD_TESTS=OFF -DAFCKF_BUILD_PYTHON=OFF >/dev/null
 cmake --build "$scratch/minimal" -j "$jobs" >/dev/null
