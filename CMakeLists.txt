@@ -1,6 +1,7 @@
-# 3.19: the lowest CMake whose FindHDF5 defines the imported targets (hdf5::hdf5,
-# hdf5::hdf5_cpp) the BROAD reader links; nothing else here needs more than 3.16.
-cmake_minimum_required(VERSION 3.19)
+# 3.20: the first CMake whose FindHDF5 documents the imported targets (hdf5::hdf5,
+# hdf5::hdf5_cpp) the BROAD reader links; the Python module's FindPython component
+# Development.Module needs 3.18, and nothing else here more than 3.16.
+cmake_minimum_required(VERSION 3.20)
 project(afckf VERSION 0.1.0 LANGUAGES C CXX
         DESCRIPTION "Attitude estimation with MARG sensors: the AFCKF and its baselines")
 
