@@ -73,7 +73,9 @@ void SearchSpace::apply_bounds(const std::vector<std::string>& bounds) {
   for (const auto& entry : bounds) {
     const auto [name, range] = split_assignment(entry, "--bounds", "name=LO:HI");
     const ParamSpec& spec = require_known(base_, name, "--bounds");
-    auto it = std::find_if(dims_.begin(), dims_.end(), [&](const SearchDimension& d) { return d.name == name; });
+    // Captured by an init-capture: clang before 16 cannot capture a structured binding.
+    auto it = std::find_if(dims_.begin(), dims_.end(),
+                           [&wanted = name](const SearchDimension& d) { return d.name == wanted; });
     if (it == dims_.end()) throw Error("--bounds " + entry + ": parameter '" + name + "' is not free");
     const auto colon = range.find(':');
     const auto lo = colon == std::string::npos ? std::nullopt : parse_real(std::string_view(range).substr(0, colon));
