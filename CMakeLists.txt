@@ -8,6 +8,8 @@ endif()
 
 option(AFCKF_NATIVE "Compile with -march=native (off: portable binaries, the default)" OFF)
 option(AFCKF_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(AFCKF_WERROR "Treat compiler warnings in the project's code as errors" ON)
+option(AFCKF_SANITIZE "Compile and link the project's targets with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
@@ -21,7 +23,17 @@ find_package(Threads REQUIRED)
 # privately: no global flags, and third-party headers stay SYSTEM (imported targets are).
 add_library(afckf_options INTERFACE)
 target_compile_features(afckf_options INTERFACE cxx_std_20)
-target_compile_options(afckf_options INTERFACE -Wall -Wextra -Werror)
+target_compile_options(afckf_options INTERFACE -Wall -Wextra)
+if(AFCKF_WERROR)
+  target_compile_options(afckf_options INTERFACE -Werror)
+endif()
+if(AFCKF_SANITIZE)
+  # Every project target links afckf_options, so they all get the runtime checks; a UB
+  # report aborts (no recovery) so that the test that triggered it fails.
+  set(afckf_sanitize_flags -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_compile_options(afckf_options INTERFACE ${afckf_sanitize_flags})
+  target_link_options(afckf_options INTERFACE ${afckf_sanitize_flags})
+endif()
 if(AFCKF_NATIVE)
   target_compile_options(afckf_options INTERFACE -march=native)
 endif()

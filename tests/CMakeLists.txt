@@ -59,6 +59,12 @@ target_compile_definitions(afckf_tests PRIVATE
   AFCKF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   AFCKF_CLI_PATH="$<TARGET_FILE:afckf>")
 add_dependencies(afckf_tests afckf)
+# GCC 12 under -fsanitize=address reports -Wmaybe-uninitialized falsely inside <regex>, which
+# Catch2's runner (main.cpp) instantiates: the instrumentation confuses its flow analysis.
+# Only there, only then; every other warning stays an error, and the normal build keeps this one.
+if(AFCKF_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(afckf_tests PRIVATE -Wno-maybe-uninitialized)
+endif()
 
 # Each TEST_CASE becomes a CTest test, so `ctest -j` spreads them over the cores. A test
 # whose BROAD data are absent exits with 77 (test_support.hpp, require_broad_data), which

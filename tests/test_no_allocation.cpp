@@ -8,6 +8,12 @@
 // filter could call malloc directly. The replacements forward to glibc's allocator and
 // count calls only while a thread_local flag is set, so every other test (and every other
 // thread) is unaffected.
+//
+// Under AddressSanitizer (AFCKF_SANITIZE) nothing is replaced: ASan owns malloc and operator
+// new, and memory from glibc's allocator handed to its free aborts the run. There the same
+// counts come from its allocation hooks (__sanitizer_install_malloc_and_free_hooks), which
+// see every allocation of its allocator, C and C++ alike, but cannot tell them apart: all are
+// counted as c_alloc / c_free.
 #include <catch2/catch.hpp>
 
 #include <Eigen/Core>
@@ -21,8 +27,24 @@
 #include <new>
 #include <vector>
 
+#include "afckf/core/estimator.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
+
+#if defined(__SANITIZE_ADDRESS__)  // GCC
+#define AFCKF_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)  // clang
+#define AFCKF_TEST_ASAN 1
+#endif
+#endif
+#ifndef AFCKF_TEST_ASAN
+#define AFCKF_TEST_ASAN 0
+#endif
+
+#if AFCKF_TEST_ASAN
+#include <sanitizer/allocator_interface.h>
+#endif
 
 // ---- counting allocation functions ------------------------------------------------------
 
@@ -56,9 +78,32 @@ class CountingScope {
   static AllocationCounts counts() { return t_counts; }
 };
 
+/// operator new is counted apart from the C allocator (not under ASan, whose hooks see one
+/// kind of allocation).
+constexpr bool kCountsOperatorNewApart = !AFCKF_TEST_ASAN;
+#if AFCKF_TEST_ASAN || defined(__GLIBC__)
+/// malloc and friends are counted (with glibc's allocator, or through ASan's hooks).
+constexpr bool kCountsCAllocator = true;
+#else
+constexpr bool kCountsCAllocator = false;
+#endif
+
 }  // namespace
 
-#if defined(__GLIBC__)
+#if AFCKF_TEST_ASAN
+namespace {
+// Called by ASan's allocator on every allocation and every free of a non-null pointer, in the
+// calling thread, hence the thread_local flag as in the replacements below.
+void on_asan_malloc(const volatile void*, std::size_t) {
+  if (t_counting) ++t_counts.c_alloc;
+}
+void on_asan_free(const volatile void* ptr) {
+  if (ptr != nullptr && t_counting) ++t_counts.c_free;
+}
+/// Installed before main (the runtime keeps a few hook slots; nonzero: installed).
+const bool g_asan_hooks_installed = __sanitizer_install_malloc_and_free_hooks(on_asan_malloc, on_asan_free) != 0;
+}  // namespace
+#elif defined(__GLIBC__)
 // glibc exports its allocator under these names, so the C allocation functions can be
 // replaced by forwarding wrappers (what tcmalloc-style interposers rely on).
 extern "C" {
@@ -132,6 +177,7 @@ void raw_free(void* ptr) { std::free(ptr); }
 }  // namespace
 #endif
 
+#if !AFCKF_TEST_ASAN
 namespace {
 
 void* counted_new(std::size_t size) {
@@ -201,6 +247,7 @@ void operator delete(void* p, std::size_t, std::align_val_t) noexcept { counted_
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { counted_delete(p); }
 void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { counted_delete(p); }
 void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { counted_delete(p); }
+#endif  // !AFCKF_TEST_ASAN
 
 // ---- tests ------------------------------------------------------------------------------
 
@@ -289,9 +336,43 @@ AllocationCounts count_update_allocations(Estimator& estimator, const Trial& tri
   return counts;
 }
 
+/// Negative controls for the count: estimators that break the contract, one through operator
+/// new (a history that grows) and one through the C allocator (an Eigen dynamic-size vector
+/// per step, its pointer published so the allocation cannot be optimised away).
+class GrowingHistoryEstimator final : public Estimator {
+ public:
+  void reset(const Quat& q0) override {
+    attitude_ = q0;
+    history_ = {};
+  }
+  void update(const MargSample& sample) override { history_.push_back(sample.t); }
+  Quat attitude() const override { return attitude_; }
+
+ private:
+  Quat attitude_ = Quat::Identity();
+  std::vector<double> history_;
+};
+
+class DynamicVectorEstimator final : public Estimator {
+ public:
+  void reset(const Quat& q0) override { attitude_ = q0; }
+  void update(const MargSample& sample) override {
+    const Eigen::VectorXd readings = Eigen::VectorXd::Constant(3, sample.t);
+    g_escape = const_cast<double*>(readings.data());
+    g_sink = readings.sum();
+  }
+  Quat attitude() const override { return attitude_; }
+
+ private:
+  Quat attitude_ = Quat::Identity();
+};
+
 }  // namespace
 
 TEST_CASE("Allocation counter sees every form of operator new and only while counting", "[alloc]") {
+#if AFCKF_TEST_ASAN
+  REQUIRE(g_asan_hooks_installed);
+#endif
   AllocationCounts outside;
   {
     // Not counting: nothing is recorded.
@@ -326,8 +407,12 @@ TEST_CASE("Allocation counter sees every form of operator new and only while cou
     delete[] static_cast<OverAligned*>(g_escape);
     inside = CountingScope::counts();
   }
-  CHECK(inside.operator_new == 8);
-  CHECK(inside.operator_delete == 8);
+  CHECK(inside.allocations() == 8);
+  CHECK(inside.deallocations() == 8);
+  if (kCountsOperatorNewApart) {
+    CHECK(inside.operator_new == 8);
+    CHECK(inside.operator_delete == 8);
+  }
   CHECK(aligned);
 
   AllocationCounts containers;
@@ -342,7 +427,7 @@ TEST_CASE("Allocation counter sees every form of operator new and only while cou
   CHECK(containers.allocations() >= 2);
 }
 
-#if defined(__GLIBC__)
+#if defined(__GLIBC__) || AFCKF_TEST_ASAN
 TEST_CASE("Allocation counter sees malloc and Eigen dynamic-size matrices", "[alloc]") {
   AllocationCounts counts;
   {
@@ -363,6 +448,26 @@ TEST_CASE("Allocation counter sees malloc and Eigen dynamic-size matrices", "[al
   CHECK(counts.c_free >= 3);
 }
 #endif
+
+TEST_CASE("The update count sees an estimator whose update allocates", "[alloc]") {
+  const Trial marg = motion_trial(true);
+  const std::size_t n = marg.samples.size();
+
+  GrowingHistoryEstimator growing;
+  growing.reset(marg.truth.front());
+  const AllocationCounts vector_growth = count_update_allocations(growing, marg);
+  CHECK(vector_growth.allocations() > 0);  // once per doubling of the capacity
+  CHECK(vector_growth.deallocations() > 0);
+  if (kCountsOperatorNewApart) CHECK(vector_growth.operator_new > 0);
+
+  if (kCountsCAllocator) {
+    DynamicVectorEstimator dynamic;
+    dynamic.reset(marg.truth.front());
+    const AllocationCounts per_step = count_update_allocations(dynamic, marg);
+    CHECK(per_step.c_alloc >= n);
+    CHECK(per_step.c_free >= n);
+  }
+}
 
 TEST_CASE("Every registered filter updates without heap allocation on MARG and 6D input", "[alloc]") {
   const Trial marg = motion_trial(true);
