@@ -169,3 +169,30 @@ TEST_CASE("BROAD reader refuses crafted shapes before reading: high rank, huge e
   }
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("BROAD reader reads an in-memory image as it reads the file", "[io][broad]") {
+  const auto dir = test::scratch_dir("broad_image");
+  const std::string path = make_file(dir, "", "", true);
+  const std::string bytes = read_file(path);
+  const Trial from_file = read_trial(path);
+  const Trial from_image = read_broad_hdf5_image(bytes.data(), bytes.size(), path);
+  CHECK(from_image.name == from_file.name);
+  CHECK(from_image.source == path);
+  REQUIRE(from_image.size() == from_file.size());
+  for (std::size_t i = 0; i < from_file.size(); ++i) {
+    CHECK(from_image.samples[i].acc == from_file.samples[i].acc);
+    CHECK(from_image.truth[i].coeffs() == from_file.truth[i].coeffs());
+    CHECK(from_image.eval[i] == from_file.eval[i]);
+  }
+  CHECK(from_image.sensor.imu_rate_hz == from_file.sensor.imu_rate_hz);
+  // The same checks, with the name given: a missing dataset, an image cut short, no image.
+  const std::string no_mag = read_file(make_file(dir, "imu_mag", ""));
+  CHECK_THROWS_AS(read_broad_hdf5_image(no_mag.data(), no_mag.size(), "mem.hdf5"), InputError);
+  CHECK_THROWS_WITH(read_broad_hdf5_image(no_mag.data(), no_mag.size(), "mem.hdf5"),
+                    Catch::Contains("mem.hdf5: missing dataset 'imu_mag'"));
+  CHECK_THROWS_WITH(read_broad_hdf5_image(bytes.data(), bytes.size() / 2, "half.hdf5"), Catch::Contains("half.hdf5"));
+  CHECK_THROWS_WITH(read_broad_hdf5_image(bytes.data(), 0, "none.hdf5"), Catch::Contains("none.hdf5: empty"));
+  const std::string text = "t,gyr_x\n";
+  CHECK_THROWS_AS(read_broad_hdf5_image(text.data(), text.size(), "text.hdf5"), InputError);
+  std::filesystem::remove_all(dir);
+}

@@ -7,6 +7,7 @@
 // the benchmark ignores them. Every other defect is an error naming file and dataset.
 #include <H5Cpp.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 
@@ -68,16 +69,16 @@ std::vector<double> read_matrix(H5::H5File& file, const std::string& path, const
   return data;
 }
 
-}  // namespace
-
-Trial read_broad_hdf5(const std::string& path) {
+/// The reader proper, for a file on disk and an in-memory image alike: `open` returns the
+/// opened file, `path` names it in messages.
+template <class Open>
+Trial read_broad(const std::string& path, Open open) {
   H5::Exception::dontPrint();
-  if (!std::filesystem::exists(path)) throw InputError(path + ": no such file");
   Trial trial;
   trial.source = path;
   trial.name = std::filesystem::path(path).stem().string();
   try {
-    H5::H5File file(path, H5F_ACC_RDONLY);
+    H5::H5File file = open();
     std::size_t n_gyr = 0, n_acc = 0, n_mag = 0, n_quat = 0, n_mov = 0;
     const auto gyr = read_matrix(file, path, "imu_gyr", 3, n_gyr);
     const auto acc = read_matrix(file, path, "imu_acc", 3, n_acc);
@@ -146,6 +147,30 @@ Trial read_broad_hdf5(const std::string& path) {
   }
   detail::finish_sensor_description(trial, true);
   return trial;
+}
+
+}  // namespace
+
+Trial read_broad_hdf5(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw InputError(path + ": no such file");
+  return read_broad(path, [&] { return H5::H5File(path, H5F_ACC_RDONLY); });
+}
+
+Trial read_broad_hdf5_image(const void* data, std::size_t size, const std::string& where) {
+  if (data == nullptr || size == 0) throw InputError(where + ": empty HDF5 image");
+  return read_broad(where, [&] {
+    H5::FileAccPropList access;
+    access.setCore(64 * 1024, false);  // the core driver: in memory, never written back
+    // The image is copied into the property list, so the caller's bytes are only read.
+    if (H5Pset_file_image(access.getId(), const_cast<void*>(data), size) < 0)
+      throw H5::FileIException("H5Pset_file_image", "cannot use the HDF5 image");
+    // The name libhdf5 sees: its core driver refuses one that exists on disk even with an
+    // image given, and takes two open files of one name for the same file. Nothing can exist
+    // below /dev/null, and the counter makes each name new; messages name `where`.
+    static std::atomic<unsigned long> images{0};
+    const std::string name = "/dev/null/afckf-hdf5-image-" + std::to_string(++images);
+    return H5::H5File(name, H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, access);
+  });
 }
 
 }  // namespace afckf

@@ -8,6 +8,7 @@
 //   t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z[,mag_x,mag_y,mag_z,mag_fresh][,q_w,q_x,q_y,q_z][,eval]
 // Columns may come in any order; unknown columns are rejected.
 
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -24,6 +25,10 @@ Trial read_csv_trial(const std::string& path);
 /// Parses CSV text; `where` names the source in error messages.
 Trial parse_csv_trial(const std::string& text, const std::string& where);
 Trial read_broad_hdf5(const std::string& path);
+/// read_broad_hdf5 on an HDF5 file held in memory (`size` bytes at `data`, copied, never
+/// written); `where` names it in messages and gives the trial its name. For readers of
+/// files that are not on disk, and the fuzz target (tests/fuzz).
+Trial read_broad_hdf5_image(const void* data, std::size_t size, const std::string& where);
 
 /// Writes a trial (with truth and sensor description when present) as the project's CSV.
 /// Numbers are written so that reading them back gives the same doubles.
