@@ -70,7 +70,11 @@ double Results::metric(std::size_t t, std::size_t f, int which) const {
 
 std::vector<Group> read_groups(const fs::path& json_path, const std::vector<std::string>& present, std::ostream& log) {
   const std::string where = json_path.string();
-  const std::string text = read_file(where);
+  return parse_groups(read_file(where), where, present, log);
+}
+
+std::vector<Group> parse_groups(const std::string& text, const std::string& where,
+                                const std::vector<std::string>& present, std::ostream& log) {
   std::vector<Group> groups;
   try {
     const nlohmann::json doc = nlohmann::json::parse(text);

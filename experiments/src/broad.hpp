@@ -62,6 +62,9 @@ struct Group {
 /// Throws afckf::InputError naming the file when it is not JSON of that shape.
 std::vector<Group> read_groups(const std::filesystem::path& json_path, const std::vector<std::string>& present,
                                std::ostream& log);
+/// read_groups on the text of such a file; `where` names it in messages (the fuzz target).
+std::vector<Group> parse_groups(const std::string& text, const std::string& where,
+                                const std::vector<std::string>& present, std::ostream& log);
 
 /// Metric `which` per trial, one column per filter, and a last row "mean".
 NumberTable per_trial_table(const Results& results, int which);
