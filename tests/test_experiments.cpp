@@ -16,6 +16,7 @@
 #include "broad.hpp"
 #include "paper.hpp"
 #include "test_support.hpp"
+#include "trial_source.hpp"
 
 using namespace afckf;
 namespace fs = std::filesystem;
@@ -294,4 +295,16 @@ TEST_CASE("broad steps: groups of trials.json in its order, restricted to the tr
     }
   }
   fs::remove_all(dir);
+}
+
+TEST_CASE("trial specs: at most 10000 seeds in one spec, however they are listed", "[experiments]") {
+  CHECK(cli::parse_sim_spec("sim:healthy:0-9999").size() == 10000);
+  CHECK(cli::parse_sim_spec("sim:healthy:0-4999,5000-9999").size() == 10000);
+  CHECK_THROWS_WITH(cli::parse_sim_spec("sim:healthy:0-9999,10000"), Catch::Contains("over 10000 seeds in all"));
+  // A list of ranges each under the range limit once made 10⁷ specs (1.2 GB) from a 14 kB
+  // argument (found by reading the parser beside its fuzz target, tests/fuzz/fuzz_trial_spec).
+  std::string many = "sim:healthy:0-9999";
+  for (int i = 0; i < 1999; ++i) many += ",0-9999";
+  CHECK_THROWS_AS(cli::parse_sim_spec(many), Error);
+  CHECK_THROWS_WITH(cli::parse_sim_spec(many), Catch::Contains("over 10000 seeds in all"));
 }

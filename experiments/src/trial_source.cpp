@@ -34,6 +34,10 @@ std::vector<std::string> split(const std::string& text, char sep) {
 
 bool is_sim_spec(const std::string& spec) { return spec.rfind("sim:", 0) == 0; }
 
+/// The most flights one spec names, in ranges and lists together: a list of ranges each
+/// under the range limit (0-9999,0-9999,...) would otherwise make 10⁷ specs from 14 kB.
+constexpr std::uint64_t kMaxSeedsPerSpec = 10000;
+
 }  // namespace
 
 std::vector<SimSpec> parse_sim_spec(const std::string& spec) {
@@ -59,9 +63,11 @@ std::vector<SimSpec> parse_sim_spec(const std::string& spec) {
       first = parse_seed(item.substr(0, dash), spec);
       last = parse_seed(item.substr(dash + 1), spec);
       if (last < first) throw Error("trial spec '" + spec + "': empty seed range '" + item + "'");
-      if (last - first >= 10000)
+      if (last - first >= kMaxSeedsPerSpec)
         throw Error("trial spec '" + spec + "': seed range '" + item + "' is over 10000 seeds");
     }
+    if (out.size() + (last - first) >= kMaxSeedsPerSpec)
+      throw Error("trial spec '" + spec.substr(0, 60) + (spec.size() > 60 ? "..." : "") + "': over 10000 seeds in all");
     for (std::uint64_t s = first;; ++s) {
       out.push_back(SimSpec{parts[0], s, duration});
       if (s == last) break;
