@@ -1,9 +1,18 @@
 #!/usr/bin/env bash
 # Installs the Debian packages afckf needs, only those missing; a no-op when all are present.
+#   scripts/setup.sh          what the build, the tests and CI need
+#   scripts/setup.sh --fuzz   also the optional group of scripts/fuzz.sh: clang-14 with its
+#                             sanitizer and libFuzzer runtimes (not needed by CI)
 set -euo pipefail
 
 packages=(cmake g++ make libeigen3-dev libceres-dev libnlopt-cxx-dev libbenchmark-dev catch2
           libboost-program-options-dev libhdf5-dev gnuplot-nox nlohmann-json3-dev)
+if [[ ${1:-} == --fuzz ]]; then
+  packages+=(clang-14 libclang-rt-14-dev libfuzzer-14-dev)
+elif [[ $# -gt 0 ]]; then
+  echo "usage: scripts/setup.sh [--fuzz]" >&2
+  exit 2
+fi
 
 missing=()
 for p in "${packages[@]}"; do
