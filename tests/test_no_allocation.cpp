@@ -43,7 +43,13 @@
 #endif
 
 #if AFCKF_TEST_ASAN
+#if __has_include(<sanitizer/allocator_interface.h>)
 #include <sanitizer/allocator_interface.h>
+#else
+// GCC installs no header for it, but its libasan (LLVM's compiler-rt) exports the function.
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
+                                                         void (*free_hook)(const volatile void*));
+#endif
 #endif
 
 // ---- counting allocation functions ------------------------------------------------------
