@@ -21,6 +21,9 @@ option(AFCKF_BUILD_TOOLS "the afckf command line (needs every part above; Boost.
 option(AFCKF_BUILD_TESTS "the Catch2 test suite (needs every part)" ON)
 option(AFCKF_NATIVE "Compile with -march=native (off: portable binaries, the default)" OFF)
 option(AFCKF_BUILD_PYTHON "the Python module afckf (pybind11, NumPy; needs io, sim, tuning)" ON)
+option(AFCKF_WERROR "Treat compiler warnings in the project's code as errors" ON)
+option(AFCKF_SANITIZE "Compile and link the project's targets with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(AFCKF_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (clang only; implies AFCKF_SANITIZE)" OFF)
 
 # What a part needs of the others, checked here so that a wrong combination fails at once
 # with the option to change rather than with a missing target later.
@@ -54,7 +57,27 @@ include(GNUInstallDirs)
 # link dependencies in the exported targets.
 add_library(afckf_options INTERFACE)
 target_compile_features(afckf_options INTERFACE cxx_std_20)
-target_compile_options(afckf_options INTERFACE $<BUILD_INTERFACE:-Wall -Wextra -Werror>)
+# Build flags only: the installed (exported) afckf_options carries none to a consumer.
+target_compile_options(afckf_options INTERFACE $<BUILD_INTERFACE:-Wall -Wextra>)
+if(AFCKF_WERROR)
+  target_compile_options(afckf_options INTERFACE $<BUILD_INTERFACE:-Werror>)
+endif()
+if(AFCKF_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "AFCKF_BUILD_FUZZERS needs clang's libFuzzer: configure with "
+                        "-DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 (scripts/fuzz.sh does)")
+  endif()
+  # Coverage instrumentation (no libFuzzer main) in every project target, so the fuzzers are
+  # guided by the code of the readers they call, not only by their own few lines.
+  target_compile_options(afckf_options INTERFACE $<BUILD_INTERFACE:-fsanitize=fuzzer-no-link>)
+endif()
+if(AFCKF_SANITIZE OR AFCKF_BUILD_FUZZERS)
+  # Every project target links afckf_options, so they all get the runtime checks; a UB
+  # report aborts (no recovery) so that the test that triggered it fails.
+  set(afckf_sanitize_flags -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_compile_options(afckf_options INTERFACE "$<BUILD_INTERFACE:${afckf_sanitize_flags}>")
+  target_link_options(afckf_options INTERFACE "$<BUILD_INTERFACE:${afckf_sanitize_flags}>")
+endif()
 if(AFCKF_NATIVE)
   target_compile_options(afckf_options INTERFACE $<BUILD_INTERFACE:-march=native>)
 endif()
@@ -81,6 +104,9 @@ if(AFCKF_BUILD_TESTS)
 endif()
 if(AFCKF_BUILD_PYTHON)
   add_subdirectory(python)
+endif()
+if(AFCKF_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # The CMake package: find_package(afckf) gives afckf::core, afckf::filters and whichever

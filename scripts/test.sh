@@ -3,12 +3,35 @@
 # (the Python module's tests included), then check the library as others use it: install it
 # into a temporary prefix and build and run examples/cpp against it, and configure and build
 # core and filters with every optional part off, which must need Eigen alone.
+#
+#   scripts/test.sh [CTEST ARGS]              Release build in build/ (or $AFCKF_BUILD_DIR)
+#   scripts/test.sh --sanitize [CTEST ARGS]   AddressSanitizer + UndefinedBehaviorSanitizer
+#       build (AFCKF_SANITIZE=ON, RelWithDebInfo) in build-sanitize/ (or
+#       $AFCKF_SANITIZE_BUILD_DIR), suite only; every test runs with ASAN_OPTIONS/UBSAN_OPTIONS
+#       set so that any report, a leak included, ends its process with an error and fails the
+#       test. The Python module is left out there: an ASan-instrumented module cannot be
+#       imported by an uninstrumented interpreter.
+#
+# CTEST ARGS go to ctest as they are, e.g. `-R csv` or `-LE slow`.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
-"$here/scripts/setup.sh"
-"$here/scripts/build.sh"
-build=${AFCKF_BUILD_DIR:-$here/build}
 jobs=${AFCKF_JOBS:-$(nproc)}
+"$here/scripts/setup.sh"
+if [[ ${1:-} == --sanitize ]]; then
+  shift
+  build=${AFCKF_SANITIZE_BUILD_DIR:-$here/build-sanitize}
+  # RelWithDebInfo: the optimised code the suite is written for (its timings and iteration
+  # counts), with line numbers in the reports.
+  cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAFCKF_SANITIZE=ON -DAFCKF_BUILD_PYTHON=OFF >/dev/null
+  cmake --build "$build" -j "$jobs"
+  export ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:strict_string_checks=1:check_initialization_order=1:detect_stack_use_after_return=1
+  export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+  cd "$build"
+  exec ctest --output-on-failure -j "$jobs" "$@"
+fi
+
+build=${AFCKF_BUILD_DIR:-$here/build}
+"$here/scripts/build.sh"
 (cd "$build" && ctest --output-on-failure -j "$jobs" "$@")
 
 scratch=$(mktemp -d "${TMPDIR:-/tmp}/afckf-test.XXXXXX")

@@ -7,6 +7,7 @@
 // movement; attribute sampling_rate). Every defect is an afckf::InputError naming the file
 // and the dataset; nothing half-read is returned.
 
+#include <cstddef>
 #include <string>
 
 #include "afckf/core/io.hpp"
@@ -18,5 +19,10 @@ Trial read_trial(const std::string& path);
 
 /// Reads a BROAD HDF5 trial.
 Trial read_broad_hdf5(const std::string& path);
+
+/// read_broad_hdf5 on an HDF5 file held in memory (`size` bytes at `data`, copied, never
+/// written); `where` names it in messages and gives the trial its name. For readers of
+/// files that are not on disk, and the fuzz target (tests/fuzz).
+Trial read_broad_hdf5_image(const void* data, std::size_t size, const std::string& where);
 
 }  // namespace afckf
