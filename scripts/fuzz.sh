@@ -39,7 +39,7 @@ command -v ccache >/dev/null 2>&1 && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=cca
 # -O1 -g: sanitizer reports with usable stacks at a fraction of -O0's cost. The tests are
 # not built: the fuzz targets and the afckf command (for seeds) are all this needs.
 cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" -DCMAKE_C_FLAGS_DEBUG="-O1 -g" \
-  -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 -DAFCKF_BUILD_FUZZERS=ON -DAFCKF_BUILD_TESTS=OFF \
+  -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 -DAFCKF_BUILD_FUZZERS=ON -DAFCKF_BUILD_TESTS=OFF -DAFCKF_BUILD_PYTHON=OFF \
   "${launcher[@]}" >/dev/null
 cmake --build "$build" -j "$jobs" --target afckf afckf_fuzz_broad_seed "${targets[@]/#/fuzz_}"
 

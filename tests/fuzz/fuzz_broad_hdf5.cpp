@@ -1,6 +1,6 @@
 // Fuzz target: the BROAD HDF5 reader on an in-memory image (read_broad_hdf5_image, the same
 // code as read_broad_hdf5 on a file). libhdf5 parses the image, so a finding's stack tells
-// whether it is ours (core/src/io_broad.cpp) or the library's (frames in libhdf5.so only).
+// whether it is ours (core/io/src/broad.cpp) or the library's (frames in libhdf5.so only).
 #include <cstddef>
 #include <cstdint>
 
