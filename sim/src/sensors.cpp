@@ -45,6 +45,8 @@ std::string SensorParams::validate() const {
   const auto& g = gyro;
   if (!nonneg(g.bias_max_rad_s)) return "gyro bias bound must be >= 0";
   if (!nonneg(g.scale_max) || g.scale_max >= 0.5) return "gyro scale bound must be in [0, 0.5)";
+  if (!g.scale_error.allFinite() || g.scale_error.cwiseAbs().maxCoeff() >= 0.5)
+    return "gyro fixed scale errors must be in (-0.5, 0.5)";
   if (!nonneg(g.misalignment_max) || g.misalignment_max >= 0.2) return "gyro misalignment bound must be in [0, 0.2)";
   if (!nonneg(g.g_sensitivity_rad_s_per_m_s2)) return "gyro g-sensitivity must be >= 0";
   if (!nonneg(g.noise_density_rad_s_sqrt_hz) || !positive(g.noise_bandwidth_hz))
@@ -130,14 +132,17 @@ Vec3 draw_vector(RandomStream& s, const Vec3& bound) {
 
 // diag(1 + s) (I + K): scale factors and cross-axis coupling of an inertial triad
 // (the distortion D = M⁻¹ of raw = D·true + b).
+// `fixed_scale` is added to the drawn scale errors (it draws nothing, so it leaves every
+// random draw as it is).
 Mat3 draw_inertial_distortion(std::uint64_t seed, const std::string& prefix, bool scale_on, double scale_max,
-                              bool cross_on, double cross_max) {
+                              bool cross_on, double cross_max, const Vec3& fixed_scale = Vec3::Zero()) {
   RandomStream scale_stream(seed, prefix + "_scale");
   RandomStream cross_stream(seed, prefix + "_misalignment");
   Mat3 scale = Mat3::Identity();
   for (int i = 0; i < 3; ++i) {
     const double s = scale_stream.symmetric(scale_max);
     if (scale_on) scale(i, i) += s;
+    scale(i, i) += fixed_scale[i];
   }
   Mat3 cross = Mat3::Identity();
   for (int i = 0; i < 3; ++i)
@@ -185,8 +190,8 @@ SensorSuite::SensorSuite(const SensorParams& params, std::uint64_t seed, const s
   {
     RandomStream bias_stream(seed, "gyro_bias");
     const Vec3 bias = draw_vector(bias_stream, Vec3::Constant(g.bias_max_rad_s));
-    const Mat3 distortion =
-        draw_inertial_distortion(seed, "gyro", g.scale_on, g.scale_max, g.misalignment_on, g.misalignment_max);
+    const Mat3 distortion = draw_inertial_distortion(seed, "gyro", g.scale_on, g.scale_max, g.misalignment_on,
+                                                     g.misalignment_max, g.scale_error);
     truth_.gyro.matrix = distortion.inverse();
     truth_.gyro.offset = g.bias_on ? bias : Vec3::Zero();
     RandomStream gs_stream(seed, "gyro_g_sensitivity");

@@ -111,7 +111,7 @@ SimulationOutput simulate(const SimulationConfig& config, std::uint64_t seed) {
 
   const double imu_rate = config.sensors.imu_rate_hz;
   const double imu_dt = 1.0 / imu_rate;
-  const int substeps = plan.substeps;
+  const int substeps = rk4_substeps(plan, imu_rate);
   const double dt = imu_dt / substeps;
   const double steps_per_mag = imu_rate * substeps / config.sensors.mag_rate_hz;
   const auto sample_count = static_cast<std::size_t>(std::llround(plan.duration_s * imu_rate));

@@ -137,8 +137,10 @@ const std::vector<KeyEntry>& key_table() {
         "sweep_orientations",
         "calibration-sweep: rest poses held (in order 6 faces, 8 corners, 12 edges of a cube down, varied headings)",
         plan(&FlightPlan::sweep_orientations), 1, kMaxSweepOrientations));
-    k.push_back(int_key("substeps", "RK4 steps per IMU sample (step rate = imu_rate_hz x substeps >= 2 kHz)",
-                        plan(&FlightPlan::substeps), 1, 64));
+    k.push_back(int_key("substeps",
+                        "RK4 steps per IMU sample (0: the fewest giving >= 4096 Hz, 8 at 512 Hz; else imu_rate_hz x "
+                        "substeps >= 2 kHz)",
+                        plan(&FlightPlan::substeps), 0, 64));
 
     // Vehicle.
     auto veh = [](auto member) { return [member](SimulationConfig& c) -> double& { return c.vehicle.*member; }; };
@@ -255,6 +257,11 @@ const std::vector<KeyEntry>& key_table() {
     k.push_back(bool_key("gyro_scale", "gyro scale-factor error", AFCKF_GYRO(scale_on)));
     k.push_back(real_key("gyro_scale_max", "1", "gyro scale-factor error bound (calibrated 0.003; datasheet 0.03)",
                          AFCKF_GYRO(scale_max)));
+    for (int axis = 0; axis < 3; ++axis)
+      k.push_back(real_key(std::string("gyro_scale_error_") + "xyz"[axis], "1",
+                           std::string("fixed gyro scale-factor error, body ") + "xyz"[axis] +
+                               ", on top of the random one (0.01: reads 1 % high)",
+                           [axis](SimulationConfig& c) -> double& { return c.sensors.gyro.scale_error[axis]; }));
     k.push_back(bool_key("gyro_misalignment", "gyro cross-axis coupling", AFCKF_GYRO(misalignment_on)));
     k.push_back(real_key("gyro_misalignment_max", "1", "gyro cross-axis bound (calibrated 0.003; datasheet 0.02)",
                          AFCKF_GYRO(misalignment_max)));
@@ -415,7 +422,9 @@ std::string validate_plan(const FlightPlan& p, double imu_rate_hz) {
     return "move_distance_m, climb_m and yaw_step_deg must be finite";
   if (!(p.gust_sigma_m_s >= 0.0) || !(p.gust_time_constant_s > 0.0))
     return "gust_sigma_m_s must be >= 0 and gust_time_constant_s > 0";
-  if (imu_rate_hz * p.substeps < 2000.0) return "imu_rate_hz x substeps must be >= 2000 Hz (RK4 step rate)";
+  if (p.substeps != 0 && imu_rate_hz * p.substeps < 2000.0)
+    return "imu_rate_hz x substeps must be >= 2000 Hz (RK4 step rate)";
+  if (p.substeps == 0 && !(imu_rate_hz >= 1.0)) return "imu_rate_hz must be >= 1 Hz";
   return "";
 }
 
@@ -489,6 +498,12 @@ SimulationConfig make_config(const std::string& scenario,
     problem = "attitude/yaw frequencies and dampings must be > 0";
   if (!problem.empty()) throw std::invalid_argument("simulation '" + scenario + "': " + problem);
   return c;
+}
+
+int rk4_substeps(const FlightPlan& plan, double imu_rate_hz) {
+  if (plan.substeps != 0) return plan.substeps;
+  // The small tolerance keeps 4096 / 512 at 8, not 9, when the division rounds up.
+  return std::max(1, static_cast<int>(std::ceil(kDefaultStepRateHz / imu_rate_hz - 1e-9)));
 }
 
 FlightReference flight_reference(const FlightPlan& plan, double t) {

@@ -57,6 +57,10 @@ struct GyroErrorParams {
   bool scale_on = true;
   /// Scale-factor error bound per axis, unitless. Calibrated 0.3 %; datasheet ±3 %.
   double scale_max = 0.003;
+  /// Fixed scale-factor error per axis, unitless (0.01: the axis reads 1 % high), added to
+  /// the random one (and kept when scale_on is off): what a sweep over one axis's scale
+  /// error sets. At the damaged flight's 15.5 rad/s, 1 % on z is 0.155 rad/s of rate error.
+  Vec3 scale_error = Vec3::Zero();
   bool misalignment_on = true;
   /// Cross-axis coupling bound per off-diagonal entry, unitless. Calibrated 0.3 %;
   /// datasheet ±2 %.

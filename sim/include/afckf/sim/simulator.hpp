@@ -9,7 +9,8 @@
 // overridden. The same (scenario, seed, overrides) always gives bitwise the same output.
 //
 // Physics: 6-DOF rigid body with quaternion attitude (rigid_body.hpp), fixed-step RK4 at
-// imu_rate × substeps (default 512 × 8 = 4096 Hz, so every IMU sample falls on a step);
+// imu_rate × substeps (default: the fewest substeps giving ≥ 4096 Hz, 8 at 512 Hz, so every
+// IMU sample falls on a step);
 // four rotors with first-order speed dynamics, speed and slew limits, thrust and drag
 // torque, body rotational drag, propeller gyroscopic torque, gravity, linear air drag and
 // optional wind gusts (vehicle.hpp). Controllers see the true state (controllers.hpp).
@@ -54,10 +55,19 @@ struct FlightPlan {
   Vec3 wind_mean_enu_m_s = Vec3::Zero();  ///< steady wind, ENU, m/s
   double gust_sigma_m_s = 0.0;            ///< gust standard deviation per axis (0: no gusts), m/s
   double gust_time_constant_s = 2.0;      ///< first-order Gauss–Markov gust correlation time, s
-  int substeps = 8;                       ///< RK4 steps per IMU sample (≥ 4 so the step rate ≥ 2 kHz)
+  /// RK4 steps per IMU sample; 0: rk4_substeps() picks the fewest giving a step rate of at
+  /// least kDefaultStepRateHz (8 at 512 Hz), so a sweep over the IMU rate keeps the physics'
+  /// step. Given explicitly, imu_rate × substeps must be ≥ 2 kHz.
+  int substeps = 0;
   /// calibration-sweep: rest orientations held (1..kMaxSweepOrientations; CalibrationSweep).
   int sweep_orientations = 24;
 };
+
+/// The RK4 step rate the automatic substeps (FlightPlan::substeps = 0) reach at least, Hz.
+inline constexpr double kDefaultStepRateHz = 4096.0;
+
+/// RK4 steps per IMU sample: plan.substeps, or when it is 0 ⌈kDefaultStepRateHz / imu_rate_hz⌉.
+int rk4_substeps(const FlightPlan& plan, double imu_rate_hz);
 
 /// Everything a simulation is made of; the keys of list_keys() address its fields.
 struct SimulationConfig {
