@@ -22,6 +22,9 @@ add_library(afckf_experiments STATIC
   src/cmd_simulate.cpp
   src/cmd_plot.cpp
   src/cmd_ablate.cpp
+  src/sweep.cpp
+  src/cmd_sweep.cpp
+  src/cmd_merge.cpp
 )
 target_include_directories(afckf_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(afckf_experiments

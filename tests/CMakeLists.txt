@@ -41,6 +41,7 @@ add_executable(afckf_tests
   test_sim_physics.cpp
   test_sim_sensors.cpp
   test_sim_sweep.cpp
+  test_sweep.cpp
   test_readme.cpp
 )
 # The worked example of docs/estimator-contract.md ("Adding an estimator"): a filter written

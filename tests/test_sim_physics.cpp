@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "afckf/core/io.hpp"
 #include "afckf/sim/lqr.hpp"
 #include "afckf/sim/rigid_body.hpp"
 #include "afckf/sim/simulator.hpp"
@@ -198,6 +199,7 @@ TEST_CASE("scenarios: unknown names and keys are rejected with the valid ones li
   CHECK_THROWS_WITH(simulate("healthy", 1, {{"duration_s", "fast"}}), Catch::Contains("duration_s"));
   CHECK_THROWS_WITH(simulate("healthy", 1, {{"failed_rotor", "5"}}), Catch::Contains("failed_rotor"));
   CHECK_THROWS_WITH(simulate("healthy", 1, {{"substeps", "2"}}), Catch::Contains("2000"));
+  CHECK_THROWS_WITH(simulate("healthy", 1, {{"imu_rate_hz", "0.5"}}), Catch::Contains("imu_rate_hz"));
   const auto scenarios = list_scenarios();
   REQUIRE(scenarios.size() >= 2);
   bool has_duration = false;
@@ -209,4 +211,25 @@ TEST_CASE("scenarios: unknown names and keys are rejected with the valid ones li
   CHECK(has_duration);
   // Overrides reach the flight.
   CHECK(simulate("healthy", 1, {{"duration_s", "2.5"}}).trial.size() == 1280);
+}
+
+TEST_CASE("scenarios: automatic substeps keep the step rate at 4096 Hz or more whatever the IMU rate", "[sim]") {
+  FlightPlan plan;
+  CHECK(rk4_substeps(plan, 512.0) == 8);
+  CHECK(rk4_substeps(plan, 100.0) == 41);
+  CHECK(rk4_substeps(plan, 1000.0) == 5);
+  CHECK(rk4_substeps(plan, 4096.0) == 1);
+  plan.substeps = 3;
+  CHECK(rk4_substeps(plan, 100.0) == 3);
+  // At 512 Hz the automatic choice is the 8 substeps of before, bitwise.
+  const std::vector<std::pair<std::string, std::string>> o{{"duration_s", "3"}};
+  auto explicit_steps = o;
+  explicit_steps.emplace_back("substeps", "8");
+  CHECK(format_csv_trial(simulate("damaged-rotor", 2, o).trial) ==
+        format_csv_trial(simulate("damaged-rotor", 2, explicit_steps).trial));
+  // A slow IMU still flies the damaged vehicle (the controllers run at the IMU rate).
+  const auto slow = simulate("damaged-rotor", 2, {{"duration_s", "20"}, {"imu_rate_hz", "100"}});
+  CHECK(slow.trial.size() == 2000);
+  CHECK(truth_value(slow, "mean_yaw_rate_rad_s") > 14.0);
+  CHECK(truth_value(slow, "max_position_error_m") < 0.5);
 }

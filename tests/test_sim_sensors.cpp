@@ -328,3 +328,27 @@ TEST_CASE("sensors: the truth file holds every constant identification needs", "
   CHECK(ini.rfind("# header\n", 0) == 0);
   CHECK(ini.find("lever_arm_x_m = 0.01\n") != std::string::npos);
 }
+
+TEST_CASE("sensors: a fixed gyro scale error sets that axis of the distortion and no random draw", "[sim]") {
+  const std::vector<std::pair<std::string, std::string>> base{{"duration_s", "3"}};
+  auto scaled = base;
+  scaled.emplace_back("gyro_scale_error_z", "0.02");
+  const auto a = simulate("damaged-rotor", 4, base), b = simulate("damaged-rotor", 4, scaled);
+  // The truth matrix is the inverse of the distortion diag(1 + s)(I + K): its z column
+  // scales by (1 + s_z) / (1 + s_z + 0.02).
+  const double ratio = truth_value(b, "gyro_matrix_22") / truth_value(a, "gyro_matrix_22");
+  const double s_z = 1.0 / truth_value(a, "gyro_matrix_22") - 1.0;  // to first order (K is 0.3 %)
+  CHECK(ratio == Approx((1.0 + s_z) / (1.0 + s_z + 0.02)).epsilon(1e-4));
+  // x and y change only through the 0.3 % cross-coupling of the inverse (second order).
+  CHECK(truth_value(b, "gyro_matrix_00") == Approx(truth_value(a, "gyro_matrix_00")).epsilon(1e-5));
+  CHECK(truth_value(b, "gyro_matrix_11") == Approx(truth_value(a, "gyro_matrix_11")).epsilon(1e-5));
+  CHECK(truth_value(b, "gyro_offset_z_rad_s") == truth_value(a, "gyro_offset_z_rad_s"));
+  // Accelerometer and magnetometer are untouched; the gyro z reading grows by about 2 %.
+  double rate_a = 0.0, rate_b = 0.0;
+  for (std::size_t i = 0; i < a.trial.size(); ++i) {
+    CHECK(a.trial.samples[i].acc == b.trial.samples[i].acc);
+    if (a.trial.samples[i].t > 2.5) rate_a += a.trial.samples[i].gyr.z(), rate_b += b.trial.samples[i].gyr.z();
+  }
+  CHECK(rate_b / rate_a == Approx(1.02).epsilon(0.003));
+  CHECK_THROWS_WITH(simulate("damaged-rotor", 4, {{"gyro_scale_error_z", "0.6"}}), Catch::Contains("scale"));
+}

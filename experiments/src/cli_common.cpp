@@ -100,13 +100,14 @@ std::map<std::string, ParamSet> load_parameters(const Registry& registry, const 
   return out;
 }
 
-void FilterOptions::add_to(boost::program_options::options_description& opts, const std::string& calibration_note) {
+void FilterOptions::add_to(boost::program_options::options_description& opts, const std::string& calibration_note,
+                           const std::string& set_note) {
   namespace po = boost::program_options;
   opts.add_options()("filter", po::value(&filters)->multitoken(),
                      "filters, NAME[,NAME...] (default: every registered filter)")(
       "params", po::value(&params)->multitoken(), "NAME=FILE.ini parameters for filter NAME (repeatable)")(
       "params-dir", po::value(&params_dir), "directory of NAME.ini files (what `afckf tune` writes)")(
-      "set", po::value(&sets)->multitoken(), "FILTER.param=value overrides (repeatable)")(
+      "set", po::value(&sets)->multitoken(), ("FILTER.param=value overrides (repeatable)." + set_note).c_str())(
       "calibration", po::value(&calibration)->multitoken(),
       ("calibration INI files (what `afckf identify` writes, or an `afckf simulate` truth file), merged in order (a "
        "constant comes from the last file that has it) and applied before filtering; their omega1_m, omega2_m go to "

@@ -53,8 +53,10 @@ struct FilterOptions {
   std::vector<std::string> calibration;  ///< --calibration FILE...
 
   /// Adds --filter, --params, --params-dir, --set and --calibration to `opts`;
-  /// `calibration_note` ends the --calibration help with what it applies to in this command.
-  void add_to(boost::program_options::options_description& opts, const std::string& calibration_note);
+  /// `calibration_note` ends the --calibration help with what it applies to in this command,
+  /// `set_note` the --set help.
+  void add_to(boost::program_options::options_description& opts, const std::string& calibration_note,
+              const std::string& set_note = "");
   /// The filter names (resolve_filters).
   std::vector<std::string> names(const Registry& registry) const;
   /// Their parameters (load_parameters).

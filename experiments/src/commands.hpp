@@ -16,5 +16,7 @@ int cmd_broad(int argc, char** argv);
 int cmd_simulate(int argc, char** argv);
 int cmd_plot(int argc, char** argv);
 int cmd_ablate(int argc, char** argv);
+int cmd_sweep(int argc, char** argv);
+int cmd_merge(int argc, char** argv);
 
 }  // namespace afckf::cli

@@ -71,6 +71,8 @@ constexpr Subcommand kSubcommands[] = {
     {"paper", afckf::cli::cmd_paper, "the paper's Tables I-V and Figures 2-7 on simulated flights"},
     {"broad", afckf::cli::cmd_broad, "every filter on the BROAD trials of a folder, per trial and per group"},
     {"ablate", afckf::cli::cmd_ablate, "a filter with each part and extension switched off: what each buys where"},
+    {"sweep", afckf::cli::cmd_sweep, "failure maps: filters over a grid of simulated sensor errors and flights"},
+    {"merge", afckf::cli::cmd_merge, "join the shards of a sweep (sweep --shard K/N) into its full report"},
     {"plot", afckf::cli::cmd_plot, "render a trace of 'eval --trace' (errors and a filter's signals) with gnuplot"},
     {"simulate", afckf::cli::cmd_simulate, "simulate a Bebop 2 flight (healthy or one rotor lost) with MARG sensors"},
 };

@@ -102,6 +102,69 @@ bool render_line_plot(const LinePlot& p, const std::string& out_base, std::strin
   return run_gnuplot(script, error);
 }
 
+bool render_heat_maps(const HeatMapFigure& f, const std::string& out_base, std::string& error) {
+  const std::size_t n = f.panels.size();
+  const std::size_t columns = std::min<std::size_t>(n, 4);
+  const std::size_t rows = (n + columns - 1) / std::max<std::size_t>(columns, 1);
+  const int width = n == 1 ? 760 : static_cast<int>(columns) * 430;
+  const int height = n == 1 ? 600 : static_cast<int>(rows) * 360 + 40;
+  const std::string name = output_name(out_base);
+  const bool contour = !f.scattered && f.threshold > 0.0;
+  std::ostringstream pre;
+  pre << "# Renders " << name << ".png/.svg from the .dat files beside it; file names are relative to this script's "
+      << "folder: run it there (gnuplot " << name << ".gp)\n";
+  if (contour) {
+    // The threshold's contour of each panel, traced once into a table before plotting.
+    pre << "set view map\nunset surface\nset contour base\nset cntrparam linear\nset cntrparam levels discrete "
+        << f.threshold << "\n";
+    for (std::size_t i = 0; i < n; ++i)
+      pre << "set table " << quoted(name + ".contour" + std::to_string(i) + ".dat") << "\nsplot "
+          << quoted(reference(f.panels[i].data_file, out_base)) << " using 1:2:3 with lines notitle\nunset table\n";
+    pre << "unset contour\nset surface\n";
+  }
+  auto ticks = [](const char* axis, const std::vector<std::string>& labels) {
+    // At most about 10 labels an axis: every k-th cell.
+    const std::size_t step = std::max<std::size_t>(1, (labels.size() + 9) / 10);
+    std::string t = std::string("set ") + axis + "tics (";
+    for (std::size_t i = 0; i < labels.size(); i += step)
+      t += (i ? ", " : "") + quoted(labels[i]) + " " + std::to_string(i);
+    return t + ")\n";
+  };
+  std::ostringstream body;
+  body << "set logscale cb\nset cbrange [" << f.value_min << ":" << f.value_max << "]\nset cblabel "
+       << quoted(f.value_label) << " noenhanced\n"
+       << "set palette defined (0 '#1a9850', 0.45 '#fee08b', 0.6 '#f46d43', 1 '#67001f')\nset xlabel "
+       << quoted(f.x_label) << " noenhanced\nset ylabel " << quoted(f.y_label) << " noenhanced\n";
+  if (!f.scattered) {
+    body << "set xrange [-0.5:" << static_cast<double>(f.x_ticks.size()) - 0.5
+         << "]\nset yrange [-0.5:" << static_cast<double>(f.y_ticks.size()) - 0.5 << "]\n"
+         << ticks("x", f.x_ticks) << ticks("y", f.y_ticks);
+  }
+  body << "set key bottom right box opaque\n";
+  if (n > 1)
+    body << "set multiplot layout " << rows << "," << columns << " title " << quoted(f.title) << " noenhanced\n";
+  for (std::size_t i = 0; i < n; ++i) {
+    body << "set title " << quoted(n > 1 ? f.panels[i].title : f.title) << " noenhanced\nplot "
+         << quoted(reference(f.panels[i].data_file, out_base));
+    if (f.scattered) body << " using 1:2:3 with points pt 7 ps 1.2 palette notitle";
+    else body << " using 1:2:3 with image notitle";
+    if (contour)
+      body << ", " << quoted(name + ".contour" + std::to_string(i) + ".dat")
+           << " using 1:2 with lines lw 2 lc rgb 'black' title " << quoted(format_exact(f.threshold) + " deg");
+    body << "\n";
+  }
+  if (n > 1) body << "unset multiplot\n";
+  std::ostringstream script;
+  script << pre.str() << "set terminal pngcairo size " << width << "," << height << " enhanced font 'sans,10'\n"
+         << "set output " << quoted(name + ".png") << "\n"
+         << body.str() << "set terminal svg size " << width << "," << height
+         << " enhanced font 'sans,10' background rgb 'white'\nset output " << quoted(name + ".svg") << "\n"
+         << body.str() << "unset output\n";
+  const std::string path = out_base + ".gp";
+  write_file_atomic(path, script.str());
+  return run_gnuplot(path, error);
+}
+
 StripChart trace_strip_chart(const std::string& trace_csv, const std::vector<std::string>& panels) {
   std::ifstream in(trace_csv, std::ios::binary);
   if (!in) throw InputError(trace_csv + ": cannot open for reading");

@@ -27,6 +27,31 @@ struct BarPlot {
   std::vector<std::string> series;
 };
 
+/// One panel of a HeatMapFigure: a filter's statistic over two axes.
+struct HeatMap {
+  std::string title;
+  /// Path of the data: lines "x y value" (value NaN where there is none). On a grid, x and
+  /// y are cell indexes (the figure's ticks label them) in blocks of constant x separated by
+  /// a blank line; scattered, they are the coordinates.
+  std::string data_file;
+};
+
+/// Heat maps on one logarithmic colour scale, side by side, with the contour of a threshold
+/// (grids only): where a filter's error crosses it.
+struct HeatMapFigure {
+  std::string title;
+  std::string x_label, y_label, value_label;
+  std::vector<std::string> x_ticks, y_ticks;  ///< grid: label of each cell index
+  bool scattered = false;                     ///< points at their coordinates, no contour
+  double value_min = 0.1, value_max = 180.0;  ///< colour range (logarithmic)
+  double threshold = 0.0;                     ///< contour level; none when ≤ 0
+  std::vector<HeatMap> panels;
+};
+
+/// Writes <out_base>.gp and renders <out_base>.png and <out_base>.svg: one panel, or a grid
+/// of panels (at most 4 a row). Returns false (and fills `error`) when gnuplot fails.
+bool render_heat_maps(const HeatMapFigure& figure, const std::string& out_base, std::string& error);
+
 /// A strip chart of a trace CSV (afckf eval --trace): panels stacked over a shared time
 /// axis, each plotting some of the file's columns against its first column (t).
 struct StripChart {

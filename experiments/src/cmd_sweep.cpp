@@ -1,0 +1,291 @@
+// afckf sweep: failure maps, simulated flights over a grid of simulator keys × seeds ×
+// filters (sweep.hpp), resumable, and shardable over a cluster (`afckf merge` joins shards).
+#include <sys/stat.h>
+
+#include <atomic>
+#include <boost/program_options.hpp>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <set>
+
+#include "afckf/core/error.hpp"
+#include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
+#include "afckf/core/progress.hpp"
+#include "afckf/core/text.hpp"
+#include "afckf/filters/builtin.hpp"
+#include "afckf/sim/simulator.hpp"
+#include "cli_common.hpp"
+#include "commands.hpp"
+#include "sweep.hpp"
+#include "trial_source.hpp"
+
+namespace po = boost::program_options;
+namespace fs = std::filesystem;
+
+namespace afckf::cli {
+
+namespace {
+
+constexpr const char* kHelp =
+    "afckf sweep: failure maps. Simulates every point of a grid (or Latin-hypercube sample) of simulator keys for "
+    "every seed, runs every filter on each flight, and writes the long table results.csv/.json, per-point statistics "
+    "points.csv, where each filter breaks (breaks_at.csv, summary.md) and heat maps (figures/). Axes: the --grid ones "
+    "in order, then the --values ones; the first two that vary are the maps' x and y. An interrupted sweep resumes "
+    "into the same --out; --shard K/N runs 1/N of the flights for `afckf merge`.\n\n"
+    "example: afckf sweep --grid gyro_scale_error_z=0:0.03:7 --grid mag_motor_field_uT_per_A=0:8:5 --seeds 1-5 "
+    "--out maps\n\noptions";
+
+/// Simulator keys and filter parameters share --set: FILTER.param=value has a dot.
+void split_sets(std::vector<std::string>& sets, std::vector<std::pair<std::string, std::string>>& sim_settings) {
+  std::vector<std::string> filter_sets;
+  for (const std::string& s : sets) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || eq == 0) throw Error("--set '" + excerpt(s) + "': expected KEY=VALUE");
+    const std::string key(trim(std::string_view(s).substr(0, eq)));
+    if (key.find('.') != std::string::npos) filter_sets.push_back(s);
+    else sim_settings.emplace_back(key, std::string(trim(std::string_view(s).substr(eq + 1))));
+  }
+  sets = filter_sets;
+}
+
+/// Refuses a key given twice among the axes and the fixed settings.
+void check_keys(const SweepDefinition& d) {
+  std::set<std::string> seen;
+  for (const SweepAxis& a : d.axes)
+    if (!seen.insert(a.key).second) throw Error("simulator key '" + a.key + "' is swept twice");
+  std::set<std::string> fixed;
+  for (const auto& [k, v] : d.sim_settings) {
+    if (seen.count(k)) throw Error("simulator key '" + k + "' is both swept and fixed by --set/--duration");
+    if (!fixed.insert(k).second) throw Error("simulator key '" + k + "' is fixed twice (--set/--duration)");
+  }
+}
+
+/// Every point's configuration is checked before any flight runs: a bad value is an error
+/// at once, not a column of failed flights an hour later.
+void check_points(const SweepDefinition& d, const std::vector<std::vector<std::string>>& points) {
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    auto overrides = d.sim_settings;
+    for (std::size_t a = 0; a < d.axes.size(); ++a) overrides.emplace_back(d.axes[a].key, points[p][a]);
+    try {
+      (void)sim::make_config(d.scenario, overrides);
+    } catch (const std::exception& e) {
+      std::string where;
+      for (std::size_t a = 0; a < d.axes.size(); ++a) where += (a ? " " : "") + d.axes[a].key + "=" + points[p][a];
+      throw Error("point " + std::to_string(p) + " (" + where + "): " + e.what());
+    }
+  }
+}
+
+bool exists(const std::string& path, struct stat& st) { return ::lstat(path.c_str(), &st) == 0; }
+
+/// Makes `dir` a sweep folder of `manifest`, or checks that it is one of the same sweep
+/// and shard (then its finished units are kept). Never takes over a folder afckf did not
+/// write or one of another sweep.
+void prepare_folder(const std::string& dir, const SweepDefinition& d, const std::optional<SweepShard>& shard,
+                    const std::string& manifest) {
+  struct stat st {};
+  if (!exists(dir, st)) {
+    if (errno != ENOENT) throw Error(dir + ": cannot check what is there: " + std::strerror(errno));
+    const fs::path parent = fs::path(dir).parent_path();
+    std::error_code ec;
+    if (!parent.empty()) fs::create_directories(parent, ec);
+    if (ec) throw Error(dir + ": cannot create its parent folders: " + ec.message());
+    if (::mkdir(dir.c_str(), 0777) != 0) throw Error(dir + ": cannot create the folder: " + std::strerror(errno));
+  } else if (!S_ISDIR(st.st_mode)) {
+    throw Error("--out " + dir + ": exists and is not a folder (a sweep writes a folder)");
+  } else if (!fs::is_empty(dir)) {
+    struct stat marker {};
+    if (!exists((fs::path(dir) / kOutputMarker).string(), marker))
+      throw Error("--out " + dir + ": a non-empty folder afckf did not write (no " + kOutputMarker +
+                  "); give a new or empty folder");
+    struct stat old {};
+    if (!exists((fs::path(dir) / "sweep.json").string(), old))
+      throw Error("--out " + dir + ": holds another afckf command's output (no sweep.json); give another folder");
+    check_output_directory(dir);  // no input of this run may be in it
+    const SweepManifest m = read_sweep_manifest(dir, /*own=*/true);
+    const std::string differs = first_difference(m.definition_json, d.to_json());
+    if (!differs.empty())
+      throw Error("--out " + dir + " holds a different sweep (its '" + differs +
+                  "' differs from this command's); give another --out, or remove the folder to start over");
+    const bool same_shard = m.shard.has_value() == shard.has_value() &&
+                            (!shard || (m.shard->index == shard->index && m.shard->count == shard->count));
+    if (!same_shard)
+      throw Error("--out " + dir + " holds " +
+                  (m.shard ? "shard " + std::to_string(m.shard->index) + "/" + std::to_string(m.shard->count)
+                           : std::string("the unsharded sweep")) +
+                  " of this sweep, not " +
+                  (shard ? "shard " + std::to_string(shard->index) + "/" + std::to_string(shard->count)
+                         : std::string("the unsharded one")));
+  }
+  const std::string marker = (fs::path(dir) / kOutputMarker).string();
+  if (!exists(marker, st)) write_file_atomic(marker, "");
+  write_file_atomic((fs::path(dir) / "sweep.json").string(), manifest);
+  const std::string units = (fs::path(dir) / "units").string();
+  if (!exists(units, st)) {
+    if (::mkdir(units.c_str(), 0777) != 0) throw Error(units + ": cannot create the folder: " + std::strerror(errno));
+  } else if (!S_ISDIR(st.st_mode)) {
+    throw Error(units + ": is not a folder");
+  }
+}
+
+std::string minutes(double seconds) {
+  char text[64];
+  if (seconds < 120) std::snprintf(text, sizeof text, "%.0f s", seconds);
+  else std::snprintf(text, sizeof text, "%.1f min", seconds / 60.0);
+  return text;
+}
+
+}  // namespace
+
+int cmd_sweep(int argc, char** argv) {
+  po::options_description opts(kHelp);
+  SweepDefinition d;
+  SweepReport report;
+  std::vector<std::string> grids, value_lists;
+  std::string seeds_text = "1-5", init = "first", out, shard_text;
+  std::size_t lhs = 0;
+  double duration = 0.0;
+  unsigned threads = 0;
+  FilterOptions filter_options;
+  opts.add_options()("help,h", "show this help")("scenario", po::value(&d.scenario)->default_value("damaged-rotor"),
+                                                 "simulated scenario (afckf simulate --list)")(
+      "grid", po::value(&grids)->multitoken(),
+      "KEY=LO:HI:N: N evenly spaced values of a simulator key "
+      "(repeatable; with --lhs: KEY=LO:HI)")("values", po::value(&value_lists)->multitoken(),
+                                             "KEY=a,b,c: a simulator key's values, numbers or words (repeatable)")(
+      "lhs", po::value(&lhs),
+      "draw N Latin-hypercube points over the --grid ranges instead of the full grid (crossed "
+      "with the --values lists)")("lhs-seed", po::value(&d.lhs_seed)->default_value(1),
+                                  "seed of the Latin-hypercube draw")(
+      "seeds", po::value(&seeds_text)->default_value("1-5"), "flight seeds per point: A-B or A,B,C")(
+      "duration", po::value(&duration), "flight duration, s (the simulator key duration_s)");
+  filter_options.add_to(opts, "The same files apply to every flight.",
+                        " A KEY=VALUE without a dot fixes a simulator key for every flight.");
+  opts.add_options()("truth-inputs", po::bool_switch(&d.truth_inputs),
+                     "give each filter, per flight, the calibration constants it takes as inputs (the AFCKF's "
+                     "omega1_m, omega2_m) from the simulator's truth, as a perfect identification would; the "
+                     "readings stay uncorrected")(
+      "lost-flight-m", po::value(&d.lost_position_error_m)->default_value(d.lost_position_error_m),
+      "a flight more than this off its planned path, m, is lost (the vehicle lost control): no filter runs on it")(
+      "init", po::value(&init)->default_value("first"),
+      "initial attitude: 'first' (from the first acc/mag sample) or 'truth'")(
+      "metric", po::value(&report.metric)->default_value(report.metric),
+      "metric of the maps and break points: roll_rms_deg, pitch_rms_deg, yaw_rms_deg, total_rmse_deg, "
+      "heading_rmse_deg or inclination_rmse_deg")("stat", po::value(&report.stat)->default_value(report.stat),
+                                                  "statistic over the seeds of a point: median, mean or max")(
+      "fail-deg", po::value(&report.fail_deg)->default_value(report.fail_deg),
+      "a filter fails at a point where the statistic exceeds this, deg (the maps' contour)")(
+      "shard", po::value(&shard_text), "K/N: run only the K-th of N shares of the flights (merge with afckf merge)")(
+      "threads", po::value(&threads)->default_value(0), "worker threads (0: all cores); results do not depend on it")(
+      "out", po::value(&out), "output folder (required); an existing one of the same sweep is resumed");
+  po::variables_map vm;
+  if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
+  if (out.empty()) throw Error("--out DIR is required");
+  if (const std::string problem = report.validate(); !problem.empty()) throw Error(problem);
+  if (!(d.lost_position_error_m > 0.0)) throw Error("--lost-flight-m must be > 0");
+  const std::optional<SweepShard> shard =
+      shard_text.empty() ? std::nullopt : std::optional<SweepShard>(parse_shard(shard_text));
+  if (vm.count("lhs") && (lhs < 1 || lhs > 10000)) throw Error("--lhs must be from 1 to 10000");
+  d.lhs_samples = lhs;
+  for (const std::string& g : grids) d.axes.push_back(parse_grid_axis(g, lhs > 0));
+  for (const std::string& v : value_lists) d.axes.push_back(parse_values_axis(v));
+  if (d.axes.empty()) throw Error("nothing to sweep: give --grid KEY=LO:HI:N or --values KEY=a,b,c");
+  if (lhs > 0 && std::none_of(d.axes.begin(), d.axes.end(), [](const SweepAxis& a) { return a.range; }))
+    throw Error("--lhs samples the --grid ranges: give at least one --grid KEY=LO:HI");
+  for (const SimSpec& s : parse_sim_spec("sim:" + d.scenario + ":" + seeds_text)) d.seeds.push_back(s.seed);
+  d.init = parse_init_mode(init);
+  if (vm.count("duration")) d.sim_settings.emplace_back("duration_s", format_exact(duration));
+  split_sets(filter_options.sets, d.sim_settings);
+  check_keys(d);
+
+  const Registry& registry = builtin_registry();
+  d.filters = filter_options.names(registry);
+  d.params = filter_options.parameters(registry, d.filters);
+  if (!filter_options.calibration.empty())
+    d.calibration = load_calibration_option(filter_options.calibration, registry, d.params, std::cerr);
+  d.record();
+
+  const std::vector<std::vector<std::string>> points = d.points();
+  const std::size_t units = points.size() * d.seeds.size();
+  if (units > 10000000) throw Error("this sweep has more than 10^7 flights; split it");
+  check_points(d, points);
+  prepare_folder(out, d, shard, sweep_manifest(d, shard, report));
+
+  // The units of this shard, and which of them an earlier run finished.
+  const SweepShard share = shard.value_or(SweepShard{});
+  std::vector<std::size_t> owned, pending;
+  for (std::size_t u = 0; u < units; ++u)
+    if (share.owns(u)) owned.push_back(u);
+  std::vector<std::vector<SweepRow>> rows(owned.size());
+  const fs::path unit_dir = fs::path(out) / "units";
+  std::vector<std::size_t> pending_slot;
+  for (std::size_t i = 0; i < owned.size(); ++i) {
+    const std::string path = (unit_dir / sweep_unit_file(owned[i])).string();
+    struct stat st {};
+    if (exists(path, st)) {
+      rows[i] = parse_sweep_rows(d, points, {owned[i]}, read_file(path), path);
+    } else {
+      pending.push_back(owned[i]);
+      pending_slot.push_back(i);
+    }
+  }
+  const std::size_t resumed = owned.size() - pending.size();
+  const unsigned workers =
+      std::min<unsigned>(thread_count(threads), static_cast<unsigned>(std::max<std::size_t>(pending.size(), 1)));
+  std::cerr << "afckf sweep: " << points.size() << " points x " << d.seeds.size() << " seeds = " << units << " flights"
+            << (shard ? ", shard " + shard_text + ": " + std::to_string(owned.size()) : std::string())
+            << (resumed ? ", " + std::to_string(resumed) + " done before" : std::string()) << "; " << d.filters.size()
+            << " filters on " << workers << " threads -> " << out << "\n";
+
+  // Each unit's rows go to their own file as soon as it is done: what a resume finds.
+  Progress progress("[sweep] ");
+  const bool log_lines = !stderr_is_terminal();  // logs of batch jobs get a line per tenth
+  std::mutex log_mutex;
+  std::atomic<std::size_t> finished{0};
+  const auto start = std::chrono::steady_clock::now();
+  const std::string header = sweep_csv_header(d);
+  parallel_for(pending.size(), workers, [&](std::size_t i) {
+    std::string log;
+    std::vector<SweepRow> unit_rows = run_sweep_unit(d, registry, points, pending[i], log);
+    std::string text = header;
+    for (const SweepRow& row : unit_rows) text += row.text + "\n";
+    write_file_atomic((unit_dir / sweep_unit_file(pending[i])).string(), text);
+    rows[pending_slot[i]] = std::move(unit_rows);
+    const std::size_t done = ++finished;
+    std::lock_guard<std::mutex> lock(log_mutex);
+    if (!log.empty()) std::cerr << log;
+    progress.update(done, pending.size(), "flights");
+    if (log_lines && (done * 10 / pending.size() != (done - 1) * 10 / pending.size() || done == pending.size())) {
+      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double left = elapsed / static_cast<double>(done) * static_cast<double>(pending.size() - done);
+      std::cerr << "afckf sweep: " << done << "/" << pending.size() << " flights, " << minutes(elapsed)
+                << " elapsed, about " << minutes(left) << " left\n";
+    }
+  });
+  progress.done();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  std::vector<SweepRow> all;
+  all.reserve(owned.size() * d.filters.size());
+  for (auto& r : rows) std::move(r.begin(), r.end(), std::back_inserter(all));
+  if (shard) {
+    std::string table = header;
+    for (const SweepRow& row : all) table += row.text + "\n";
+    write_file_atomic((fs::path(out) / "results.csv").string(), table);
+    std::cerr << "afckf sweep: shard " << shard_text << ": " << pending.size() << " flights in " << minutes(seconds)
+              << " -> " << out << "/results.csv (join the shards with afckf merge)\n";
+    return 0;
+  }
+  const std::string summary = write_sweep_report(out, d, report, all, std::cerr);
+  std::cerr << "afckf sweep: " << pending.size() << " flights in " << minutes(seconds) << " -> " << out
+            << "/summary.md\n";
+  std::cout << summary;
+  return 0;
+}
+
+}  // namespace afckf::cli
