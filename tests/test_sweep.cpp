@@ -336,3 +336,24 @@ TEST_CASE("cli sweep: a flight whose vehicle loses control is no flight, left ou
   const std::string stats = slurp(dir / "m" / "points.csv");
   CHECK(stats.find("1,0.3,madgwick,total_rmse_deg,0,,,,,0\n") != std::string::npos);
 }
+
+TEST_CASE("sweep: a list axis is taken in the order given, benign to severe, also when it descends", "[sweep]") {
+  // Less drag is a faster spin: listed descending, the break is at the first failing entry.
+  SweepDefinition d;
+  d.axes = {parse_values_axis("body_drag_yaw=1.5e-4,1e-4,0.5e-4")};
+  d.seeds = {1};
+  d.filters = {"f"};
+  std::vector<SweepRow> rows;
+  for (std::size_t p = 0; p < 3; ++p) {
+    SweepRow r;
+    r.unit = p;
+    r.filter = d.filters.front();
+    r.metrics.assign(sweep_metric_names().size(), p == 0 ? 5.0 : 90.0);
+    rows.push_back(r);
+  }
+  const auto dir = test::scratch_dir("sweep_list_order");
+  std::ostringstream log;
+  (void)write_sweep_report(dir.string(), d, SweepReport{}, rows, log);
+  CHECK(slurp(dir / "breaks_at.csv").find("f,body_drag_yaw,total_rmse_deg,median,20,1.5e-4,1e-4,1e-4,2,3\n") !=
+        std::string::npos);
+}

@@ -123,7 +123,10 @@ void prepare_folder(const std::string& dir, const SweepDefinition& d, const std:
                          : std::string("the unsharded one")));
   }
   const std::string marker = (fs::path(dir) / kOutputMarker).string();
-  if (!exists(marker, st)) write_file_atomic(marker, "");
+  if (!exists(marker, st))
+    write_file_atomic(marker,
+                      "This folder was written by afckf sweep. The same sweep run again resumes here; its units/ "
+                      "are the finished flights.\n");
   write_file_atomic((fs::path(dir) / "sweep.json").string(), manifest);
   const std::string units = (fs::path(dir) / "units").string();
   if (!exists(units, st)) {
@@ -156,12 +159,13 @@ int cmd_sweep(int argc, char** argv) {
                                                  "simulated scenario (afckf simulate --list)")(
       "grid", po::value(&grids)->multitoken(),
       "KEY=LO:HI:N: N evenly spaced values of a simulator key "
-      "(repeatable; with --lhs: KEY=LO:HI)")("values", po::value(&value_lists)->multitoken(),
-                                             "KEY=a,b,c: a simulator key's values, numbers or words (repeatable)")(
-      "lhs", po::value(&lhs),
-      "draw N Latin-hypercube points over the --grid ranges instead of the full grid (crossed "
-      "with the --values lists)")("lhs-seed", po::value(&d.lhs_seed)->default_value(1),
-                                  "seed of the Latin-hypercube draw")(
+      "(repeatable; with --lhs: KEY=LO:HI)")(
+      "values", po::value(&value_lists)->multitoken(),
+      "KEY=a,b,c: a simulator key's values, numbers or words, in the order the report takes them: benign to "
+      "severe (repeatable)")("lhs", po::value(&lhs),
+                             "draw N Latin-hypercube points over the --grid ranges instead of the full grid (crossed "
+                             "with the --values lists)")("lhs-seed", po::value(&d.lhs_seed)->default_value(1),
+                                                         "seed of the Latin-hypercube draw")(
       "seeds", po::value(&seeds_text)->default_value("1-5"), "flight seeds per point: A-B or A,B,C")(
       "duration", po::value(&duration), "flight duration, s (the simulator key duration_s)");
   filter_options.add_to(opts, "The same files apply to every flight.",

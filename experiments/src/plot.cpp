@@ -118,13 +118,18 @@ bool render_heat_maps(const HeatMapFigure& f, const std::string& out_base, std::
     pre << "set view map\nunset surface\nset contour base\nset cntrparam linear\nset cntrparam levels discrete "
         << f.threshold << "\n";
     for (std::size_t i = 0; i < n; ++i)
-      pre << "set table " << quoted(name + ".contour" + std::to_string(i) + ".dat") << "\nsplot "
-          << quoted(reference(f.panels[i].data_file, out_base)) << " using 1:2:3 with lines notitle\nunset table\n";
+      if (f.panels[i].no_contour_note.empty())
+        pre << "set table " << quoted(name + ".contour" + std::to_string(i) + ".dat") << "\nsplot "
+            << quoted(reference(f.panels[i].data_file, out_base)) << " using 1:2:3 with lines notitle\nunset table\n";
     pre << "unset contour\nset surface\n";
   }
-  auto ticks = [](const char* axis, const std::vector<std::string>& labels) {
-    // At most about 10 labels an axis: every k-th cell.
-    const std::size_t step = std::max<std::size_t>(1, (labels.size() + 9) / 10);
+  // Labels of every k-th cell, as many as fit side by side: about 90 characters across a
+  // single map, 40 across a panel of several (at font size 10).
+  const std::size_t label_room = n == 1 ? 90 : 40;
+  auto ticks = [label_room](const char* axis, const std::vector<std::string>& labels) {
+    std::size_t chars = 0;
+    for (const std::string& l : labels) chars += l.size() + 2;
+    const std::size_t step = std::max<std::size_t>(1, (chars + label_room - 1) / label_room);
     std::string t = std::string("set ") + axis + "tics (";
     for (std::size_t i = 0; i < labels.size(); i += step)
       t += (i ? ", " : "") + quoted(labels[i]) + " " + std::to_string(i);
@@ -140,15 +145,20 @@ bool render_heat_maps(const HeatMapFigure& f, const std::string& out_base, std::
          << "]\nset yrange [-0.5:" << static_cast<double>(f.y_ticks.size()) - 0.5 << "]\n"
          << ticks("x", f.x_ticks) << ticks("y", f.y_ticks);
   }
-  body << "set key bottom right box opaque\n";
+  body << "set key bottom right box opaque\nset style textbox opaque\n";
   if (n > 1)
     body << "set multiplot layout " << rows << "," << columns << " title " << quoted(f.title) << " noenhanced\n";
   for (std::size_t i = 0; i < n; ++i) {
+    if (contour && !f.panels[i].no_contour_note.empty())
+      body << "set label 1 " << quoted(f.panels[i].no_contour_note)
+           << " at graph 0.97, graph 0.06 right front noenhanced boxed\n";
+    else body << "unset label 1\n";
     body << "set title " << quoted(n > 1 ? f.panels[i].title : f.title) << " noenhanced\nplot "
          << quoted(reference(f.panels[i].data_file, out_base));
     if (f.scattered) body << " using 1:2:3 with points pt 7 ps 1.2 palette notitle";
     else body << " using 1:2:3 with image notitle";
-    if (contour)
+    const std::string& note = f.panels[i].no_contour_note;
+    if (contour && note.empty())
       body << ", " << quoted(name + ".contour" + std::to_string(i) + ".dat")
            << " using 1:2 with lines lw 2 lc rgb 'black' title " << quoted(format_exact(f.threshold) + " deg");
     body << "\n";

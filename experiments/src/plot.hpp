@@ -34,6 +34,9 @@ struct HeatMap {
   /// y are cell indexes (the figure's ticks label them) in blocks of constant x separated by
   /// a blank line; scattered, they are the coordinates.
   std::string data_file;
+  /// When the threshold is crossed nowhere inside the panel ("above 20 deg everywhere"):
+  /// shown in place of its contour, which gnuplot would find empty.
+  std::string no_contour_note;
 };
 
 /// Heat maps on one logarithmic colour scale, side by side, with the contour of a threshold

@@ -608,9 +608,11 @@ ReportData gather(const SweepDefinition& d, const SweepReport& report, const std
   return data;
 }
 
-/// Position of a point's value on an axis, for ordering: the number, or the index in a list.
+/// Position of a point's value on an axis, for ordering: its index among the axis's values
+/// (a grid ascends; a list is taken in the order given, benign to severe), or, for a sampled
+/// range, the number.
 double axis_position(const SweepAxis& axis, const std::string& value) {
-  if (axis.numeric) return *parse_real(value);
+  if (axis.values.empty()) return *parse_real(value);
   return static_cast<double>(std::find(axis.values.begin(), axis.values.end(), value) - axis.values.begin());
 }
 
@@ -813,7 +815,18 @@ std::vector<std::string> draw_figures(const std::string& folder, const SweepDefi
       }
       const std::string file = figures.file("map_" + d.filters[f] + ".dat");
       write_file_atomic(file, text);
-      panels.push_back(HeatMap{d.filters[f], file});
+      // Whether the threshold is crossed inside the map: else there is no contour to draw.
+      std::size_t above = 0, below = 0;
+      for (std::size_t p = 0; p < data.points.size(); ++p) {
+        const double v = data.stats[p][f].stat(report.stat);
+        if (std::isnan(v)) continue;
+        ++(v > report.fail_deg ? above : below);
+      }
+      const std::string level = format_exact(report.fail_deg) + " deg";
+      panels.push_back(HeatMap{d.filters[f], file,
+                               below == 0   ? "above " + level + " everywhere"
+                               : above == 0 ? "below " + level + " everywhere"
+                                            : std::string()});
     }
     for (const HeatMap& panel : panels) {
       HeatMapFigure one = figure;
@@ -856,8 +869,9 @@ std::string summary_md(const SweepDefinition& d, const SweepReport& report, cons
   os << "- a filter fails at a point when the " << report.stat << " over seeds of " << report.metric << " exceeds "
      << format_exact(report.fail_deg) << " deg\n\n";
   os << "## Where each filter breaks\n\n"
-        "\"alone\": with every other axis at its first value, the last value that holds and the first that fails; "
-        "\"anywhere\": the lowest value at which it fails for some value of the other axes.\n\n";
+        "Each axis in its order (a grid ascending, a list as given). \"alone\": with every other axis at its first "
+        "value, the last value that holds and the first that fails; \"anywhere\": the first value at which it fails "
+        "for some value of the other axes.\n\n";
   for (std::size_t a = 0; a < d.axes.size(); ++a) {
     os << "### " << d.axes[a].key
        << "\n\n| filter | holds alone up to | fails alone from | fails anywhere from | "
@@ -869,6 +883,37 @@ std::string summary_md(const SweepDefinition& d, const SweepReport& report, cons
          << shown(b.first_fail_anywhere) << " | " << b.failed_points << " / " << b.evaluated_points << " |\n";
     }
     os << "\n";
+  }
+  const std::vector<std::size_t> varying = varying_axes(d);
+  if (varying.size() == 2 && d.lhs_samples == 0) {
+    // The maps' contour as a table: per value of the second axis, where along the first
+    // the filter starts to fail.
+    const SweepAxis &ax = d.axes[varying[0]], &ay = d.axes[varying[1]];
+    os << "## The boundary: first " << ax.key << " that fails, per " << ay.key << "\n\n| filter |";
+    for (const std::string& y : ay.values) os << " " << y << " |";
+    os << "\n|---|";
+    for (std::size_t i = 0; i < ay.values.size(); ++i) os << "---:|";
+    os << "\n";
+    for (std::size_t f = 0; f < d.filters.size(); ++f) {
+      os << "| " << d.filters[f] << " |";
+      for (const std::string& y : ay.values) {
+        std::string first = "—";
+        for (const std::string& x : ax.values) {
+          const auto at = std::find_if(data.points.begin(), data.points.end(), [&](const auto& point) {
+            return point[varying[0]] == x && point[varying[1]] == y;
+          });
+          if (at == data.points.end()) continue;
+          const double v = data.stats[static_cast<std::size_t>(at - data.points.begin())][f].stat(report.stat);
+          if (v > report.fail_deg) {
+            first = x;
+            break;
+          }
+        }
+        os << " " << first << " |";
+      }
+      os << "\n";
+    }
+    os << "\n(— : holds over the whole " << ax.key << " range)\n\n";
   }
   if (!figures.empty()) {
     os << "## Figures\n\n";

@@ -53,7 +53,8 @@ SweepAxis parse_grid_axis(const std::string& spec, bool sampled);
 /// Parses `KEY=a,b,c`. Throws afckf::Error naming the spec.
 SweepAxis parse_values_axis(const std::string& spec);
 
-/// Everything that decides a sweep's rows. Two folders whose definitions differ hold
+/// Everything that decides a sweep's rows. The report takes each axis in its order: a grid
+/// ascending, a list of values as given (so list them from benign to severe). Two folders whose definitions differ hold
 /// different sweeps: a resume and a merge refuse them.
 struct SweepDefinition {
   std::string scenario = "damaged-rotor";
