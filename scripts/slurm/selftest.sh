@@ -37,6 +37,7 @@ keep=0
 tmp=''
 pids=() names=() # daemons we started (stopped newest first) and their names
 t_install=0 t_install_us=0 t_unsharded='?' t_slurm='?'
+verdict_printed=0
 
 # Wall clock in microseconds (EPOCHREALTIME has the locale's decimal mark).
 now_us() { echo "${EPOCHREALTIME//[.,]/}"; }
@@ -78,19 +79,23 @@ check_afckf() {
 
 # ---- packages ---------------------------------------------------------------
 install_packages() {
-    local p missing=() t0
+    local p missing=() t0 apt_log
     t0=$(now_us)
     for p in "${PACKAGES[@]}"; do
         [[ $(dpkg-query -W -f='${db:Status-Status}' "$p" 2>/dev/null) == installed ]] || missing+=("$p")
     done
     ((${#missing[@]})) || return 0
     log "installing ${missing[*]} (apt-get)"
-    apt-get update -q >/dev/null || die "apt-get update failed"
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}" >/dev/null ||
-        die "apt-get install ${missing[*]} failed"
+    apt_log=$(mktemp "${TMPDIR:-/tmp}/afckf-slurm-selftest-apt.XXXXXX")
+    if ! { apt-get update -q && DEBIAN_FRONTEND=noninteractive \
+        apt-get install -y -q --no-install-recommends "${missing[@]}"; } >"$apt_log" 2>&1; then
+        tail -n 20 "$apt_log" >&2
+        die "apt-get install ${missing[*]} failed (log: $apt_log)"
+    fi
+    rm -f -- "$apt_log"
     t_install=$(since "$t0")
     t_install_us=$(($(now_us) - t0))
-    log "installed in ${t_install} s"
+    log "installed in ${t_install} s; the times below leave the install out"
 }
 
 # ---- cleanup ------------------------------------------------------------------
@@ -131,6 +136,7 @@ cleanup() {
     local rc=$? i leftover=()
     trap - EXIT INT TERM
     set +e # clean up as much as possible whatever fails
+    ((verdict_printed)) || echo "FAIL: selftest stopped early (exit code $rc)"
     if [[ -n $tmp && -d $tmp ]]; then
         # Jobs first, while slurmctld and slurmd can still end them cleanly
         # (client commands retry for long against a dead slurmctld: skip then).
@@ -365,6 +371,9 @@ run_test() {
 main() {
     local verdict=FAIL t_cluster t_all
     parse_args "$@"
+    trap cleanup EXIT
+    trap 'log "interrupted"; exit 130' INT
+    trap 'log "terminated"; exit 143' TERM
     ((EUID == 0)) || die "run as root (installs packages, runs the SLURM daemons as root)"
     check_afckf
     install_packages
@@ -374,9 +383,6 @@ main() {
     # munged insists that everyone may traverse the folders up to its socket.
     chmod 0711 "$tmp"
     mkdir -p "$tmp/log"
-    trap cleanup EXIT
-    trap 'log "interrupted"; exit 130' INT
-    trap 'log "terminated"; exit 143' TERM
 
     log "temp folder $tmp, afckf $afckf"
     start_munge
@@ -389,6 +395,7 @@ main() {
     else
         t_all+=" s (no apt install needed)"
     fi
+    verdict_printed=1
     echo "$verdict: sharded SLURM sweep ($SHARDS shards) vs unsharded; cluster start ${t_cluster} s," \
         "unsharded ${t_unsharded} s, SLURM ${t_slurm} s; wall ${t_all}"
     [[ $verdict == PASS ]]
