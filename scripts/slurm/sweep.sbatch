@@ -46,9 +46,9 @@
 # If a shard fails, the merge job is cancelled (--kill-on-invalid-dep=yes).
 #
 # Without SLURM the shards are independent commands; run them any way you like
-# and merge once all have succeeded. With GNU parallel (-q keeps arguments that
-# hold spaces whole), N=4:
-#   parallel -q afckf sweep SWEEP_ARGS... --shard {}/4 --threads 1 \
+# and merge once all have succeeded. With GNU parallel, N=4, two at a time
+# (-q keeps arguments that hold spaces whole):
+#   parallel -j 2 -q afckf sweep SWEEP_ARGS... --shard {}/4 --threads 1 \
 #       --out OUT/shard-{}-of-4 ::: $(seq 1 4)
 #   afckf merge OUT/shard-{1..4}-of-4 --out OUT/merged
 # Other batch systems: an array job whose task K (1-based; PBS $PBS_ARRAY_INDEX,
