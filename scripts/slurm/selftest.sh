@@ -366,6 +366,21 @@ run_test() {
         return 1
     }
     log "merged/results.csv is byte-identical to the unsharded one ($(wc -l <"$outdir/unsharded/results.csv") lines)"
+    report_other_files "$outdir/unsharded" "$outdir/sharded/merged"
+}
+
+# For information, not the verdict: the rest of the report (maps, summary...)
+# should match too; units/ is the sweep's resume state and .afckf-output the
+# marker of a folder afckf owns, neither part of the report.
+report_other_files() {
+    local differ
+    differ=$(diff -rq --exclude=units --exclude=.afckf-output -- "$1" "$2" 2>&1 || true)
+    if [[ -z $differ ]]; then
+        log "the whole report matches too ($(find "$1" -path "$1/units" -prune -o -type f ! -name .afckf-output -print | wc -l) files)"
+    else
+        log "note: other report files differ (not part of the verdict):"
+        sed "s|$1|unsharded|g; s|^|    |" <<<"$differ" | head -n 20
+    fi
 }
 
 main() {
