@@ -135,7 +135,10 @@ stop_pids() { # stop_pids PID...: TERM, up to 10 s grace, then KILL
 cleanup() {
     local rc=$? i leftover=()
     trap - EXIT INT TERM
-    set +e # clean up as much as possible whatever fails
+    # Clean up as much as possible whatever fails; with our output gone (a
+    # reader like tee stopped by the same Ctrl-C) a write fails, not kills us.
+    set +e
+    trap '' PIPE
     ((verdict_printed)) || echo "FAIL: selftest stopped early (exit code $rc)"
     if [[ -n $tmp && -d $tmp ]]; then
         # Jobs first, while slurmctld and slurmd can still end them cleanly
@@ -387,8 +390,11 @@ main() {
     local verdict=FAIL t_cluster t_all
     parse_args "$@"
     trap cleanup EXIT
-    trap 'log "interrupted"; exit 130' INT
-    trap 'log "terminated"; exit 143' TERM
+    trap 'trap "" PIPE; log "interrupted" || true; exit 130' INT
+    trap 'trap "" PIPE; log "terminated" || true; exit 143' TERM
+    # A closed stdout (selftest.sh | head) would otherwise kill the script by
+    # SIGPIPE without a cleanup and leave the daemons running.
+    trap 'trap "" PIPE; exit 141' PIPE
     ((EUID == 0)) || die "run as root (installs packages, runs the SLURM daemons as root)"
     check_afckf
     install_packages
