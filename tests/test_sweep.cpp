@@ -214,6 +214,10 @@ TEST_CASE("cli sweep: four shards merged give byte for byte the report of the un
     CHECK_FALSE(a.empty());
     CHECK(a == slurp(dir / "merged" / f));
   }
+  if (full.out.find("gnuplot is not installed") == std::string::npos) {
+    CHECK(slurp(dir / "full" / "figures" / "maps.png") == slurp(dir / "merged" / "figures" / "maps.png"));
+    CHECK(slurp(dir / "full" / "figures" / "maps.gp").find("contour") != std::string::npos);
+  }
   // The thread count changes nothing either.
   const auto one = test::run_cli(small_sweep() + " --threads 1 --out " + (dir / "one").string());
   REQUIRE(one.code == 0);
@@ -356,4 +360,32 @@ TEST_CASE("sweep: a list axis is taken in the order given, benign to severe, als
   (void)write_sweep_report(dir.string(), d, SweepReport{}, rows, log);
   CHECK(slurp(dir / "breaks_at.csv").find("f,body_drag_yaw,total_rmse_deg,median,20,1.5e-4,1e-4,1e-4,2,3\n") !=
         std::string::npos);
+}
+
+TEST_CASE("cli sweep: Latin-hypercube points shard and merge like a grid, and draw a scatter", "[cli][sweep]") {
+  const auto dir = test::scratch_dir("cli_sweep_lhs");
+  const std::string args =
+      "sweep --lhs 6 --lhs-seed 3 --grid gyro_scale_error_z=0:0.02 --grid mag_motor_field_uT_per_A=0:6 --seeds 1 "
+      "--duration 3 --filter gyro,madgwick --threads 1";
+  const auto full = test::run_cli(args + " --out " + (dir / "full").string());
+  INFO(full.out);
+  REQUIRE(full.code == 0);
+  for (int k = 1; k <= 2; ++k)
+    REQUIRE(
+        test::run_cli(args + " --shard " + std::to_string(k) + "/2 --out " + (dir / std::to_string(k)).string()).code ==
+        0);
+  const auto merged = test::run_cli("merge " + (dir / "1").string() + " " + (dir / "2").string() + " --out " +
+                                    (dir / "merged").string());
+  INFO(merged.out);
+  REQUIRE(merged.code == 0);
+  for (const std::string& f : kReportFiles) CHECK(slurp(dir / "full" / f) == slurp(dir / "merged" / f));
+  CHECK(slurp(dir / "full" / "sweep.json").find("\"lhs_samples\": 6") != std::string::npos);
+  const std::string table = slurp(dir / "full" / "results.csv");
+  CHECK(std::count(table.begin(), table.end(), '\n') == 13);  // 6 points × 2 filters + header
+  if (full.out.find("gnuplot is not installed") != std::string::npos) {
+    WARN("gnuplot is absent: the scatter is not tested");
+  } else {
+    CHECK(slurp(dir / "full" / "figures" / "maps.gp").find("with points") != std::string::npos);
+    CHECK(fs::file_size(dir / "full" / "figures" / "maps.png") > 1000);
+  }
 }

@@ -145,7 +145,7 @@ bool render_heat_maps(const HeatMapFigure& f, const std::string& out_base, std::
          << "]\nset yrange [-0.5:" << static_cast<double>(f.y_ticks.size()) - 0.5 << "]\n"
          << ticks("x", f.x_ticks) << ticks("y", f.y_ticks);
   }
-  body << "set key bottom right box opaque\nset style textbox opaque\n";
+  body << (contour ? "set key bottom right box opaque\n" : "unset key\n") << "set style textbox opaque\n";
   if (n > 1)
     body << "set multiplot layout " << rows << "," << columns << " title " << quoted(f.title) << " noenhanced\n";
   for (std::size_t i = 0; i < n; ++i) {

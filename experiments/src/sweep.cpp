@@ -835,7 +835,8 @@ std::vector<std::string> draw_figures(const std::string& folder, const SweepDefi
       if (!render_heat_maps(one, figures.file("map_" + panel.title), error)) throw Error(error);
       drawn.push_back("figures/map_" + panel.title + ".png");
     }
-    figure.title = d.scenario + ": " + label + "; line: " + format_exact(report.fail_deg) + " deg";
+    figure.title = d.scenario + ": " + label + (figure.scattered ? "; fails above " : "; line: ") +
+                   format_exact(report.fail_deg) + " deg";
     figure.panels = panels;
     if (!render_heat_maps(figure, figures.file("maps"), error)) throw Error(error);
     drawn.insert(drawn.begin(), "figures/maps.png");
