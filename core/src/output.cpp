@@ -251,23 +251,22 @@ void create_parent_folders(const std::string& path) {
 
 /// fsync of a folder, so that a rename in it survives a crash. File systems that cannot
 /// sync a folder say EINVAL: nothing more to do there.
-void sync_folder(const std::string& folder, const std::string& target) {
-  const int fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) fail(target + ": cannot open its folder " + folder + " to sync it", errno);
+/// fsync of `path` opened with `open_flags`; `what` names it in the error ("its folder X").
+/// EINVAL: the file system cannot sync that kind of file, which is no failure of ours.
+void sync_path(const std::string& path, int open_flags, const std::string& what, const std::string& target) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | open_flags);
+  if (fd < 0) fail(target + ": cannot open " + what + " to sync it", errno);
   const int rc = ::fsync(fd);
   const int err = errno;
   ::close(fd);
-  if (rc != 0 && err != EINVAL) fail(target + ": cannot sync its folder " + folder, err);
+  if (rc != 0 && err != EINVAL) fail(target + ": cannot sync " + what, err);
 }
 
-void sync_file(const std::string& path, const std::string& target) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
-  if (fd < 0) fail(target + ": cannot open " + path + " to sync it", errno);
-  const int rc = ::fsync(fd);
-  const int err = errno;
-  ::close(fd);
-  if (rc != 0 && err != EINVAL) fail(target + ": cannot sync " + path, err);
+void sync_folder(const std::string& folder, const std::string& target) {
+  sync_path(folder, O_DIRECTORY, "its folder " + folder, target);
 }
+
+void sync_file(const std::string& path, const std::string& target) { sync_path(path, O_NOFOLLOW, path, target); }
 
 /// Renames `staged` onto `target` after the checks. When the target was absent at the check,
 /// RENAME_NOREPLACE keeps a file that appeared since (a planted link) from being replaced.
