@@ -9,6 +9,7 @@ add_executable(afckf_tests
   test_parallel.cpp
   test_params.cpp
   test_io_csv.cpp
+  test_io_ini.cpp
   test_output.cpp
   test_io_broad.cpp
   test_metrics.cpp

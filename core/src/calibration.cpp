@@ -180,33 +180,18 @@ std::string format_calibration_ini(const Calibration& c, const std::string& head
 
 Calibration parse_calibration_ini(const std::string& text, const std::string& where) {
   std::map<std::string, double> values;
-  std::map<std::string, int> line_of;
   std::vector<std::string> order;
-  std::istringstream in{std::string(strip_bom(text))};
-  std::string line;
-  for (int line_no = 1; std::getline(in, line); ++line_no) {
-    const std::string t(trim(line));
-    if (t.empty() || t[0] == '#' || t[0] == ';') continue;
-    if (t.front() == '[' && t.back() == ']') continue;
-    const std::string at = where + ":" + std::to_string(line_no);
-    const auto eq = t.find('=');
-    if (eq == std::string::npos) throw InputError(at + ": expected 'key = value', got '" + excerpt(t) + "'");
-    const std::string key(trim(std::string_view(t).substr(0, eq)));
-    const std::string text_value(trim(std::string_view(t).substr(eq + 1)));
-    if (key.empty()) throw std::runtime_error(at + ": empty key");
-    const std::optional<double> parsed = parse_real(text_value);
-    if (!parsed) throw InputError(at + ": '" + excerpt(key) + "': " + number_error(text_value));
+  for (const IniEntry& e : parse_ini(text, where)) {
+    const std::string at = where + ":" + std::to_string(e.line);
+    const std::optional<double> parsed = parse_real(e.value);
+    if (!parsed) throw InputError(at + ": '" + excerpt(e.key) + "': " + number_error(e.value));
     const double v = *parsed;
-    if (const auto range = key_range(key);
+    if (const auto range = key_range(e.key);
         range && !((range->positive ? v > range->lowest : v >= range->lowest) && v <= range->highest))
-      throw InputError(at + ": '" + key + "' = " + format_exact(v) + " is outside " + (range->positive ? "(" : "[") +
+      throw InputError(at + ": '" + e.key + "' = " + format_exact(v) + " is outside " + (range->positive ? "(" : "[") +
                        format_exact(range->lowest) + ", " + format_exact(range->highest) + "]");
-    if (values.count(key))
-      throw InputError(at + ": '" + excerpt(key) + "' given twice (first on line " + std::to_string(line_of[key]) +
-                       ")");
-    values[key] = v;
-    line_of[key] = line_no;
-    order.push_back(key);
+    values[e.key] = v;
+    order.push_back(e.key);
   }
 
   Calibration c;

@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <map>
 
 #include "afckf/core/io.hpp"
 #include "afckf/core/metrics.hpp"
@@ -76,6 +77,28 @@ bool LineReader::next(std::string_view& line) {
 }
 
 }  // namespace detail
+
+std::vector<IniEntry> parse_ini(std::string_view text, const std::string& where) {
+  std::vector<IniEntry> entries;
+  std::map<std::string, std::size_t, std::less<>> first_line;
+  detail::LineReader lines(text, where);
+  for (std::string_view raw; lines.next(raw);) {
+    const std::string_view t = trim(raw);
+    if (t.empty() || t.front() == '#' || t.front() == ';') continue;
+    if (t.front() == '[' && t.back() == ']') continue;  // sections are allowed and ignored
+    const std::string at = where + ":" + std::to_string(lines.line_number());
+    const auto eq = t.find('=');
+    if (eq == std::string_view::npos) throw InputError(at + ": expected 'key = value', got '" + excerpt(t) + "'");
+    IniEntry e{std::string(trim(t.substr(0, eq))), std::string(trim(t.substr(eq + 1))), lines.line_number()};
+    if (e.key.empty()) throw InputError(at + ": no key before '='");
+    const auto [it, fresh] = first_line.emplace(e.key, e.line);
+    if (!fresh)
+      throw InputError(at + ": '" + excerpt(e.key) + "' given twice (first on line " + std::to_string(it->second) +
+                       ")");
+    entries.push_back(std::move(e));
+  }
+  return entries;
+}
 
 std::string read_file(const std::string& path, std::size_t max_bytes) {
   detail::InputFile file(path);

@@ -148,8 +148,12 @@ std::string ParamSet::to_ini(const std::string& header_comment) const {
 void ParamSet::apply_assignment(const std::string& assignment, const std::string& where, ParamSource source) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos) throw Error(where + ": expected 'name = value', got '" + excerpt(assignment) + "'");
-  const std::string name(trim(std::string_view(assignment).substr(0, eq)));
-  const std::string value_text(trim(std::string_view(assignment).substr(eq + 1)));
+  apply_value(std::string(trim(std::string_view(assignment).substr(0, eq))),
+              std::string(trim(std::string_view(assignment).substr(eq + 1))), where, source);
+}
+
+void ParamSet::apply_value(const std::string& name, const std::string& value_text, const std::string& where,
+                           ParamSource source) {
   const int i = index_of(name);
   if (i < 0) throw Error(where + ": unknown parameter '" + excerpt(name) + "'; valid: " + valid_names());
   const ParamSpec& s = schema_[static_cast<std::size_t>(i)];
@@ -165,24 +169,8 @@ void ParamSet::apply_assignment(const std::string& assignment, const std::string
 }
 
 void ParamSet::apply_ini(const std::string& text, const std::string& where, ParamSource source) {
-  std::istringstream in{std::string(strip_bom(text))};
-  std::map<std::string, int> first_line;
-  std::string line;
-  for (int line_no = 1; std::getline(in, line); ++line_no) {
-    const std::string t(trim(line));
-    if (t.empty() || t[0] == '#' || t[0] == ';') continue;
-    if (t.front() == '[' && t.back() == ']') continue;  // sections are allowed and ignored
-    const std::string at = where + ":" + std::to_string(line_no);
-    const auto eq = t.find('=');
-    const std::string name(trim(std::string_view(t).substr(0, eq == std::string::npos ? t.size() : eq)));
-    if (eq != std::string::npos) {
-      const auto [it, inserted] = first_line.emplace(name, line_no);
-      if (!inserted)
-        throw Error(at + ": parameter '" + excerpt(name) + "' given twice (first on line " +
-                    std::to_string(it->second) + ")");
-    }
-    apply_assignment(t, at, source);
-  }
+  for (const IniEntry& e : parse_ini(text, where))
+    apply_value(e.key, e.value, where + ":" + std::to_string(e.line), source);
 }
 
 void ParamSet::apply_ini_file(const std::string& path, ParamSource source) { apply_ini(read_file(path), path, source); }

@@ -23,21 +23,14 @@ namespace afckf::cli {
 
 namespace {
 
-/// `key = value` lines of a truth (or any INI) file.
+/// The numbers of a truth (or any INI) file by key.
 std::map<std::string, double> read_key_values(const std::string& path) {
   std::map<std::string, double> out;
-  std::istringstream in{std::string(strip_bom(read_file(path)))};
-  std::string line;
-  for (int n = 1; std::getline(in, line); ++n) {
-    const std::string_view text = trim(line);
-    if (text.empty() || text[0] == '#' || text[0] == ';' || text[0] == '[') continue;
-    const auto eq = text.find('=');
-    const std::string where = path + ":" + std::to_string(n) + ": ";
-    if (eq == std::string_view::npos) throw InputError(where + "expected 'key = value', got '" + excerpt(text) + "'");
-    const std::string key(trim(text.substr(0, eq)));
-    const auto v = parse_real(text.substr(eq + 1));
-    if (!v) throw InputError(where + "'" + excerpt(key) + "': " + number_error(text.substr(eq + 1)));
-    if (!out.emplace(key, *v).second) throw InputError(where + "'" + excerpt(key) + "' given twice");
+  for (const IniEntry& e : parse_ini(read_file(path), path)) {
+    const auto v = parse_real(e.value);
+    if (!v)
+      throw InputError(path + ":" + std::to_string(e.line) + ": '" + excerpt(e.key) + "': " + number_error(e.value));
+    out.emplace(e.key, *v);
   }
   return out;
 }

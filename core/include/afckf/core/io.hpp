@@ -63,6 +63,20 @@ inline constexpr std::size_t kMaxTextFileBytes = std::size_t{16} << 20;
 /// directory, or longer than `max_bytes`.
 std::string read_file(const std::string& path, std::size_t max_bytes = kMaxTextFileBytes);
 
+/// One `key = value` line of an INI text, both sides trimmed; `line` is 1-based.
+struct IniEntry {
+  std::string key;
+  std::string value;
+  std::size_t line = 0;
+};
+
+/// The one reader of the INI format of parameter, calibration and truth files: every
+/// `key = value` line of `text`, in order. A UTF-8 BOM, CRLF line ends, blank lines, comment
+/// lines (`#`, `;`) and `[section]` lines are allowed; what the values mean is the caller's.
+/// Throws afckf::InputError "<where>:<line>: ..." for a line without '=', an empty key, a key
+/// given twice (naming the first line), and a line over 1 MiB.
+std::vector<IniEntry> parse_ini(std::string_view text, const std::string& where);
+
 /// Tolerance on |q| − 1 for truth quaternions.
 inline constexpr double kTruthNormTolerance = 1e-3;
 

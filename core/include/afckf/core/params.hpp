@@ -107,6 +107,9 @@ class ParamSet {
   /// Applies "name=value" (command-line form) as `source`.
   void apply_assignment(const std::string& assignment, const std::string& where,
                         ParamSource source = ParamSource::kCommandLine);
+  /// Sets parameter `name` from its text `value` as `source`; `where` starts any message.
+  void apply_value(const std::string& name, const std::string& value, const std::string& where,
+                   ParamSource source = ParamSource::kCommandLine);
 
   std::string valid_names() const;
 
