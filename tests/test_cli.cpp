@@ -397,13 +397,6 @@ TEST_CASE(
 
 namespace {
 
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 /// A short synthetic trial with truth at `path`.
 void write_small_trial(const std::filesystem::path& path) {
   SyntheticOptions o;
@@ -468,7 +461,7 @@ TEST_CASE("cli: --out refuses an input of the run, a hard link to it, a symbolic
   const auto dir = test::scratch_dir("cli_out_refused");
   const auto trial = dir / "trial.csv";
   write_small_trial(trial);
-  const std::string trial_text = slurp(trial);
+  const std::string trial_text = test::file_text(trial);
   const std::string data = " --filter gyro --data " + trial.string();
 
   const Run same = cli("eval" + data + " --out " + trial.string());
@@ -478,18 +471,18 @@ TEST_CASE("cli: --out refuses an input of the run, a hard link to it, a symbolic
   const Run alias = cli("eval" + data + " --out " + (dir / "alias.csv").string());
   CHECK(alias.code == 1);
   CHECK_THAT(alias.out, Catch::Contains("it is an input of this run (read as " + trial.string() + ")"));
-  CHECK(slurp(trial) == trial_text);
+  CHECK(test::file_text(trial) == trial_text);
 
   // Parameter and calibration files are inputs too.
   const auto params = dir / "gyro.ini", calibration = dir / "cal.ini";
   std::ofstream(params) << "gyro_bias_x_rad_s = 0\n";
   std::ofstream(calibration) << "omega1_m = 0.01\n";
   for (const auto& [option, file] : {std::pair{" --params gyro=", params}, std::pair{" --calibration ", calibration}}) {
-    const std::string before = slurp(file);
+    const std::string before = test::file_text(file);
     const Run r = cli("eval" + data + option + file.string() + " --out " + file.string());
     CHECK(r.code == 1);
     CHECK_THAT(r.out, Catch::Contains("refusing to write over " + file.string()));
-    CHECK(slurp(file) == before);
+    CHECK(test::file_text(file) == before);
   }
 
   const auto victim = dir / "victim.md", link = dir / "link.md";
@@ -499,7 +492,7 @@ TEST_CASE("cli: --out refuses an input of the run, a hard link to it, a symbolic
   CHECK(linked.code == 1);
   CHECK_THAT(linked.out, Catch::Contains("refusing to write " + link.string() + ": it is a symbolic link"));
   CHECK(fs::is_symlink(fs::symlink_status(link)));
-  CHECK(slurp(victim) == "precious\n");
+  CHECK(test::file_text(victim) == "precious\n");
 
   // A device node of our own (the numbers of /dev/null), so that no real device is at stake.
   const auto device = dir / "null";
@@ -589,9 +582,9 @@ TEST_CASE("cli: an output folder is replaced as a whole, and only when it is emp
     CHECK_THAT(r.out, Catch::Contains("refusing to replace " + notes.string()));
   }
   CHECK(listing(notes) == std::vector<std::string>{"mine.txt"});
-  CHECK(slurp(notes / "mine.txt") == "mine\n");
+  CHECK(test::file_text(notes / "mine.txt") == "mine\n");
   CHECK(fs::is_symlink(fs::symlink_status(dir / "link")));
-  CHECK(slurp(dir / "file.txt") == "file\n");
+  CHECK(test::file_text(dir / "file.txt") == "file\n");
   CHECK(leftovers(dir).empty());
   fs::remove_all(dir);
 }
@@ -605,7 +598,7 @@ TEST_CASE("cli: a run killed by SIGINT, SIGTERM or SIGHUP leaves no temporary an
   const auto est = dir / "est";
   REQUIRE(cli("eval --filter gyro --threads 1 --data " + trial.string() + " --estimates " + est.string()).code == 0);
   const std::vector<std::string> before = listing(est);
-  const std::string before_text = slurp(est / "trial.gyro.csv");
+  const std::string before_text = test::file_text(est / "trial.gyro.csv");
   for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
     INFO("signal " << sig);
     // A long job: forty simulated flights, then the filter on each.
@@ -634,7 +627,7 @@ TEST_CASE("cli: a run killed by SIGINT, SIGTERM or SIGHUP leaves no temporary an
     CHECK((WIFSIGNALED(status) && WTERMSIG(status) == sig));
     CHECK(leftovers(dir).empty());
     CHECK(listing(est) == before);
-    CHECK(slurp(est / "trial.gyro.csv") == before_text);
+    CHECK(test::file_text(est / "trial.gyro.csv") == before_text);
   }
   fs::remove_all(dir);
 }
@@ -655,7 +648,7 @@ TEST_CASE("cli: eval --trace --plot renders in place, with scripts that name the
   INFO(r.out);
   REQUIRE(r.code == 0);
   CHECK(fs::file_size(trace / "trial.gyro.trace.png") > 1000);
-  const std::string script = slurp(trace / "trial.gyro.trace.gp");
+  const std::string script = test::file_text(trace / "trial.gyro.trace.gp");
   CHECK(script.find(".afckf-tmp-") == std::string::npos);
   CHECK(script.find(dir.string()) == std::string::npos);  // no path outside the folder
   CHECK_THAT(script, Catch::Contains("set output 'trial.gyro.trace.png'"));

@@ -18,9 +18,9 @@
 #include <vector>
 
 #include "afckf/core/io.hpp"
-#include "afckf/io/trial.hpp"
 #include "afckf/core/output.hpp"
 #include "afckf/core/synthetic.hpp"
+#include "afckf/io/trial.hpp"
 #include "test_support.hpp"
 
 using namespace afckf;
@@ -28,13 +28,6 @@ namespace fs = std::filesystem;
 using Catch::Contains;
 
 namespace {
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 void put(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
 
@@ -78,9 +71,9 @@ TEST_CASE("writer: a symbolic link planted at the old temporary name X.tmp redir
   put(victim, "precious\n");
   fs::create_symlink(victim, target.string() + ".tmp");
   write_file_atomic(target.string(), "new text\n");
-  CHECK(slurp(victim) == "precious\n");
+  CHECK(test::file_text(victim) == "precious\n");
   CHECK(fs::is_regular_file(fs::symlink_status(target)));
-  CHECK(slurp(target) == "new text\n");
+  CHECK(test::file_text(target) == "new text\n");
   CHECK(fs::is_symlink(fs::symlink_status(target.string() + ".tmp")));  // not ours: left as it was
   CHECK(leftovers(dir).empty());
   fs::remove_all(dir);
@@ -93,13 +86,13 @@ TEST_CASE("writer: a stale read-only file or a folder at X.tmp is neither reused
   put(stale, "stale\n");
   fs::permissions(stale, fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
   write_file_atomic(target.string(), "first\n");
-  CHECK(slurp(target) == "first\n");
-  CHECK(slurp(stale) == "stale\n");
+  CHECK(test::file_text(target) == "first\n");
+  CHECK(test::file_text(stale) == "stale\n");
   CHECK((mode_of(stale) & 0777) == 0444);
   fs::remove(stale);
   fs::create_directory(stale);
   write_file_atomic(target.string(), "second\n");
-  CHECK(slurp(target) == "second\n");
+  CHECK(test::file_text(target) == "second\n");
   CHECK(fs::is_directory(stale));
   CHECK(leftovers(dir).empty());
   fs::remove_all(dir);
@@ -128,7 +121,7 @@ TEST_CASE("writer: a target that is a symbolic link, a folder, a fifo or a devic
   REQUIRE_THAT(error_of([&] { write_file_atomic(link.string(), "x"); }),
                Contains("refusing to write " + link.string() + ": it is a symbolic link, not a regular file"));
   CHECK(fs::is_symlink(fs::symlink_status(link)));
-  CHECK(slurp(victim) == "precious\n");
+  CHECK(test::file_text(victim) == "precious\n");
   const auto dangling = dir / "dangling.txt";
   fs::create_symlink(dir / "nowhere.txt", dangling);
   CHECK_THAT(error_of([&] { write_file_atomic(dangling.string(), "x"); }), Contains("symbolic link"));
@@ -139,7 +132,7 @@ TEST_CASE("writer: a target that is a symbolic link, a folder, a fifo or a devic
   put(folder / "inside.txt", "kept\n");
   CHECK_THAT(error_of([&] { write_file_atomic(folder.string(), "x"); }),
              Contains("refusing to write " + folder.string() + ": it is a directory"));
-  CHECK(slurp(folder / "inside.txt") == "kept\n");
+  CHECK(test::file_text(folder / "inside.txt") == "kept\n");
 
   const auto fifo = dir / "fifo";
   REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);
@@ -168,31 +161,31 @@ TEST_CASE("writer: an input of the run, a hard link to it, or a trial read by re
   CHECK(noted_input_at(input.string()) == input.string());
   CHECK_THAT(error_of([&] { write_file_atomic(input.string(), "x"); }),
              Catch::Equals("refusing to write over " + input.string() + ": it is an input of this run"));
-  CHECK(slurp(input) == "beta = 1\n");
+  CHECK(test::file_text(input) == "beta = 1\n");
   fs::create_hard_link(input, hard);  // the same file under another name
   CHECK_THAT(error_of([&] { write_file_atomic(hard.string(), "x"); }),
              Contains("refusing to write over " + hard.string() + ": it is an input of this run (read as " +
                       input.string() + ")"));
-  CHECK(slurp(input) == "beta = 1\n");
+  CHECK(test::file_text(input) == "beta = 1\n");
   write_file_atomic(other.string(), "not an input\n");  // other files are written as always
-  CHECK(slurp(other) == "not an input\n");
+  CHECK(test::file_text(other) == "not an input\n");
 
   SyntheticOptions o;
   o.duration_s = 0.5;
   const Trial trial = make_synthetic_trial(o);
   const auto csv = dir / "trial.csv";
   write_csv_trial(trial, csv.string());
-  const std::string before = slurp(csv);
+  const std::string before = test::file_text(csv);
   read_trial(csv.string());
   CHECK_THAT(error_of([&] { write_csv_trial(trial, csv.string()); }), Contains("it is an input of this run"));
-  CHECK(slurp(csv) == before);
+  CHECK(test::file_text(csv) == before);
   CHECK(leftovers(dir).empty());
 
   // Without tracking (a library user, not a CLI run) a file read may be rewritten.
   stop_tracking_inputs();
   read_file(other.string());
   write_file_atomic(other.string(), "rewritten\n");
-  CHECK(slurp(other) == "rewritten\n");
+  CHECK(test::file_text(other) == "rewritten\n");
   fs::remove_all(dir);
 }
 
@@ -215,7 +208,7 @@ TEST_CASE("writer: a write that fails part-way removes its temporary, keeps the 
   ::setrlimit(RLIMIT_FSIZE, &saved);
   ::sigaction(SIGXFSZ, &old_action, nullptr);
   CHECK_THAT(error, Contains(target.string()) && Contains(std::strerror(EFBIG)));
-  CHECK(slurp(target) == "old\n");
+  CHECK(test::file_text(target) == "old\n");
   CHECK(leftovers(dir).empty());
 
   if (::geteuid() != 0) {  // permissions do not stop root
@@ -243,8 +236,8 @@ TEST_CASE("output folder: a new folder appears at commit with every file and the
     out.commit();
   }
   CHECK(registered_temporaries() == 0);
-  CHECK(slurp(target / "a.txt") == "A\n");
-  CHECK(slurp(target / "b.txt") == "B\n");
+  CHECK(test::file_text(target / "a.txt") == "A\n");
+  CHECK(test::file_text(target / "b.txt") == "B\n");
   CHECK(fs::is_regular_file(target / kOutputMarker));
   CHECK(leftovers(target.parent_path()).empty());
   fs::remove_all(dir);
@@ -264,7 +257,7 @@ TEST_CASE("output folder: a folder afckf wrote, or an empty one, is replaced as 
     write_file_atomic(second.file("a.txt"), "new a\n");
     second.commit();
   }
-  CHECK(slurp(target / "a.txt") == "new a\n");
+  CHECK(test::file_text(target / "a.txt") == "new a\n");
   CHECK_FALSE(fs::exists(target / "b.txt"));  // no mix of two runs
   CHECK(leftovers(dir).empty());              // the old tree is gone too
 
@@ -275,7 +268,7 @@ TEST_CASE("output folder: a folder afckf wrote, or an empty one, is replaced as 
     write_file_atomic(out.file("c.txt"), "c\n");
     out.commit();
   }
-  CHECK(slurp(empty / "c.txt") == "c\n");
+  CHECK(test::file_text(empty / "c.txt") == "c\n");
   CHECK(leftovers(dir).empty());
   fs::remove_all(dir);
 }
@@ -288,7 +281,7 @@ TEST_CASE("output folder: a folder afckf did not write, a symbolic link or a fil
   put(user / "mine.txt", "mine\n");
   CHECK_THAT(error_of([&] { OutputDirectory out(user.string()); }),
              Contains("refusing to replace " + user.string() + ": it is not empty and was not written by afckf"));
-  CHECK(slurp(user / "mine.txt") == "mine\n");
+  CHECK(test::file_text(user / "mine.txt") == "mine\n");
 
   // Found at commit when it appears during the run.
   const auto late = dir / "late";
@@ -300,7 +293,7 @@ TEST_CASE("output folder: a folder afckf did not write, a symbolic link or a fil
                out.commit();
              }),
              Contains("refusing to replace " + late.string()));
-  CHECK(slurp(late / "mine.txt") == "mine\n");
+  CHECK(test::file_text(late / "mine.txt") == "mine\n");
   CHECK_FALSE(fs::exists(late / "a.txt"));
 
   const auto ours = dir / "ours";
@@ -314,11 +307,11 @@ TEST_CASE("output folder: a folder afckf did not write, a symbolic link or a fil
   CHECK_THAT(error_of([&] { OutputDirectory out(link.string()); }),
              Contains("refusing to replace " + link.string() + ": it is a symbolic link, not a directory"));
   CHECK(fs::is_symlink(fs::symlink_status(link)));
-  CHECK(slurp(ours / "a.txt") == "a\n");
+  CHECK(test::file_text(ours / "a.txt") == "a\n");
   const auto file = dir / "file.txt";
   put(file, "file\n");
   CHECK_THAT(error_of([&] { OutputDirectory out(file.string()); }), Contains("it is a regular file, not a directory"));
-  CHECK(slurp(file) == "file\n");
+  CHECK(test::file_text(file) == "file\n");
   CHECK(leftovers(dir).empty());
   fs::remove_all(dir);
 }
@@ -338,7 +331,7 @@ TEST_CASE("output folder: without commit the staging folder is removed and the o
                throw std::runtime_error("the run failed");
              }),
              Catch::Equals("the run failed"));
-  CHECK(slurp(target / "a.txt") == "old\n");
+  CHECK(test::file_text(target / "a.txt") == "old\n");
   CHECK_FALSE(fs::exists(target / "b.txt"));
   CHECK(leftovers(dir).empty());
   CHECK(registered_temporaries() == 0);
@@ -358,7 +351,7 @@ TEST_CASE("output folder: a folder holding an input of the run is not replaced",
   CHECK_THAT(error_of([&] { OutputDirectory out(target.string()); }),
              Contains("refusing to replace " + target.string() + ": it holds " + (target / "gyro.ini").string() +
                       ", an input of this run"));
-  CHECK(slurp(target / "gyro.ini") == "beta = 1\n");
+  CHECK(test::file_text(target / "gyro.ini") == "beta = 1\n");
   CHECK(leftovers(dir).empty());
   fs::remove_all(dir);
 }

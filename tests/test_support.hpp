@@ -6,7 +6,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <initializer_list>
+#include <sstream>
 #include <string>
 
 namespace afckf::test {
@@ -72,6 +74,14 @@ inline bool require_shared_file(const std::filesystem::path& relative) {
   if (std::filesystem::is_regular_file(path)) return true;
   skip_for_missing_data(path.string() + " absent (set AFCKF_SHARED_DIR to the folder holding it)");
   return false;
+}
+
+/// The whole content of a file, "" when it cannot be read.
+inline std::string file_text(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
 }
 
 /// A fresh scratch directory under the system temp folder.

@@ -20,13 +20,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 /// A small sweep of two filters on short damaged flights: 3 × 2 points × `seeds`.
 std::string small_sweep(const std::string& seeds = "1-2") {
   return "sweep --grid gyro_scale_error_z=0:0.02:3 --values mag_motor_field_uT_per_A=0,6 --seeds " + seeds +
@@ -175,15 +168,15 @@ TEST_CASE("sweep: break points — alone, anywhere and the failed share — from
   const auto dir = test::scratch_dir("sweep_breaks");
   std::ostringstream log;
   const std::string summary = write_sweep_report(dir.string(), d, SweepReport{}, rows, log);
-  const std::string breaks = slurp(dir / "breaks_at.csv");
+  const std::string breaks = test::file_text(dir / "breaks_at.csv");
   INFO(breaks);
   CHECK(breaks.find("f,gyro_scale_error_z,total_rmse_deg,median,20,0.01,0.02,0.01,8,12\n") != std::string::npos);
   // Along rho with the scale at 0: it never fails; anywhere: from the first rho (scale ≥ 0.02).
   CHECK(breaks.find("f,rho,total_rmse_deg,median,20,0.1,,0.02,8,12\n") != std::string::npos);
   CHECK(summary.find("| f | 0.01 | 0.02 | 0.01 | 8 / 12 |") != std::string::npos);
-  const std::string stats = slurp(dir / "points.csv");
+  const std::string stats = test::file_text(dir / "points.csv");
   CHECK(stats.find("0,0,0.02,f,total_rmse_deg,1,5,5,5,5,0\n") != std::string::npos);
-  CHECK(slurp(dir / "results.csv") == sweep_csv_header(d) + [&] {
+  CHECK(test::file_text(dir / "results.csv") == sweep_csv_header(d) + [&] {
     std::string t;
     for (const auto& r : rows) t += r.text + "\n";
     return t;
@@ -210,20 +203,21 @@ TEST_CASE("cli sweep: four shards merged give byte for byte the report of the un
   REQUIRE(merged.code == 0);
   for (const std::string& f : kReportFiles) {
     INFO(f);
-    const std::string a = slurp(dir / "full" / f);
+    const std::string a = test::file_text(dir / "full" / f);
     CHECK_FALSE(a.empty());
-    CHECK(a == slurp(dir / "merged" / f));
+    CHECK(a == test::file_text(dir / "merged" / f));
   }
   if (full.out.find("gnuplot is not installed") == std::string::npos) {
-    CHECK(slurp(dir / "full" / "figures" / "maps.png") == slurp(dir / "merged" / "figures" / "maps.png"));
-    CHECK(slurp(dir / "full" / "figures" / "maps.gp").find("contour") != std::string::npos);
+    CHECK(test::file_text(dir / "full" / "figures" / "maps.png") ==
+          test::file_text(dir / "merged" / "figures" / "maps.png"));
+    CHECK(test::file_text(dir / "full" / "figures" / "maps.gp").find("contour") != std::string::npos);
   }
   // The thread count changes nothing either.
   const auto one = test::run_cli(small_sweep() + " --threads 1 --out " + (dir / "one").string());
   REQUIRE(one.code == 0);
-  CHECK(slurp(dir / "one" / "results.csv") == slurp(dir / "full" / "results.csv"));
+  CHECK(test::file_text(dir / "one" / "results.csv") == test::file_text(dir / "full" / "results.csv"));
   // 6 points × 2 seeds × 2 filters, one header.
-  const std::string table = slurp(dir / "full" / "results.csv");
+  const std::string table = test::file_text(dir / "full" / "results.csv");
   CHECK(std::count(table.begin(), table.end(), '\n') == 25);
 }
 
@@ -267,7 +261,7 @@ TEST_CASE("cli sweep: an interrupted sweep resumes to the same table; other fold
   const std::string out = (dir / "maps").string();
   const std::string args = small_sweep("1") + " --threads 1 --out " + out;
   REQUIRE(test::run_cli(args).code == 0);
-  const std::string table = slurp(fs::path(out) / "results.csv");
+  const std::string table = test::file_text(fs::path(out) / "results.csv");
   // What an interrupted run leaves: some units, no table.
   fs::remove(fs::path(out) / "results.csv");
   fs::remove(fs::path(out) / "units" / sweep_unit_file(2));
@@ -277,7 +271,7 @@ TEST_CASE("cli sweep: an interrupted sweep resumes to the same table; other fold
   REQUIRE(resumed.code == 0);
   CHECK(resumed.out.find("6 flights, 4 done before") != std::string::npos);
   CHECK(resumed.out.find("2 flights in") != std::string::npos);
-  CHECK(slurp(fs::path(out) / "results.csv") == table);
+  CHECK(test::file_text(fs::path(out) / "results.csv") == table);
   // A damaged unit file is named with its line, not silently recomputed or trusted.
   {
     std::ofstream f(fs::path(out) / "units" / sweep_unit_file(1), std::ios::app);
@@ -298,7 +292,7 @@ TEST_CASE("cli sweep: an interrupted sweep resumes to the same table; other fold
   r = test::run_cli(small_sweep() + " --out " + (dir / "mine").string());
   CHECK(r.code == 1);
   CHECK(r.out.find("did not write") != std::string::npos);
-  CHECK(slurp(dir / "mine" / "notes.txt") == "keep me\n");
+  CHECK(test::file_text(dir / "mine" / "notes.txt") == "keep me\n");
 }
 
 TEST_CASE("cli sweep: bad axes and point values are refused before any flight, naming them", "[cli][sweep]") {
@@ -334,10 +328,10 @@ TEST_CASE("cli sweep: a flight whose vehicle loses control is no flight, left ou
   INFO(r.out);
   REQUIRE(r.code == 0);
   CHECK(r.out.find("point 1 (rho=0.3) seed 1: the vehicle lost control") != std::string::npos);
-  const std::string table = slurp(dir / "m" / "results.csv");
+  const std::string table = test::file_text(dir / "m" / "results.csv");
   CHECK(table.find("\n1,0.3,1,gyro,no_flight,,,,,,,,\n") != std::string::npos);
   CHECK(table.find("\n0,0.05,1,gyro,ok,5120,") != std::string::npos);
-  const std::string stats = slurp(dir / "m" / "points.csv");
+  const std::string stats = test::file_text(dir / "m" / "points.csv");
   CHECK(stats.find("1,0.3,madgwick,total_rmse_deg,0,,,,,0\n") != std::string::npos);
 }
 
@@ -358,8 +352,9 @@ TEST_CASE("sweep: a list axis is taken in the order given, benign to severe, als
   const auto dir = test::scratch_dir("sweep_list_order");
   std::ostringstream log;
   (void)write_sweep_report(dir.string(), d, SweepReport{}, rows, log);
-  CHECK(slurp(dir / "breaks_at.csv").find("f,body_drag_yaw,total_rmse_deg,median,20,1.5e-4,1e-4,1e-4,2,3\n") !=
-        std::string::npos);
+  CHECK(
+      test::file_text(dir / "breaks_at.csv").find("f,body_drag_yaw,total_rmse_deg,median,20,1.5e-4,1e-4,1e-4,2,3\n") !=
+      std::string::npos);
 }
 
 TEST_CASE("cli sweep: Latin-hypercube points shard and merge like a grid, and draw a scatter", "[cli][sweep]") {
@@ -378,14 +373,15 @@ TEST_CASE("cli sweep: Latin-hypercube points shard and merge like a grid, and dr
                                     (dir / "merged").string());
   INFO(merged.out);
   REQUIRE(merged.code == 0);
-  for (const std::string& f : kReportFiles) CHECK(slurp(dir / "full" / f) == slurp(dir / "merged" / f));
-  CHECK(slurp(dir / "full" / "sweep.json").find("\"lhs_samples\": 6") != std::string::npos);
-  const std::string table = slurp(dir / "full" / "results.csv");
+  for (const std::string& f : kReportFiles)
+    CHECK(test::file_text(dir / "full" / f) == test::file_text(dir / "merged" / f));
+  CHECK(test::file_text(dir / "full" / "sweep.json").find("\"lhs_samples\": 6") != std::string::npos);
+  const std::string table = test::file_text(dir / "full" / "results.csv");
   CHECK(std::count(table.begin(), table.end(), '\n') == 13);  // 6 points × 2 filters + header
   if (full.out.find("gnuplot is not installed") != std::string::npos) {
     WARN("gnuplot is absent: the scatter is not tested");
   } else {
-    CHECK(slurp(dir / "full" / "figures" / "maps.gp").find("with points") != std::string::npos);
+    CHECK(test::file_text(dir / "full" / "figures" / "maps.gp").find("with points") != std::string::npos);
     CHECK(fs::file_size(dir / "full" / "figures" / "maps.png") > 1000);
   }
 }
