@@ -4,10 +4,13 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <set>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "afckf/core/io.hpp"
 #include "afckf/filters/builtin.hpp"
@@ -384,4 +387,72 @@ TEST_CASE("cli sweep: Latin-hypercube points shard and merge like a grid, and dr
     CHECK(test::file_text(dir / "full" / "figures" / "maps.gp").find("with points") != std::string::npos);
     CHECK(fs::file_size(dir / "full" / "figures" / "maps.png") > 1000);
   }
+}
+
+TEST_CASE("cli sweep: too many flights are refused before any is made, non-finite ranges too", "[cli][sweep]") {
+  const auto dir = test::scratch_dir("cli_sweep_limits");
+  const std::string out = " --out " + (dir / "x").string();
+  auto r = test::run_cli("sweep --grid rho=0:0.1:10000 --grid mag_rate_hz=10:100:10000 --seeds 1-5" + out);
+  CHECK(r.code == 1);
+  CHECK(r.out.find("more than 10^7 flights") != std::string::npos);
+  r = test::run_cli("sweep --grid rho=-1e308:1e308:3" + out);
+  CHECK(r.code == 1);
+  CHECK(r.out.find("not finite") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "x"));
+}
+
+TEST_CASE("cli sweep: merge refuses a crafted sweep.json, naming the member, and writes nothing", "[cli][sweep]") {
+  const auto dir = test::scratch_dir("cli_sweep_crafted");
+  const std::string shard = (dir / "s").string();
+  REQUIRE(
+      test::run_cli("sweep --values rho=0.05 --seeds 1 --duration 2 --filter gyro --shard 1/1 --out " + shard).code ==
+      0);
+  const std::string original = test::file_text(fs::path(shard) / "sweep.json");
+  auto craft = [&](const std::function<void(nlohmann::ordered_json&)>& change) {
+    auto j = nlohmann::ordered_json::parse(original);
+    change(j);
+    std::ofstream(fs::path(shard) / "sweep.json", std::ios::trunc) << j.dump(2);
+    return test::run_cli("merge " + shard + " --out " + (dir / "merged").string());
+  };
+  struct Case {
+    const char* what;
+    std::function<void(nlohmann::ordered_json&)> change;
+    const char* member;
+  };
+  const std::vector<Case> cases = {
+      {"a filter name that is a path", [](auto& j) { j["definition"]["filters"][0] = "../../evil"; }, "'filters'"},
+      {"a filter twice",
+       [](auto& j) {
+         j["definition"]["filters"] = {"gyro", "gyro"};
+       },
+       "'filters'"},
+      {"an axis key with a slash", [](auto& j) { j["definition"]["axes"][0]["key"] = "a/b"; }, "'axes'"},
+      {"a value with a comma", [](auto& j) { j["definition"]["axes"][0]["values"][0] = "1,2"; }, "'axes'"},
+      {"a scenario with a space", [](auto& j) { j["definition"]["scenario"] = "x y"; }, "'scenario'"},
+      {"10^8 flights",
+       [](auto& j) {
+         j["definition"]["seeds"] = std::vector<int>(10000, 1);
+         j["definition"]["axes"][0]["values"] = std::vector<std::string>{};
+         for (int i = 0; i < 10000; ++i) j["definition"]["axes"][0]["values"].push_back(std::to_string(i));
+       },
+       "10^7 flights"},
+      {"a non-finite range",
+       [](auto& j) {
+         j["definition"]["sampling"] = {{"lhs_samples", 4}, {"lhs_seed", 1}};
+         j["definition"]["axes"][0] = {{"key", "rho"}, {"range", {-1e308, 1e308}}};
+       },
+       "'axes'"},
+      {"shard 2 of 1", [](auto& j) { j["shard"]["index"] = 2; }, "shard index 2"},
+      {"an unknown format", [](auto& j) { j["format"] = "afckf-sweep 9"; }, "format"},
+  };
+  for (const Case& c : cases) {
+    INFO(c.what);
+    const auto r = craft(c.change);
+    INFO(r.out);
+    CHECK(r.code == 1);
+    CHECK(r.out.find(c.member) != std::string::npos);
+    CHECK(r.out.find("sweep.json") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "merged"));
+  }
+  CHECK_FALSE(fs::exists(dir.parent_path() / "evil"));
 }

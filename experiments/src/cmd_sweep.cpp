@@ -214,9 +214,10 @@ int cmd_sweep(int argc, char** argv) {
     d.calibration = load_calibration_option(filter_options.calibration, registry, d.params, std::cerr);
   d.record();
 
+  if (d.unit_count() > kMaxSweepFlights)
+    throw Error("this sweep has more than 10^7 flights (points x seeds); split it into several");
   const std::vector<std::vector<std::string>> points = d.points();
   const std::size_t units = points.size() * d.seeds.size();
-  if (units > 10000000) throw Error("this sweep has more than 10^7 flights; split it");
   check_points(d, points);
   prepare_folder(out, d, shard, sweep_manifest(d, shard, report));
 

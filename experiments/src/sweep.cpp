@@ -10,6 +10,7 @@
 #include <numeric>
 #include <ostream>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include <sys/stat.h>
@@ -30,7 +31,6 @@ namespace {
 using Json = nlohmann::ordered_json;
 
 constexpr std::size_t kMaxAxisValues = 10000;
-constexpr std::size_t kMaxUnits = 10000000;
 
 /// A number as a short text (what the simulator is given, and the table shows).
 std::string short_text(double v, int digits) {
@@ -39,14 +39,25 @@ std::string short_text(double v, int digits) {
   return buffer;
 }
 
+/// Letters, digits, '_' (and '-' when `dash`): simulator keys, filter and scenario names. A
+/// name read from a sweep.json becomes part of file names (figures/map_<filter>.png).
+bool plain_name(const std::string& name, bool dash = false) {
+  return !name.empty() && name.size() <= 100 && std::all_of(name.begin(), name.end(), [dash](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || (dash && c == '-');
+  });
+}
+
+/// A value of a --values list: what the table's cells and the shell can hold unquoted.
+bool plain_value(const std::string& value) {
+  return !value.empty() && value.find_first_of("\",\n\r\t ") == std::string::npos;
+}
+
 /// "KEY=REST" → (KEY, REST); the key is a simulator key's shape (letters, digits, '_').
 std::pair<std::string, std::string> split_assignment(const std::string& spec, const char* option) {
   const auto eq = spec.find('=');
   if (eq == std::string::npos) throw Error(std::string(option) + " '" + excerpt(spec) + "': expected KEY=...");
   const std::string key(trim(std::string_view(spec).substr(0, eq)));
-  if (key.empty() || !std::all_of(key.begin(), key.end(), [](char c) {
-        return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
-      }))
+  if (!plain_name(key))
     throw Error(std::string(option) + " '" + excerpt(spec) + "': '" + excerpt(key) +
                 "' is not a simulator key (afckf simulate --list shows them)");
   return {key, std::string(trim(std::string_view(spec).substr(eq + 1)))};
@@ -109,6 +120,7 @@ SweepAxis parse_grid_axis(const std::string& spec, bool sampled) {
                 (sampled ? "KEY=LO:HI (with --lhs the sample size is --lhs N)" : "KEY=LO:HI:N"));
   axis.lo = parse_bound(parts[0], spec, "LO");
   axis.hi = parse_bound(parts[1], spec, "HI");
+  if (!std::isfinite(axis.hi - axis.lo)) throw Error("--grid '" + excerpt(spec) + "': HI - LO is not finite");
   if (sampled) {
     if (!(axis.lo < axis.hi)) throw Error("--grid '" + excerpt(spec) + "': LO must be below HI");
     return axis;
@@ -136,7 +148,7 @@ SweepAxis parse_values_axis(const std::string& spec) {
   for (const std::string& item : split_on(rest, ',')) {
     const std::string value(trim(item));
     if (value.empty()) throw Error("--values '" + excerpt(spec) + "': an empty value");
-    if (value.find_first_of("\"\n\r\t ") != std::string::npos)
+    if (!plain_value(value))
       throw Error("--values '" + excerpt(spec) + "': '" + excerpt(value) + "' holds a quote or white space");
     if (std::find(axis.values.begin(), axis.values.end(), value) != axis.values.end())
       throw Error("--values '" + excerpt(spec) + "': '" + excerpt(value) + "' is given twice");
@@ -145,6 +157,23 @@ SweepAxis parse_values_axis(const std::string& spec) {
   }
   if (axis.values.size() > kMaxAxisValues) throw Error("--values '" + excerpt(spec) + "': more than 10000 values");
   return axis;
+}
+
+std::size_t SweepDefinition::point_count() const {
+  const std::size_t cap = kMaxSweepFlights + 1;
+  std::size_t n = lhs_samples > 0 ? lhs_samples : 1;
+  for (const SweepAxis& axis : axes)
+    if (lhs_samples == 0 || !axis.range) {
+      if (axis.values.empty()) return 0;
+      n = n > cap / axis.values.size() ? cap : std::min(cap, n * axis.values.size());
+    }
+  return n;
+}
+
+std::size_t SweepDefinition::unit_count() const {
+  const std::size_t cap = kMaxSweepFlights + 1, n = point_count();
+  if (seeds.empty()) return 0;
+  return n > cap / seeds.size() ? cap : std::min(cap, n * seeds.size());
 }
 
 std::vector<std::vector<std::string>> SweepDefinition::points() const {
@@ -235,22 +264,31 @@ SweepDefinition SweepDefinition::from_json(const Json& j, const std::string& whe
   try {
     member = "scenario";
     d.scenario = j.at("scenario").get<std::string>();
+    if (!plain_name(d.scenario, /*dash=*/true)) throw std::out_of_range("scenario");
     member = "axes";
+    std::set<std::string> keys;
     for (const Json& a : j.at("axes")) {
       SweepAxis axis;
       axis.key = a.at("key").get<std::string>();
+      if (!plain_name(axis.key) || !keys.insert(axis.key).second) throw std::out_of_range("key");
       if (a.contains("range")) {
         axis.range = true;
         axis.lo = a.at("range").at(0).get<double>();
         axis.hi = a.at("range").at(1).get<double>();
+        if (!(axis.lo < axis.hi) || !std::isfinite(axis.hi - axis.lo)) throw std::out_of_range("range");
       } else {
         axis.values = a.at("values").get<std::vector<std::string>>();
         if (axis.values.empty() || axis.values.size() > kMaxAxisValues) throw std::out_of_range("values");
-        for (const std::string& v : axis.values)
+        const std::set<std::string> distinct(axis.values.begin(), axis.values.end());
+        if (distinct.size() != axis.values.size()) throw std::out_of_range("values");
+        for (const std::string& v : axis.values) {
+          if (!plain_value(v)) throw std::out_of_range("values");
           if (!parse_real(v)) axis.numeric = false;
+        }
       }
       d.axes.push_back(std::move(axis));
     }
+    if (d.axes.empty()) throw std::out_of_range("axes");
     member = "sampling";
     const Json& sampling = j.at("sampling");
     if (sampling.is_object()) {
@@ -270,7 +308,10 @@ SweepDefinition SweepDefinition::from_json(const Json& j, const std::string& whe
       d.sim_settings.emplace_back(kv.at(0).get<std::string>(), kv.at(1).get<std::string>());
     member = "filters";
     d.filters = j.at("filters").get<std::vector<std::string>>();
-    if (d.filters.empty()) throw std::out_of_range("filters");
+    const std::set<std::string> distinct(d.filters.begin(), d.filters.end());
+    if (d.filters.empty() || distinct.size() != d.filters.size() ||
+        !std::all_of(d.filters.begin(), d.filters.end(), [](const std::string& f) { return plain_name(f); }))
+      throw std::out_of_range("filters");
     member = "filter_parameters";
     d.parameters_record = j.at("filter_parameters");
     member = "calibration";
@@ -284,10 +325,7 @@ SweepDefinition SweepDefinition::from_json(const Json& j, const std::string& whe
   } catch (const std::exception&) {
     throw InputError(where + ": definition member '" + member + "' is missing or malformed");
   }
-  std::size_t points = d.lhs_samples > 0 ? d.lhs_samples : 1;
-  for (const SweepAxis& axis : d.axes)
-    if (!axis.range) points *= axis.values.size();
-  if (points > kMaxUnits || points * d.seeds.size() > kMaxUnits) throw InputError(where + ": more than 10^7 flights");
+  if (d.unit_count() > kMaxSweepFlights) throw InputError(where + ": more than 10^7 flights");
   return d;
 }
 
@@ -307,19 +345,23 @@ SweepManifest read_sweep_manifest(const std::string& folder, bool own) {
   } else {
     text = read_file(path);
   }
+  return parse_sweep_manifest(text, path);
+}
+
+SweepManifest parse_sweep_manifest(const std::string& text, const std::string& where) {
   Json j;
   try {
     j = Json::parse(text);
   } catch (const std::exception& e) {
-    throw InputError(path + ": not JSON: " + e.what());
+    throw InputError(where + ": not JSON: " + e.what());
   }
   if (!j.is_object() || !j.contains("format") || j["format"] != "afckf-sweep 1")
-    throw InputError(path + ": not an afckf sweep manifest (format 'afckf-sweep 1')");
+    throw InputError(where + ": not an afckf sweep manifest (format 'afckf-sweep 1')");
   SweepManifest m;
   if (!j.contains("definition") || !j["definition"].is_object())
-    throw InputError(path + ": member 'definition' is missing");
+    throw InputError(where + ": member 'definition' is missing");
   m.definition_json = j["definition"];
-  m.definition = SweepDefinition::from_json(m.definition_json, path);
+  m.definition = SweepDefinition::from_json(m.definition_json, where);
   try {
     if (!j.at("shard").is_null())
       m.shard = SweepShard{j["shard"].at("index").get<std::size_t>(), j["shard"].at("count").get<std::size_t>()};
@@ -328,13 +370,13 @@ SweepManifest read_sweep_manifest(const std::string& folder, bool own) {
     m.report.stat = r.at("stat").get<std::string>();
     m.report.fail_deg = r.at("fail_deg").get<double>();
   } catch (const std::exception&) {
-    throw InputError(path + ": member 'shard' or 'report' is malformed");
+    throw InputError(where + ": member 'shard' or 'report' is malformed");
   }
   if (m.shard && (m.shard->index < 1 || m.shard->index > m.shard->count))
-    throw InputError(path + ": shard index " + std::to_string(m.shard->index) + " is not in 1.." +
+    throw InputError(where + ": shard index " + std::to_string(m.shard->index) + " is not in 1.." +
                      std::to_string(m.shard->count));
   if (const std::string problem = m.report.validate(); !problem.empty())
-    throw InputError(path + ": report: " + problem);
+    throw InputError(where + ": report: " + problem);
   return m;
 }
 

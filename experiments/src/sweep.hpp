@@ -36,6 +36,10 @@
 
 namespace afckf::cli {
 
+/// The most flights one sweep may hold: 10⁷ (a day on a 100-node cluster); a larger one is
+/// split into several sweeps.
+inline constexpr std::size_t kMaxSweepFlights = 10000000;
+
 /// One swept simulator key.
 struct SweepAxis {
   std::string key;
@@ -81,9 +85,14 @@ struct SweepDefinition {
   /// filter, so none runs on it. The flights of the scenarios stay within 0.3 m.
   double lost_position_error_m = 1.0;
 
-  /// Every point: one value text per axis, in axis order.
+  /// How many points there are, computed without making them, saturating at
+  /// kMaxSweepFlights + 1 (so a grid of too many points is refused, not allocated).
+  std::size_t point_count() const;
+  /// point_count() × seeds, saturating the same way.
+  std::size_t unit_count() const;
+  /// Every point: one value text per axis, in axis order. Call it only when unit_count()
+  /// is at most kMaxSweepFlights.
   std::vector<std::vector<std::string>> points() const;
-  std::size_t unit_count() const { return points().size() * seeds.size(); }
   /// Fills parameters_record and calibration_record from params and calibration.
   void record();
   /// The definition as sweep.json holds it (keys in a fixed order).
@@ -159,6 +168,10 @@ struct SweepManifest {
   std::optional<SweepShard> shard;
   SweepReport report;
 };
+/// Parses a sweep.json's text (`where` names it). Throws afckf::InputError naming `where`
+/// and what is wrong, also when the sweep would hold more than kMaxSweepFlights flights.
+SweepManifest parse_sweep_manifest(const std::string& text, const std::string& where);
+
 /// Reads FOLDER/sweep.json. Throws afckf::InputError naming the file and what is wrong.
 /// `own`: the folder is this run's output (a resume), whose manifest it rewrites; otherwise
 /// (a merge) the file is noted as an input of the run, which no output may replace.
