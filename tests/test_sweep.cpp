@@ -283,6 +283,12 @@ TEST_CASE("cli sweep: an interrupted sweep resumes to the same table; other fold
   auto r = test::run_cli(args);
   CHECK(r.code == 1);
   CHECK(r.out.find(sweep_unit_file(1) + ":4") != std::string::npos);
+  // A link planted in place of a unit file is refused, not followed.
+  fs::remove(fs::path(out) / "units" / sweep_unit_file(1));
+  fs::create_symlink("/etc/hostname", fs::path(out) / "units" / sweep_unit_file(1));
+  r = test::run_cli(args);
+  CHECK(r.code == 1);
+  CHECK(r.out.find(sweep_unit_file(1) + ": not a regular file") != std::string::npos);
   // Another sweep, another shard, and a folder afckf did not write are refused.
   r = test::run_cli(small_sweep("2") + " --threads 1 --out " + out);
   CHECK(r.code == 1);

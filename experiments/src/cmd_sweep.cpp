@@ -233,6 +233,8 @@ int cmd_sweep(int argc, char** argv) {
     const std::string path = (unit_dir / sweep_unit_file(owned[i])).string();
     struct stat st {};
     if (exists(path, st)) {
+      // Only a file this sweep wrote counts as a finished flight: a link planted there is refused.
+      if (!S_ISREG(st.st_mode)) throw Error(path + ": not a regular file (the sweep writes its units as files)");
       rows[i] = parse_sweep_rows(d, points, {owned[i]}, read_file(path), path);
     } else {
       pending.push_back(owned[i]);
