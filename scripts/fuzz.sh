@@ -11,7 +11,8 @@
 #
 # Targets: csv_trial (parse_csv_trial), broad_hdf5 (read_broad_hdf5_image), params_ini
 # (ParamSet::apply_ini of every filter), calibration_ini (parse_calibration_ini), trial_spec
-# (parse_sim_spec), trials_json (BROAD's trials.json). A documented refusal (afckf::Error,
+# (parse_sim_spec), trials_json (BROAD's trials.json), sweep_folder (a shard's sweep.json and
+# results.csv, what afckf merge reads). A documented refusal (afckf::Error,
 # std::runtime_error, std::invalid_argument) is a normal outcome; see tests/fuzz/*.cpp.
 #
 # Needs clang-14 and libFuzzer: `scripts/setup.sh --fuzz` installs them (not part of the
@@ -28,7 +29,7 @@ seconds=${1:-60}
 [[ $seconds =~ ^[1-9][0-9]*$ ]] || { echo "usage: scripts/fuzz.sh [SECONDS]" >&2; exit 2; }
 build=${AFCKF_FUZZ_BUILD_DIR:-$here/build-fuzz}
 jobs=${AFCKF_JOBS:-2}
-all_targets=(csv_trial broad_hdf5 params_ini calibration_ini trial_spec trials_json)
+all_targets=(csv_trial broad_hdf5 params_ini calibration_ini trial_spec trials_json sweep_folder)
 read -r -a targets <<<"${AFCKF_FUZZ_TARGETS:-${all_targets[*]}}"
 
 "$here/scripts/setup.sh" --fuzz
@@ -106,6 +107,15 @@ make_seeds() {
       printf 'sim:healthy:3' >"$dir/one"
       printf 'sim:healthy:1,2,7-9:0.5' >"$dir/list"
       printf 'sim:healthy:9007199254740992:1e-3' >"$dir/largest"
+      ;;
+    sweep_folder)  # a finished shard's manifest and table, of a grid and of a Latin hypercube
+      "$afckf" sweep --values rho=0.05,0.1 --grid gyro_scale_error_z=0:0.01:2 --seeds 1-2 --duration 0.05 --set failure_time_s=0.01 \
+        --filter gyro,accmag --shard 1/2 --threads 1 --out "$scratch/sweep_grid" >/dev/null 2>&1
+      "$afckf" sweep --lhs 3 --grid rho=0:0.1 --values mag_rate_hz=50,100 --seeds 1 --duration 0.05 --set failure_time_s=0.01 \
+        --filter gyro --shard 1/1 --threads 1 --out "$scratch/sweep_lhs" >/dev/null 2>&1
+      for s in grid lhs; do
+        { cat "$scratch/sweep_$s/sweep.json"; printf '@@\n'; cat "$scratch/sweep_$s/results.csv"; } >"$dir/$s"
+      done
       ;;
     trials_json)
       [[ -f $broad_dir/trials.json ]] && cp "$broad_dir/trials.json" "$dir/"
