@@ -14,7 +14,7 @@
 # The studies (every filter but in c0; the AFCKF gets each flight's centrifugal constants, as
 # a perfect identification would, --truth-inputs, but in c0):
 #   a   gyro-z scale error 0-3 % x motor-current field 0-8 uT/A
-#   b   rho (the spin's thrust ratio) 0-0.15 x magnetometer rate 10-200 Hz
+#   b   rho (the spin's thrust ratio) 0-0.15 x magnetometer rate 200-10 Hz (benign to severe)
 #   b2  body yaw drag 1.5e-4-0.5e-4 N m s^2 (spin 15.5-26.4 rad/s) x magnetometer rate
 #   b3  the same spin rates x gyro full-scale range 1000 or 2000 deg/s
 #   c   lever arm (body x, y = z = 0) 0-4 cm x IMU rate 100-1000 Hz
@@ -51,8 +51,8 @@ spin="--values body_drag_yaw=1.5e-4,1.25e-4,1e-4,0.85e-4,0.7e-4,0.6e-4,0.5e-4"
 lever_arm="--grid lever_arm_x_m=0:0.04:9 --values imu_rate_hz=100,200,256,512,1000 --set lever_arm_y_m=0 --set lever_arm_z_m=0"
 declare -A args=(
   [a]="--truth-inputs --grid gyro_scale_error_z=0:0.03:13 --grid mag_motor_field_uT_per_A=0:8:9"
-  [b]="--truth-inputs --grid rho=0:0.15:7 --values mag_rate_hz=10,25,50,100,200"
-  [b2]="--truth-inputs $spin --values mag_rate_hz=10,25,50,100,200"
+  [b]="--truth-inputs --grid rho=0:0.15:7 --values mag_rate_hz=200,100,50,25,10"
+  [b2]="--truth-inputs $spin --values mag_rate_hz=200,100,50,25,10"
   [b3]="--truth-inputs $spin --values gyro_range_deg_s=1000,2000"
   [c]="--truth-inputs $lever_arm"
   [c0]="--filter afckf,afckf_paper $lever_arm"
