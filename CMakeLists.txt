@@ -83,6 +83,19 @@ if(AFCKF_NATIVE)
 endif()
 install(TARGETS afckf_options EXPORT afckfTargets)
 
+# An installed part of the package, called from its folder: afckf::NAME for the other parts
+# and for consumers, its headers (the folder's include/) at build and install time, and its
+# library and headers installed and exported with the package.
+function(afckf_export_part target name)
+  add_library(afckf::${name} ALIAS ${target})
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${name})
+  target_include_directories(${target} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  install(TARGETS ${target} EXPORT afckfTargets)
+  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endfunction()
+
 add_subdirectory(core)
 add_subdirectory(filters)
 foreach(_part IN ITEMS io sim identification tuning bench)

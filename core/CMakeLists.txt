@@ -17,14 +17,8 @@ add_library(afckf_core
   src/parallel.cpp
   src/progress.cpp
 )
-add_library(afckf::core ALIAS afckf_core)
-set_target_properties(afckf_core PROPERTIES EXPORT_NAME core)
-target_include_directories(afckf_core PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(afckf_core PUBLIC cxx_std_20)
 target_link_libraries(afckf_core
   PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE afckf_options)
-install(TARGETS afckf_core EXPORT afckfTargets)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+afckf_export_part(afckf_core core)

@@ -19,15 +19,8 @@ add_library(afckf_filters
   src/mekf.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/afckf_paper_preset.cpp
 )
-target_include_directories(afckf_filters PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(afckf_filters PUBLIC afckf_core PRIVATE afckf_options)
 # The filters never read errno, so sqrt and friends need not set it: GCC then emits the
 # square-root instruction alone instead of a call path that checks its argument.
 target_compile_options(afckf_filters PRIVATE -fno-math-errno)
-add_library(afckf::filters ALIAS afckf_filters)
-set_target_properties(afckf_filters PROPERTIES EXPORT_NAME filters)
-install(TARGETS afckf_filters EXPORT afckfTargets)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-
+afckf_export_part(afckf_filters filters)

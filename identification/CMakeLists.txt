@@ -12,12 +12,5 @@ add_library(afckf_identification
   src/mag.cpp
   src/identify.cpp
 )
-target_include_directories(afckf_identification PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(afckf_identification PUBLIC afckf_core Ceres::ceres PRIVATE afckf_options)
-add_library(afckf::identification ALIAS afckf_identification)
-set_target_properties(afckf_identification PROPERTIES EXPORT_NAME identification)
-install(TARGETS afckf_identification EXPORT afckfTargets)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-
+afckf_export_part(afckf_identification identification)

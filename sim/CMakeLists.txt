@@ -12,12 +12,5 @@ add_library(afckf_sim
   src/simulate.cpp
   src/calibration_sweep.cpp
 )
-target_include_directories(afckf_sim PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(afckf_sim PUBLIC afckf_core PRIVATE afckf_options)
-add_library(afckf::sim ALIAS afckf_sim)
-set_target_properties(afckf_sim PROPERTIES EXPORT_NAME sim)
-install(TARGETS afckf_sim EXPORT afckfTargets)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-
+afckf_export_part(afckf_sim sim)

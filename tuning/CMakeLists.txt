@@ -11,9 +11,6 @@ add_library(afckf_tuning
   src/search_space.cpp
   src/tuner.cpp
 )
-target_include_directories(afckf_tuning PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # find_package(NLopt) may have found the C package (target NLopt::nlopt)
 # rather than the C++ one (NLopt::nlopt_cxx); nlopt.hpp only needs the C library, so use
 # whichever of the two is there, the C++ one first.
@@ -25,8 +22,4 @@ endif()
 target_link_libraries(afckf_tuning
   PUBLIC afckf_core afckf_filters
   PRIVATE ${AFCKF_NLOPT_TARGET} Threads::Threads afckf_options)
-add_library(afckf::tuning ALIAS afckf_tuning)
-set_target_properties(afckf_tuning PROPERTIES EXPORT_NAME tuning)
-install(TARGETS afckf_tuning EXPORT afckfTargets)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-
+afckf_export_part(afckf_tuning tuning)
