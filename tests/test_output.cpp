@@ -403,3 +403,20 @@ TEST_CASE("cleanup: SIGINT, SIGTERM and SIGHUP remove staging folders and end th
   CHECK(fs::exists(dir / "kept" / kOutputMarker));
   fs::remove_all(dir);
 }
+
+TEST_CASE("output folder written in place: created with its parents, kept when there, refused when not a folder",
+          "[output]") {
+  const auto dir = test::scratch_dir("make_output_folder");
+  const auto nested = dir / "a" / "b";
+  make_output_folder(nested.string());
+  CHECK(fs::is_directory(nested));
+  put(nested / "kept.txt", "kept\n");
+  make_output_folder(nested.string());
+  CHECK(test::file_text(nested / "kept.txt") == "kept\n");
+  put(dir / "file", "file\n");
+  CHECK_THAT(error_of([&] { make_output_folder((dir / "file").string()); }), Contains("not a directory"));
+  fs::create_directory_symlink(nested, dir / "link");
+  CHECK_THAT(error_of([&] { make_output_folder((dir / "link").string()); }), Contains("symbolic link"));
+  CHECK(test::file_text(dir / "file") == "file\n");
+  fs::remove_all(dir);
+}

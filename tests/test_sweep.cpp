@@ -300,7 +300,7 @@ TEST_CASE("cli sweep: an interrupted sweep resumes to the same table; other fold
   { std::ofstream(dir / "mine" / "notes.txt") << "keep me\n"; }
   r = test::run_cli(small_sweep() + " --out " + (dir / "mine").string());
   CHECK(r.code == 1);
-  CHECK(r.out.find("did not write") != std::string::npos);
+  CHECK(r.out.find("was not written by afckf") != std::string::npos);
   CHECK(test::file_text(dir / "mine" / "notes.txt") == "keep me\n");
 }
 

@@ -249,8 +249,6 @@ void create_parent_folders(const std::string& path) {
   if (ec) throw std::runtime_error(path + ": cannot create the folder " + parent.string() + ": " + ec.message());
 }
 
-/// fsync of a folder, so that a rename in it survives a crash. File systems that cannot
-/// sync a folder say EINVAL: nothing more to do there.
 /// fsync of `path` opened with `open_flags`; `what` names it in the error ("its folder X").
 /// EINVAL: the file system cannot sync that kind of file, which is no failure of ours.
 void sync_path(const std::string& path, int open_flags, const std::string& what, const std::string& target) {
@@ -262,6 +260,7 @@ void sync_path(const std::string& path, int open_flags, const std::string& what,
   if (rc != 0 && err != EINVAL) fail(target + ": cannot sync " + what, err);
 }
 
+/// fsync of a folder, so that a rename in it survives a crash.
 void sync_folder(const std::string& folder, const std::string& target) {
   sync_path(folder, O_DIRECTORY, "its folder " + folder, target);
 }
@@ -317,12 +316,20 @@ std::string noted_input_at(const std::string& path) {
 
 // ---- Files ---------------------------------------------------------------------------------------
 
+namespace {
+
+/// lstat of `path` into `st`: false when nothing is there, a failure for any other error.
+bool entry_at(const std::string& path, struct stat& st) {
+  if (::lstat(path.c_str(), &st) == 0) return true;
+  if (errno != ENOENT) fail(path + ": cannot check what is there", errno);
+  return false;
+}
+
+}  // namespace
+
 void check_output_file(const std::string& path) {
   struct stat st;
-  if (::lstat(path.c_str(), &st) != 0) {
-    if (errno == ENOENT) return;
-    fail(path + ": cannot check what is there", errno);
-  }
+  if (!entry_at(path, st)) return;
   if (!S_ISREG(st.st_mode))
     throw std::runtime_error("refusing to write " + path + ": it is " + kind_of(st.st_mode) + ", not a regular file");
   const std::string input = input_matching(st);
@@ -439,12 +446,22 @@ std::string StagingDirectory::file(const std::string& name) const { return (fs::
 
 void StagingDirectory::release() { released_ = true; }
 
+void make_output_folder(const std::string& dir) {
+  struct stat st;
+  if (entry_at(dir, st)) {
+    if (!S_ISDIR(st.st_mode))
+      throw std::runtime_error("refusing to write into " + dir + ": it is " + kind_of(st.st_mode) +
+                               ", not a directory");
+    return;
+  }
+  create_parent_folders(dir);
+  // Mode 0777: the umask applies, as for any new folder.
+  if (::mkdir(dir.c_str(), 0777) != 0 && errno != EEXIST) fail(dir + ": cannot create the folder", errno);
+}
+
 void check_output_directory(const std::string& dir) {
   struct stat st;
-  if (::lstat(dir.c_str(), &st) != 0) {
-    if (errno == ENOENT) return;
-    fail(dir + ": cannot check what is there", errno);
-  }
+  if (!entry_at(dir, st)) return;
   if (!S_ISDIR(st.st_mode))
     throw std::runtime_error("refusing to replace " + dir + ": it is " + kind_of(st.st_mode) + ", not a directory");
   std::error_code ec;

@@ -4,9 +4,7 @@
 
 #include <atomic>
 #include <boost/program_options.hpp>
-#include <cerrno>
 #include <chrono>
-#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <mutex>
@@ -86,27 +84,20 @@ bool exists(const std::string& path, struct stat& st) { return ::lstat(path.c_st
 /// Makes `dir` a sweep folder of `manifest`, or checks that it is one of the same sweep
 /// and shard (then its finished units are kept). Never takes over a folder afckf did not
 /// write or one of another sweep.
+std::string shard_name(const std::optional<SweepShard>& shard) {
+  return shard ? "shard " + std::to_string(shard->index) + "/" + std::to_string(shard->count)
+               : std::string("the unsharded sweep");
+}
+
 void prepare_folder(const std::string& dir, const SweepDefinition& d, const std::optional<SweepShard>& shard,
                     const std::string& manifest) {
+  // What every output folder must be (not a link or a file; afckf's marker when not empty;
+  // no input of this run inside), and then a sweep.json of the same sweep and shard.
+  check_output_directory(dir);
   struct stat st {};
-  if (!exists(dir, st)) {
-    if (errno != ENOENT) throw Error(dir + ": cannot check what is there: " + std::strerror(errno));
-    const fs::path parent = fs::path(dir).parent_path();
-    std::error_code ec;
-    if (!parent.empty()) fs::create_directories(parent, ec);
-    if (ec) throw Error(dir + ": cannot create its parent folders: " + ec.message());
-    if (::mkdir(dir.c_str(), 0777) != 0) throw Error(dir + ": cannot create the folder: " + std::strerror(errno));
-  } else if (!S_ISDIR(st.st_mode)) {
-    throw Error("--out " + dir + ": exists and is not a folder (a sweep writes a folder)");
-  } else if (!fs::is_empty(dir)) {
-    struct stat marker {};
-    if (!exists((fs::path(dir) / kOutputMarker).string(), marker))
-      throw Error("--out " + dir + ": a non-empty folder afckf did not write (no " + kOutputMarker +
-                  "); give a new or empty folder");
-    struct stat old {};
-    if (!exists((fs::path(dir) / "sweep.json").string(), old))
+  if (exists(dir, st) && !fs::is_empty(dir)) {
+    if (!exists((fs::path(dir) / "sweep.json").string(), st))
       throw Error("--out " + dir + ": holds another afckf command's output (no sweep.json); give another folder");
-    check_output_directory(dir);  // no input of this run may be in it
     const SweepManifest m = read_sweep_manifest(dir, /*own=*/true);
     const std::string differs = first_difference(m.definition_json, d.to_json());
     if (!differs.empty())
@@ -115,25 +106,16 @@ void prepare_folder(const std::string& dir, const SweepDefinition& d, const std:
     const bool same_shard = m.shard.has_value() == shard.has_value() &&
                             (!shard || (m.shard->index == shard->index && m.shard->count == shard->count));
     if (!same_shard)
-      throw Error("--out " + dir + " holds " +
-                  (m.shard ? "shard " + std::to_string(m.shard->index) + "/" + std::to_string(m.shard->count)
-                           : std::string("the unsharded sweep")) +
-                  " of this sweep, not " +
-                  (shard ? "shard " + std::to_string(shard->index) + "/" + std::to_string(shard->count)
-                         : std::string("the unsharded one")));
+      throw Error("--out " + dir + " holds " + shard_name(m.shard) + " of this sweep, not " + shard_name(shard));
   }
+  make_output_folder(dir);
   const std::string marker = (fs::path(dir) / kOutputMarker).string();
   if (!exists(marker, st))
     write_file_atomic(marker,
                       "This folder was written by afckf sweep. The same sweep run again resumes here; its units/ "
                       "are the finished flights.\n");
   write_file_atomic((fs::path(dir) / "sweep.json").string(), manifest);
-  const std::string units = (fs::path(dir) / "units").string();
-  if (!exists(units, st)) {
-    if (::mkdir(units.c_str(), 0777) != 0) throw Error(units + ": cannot create the folder: " + std::strerror(errno));
-  } else if (!S_ISDIR(st.st_mode)) {
-    throw Error(units + ": is not a folder");
-  }
+  make_output_folder((fs::path(dir) / "units").string());
 }
 
 std::string minutes(double seconds) {

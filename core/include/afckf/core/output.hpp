@@ -100,6 +100,12 @@ class OutputDirectory {
 /// The file in every folder an OutputDirectory writes: what lets a later run replace it.
 inline constexpr const char* kOutputMarker = ".afckf-output";
 
+/// Creates the folder `dir`, and missing parents, for a command that writes into it directly
+/// instead of through an OutputDirectory (afckf sweep, which must survive an interruption).
+/// An existing folder is left as it is; a link or anything else that is not a folder is
+/// refused. Throws std::runtime_error naming `dir` and the system's reason.
+void make_output_folder(const std::string& dir);
+
 /// Throws std::runtime_error unless `dir` may be replaced by an OutputDirectory: absent, an
 /// empty folder, or a folder holding kOutputMarker and no input of this run.
 void check_output_directory(const std::string& dir);
