@@ -192,6 +192,10 @@ TEST_CASE("cli sweep: four shards merged give byte for byte the report of the un
   INFO(full.out);
   REQUIRE(full.code == 0);
   CHECK(full.out.find("Where each filter breaks") != std::string::npos);
+  // stderr is no terminal here: the progress comes as a log line per tenth, the last at 12/12.
+  CHECK(full.out.find("[sweep] 6/12 flights (") != std::string::npos);
+  CHECK(full.out.find("[sweep] 12/12 flights (") != std::string::npos);
+  CHECK(full.out.find("\r") == std::string::npos);
   std::string shard_dirs;
   for (int k = 1; k <= 4; ++k) {
     const std::string out = (dir / (std::string("shard") + std::to_string(k))).string();

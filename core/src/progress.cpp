@@ -7,8 +7,6 @@
 
 namespace afckf {
 
-namespace {
-
 std::string minutes_seconds(double seconds) {
   const long total = static_cast<long>(seconds + 0.5);
   char buffer[32];
@@ -16,12 +14,14 @@ std::string minutes_seconds(double seconds) {
   return buffer;
 }
 
-}  // namespace
-
 bool stderr_is_terminal() { return ::isatty(STDERR_FILENO) == 1; }
 
 Progress::Progress(std::string prefix, bool enabled)
     : prefix_(std::move(prefix)), enabled_(enabled), start_(std::chrono::steady_clock::now()) {}
+
+Progress::Progress(std::string prefix, Off elsewhere) : Progress(std::move(prefix)) {
+  log_tenths_ = !enabled_ && elsewhere == Off::kLogTenths;
+}
 
 Progress::~Progress() { done(); }
 
@@ -39,7 +39,9 @@ void Progress::update(const std::string& message) {
 }
 
 void Progress::update(std::size_t done, std::size_t total, const std::string& message) {
-  if (!enabled_) return;
+  const bool log_line = log_tenths_ && done > 0 && total > 0 && done <= total &&
+                        (done * 10 / total != (done - 1) * 10 / total || done == total);
+  if (!enabled_ && !log_line) return;
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   std::string line = prefix_ + std::to_string(done) + "/" + std::to_string(total);
   if (!message.empty()) line += " " + message;
@@ -47,7 +49,8 @@ void Progress::update(std::size_t done, std::size_t total, const std::string& me
   if (done > 0 && total >= done) line += ", ETA " + minutes_seconds(elapsed / double(done) * double(total - done));
   line += ")";
   std::lock_guard<std::mutex> lock(mutex_);
-  show(line);
+  if (enabled_) show(line);
+  else std::cerr << line << "\n";
 }
 
 void Progress::done() {

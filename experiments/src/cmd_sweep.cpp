@@ -118,13 +118,6 @@ void prepare_folder(const std::string& dir, const SweepDefinition& d, const std:
   make_output_folder((fs::path(dir) / "units").string());
 }
 
-std::string minutes(double seconds) {
-  char text[64];
-  if (seconds < 120) std::snprintf(text, sizeof text, "%.0f s", seconds);
-  else std::snprintf(text, sizeof text, "%.1f min", seconds / 60.0);
-  return text;
-}
-
 }  // namespace
 
 int cmd_sweep(int argc, char** argv) {
@@ -232,8 +225,7 @@ int cmd_sweep(int argc, char** argv) {
             << " filters on " << workers << " threads -> " << out << "\n";
 
   // Each unit's rows go to their own file as soon as it is done: what a resume finds.
-  Progress progress("[sweep] ");
-  const bool log_lines = !stderr_is_terminal();  // logs of batch jobs get a line per tenth
+  Progress progress("[sweep] ", Progress::Off::kLogTenths);  // batch jobs' logs get a line per tenth
   std::mutex log_mutex;
   std::atomic<std::size_t> finished{0};
   const auto start = std::chrono::steady_clock::now();
@@ -245,16 +237,10 @@ int cmd_sweep(int argc, char** argv) {
     for (const SweepRow& row : unit_rows) text += row.text + "\n";
     write_file_atomic((unit_dir / sweep_unit_file(pending[i])).string(), text);
     rows[pending_slot[i]] = std::move(unit_rows);
+    std::lock_guard<std::mutex> lock(log_mutex);  // counted in order, so each tenth is logged once
     const std::size_t done = ++finished;
-    std::lock_guard<std::mutex> lock(log_mutex);
     if (!log.empty()) std::cerr << log;
     progress.update(done, pending.size(), "flights");
-    if (log_lines && (done * 10 / pending.size() != (done - 1) * 10 / pending.size() || done == pending.size())) {
-      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      const double left = elapsed / static_cast<double>(done) * static_cast<double>(pending.size() - done);
-      std::cerr << "afckf sweep: " << done << "/" << pending.size() << " flights, " << minutes(elapsed)
-                << " elapsed, about " << minutes(left) << " left\n";
-    }
   });
   progress.done();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -266,12 +252,12 @@ int cmd_sweep(int argc, char** argv) {
     std::string table = header;
     for (const SweepRow& row : all) table += row.text + "\n";
     write_file_atomic((fs::path(out) / "results.csv").string(), table);
-    std::cerr << "afckf sweep: shard " << shard_text << ": " << pending.size() << " flights in " << minutes(seconds)
-              << " -> " << out << "/results.csv (join the shards with afckf merge)\n";
+    std::cerr << "afckf sweep: shard " << shard_text << ": " << pending.size() << " flights in "
+              << minutes_seconds(seconds) << " -> " << out << "/results.csv (join the shards with afckf merge)\n";
     return 0;
   }
   const std::string summary = write_sweep_report(out, d, report, all, std::cerr);
-  std::cerr << "afckf sweep: " << pending.size() << " flights in " << minutes(seconds) << " -> " << out
+  std::cerr << "afckf sweep: " << pending.size() << " flights in " << minutes_seconds(seconds) << " -> " << out
             << "/summary.md\n";
   std::cout << summary;
   return 0;

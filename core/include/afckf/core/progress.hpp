@@ -1,6 +1,7 @@
 #pragma once
 // The one progress display: a line on stderr rewritten in place, silent when stderr is not a
-// terminal (logs and CI stay clean). Safe to call from several worker threads at once.
+// terminal (logs and CI stay clean) unless asked for log lines, one at each tenth of the work
+// (a batch job's log). Safe to call from several worker threads at once.
 
 #include <chrono>
 #include <cstddef>
@@ -12,11 +13,19 @@ namespace afckf {
 /// Whether stderr is a terminal.
 bool stderr_is_terminal();
 
+/// A duration as m:ss (what the progress line shows).
+std::string minutes_seconds(double seconds);
+
 class Progress {
  public:
   /// `prefix` starts every line, e.g. "[broad] ". `enabled` false keeps it silent; by
   /// default it shows only on a terminal.
   explicit Progress(std::string prefix, bool enabled = stderr_is_terminal());
+  /// Kinds of output when stderr is not a terminal.
+  enum class Off { kSilent, kLogTenths };
+  /// On a terminal as above; elsewhere silent, or (kLogTenths) update(done, total, ...)
+  /// writes its line, with a newline, each time done reaches another tenth of total.
+  Progress(std::string prefix, Off elsewhere);
   ~Progress();
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;
@@ -34,6 +43,7 @@ class Progress {
 
   std::string prefix_;
   bool enabled_;
+  bool log_tenths_ = false;
   std::chrono::steady_clock::time_point start_;
   std::mutex mutex_;
   std::size_t last_length_ = 0;
