@@ -169,6 +169,11 @@ TEST_CASE("writer: an input of the run, a hard link to it, or a trial read by re
   CHECK(test::file_text(input) == "beta = 1\n");
   write_file_atomic(other.string(), "not an input\n");  // other files are written as always
   CHECK(test::file_text(other) == "not an input\n");
+  // A command's own state read back (a sweep's manifest) is no input: it may be rewritten.
+  CHECK(read_file(other.string(), kMaxTextFileBytes, ReadAs::kOwnState) == "not an input\n");
+  CHECK(noted_input_at(other.string()).empty());
+  write_file_atomic(other.string(), "rewritten\n");
+  CHECK(test::file_text(other) == "rewritten\n");
 
   SyntheticOptions o;
   o.duration_s = 0.5;

@@ -16,14 +16,14 @@ namespace afckf {
 
 namespace detail {
 
-InputFile::InputFile(const std::string& path) {
+InputFile::InputFile(const std::string& path, bool note_as_input) {
   // An ifstream opens a directory and then reads nothing: a directory given for a file
   // (--params afckf=DIR) read as an empty file and ran with the defaults.
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory, not a file");
   in_.open(path, std::ios::binary);
   if (!in_) throw InputError(path + ": cannot open for reading: " + std::strerror(errno));
-  note_input(path);  // no output of this run may replace it
+  if (note_as_input) note_input(path);  // no output of this run may replace it
 }
 
 LineReader::LineReader(std::istream& in, const std::string& where) : in_(&in), where_(where) {}
@@ -100,8 +100,8 @@ std::vector<IniEntry> parse_ini(std::string_view text, const std::string& where)
   return entries;
 }
 
-std::string read_file(const std::string& path, std::size_t max_bytes) {
-  detail::InputFile file(path);
+std::string read_file(const std::string& path, std::size_t max_bytes, ReadAs as) {
+  detail::InputFile file(path, as == ReadAs::kInput);
   std::string text;
   std::array<char, 1 << 16> chunk;
   while (file.stream()) {

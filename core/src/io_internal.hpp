@@ -13,7 +13,9 @@ namespace afckf::detail {
 /// A file opened for reading, or an InputError naming it (missing, unreadable, a directory).
 class InputFile {
  public:
-  explicit InputFile(const std::string& path);
+  /// `note_as_input`: note_input(path) once opened (the default; not for a command's own
+  /// state, such as a sweep's units, which it reads back and may rewrite).
+  explicit InputFile(const std::string& path, bool note_as_input = true);
   std::istream& stream() { return in_; }
 
  private:
@@ -48,6 +50,5 @@ class LineReader {
   std::size_t line_number_ = 0;
   bool eof_ = false;
 };
-
 
 }  // namespace afckf::detail

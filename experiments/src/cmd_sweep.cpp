@@ -210,7 +210,7 @@ int cmd_sweep(int argc, char** argv) {
     if (exists(path, st)) {
       // Only a file this sweep wrote counts as a finished flight: a link planted there is refused.
       if (!S_ISREG(st.st_mode)) throw Error(path + ": not a regular file (the sweep writes its units as files)");
-      rows[i] = parse_sweep_rows(d, points, {owned[i]}, read_file(path), path);
+      rows[i] = parse_sweep_rows(d, points, {owned[i]}, read_file(path, kMaxTextFileBytes, ReadAs::kOwnState), path);
     } else {
       pending.push_back(owned[i]);
       pending_slot.push_back(i);

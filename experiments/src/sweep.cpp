@@ -4,8 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <numeric>
 #include <ostream>
@@ -334,17 +332,10 @@ SweepManifest read_sweep_manifest(const std::string& folder, bool own) {
   struct stat st {};
   if (::lstat(path.c_str(), &st) != 0)
     throw InputError(folder + ": no sweep.json: not a folder written by afckf sweep");
-  std::string text;
-  if (own) {
-    // The sweep's own state, not an input: read without noting it (read_file would).
-    if (!S_ISREG(st.st_mode) || st.st_size > static_cast<off_t>(kMaxTextFileBytes))
-      throw InputError(path + ": not a regular file of at most 16 MiB");
-    std::ifstream in(path, std::ios::binary);
-    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    if (in.bad()) throw InputError(path + ": cannot be read");
-  } else {
-    text = read_file(path);
-  }
+  // A resume reads its own manifest back (and rewrites it): no input of the run, and only a
+  // file of its own, not a link planted in its place.
+  if (own && !S_ISREG(st.st_mode)) throw InputError(path + ": not a regular file");
+  const std::string text = read_file(path, kMaxTextFileBytes, own ? ReadAs::kOwnState : ReadAs::kInput);
   return parse_sweep_manifest(text, path);
 }
 

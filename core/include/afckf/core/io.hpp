@@ -58,10 +58,14 @@ void write_file_atomic(const std::string& path, const std::string& text);
 /// kilobytes, and a bound keeps a wrong path (a 2 GB recording) from filling memory.
 inline constexpr std::size_t kMaxTextFileBytes = std::size_t{16} << 20;
 
-/// The whole of a (small) text file. Notes it as an input of this run (note_input in
-/// output.hpp). Throws afckf::InputError naming the path when it is missing, unreadable, a
-/// directory, or longer than `max_bytes`.
-std::string read_file(const std::string& path, std::size_t max_bytes = kMaxTextFileBytes);
+/// What a file read is to the run: an input (which no output of the run may replace), or the
+/// command's own state, read back from its output folder (a sweep's manifest and units).
+enum class ReadAs { kInput, kOwnState };
+
+/// The whole of a (small) text file. As an input (the default) it is noted as one
+/// (note_input in output.hpp). Throws afckf::InputError naming the path when it is missing,
+/// unreadable, a directory, or longer than `max_bytes`.
+std::string read_file(const std::string& path, std::size_t max_bytes = kMaxTextFileBytes, ReadAs as = ReadAs::kInput);
 
 /// One `key = value` line of an INI text, both sides trimmed; `line` is 1-based.
 struct IniEntry {
