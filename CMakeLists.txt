@@ -118,7 +118,9 @@ endif()
 if(AFCKF_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
-if(AFCKF_BUILD_FUZZERS)
+# The fuzz targets: libFuzzer executables, or in the ordinary build their replays of
+# tests/fuzz/regressions/ (which read through the command line's library, so need the tools).
+if(AFCKF_BUILD_FUZZERS OR (AFCKF_BUILD_TESTS AND AFCKF_BUILD_TOOLS AND AFCKF_BUILD_IO))
   add_subdirectory(tests/fuzz)
 endif()
 
