@@ -54,7 +54,9 @@ target_link_libraries(afckf_fuzz_broad_regressions PRIVATE afckf_options hdf5::h
 if(NOT AFCKF_BUILD_FUZZERS)
   add_test(NAME fuzz_regressions_broad_hdf5_files COMMAND afckf_fuzz_broad_regressions ${CMAKE_CURRENT_BINARY_DIR}/broad_regressions)
   set_tests_properties(fuzz_regressions_broad_hdf5_files PROPERTIES FIXTURES_SETUP broad_regression_files)
-  set_tests_properties(fuzz_regressions_broad_hdf5 PROPERTIES FIXTURES_REQUIRED broad_regression_files)
+  # libhdf5's own leaks on a refused file, as in scripts/fuzz.sh (matters under --sanitize).
+  set_tests_properties(fuzz_regressions_broad_hdf5 PROPERTIES FIXTURES_REQUIRED broad_regression_files
+    ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/hdf5.lsan.supp:print_suppressions=0")
 endif()
 
 # Writes the small HDF5 seeds fuzz.sh cuts from the published BROAD files.
