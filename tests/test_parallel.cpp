@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <stdexcept>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -52,4 +53,32 @@ TEST_CASE("a thread pool is reused across loops and survives an error in one", "
   std::atomic<int> after{0};
   pool.parallel_for(20, [&](std::size_t) { after.fetch_add(1); });
   CHECK(after.load() == 20);
+}
+
+TEST_CASE("a thread pool whose k-th thread cannot start runs with those that did, and stops cleanly",
+          "[parallel]") {
+  // The system's refusal (EAGAIN under a process limit) made the constructor throw while the
+  // workers already started waited on its members: the program hung.
+  for (unsigned fail_at : {0u, 1u, 3u}) {
+    INFO("start " << fail_at << " fails");
+    unsigned starts = 0;
+    const ThreadStarter start = [&](std::function<void()> body) {
+      if (starts++ == fail_at) throw std::system_error(std::make_error_code(std::errc::resource_unavailable_try_again));
+      return std::thread(std::move(body));
+    };
+    ThreadPool pool(8, start);
+    // The caller and the fail_at workers started before the refusal; no start after it.
+    CHECK(pool.size() == fail_at + 1);
+    CHECK(starts == fail_at + 1);
+    std::vector<std::atomic<int>> hits(500);
+    pool.parallel_for(hits.size(), [&](std::size_t i) { hits[i].fetch_add(1); });
+    for (const auto& h : hits) REQUIRE(h.load() == 1);
+  }
+}
+
+TEST_CASE("the thread count is bounded by kMaxThreads", "[parallel]") {
+  CHECK(thread_count(kMaxThreads) == kMaxThreads);
+  CHECK(thread_count(kMaxThreads + 1) == kMaxThreads);
+  CHECK(thread_count(100000) == kMaxThreads);
+  CHECK(thread_count(0) <= kMaxThreads);
 }

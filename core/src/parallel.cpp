@@ -1,17 +1,35 @@
 #include "afckf/core/parallel.hpp"
 
+#include <algorithm>
+#include <new>
+#include <system_error>
+
 namespace afckf {
 
 unsigned thread_count(unsigned requested) {
-  if (requested > 0) return requested;
+  if (requested > 0) return std::min(requested, kMaxThreads);
   const unsigned hardware = std::thread::hardware_concurrency();
-  return hardware == 0 ? 1 : hardware;
+  return hardware == 0 ? 1 : std::min(hardware, kMaxThreads);
 }
 
-ThreadPool::ThreadPool(unsigned threads) {
+ThreadPool::ThreadPool(unsigned threads)
+    : ThreadPool(threads, [](std::function<void()> body) { return std::thread(std::move(body)); }) {}
+
+ThreadPool::ThreadPool(unsigned threads, const ThreadStarter& start) {
   const unsigned total = thread_count(threads);
   workers_.reserve(total - 1);
-  for (unsigned k = 1; k < total; ++k) workers_.emplace_back([this] { worker_main(); });
+  for (unsigned k = 1; k < total; ++k) {
+    // A thread that cannot start (a process limit, no memory for its stack) must not escape
+    // the constructor: the members would be destroyed under the workers already waiting on
+    // them, and the destructor that stops them would never run. Run with those instead.
+    try {
+      workers_.push_back(start([this] { worker_main(); }));
+    } catch (const std::system_error&) {
+      break;
+    } catch (const std::bad_alloc&) {
+      break;
+    }
+  }
 }
 
 ThreadPool::~ThreadPool() {

@@ -13,22 +13,38 @@
 
 namespace afckf {
 
-/// `requested`, or the number of hardware threads when it is 0 (at least 1).
+/// The most threads a loop runs on. More would only cost memory (a stack each) and thread
+/// starts: no loop here has more independent parts worth running at once, and results do
+/// not depend on the thread count. The command line refuses a larger --threads.
+inline constexpr unsigned kMaxThreads = 1024;
+
+/// `requested`, or the number of hardware threads when it is 0 (at least 1), never more than
+/// kMaxThreads.
 unsigned thread_count(unsigned requested);
+
+/// Starts a thread running `body`, as std::thread's constructor does: throws
+/// std::system_error when the system cannot start one (a process or memory limit). A pool
+/// takes one so that a test can make a start fail; everything else uses the default.
+using ThreadStarter = std::function<std::thread(std::function<void()>)>;
 
 /// A fixed set of worker threads, kept for repeated parallel loops (the tuner evaluates its
 /// objective thousands of times; starting threads each time would cost more than a small
 /// evaluation). The calling thread works too, so a pool of `threads` uses `threads − 1`
-/// workers.
+/// workers. When the system refuses to start a thread (std::system_error, or std::bad_alloc
+/// for its state), the pool runs with the workers already started, down to the caller alone:
+/// the results are the same, only slower.
 class ThreadPool {
  public:
   /// `threads` as for thread_count (0: all hardware threads).
   explicit ThreadPool(unsigned threads = 0);
+  /// The same, each worker started by `start`.
+  ThreadPool(unsigned threads, const ThreadStarter& start);
   ~ThreadPool();
   ThreadPool(const ThreadPool&) = delete;
   ThreadPool& operator=(const ThreadPool&) = delete;
 
-  /// Threads that run a loop, the caller included.
+  /// Threads that run a loop, the caller included: fewer than asked for when some could not
+  /// be started.
   unsigned size() const { return static_cast<unsigned>(workers_.size()) + 1; }
 
   /// Runs body(i) for every i in [0, n), each exactly once, and returns when all are done.
