@@ -1,5 +1,6 @@
 // `afckf paper` and `afckf broad` end to end through the built binary.
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -307,4 +308,25 @@ TEST_CASE("trial specs: at most 10000 seeds in one spec, however they are listed
   for (int i = 0; i < 1999; ++i) many += ",0-9999";
   CHECK_THROWS_AS(cli::parse_sim_spec(many), Error);
   CHECK_THROWS_WITH(cli::parse_sim_spec(many), Catch::Contains("over 10000 seeds in all"));
+}
+
+TEST_CASE("trial specs: the simulated samples of a command are bounded, counted before simulating",
+          "[experiments]") {
+  // The simulator's IMU runs at 512 Hz (sim/README.md), so a flight of D s has 512·D samples.
+  CHECK(cli::simulated_samples({"sim:damaged-rotor:1-40:3600"}) == 40ull * 3600 * 512);
+  CHECK(cli::simulated_samples({"sim:healthy:1-97:200", "trial.csv"}) == 97ull * 200 * 512);
+  CHECK(cli::simulated_samples({"trial.csv"}) == 0);
+  // 40 hour-long flights once grew to 6 GB at 62 MB/s with no output: refused at once now,
+  // naming the spec and the bound. Simulating even one of them takes far longer than 10 s.
+  const auto start = std::chrono::steady_clock::now();
+  CHECK_THROWS_WITH(cli::load_trial_specs({"sim:damaged-rotor:1-40:3600"}, 1),
+                    Catch::Contains("sim:damaged-rotor:1-40:3600") && Catch::Contains("73728000 simulated samples") &&
+                        Catch::Contains("at most 10000000"));
+  CHECK(std::chrono::steady_clock::now() - start < std::chrono::seconds(10));
+  // Just under the bound passes the check; two specs each under it are counted together.
+  CHECK_NOTHROW(cli::check_simulated_samples({"sim:healthy:1-97:200"}));  // 9 932 800
+  CHECK_THROWS_WITH(cli::check_simulated_samples({"sim:healthy:1-60:200", "sim:healthy:61-100:200"}),
+                    Catch::Contains("10240000 simulated samples"));
+  // A bad duration is still named as before, not miscounted.
+  CHECK_THROWS_WITH(cli::simulated_samples({"sim:healthy:1:4000"}), Catch::Contains("sim:healthy:1:4000"));
 }

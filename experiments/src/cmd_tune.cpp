@@ -184,6 +184,12 @@ int cmd_tune(int argc, char** argv) {
   OutputDirectory out(a.out);
 
   const auto load_start = std::chrono::steady_clock::now();
+  {
+    // The bound on simulated samples holds for the command, training and test trials together.
+    std::vector<std::string> all = a.train_specs;
+    all.insert(all.end(), a.test_specs.begin(), a.test_specs.end());
+    check_simulated_samples(all);
+  }
   const std::vector<Trial> train = load_trial_specs(a.train_specs, a.threads);
   const std::vector<Trial> test = load_trial_specs(a.test_specs, a.threads);
   std::cerr << "afckf tune: " << train.size() << " training and " << test.size() << " test trials loaded in "

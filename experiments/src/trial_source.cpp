@@ -1,5 +1,6 @@
 #include "trial_source.hpp"
 
+#include <cmath>
 #include <limits>
 #include <sstream>
 
@@ -38,6 +39,16 @@ bool is_sim_spec(const std::string& spec) { return spec.rfind("sim:", 0) == 0; }
 /// The most flights one spec names, in ranges and lists together: a list of ranges each
 /// under the range limit (0-9999,0-9999,...) would otherwise make 10⁷ specs from 14 kB.
 constexpr std::uint64_t kMaxSeedsPerSpec = 10000;
+
+/// a·b and a + b, held at the largest value instead of wrapping round.
+std::uint64_t saturating_mul(std::uint64_t a, std::uint64_t b) {
+  std::uint64_t r;
+  return __builtin_mul_overflow(a, b, &r) ? std::numeric_limits<std::uint64_t>::max() : r;
+}
+std::uint64_t saturating_add(std::uint64_t a, std::uint64_t b) {
+  std::uint64_t r;
+  return __builtin_add_overflow(a, b, &r) ? std::numeric_limits<std::uint64_t>::max() : r;
+}
 
 }  // namespace
 
@@ -85,7 +96,47 @@ bool simulator_available() {
 #endif
 }
 
+std::uint64_t simulated_samples(const std::vector<std::string>& specs) {
+  std::uint64_t total = 0;
+  for (const auto& spec : specs) {
+    if (!is_sim_spec(spec)) continue;
+    if (!simulator_available()) throw Error("trial spec '" + spec + "': this afckf was built without the simulator");
+    const std::vector<SimSpec> flights = parse_sim_spec(spec);
+#if AFCKF_HAVE_SIM
+    // Every seed of a spec has the same scenario and duration, so the same length: the
+    // configuration (which also checks the duration) is made once, nothing is simulated.
+    std::vector<std::pair<std::string, std::string>> overrides;
+    if (!flights.front().duration_s.empty()) overrides.emplace_back("duration_s", flights.front().duration_s);
+    sim::SimulationConfig config;
+    try {
+      config = sim::make_config(flights.front().scenario, overrides);
+    } catch (const std::exception& e) {
+      throw Error("trial spec '" + spec + "': " + e.what());
+    }
+    // As simulate() counts its samples; the product of two finite positives stays finite.
+    const double per_flight = std::round(config.plan.duration_s * config.sensors.imu_rate_hz);
+    const std::uint64_t samples =
+        per_flight < 1.8e19 ? static_cast<std::uint64_t>(per_flight) : std::numeric_limits<std::uint64_t>::max();
+    total = saturating_add(total, saturating_mul(samples, flights.size()));
+#endif
+  }
+  return total;
+}
+
+void check_simulated_samples(const std::vector<std::string>& specs) {
+  const std::uint64_t total = simulated_samples(specs);
+  if (total <= kMaxSimulatedSamples) return;
+  std::string named;
+  for (const auto& spec : specs)
+    if (is_sim_spec(spec)) named += (named.empty() ? "" : ", ") + spec.substr(0, 60) + (spec.size() > 60 ? "..." : "");
+  if (named.size() > 200) named = named.substr(0, 200) + "...";
+  throw Error("trial specs " + named + ": " + std::to_string(total) + " simulated samples in all; at most " +
+              std::to_string(kMaxSimulatedSamples) +
+              " per command (fewer seeds or a shorter duration; about 5 h of flight at 512 Hz)");
+}
+
 std::vector<Trial> load_trial_specs(const std::vector<std::string>& specs, unsigned threads) {
+  check_simulated_samples(specs);  // before any flight is simulated
   // Expand every spec into jobs first so the parallel loop fills fixed slots.
   struct Job {
     std::string spec;
