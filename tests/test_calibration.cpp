@@ -186,3 +186,27 @@ TEST_CASE("merge_calibration overlays the later file's constants and keeps the r
   CHECK(reversed.gyro->offset == sweep_gyro.offset);
   CHECK(*reversed.field_norm_uT == 48.0);
 }
+
+TEST_CASE("Ignored calibration keys are named, a misspelt constant with the key it resembles", "[calibration]") {
+  // A misspelt key was once only counted ("1 keys ... ignored"): the constant silently kept
+  // its default, and the log did not say which line was wrong.
+  const std::string text =
+      "omega1_m = -0.01\ngyro_ofset_x_rad_s = 0.1\nomgea2_m = 0.006\nseed = 3\nlever_arm_y_mm = 0.2\n"
+      "gyro_offset_q_rad_s = 1\n";
+  const Calibration c = parse_calibration_ini(text, "cal.ini");
+  REQUIRE(c.ignored_keys == std::vector<std::string>{"gyro_ofset_x_rad_s", "omgea2_m", "seed", "lever_arm_y_mm",
+                                                      "gyro_offset_q_rad_s"});
+  // One edit from a constant: named with it. Nothing near (seed), or as near to three
+  // constants (the axis q: x, y or z?): named alone, no guess.
+  CHECK(describe_ignored_keys(c.ignored_keys) ==
+        "gyro_ofset_x_rad_s (did you mean gyro_offset_x_rad_s?), omgea2_m (did you mean omega2_m?), seed, "
+        "lever_arm_y_mm (did you mean lever_arm_y_m?), gyro_offset_q_rad_s");
+  // Many keys: twelve named, the rest counted; a key's odd bytes are escaped.
+  std::vector<std::string> many(15, "stat");
+  many[0] = std::string("bad\x01key");
+  const std::string described = describe_ignored_keys(many);
+  CHECK(described.find("bad\\x01key") == 0);
+  CHECK(described.size() > 12 * 4);
+  CHECK_THAT(described, Catch::EndsWith(", stat and 3 more"));
+  CHECK(calibration_constant_keys().size() == 3 * 12 + 3 + 3 + 6);
+}

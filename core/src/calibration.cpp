@@ -288,6 +288,33 @@ Calibration parse_calibration_ini(const std::string& text, const std::string& wh
   return c;
 }
 
+std::vector<std::string> calibration_constant_keys() {
+  std::vector<std::string> keys;
+  for (const TriadKeys& t : triads()) {
+    for (int a = 0; a < 3; ++a) keys.push_back(t.offset(a));
+    for (int r = 0; r < 3; ++r)
+      for (int col = 0; col < 3; ++col) keys.push_back(t.matrix(r, col));
+  }
+  for (const char* k : kLeverKeys) keys.emplace_back(k);
+  for (const char* k : kEarthFieldKeys) keys.emplace_back(k);
+  for (const char* k : {"field_norm_uT", "omega1_m", "omega2_m", "gyro_noise_rad_s", "acc_noise_m_s2", "mag_noise_uT"})
+    keys.emplace_back(k);
+  return keys;
+}
+
+std::string describe_ignored_keys(const std::vector<std::string>& keys) {
+  constexpr std::size_t kNamed = 12;
+  const std::vector<std::string> constants = calibration_constant_keys();
+  std::string out;
+  for (std::size_t i = 0; i < keys.size() && i < kNamed; ++i) {
+    out += (i == 0 ? "" : ", ") + excerpt(keys[i], 60);
+    if (const std::string near = closest_match(keys[i], constants); !near.empty())
+      out += " (did you mean " + near + "?)";
+  }
+  if (keys.size() > kNamed) out += " and " + std::to_string(keys.size() - kNamed) + " more";
+  return out;
+}
+
 Calibration read_calibration_ini(const std::string& path) { return parse_calibration_ini(read_file(path), path); }
 
 void write_calibration_ini(const Calibration& calibration, const std::string& path, const std::string& header_comment) {

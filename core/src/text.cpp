@@ -1,5 +1,6 @@
 #include "afckf/core/text.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -109,6 +110,47 @@ std::string join(const std::vector<std::string>& items, std::string_view separat
     out += items[i];
   }
   return out;
+}
+
+namespace {
+
+/// Optimal string alignment distance (Levenshtein with adjacent swaps).
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i)
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[a.size()][b.size()];
+}
+
+}  // namespace
+
+std::string closest_match(std::string_view word, const std::vector<std::string>& candidates) {
+  constexpr std::size_t kMaxEdits = 2, kLongest = 256;
+  if (word.empty() || word.size() > kLongest) return {};
+  std::size_t best = kMaxEdits + 1;
+  std::string match;
+  bool tie = false;
+  for (const std::string& c : candidates) {
+    if (c.size() > kLongest || c == word) continue;
+    const std::size_t lengths = c.size() > word.size() ? c.size() - word.size() : word.size() - c.size();
+    if (lengths > kMaxEdits) continue;
+    const std::size_t d = edit_distance(word, c);
+    if (d < best) {
+      best = d;
+      match = c;
+      tie = false;
+    } else if (d == best) {
+      tie = true;
+    }
+  }
+  if (match.empty() || tie || 3 * best >= word.size()) return {};
+  return match;
 }
 
 std::string format_exact(double value) {

@@ -114,6 +114,15 @@ Calibration read_calibration_ini(const std::string& path);
 void write_calibration_ini(const Calibration& calibration, const std::string& path,
                            const std::string& header_comment = "");
 
+/// Every key of a constant that parse_calibration_ini reads (triads, lever arm, earth field,
+/// field norm, ω₁, ω₂, noise sigmas).
+std::vector<std::string> calibration_constant_keys();
+
+/// Calibration::ignored_keys for a message: the keys named (through excerpt), one that is a
+/// near misspelling of a constant key followed by "(did you mean KEY?)"; at most 12 named,
+/// then how many more.
+std::string describe_ignored_keys(const std::vector<std::string>& keys);
+
 /// Corrects every sample of `trial` in place: gyr, acc and mag through their
 /// AxisCalibration (corrected = M (raw − b)), and updates the sensor description: the noise
 /// sigmas given, the earth field (earth_field_{e,n,u}_uT when given) and the field norm

@@ -45,6 +45,12 @@ std::string_view strip_bom(std::string_view text);
 /// The items separated by `separator`.
 std::string join(const std::vector<std::string>& items, std::string_view separator);
 
+/// The candidate `word` is probably a misspelling of: the nearest by edit distance (letters
+/// inserted, deleted, replaced or two neighbours swapped), when that is at most 2 edits and
+/// under a third of `word`'s length, and no other candidate is as near; else "". For "did
+/// you mean" hints; long words are not compared (cost grows with the product of lengths).
+std::string closest_match(std::string_view word, const std::vector<std::string>& candidates);
+
 /// Shortest decimal form that reads back to the same bits ("nan" for NaN).
 std::string format_exact(double value);
 
