@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cerrno>
 #include <cstring>
@@ -423,5 +424,110 @@ TEST_CASE("output folder written in place: created with its parents, kept when t
   fs::create_directory_symlink(nested, dir / "link");
   CHECK_THAT(error_of([&] { make_output_folder((dir / "link").string()); }), Contains("symbolic link"));
   CHECK(test::file_text(dir / "file") == "file\n");
+  fs::remove_all(dir);
+}
+
+namespace {
+
+/// The staging folder a run killed by SIGKILL leaves for `target` (its own, made by the real
+/// OutputDirectory in a child that is then killed): its path.
+fs::path staging_of_killed_run(const fs::path& target) {
+  const auto before = leftovers(target.parent_path());
+  const int status = in_child([&] {
+    OutputDirectory out(target.string());
+    write_file_atomic(out.file("a.txt"), "killed\n");
+    ::raise(SIGKILL);  // no handler runs, no destructor: nothing is removed
+  });
+  REQUIRE((WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL));
+  for (const auto& p : leftovers(target.parent_path()))
+    if (std::find(before.begin(), before.end(), p) == before.end()) return p;
+  FAIL("the killed run left no staging folder");
+  return {};
+}
+
+}  // namespace
+
+TEST_CASE("staging folders: a later run removes those of killed runs for its target, and nothing else",
+          "[output][signal]") {
+  const auto dir = test::scratch_dir("stale_staging");
+  const auto target = dir / "est";
+  // A run that is alive: its folder is kept, by every run that starts meanwhile.
+  int to_child[2], from_child[2];
+  REQUIRE(::pipe(to_child) == 0);
+  REQUIRE(::pipe(from_child) == 0);
+  const pid_t live = ::fork();
+  if (live == 0) {
+    {
+      OutputDirectory out(target.string());
+      write_file_atomic(out.file("live.txt"), "live\n");
+      char c = 'r';
+      if (::write(from_child[1], &c, 1) != 1) ::_exit(2);
+      if (::read(to_child[0], &c, 1) != 1) ::_exit(3);  // until the parent has run
+      out.commit();
+    }
+    ::_exit(0);
+  }
+  char c = 0;
+  REQUIRE(::read(from_child[0], &c, 1) == 1);
+  std::vector<std::string> live_folders;
+  for (const auto& p : leftovers(dir))
+    if (fs::exists(fs::path(p) / "live.txt")) live_folders.push_back(p);
+  REQUIRE(live_folders.size() == 1);
+
+  // Killed runs once left one folder each (seven kills of an eval, 1.2 GB), forever. A
+  // second one: a copy under another name of the pattern (a run's own constructor would
+  // have removed the first).
+  const fs::path stale = staging_of_killed_run(target);
+  CHECK(fs::exists(stale / "a.txt"));
+  CHECK(fs::exists(live_folders[0] + "/live.txt"));
+  const fs::path stale_copy = dir / "est.afckf-tmp-COPY01";
+  fs::copy(stale, stale_copy, fs::copy_options::recursive);
+  // Another target's stale folder, reached through a link of our name pattern: the link is
+  // not followed, and that folder is not this target's to remove.
+  const fs::path other = staging_of_killed_run(dir / "other");
+  fs::create_directory_symlink(other, dir / "est.afckf-tmp-LINKED");
+  // Folders of the exact pattern that are not ours: no marker, or only the output marker
+  // (what an older afckf left: no owner to check), or a file.
+  fs::create_directory(dir / "est.afckf-tmp-USER01");
+  put(dir / "est.afckf-tmp-USER01" / "mine.txt", "mine\n");
+  fs::create_directory(dir / "est.afckf-tmp-OLDRUN");
+  put(dir / "est.afckf-tmp-OLDRUN" / kOutputMarker, "This folder was written by afckf.\n");
+  put(dir / "est.afckf-tmp-AFILE1", "a file\n");
+  // Near misses of the pattern, with a copy of the stale owner marker in them.
+  const std::vector<std::string> near_misses = {"est.afckf-tmp-SEVEN77", "est.afckf-tmp-ABC", "xest.afckf-tmp-ABCDEF",
+                                                "est.afckf-tmp-AB.DEF"};
+  for (const auto& name : near_misses) {
+    fs::copy(stale, dir / name, fs::copy_options::recursive);
+    REQUIRE(fs::exists(dir / name / ".afckf-staging"));
+  }
+
+  {
+    OutputDirectory out(target.string());
+    CHECK_FALSE(fs::exists(stale));
+    CHECK_FALSE(fs::exists(stale_copy));
+    CHECK(fs::exists(live_folders[0] + "/live.txt"));
+    CHECK(fs::is_symlink(fs::symlink_status(dir / "est.afckf-tmp-LINKED")));
+    CHECK(fs::exists(other / "a.txt"));
+    CHECK(test::file_text(dir / "est.afckf-tmp-USER01" / "mine.txt") == "mine\n");
+    CHECK(fs::exists(dir / "est.afckf-tmp-OLDRUN" / kOutputMarker));
+    CHECK(test::file_text(dir / "est.afckf-tmp-AFILE1") == "a file\n");
+    for (const auto& name : near_misses) CHECK(fs::exists(dir / name / "a.txt"));
+    write_file_atomic(out.file("b.txt"), "B\n");
+    out.commit();
+  }
+  // The owner marker is no part of the output.
+  CHECK_FALSE(fs::exists(target / ".afckf-staging"));
+  CHECK(fs::exists(target / "b.txt"));
+  c = 'g';
+  REQUIRE(::write(to_child[1], &c, 1) == 1);
+  int status = 0;
+  ::waitpid(live, &status, 0);
+  CHECK((WIFEXITED(status) && WEXITSTATUS(status) == 0));  // the live run committed its own
+  CHECK(fs::exists(target / "live.txt"));
+  for (int fd : {to_child[0], to_child[1], from_child[0], from_child[1]}) ::close(fd);
+  // The other target's own next run removes its stale folder; the link to it stays.
+  { OutputDirectory out((dir / "other").string()); }
+  CHECK_FALSE(fs::exists(other));
+  CHECK(fs::is_symlink(fs::symlink_status(dir / "est.afckf-tmp-LINKED")));
   fs::remove_all(dir);
 }

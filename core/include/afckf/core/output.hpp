@@ -45,7 +45,9 @@ void move_file_into_place(const std::string& staged, const std::string& target);
 /// SIGINT, SIGTERM and SIGHUP handlers that remove every registered temporary file and
 /// staging folder and then re-raise the signal with its default action (so the exit status
 /// says which signal ended the run). A signal ignored at start (nohup, `&` in a script) stays
-/// ignored. Installed once by a program's main, never implicitly by the library.
+/// ignored. SIGXFSZ (a file-size limit reached) is ignored, so that the write fails with
+/// EFBIG and is reported like a full disk. Installed once by a program's main, never
+/// implicitly by the library.
 void install_output_cleanup_handlers();
 
 /// Temporaries registered for removal on a signal at this moment (tests).
@@ -53,7 +55,11 @@ std::size_t registered_temporaries();
 
 /// A fresh folder `<beside>.afckf-tmp-XXXXXX` in `beside`'s parent folder (created when
 /// missing), mode 0777 & ~umask, registered for removal on a signal. The destructor removes
-/// it with everything in it unless release() was called.
+/// it with everything in it unless release() was called. It holds an owner marker
+/// `.afckf-staging` (pid, process start time, boot and host, locked while this object
+/// lives); the constructor removes the staging folders for the same `beside` that runs
+/// killed by SIGKILL left: only folders of this name pattern and of this user whose marker
+/// names a process that is gone and whose lock nobody holds.
 class StagingDirectory {
  public:
   explicit StagingDirectory(const std::string& beside);
@@ -66,10 +72,14 @@ class StagingDirectory {
   std::string file(const std::string& name) const;
   /// From now on the folder at path() is not ours to remove (it was moved into place).
   void release();
+  /// Removes the owner marker, before the folder is moved into place as an output (the
+  /// lock stays held until destruction; a folder without marker is never taken for stale).
+  void remove_owner_marker();
 
  private:
   std::string path_;
   std::size_t slot_;
+  int owner_fd_ = -1;
   bool released_ = false;
 };
 
