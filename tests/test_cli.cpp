@@ -1,6 +1,7 @@
 // The afckf command line, end to end through the built binary.
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
 #include <sys/wait.h>
@@ -670,5 +671,145 @@ TEST_CASE("cli: eval --trace --plot renders in place, with scripts that name the
   CHECK(ok.code == 0);
   CHECK(fs::file_size(chart.string() + ".png") > 1000);
   CHECK(leftovers(dir).empty());
+  fs::remove_all(dir);
+}
+
+namespace {
+
+/// Runs the built afckf with `args` in a child whose file-size limit (RLIMIT_FSIZE, what
+/// `ulimit -f` sets) is `limit_bytes`, SIGXFSZ at its default action as in a shell: the exit
+/// code (-1 when a signal ended it) and what it printed.
+Run cli_with_file_size_limit(rlim_t limit_bytes, const std::vector<std::string>& args) {
+  int out[2];
+  if (::pipe(out) != 0) return {};
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::dup2(out[1], 1);
+    ::dup2(out[1], 2);
+    ::close(out[0]);
+    ::close(out[1]);
+    ::signal(SIGXFSZ, SIG_DFL);
+    const struct rlimit limit{limit_bytes, limit_bytes};
+    if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) ::_exit(126);
+    std::vector<char*> argv{const_cast<char*>(AFCKF_CLI_PATH)};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(AFCKF_CLI_PATH, argv.data());
+    ::_exit(127);
+  }
+  ::close(out[1]);
+  Run run;
+  char buf[4096];
+  for (ssize_t n; (n = ::read(out[0], buf, sizeof buf)) > 0;) run.out.append(buf, static_cast<std::size_t>(n));
+  ::close(out[0]);
+  int status = 0;
+  if (pid < 0 || ::waitpid(pid, &status, 0) != pid) return run;
+  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  if (WIFSIGNALED(status)) run.out += "[killed by signal " + std::to_string(WTERMSIG(status)) + "]";
+  return run;
+}
+
+}  // namespace
+
+TEST_CASE("cli: a file-size limit is reported like a full disk: message, exit 1, no temporary",
+          "[cli][output][signal]") {
+  namespace fs = std::filesystem;
+  const auto dir = test::scratch_dir("cli_file_size_limit");
+  // 16 KiB: the marker file fits, five seconds of samples (2560 rows) do not. SIGXFSZ once
+  // ended both commands with status 153 (128 + 25), no message and the temporaries left.
+  const rlim_t limit = 16 * 1024;
+  const std::string csv = (dir / "flight.csv").string();
+  const Run simulated = cli_with_file_size_limit(limit, {"simulate", "--scenario", "healthy", "--duration", "5",
+                                                         "--out", csv});
+  INFO(simulated.out);
+  CHECK(simulated.code == 1);
+  CHECK_THAT(simulated.out, Catch::Contains("afckf simulate: error: " + csv) && Catch::Contains("File too large"));
+  CHECK_FALSE(fs::exists(csv));
+
+  const std::string est = (dir / "est").string();
+  const Run evaluated = cli_with_file_size_limit(
+      limit, {"eval", "--data", "sim:healthy:1:5", "--filter", "gyro", "--threads", "1", "--estimates", est});
+  INFO(evaluated.out);
+  CHECK(evaluated.code == 1);
+  CHECK_THAT(evaluated.out, Catch::Contains("afckf eval: error: ") && Catch::Contains("File too large"));
+  CHECK_FALSE(fs::exists(est));
+  CHECK(leftovers(dir).empty());
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: --threads over the maximum is refused at once, and a sim: total too large before simulating",
+          "[cli]") {
+  namespace fs = std::filesystem;
+  const auto dir = test::scratch_dir("cli_threads_bound");
+  // --threads 100000 once tried to start a thread per job: under a process or memory limit
+  // the pool deadlocked. `timeout` turns a hang into exit 124, so this test cannot hang.
+  const std::string timeout = "timeout 120 ";
+  for (const std::string& command :
+       {std::string("eval --filter gyro --data sim:healthy:1:1"),
+        "tune --filter gyro --train sim:healthy:1:1 --max-evals 2 --out " + (dir / "tuned").string()}) {
+    INFO(command);
+    const Run r = test::run_shell(timeout + AFCKF_CLI_PATH + " " + command + " --threads 100000");
+    CHECK(r.code == 1);
+    CHECK_THAT(r.out, Catch::Contains("--threads 100000: at most 1024"));
+  }
+  // The bound itself is accepted: the work caps the threads actually started.
+  CHECK(cli("eval --filter gyro --data sim:healthy:1:1 --threads 1024").code == 0);
+  // tune's training and test trials count together: each half is under 10⁷ samples.
+  const Run tune = cli("tune --filter gyro --train sim:healthy:1-60:200 --test sim:healthy:61-100:200 --out " +
+                       (dir / "tuned").string());
+  CHECK(tune.code == 1);
+  CHECK_THAT(tune.out, Catch::Contains("10240000 simulated samples in all; at most 10000000"));
+  CHECK_FALSE(fs::exists(dir / "tuned"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: the keys a calibration file gives that are not constants are named, a misspelling with its fix",
+          "[cli]") {
+  const auto dir = test::scratch_dir("cli_ignored_keys");
+  const auto trial = dir / "trial.csv";
+  write_small_trial(trial);
+  const auto calibration = dir / "cal.ini";
+  std::ofstream(calibration) << "omega1_m = -0.01\nomega2_m = 0.006\ngyro_ofset_x_rad_s = 0.1\n";
+  const Run r = cli("eval --filter gyro --threads 1 --data " + trial.string() + " --calibration " + calibration.string());
+  CHECK(r.code == 0);
+  CHECK_THAT(r.out, Catch::Contains("(1 key ignored, not calibration constants: gyro_ofset_x_rad_s (did you mean "
+                                    "gyro_offset_x_rad_s?))"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cli: the staging folder of a run killed by SIGKILL is removed by the next run for that folder",
+          "[cli][output][signal]") {
+  namespace fs = std::filesystem;
+  const auto dir = test::scratch_dir("cli_sigkill");
+  const auto trial = dir / "trial.csv";
+  write_small_trial(trial);
+  const auto est = dir / "est";
+  for (int kill = 0; kill < 2; ++kill) {
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      const int null = ::open("/dev/null", O_WRONLY);
+      ::dup2(null, 1);
+      ::dup2(null, 2);
+      ::execl(AFCKF_CLI_PATH, AFCKF_CLI_PATH, "eval", "--data", "sim:damaged-rotor:1-40", "--filter", "afckf",
+              "--threads", "1", "--estimates", est.c_str(), static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    REQUIRE(pid > 0);
+    bool staged = false;
+    for (int i = 0; i < 3000 && !staged; ++i) {
+      for (const auto& name : leftovers(dir)) staged = staged || fs::exists(fs::path(name) / ".afckf-output");
+      if (!staged) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    CHECK(staged);
+    ::kill(pid, SIGKILL);  // no handler runs: the staging folder stays
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    CHECK((WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL));
+    // Each kill left one folder; the second run removed the first's when it started.
+    CHECK(leftovers(dir).size() == 1);
+  }
+  REQUIRE(cli("eval --filter gyro --threads 1 --data " + trial.string() + " --estimates " + est.string()).code == 0);
+  CHECK(leftovers(dir).empty());
+  CHECK(listing(est) == std::vector<std::string>{".afckf-output", "trial.gyro.csv"});
   fs::remove_all(dir);
 }

@@ -98,9 +98,9 @@ struct CliRun {
   std::string out;  ///< stdout and stderr together
 };
 
-/// Runs the built `afckf` binary (AFCKF_CLI_PATH) with `args` through the shell.
-inline CliRun run_cli(const std::string& args) {
-  const std::string cmd = std::string(AFCKF_CLI_PATH) + " " + args + " 2>&1";
+/// Runs the shell command `command`, stderr with stdout.
+inline CliRun run_shell(const std::string& command) {
+  const std::string cmd = command + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return {};
   CliRun run;
@@ -110,5 +110,8 @@ inline CliRun run_cli(const std::string& args) {
   run.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return run;
 }
+
+/// Runs the built `afckf` binary (AFCKF_CLI_PATH) with `args` through the shell.
+inline CliRun run_cli(const std::string& args) { return run_shell(std::string(AFCKF_CLI_PATH) + " " + args); }
 
 }  // namespace afckf::test

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "afckf/core/calibration.hpp"
+#include "afckf/core/parallel.hpp"
 #include "afckf/core/params.hpp"
 
 namespace afckf::cli {
@@ -28,6 +29,14 @@ bool parse_options(int argc, char** argv, const boost::program_options::options_
   if (positional != nullptr) parser.positional(*positional);
   po::store(parser.run(), vm);
   po::notify(vm);
+  // Every command's --threads: a count past kMaxThreads is a typo or an attack, not a
+  // machine; starting that many threads exhausts memory or the process limit.
+  if (const auto it = vm.find("threads"); it != vm.end() && !it->second.empty()) {
+    const unsigned threads = it->second.as<unsigned>();
+    if (threads > kMaxThreads)
+      throw Error("--threads " + std::to_string(threads) + ": at most " + std::to_string(kMaxThreads) +
+                  " (0: all cores; results do not depend on it)");
+  }
   if (vm.count("help")) {
     std::cout << opts << "\n";
     return false;
@@ -150,7 +159,8 @@ Calibration merge_calibration_files(const std::vector<std::string>& paths, std::
         << (file.empty() ? " (no calibration constants)" : "")
         << (&path != &paths.front() ? " (over the files before it)" : "") << "\n";
     if (!file.ignored_keys.empty())
-      log << "  (" << file.ignored_keys.size() << " keys that are not calibration constants ignored)\n";
+      log << "  (" << file.ignored_keys.size() << (file.ignored_keys.size() == 1 ? " key" : " keys")
+          << " ignored, not calibration constants: " << describe_ignored_keys(file.ignored_keys) << ")\n";
     merge_calibration(calibration, file);
   }
   return calibration;
