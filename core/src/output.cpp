@@ -563,8 +563,12 @@ void remove_if_stale(int parent, const std::string& name) {
     n = ::read(marker, text, sizeof text);
   Owner owner;
   // The lock is held until the folder is gone: two runs never remove one folder at once.
+  struct stat now;
   if (n > 0 && parse_owner(std::string(text, static_cast<std::size_t>(n)), owner) && owner_is_gone(owner) &&
-      ::flock(marker, LOCK_EX | LOCK_NB) == 0)
+      ::flock(marker, LOCK_EX | LOCK_NB) == 0 &&
+      // Still the folder checked, not one renamed into its place meanwhile.
+      ::fstatat(parent, name.c_str(), &now, AT_SYMLINK_NOFOLLOW) == 0 && now.st_dev == st.st_dev &&
+      now.st_ino == st.st_ino)
     remove_tree_at(parent, name.c_str(), 0);
   ::close(marker);
 }
