@@ -3,6 +3,7 @@
 // the reference implementation. The scenarios every filter runs are in test_filter_scenarios.cpp.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 
@@ -291,4 +292,101 @@ TEST_CASE("vqf: on BROAD every trial is within 0.3 deg of the reference implemen
   const double n = static_cast<double>(std::size(reference));
   CHECK(std::abs(sum_default / n - sum_reference / n) < 0.01);
   CHECK(std::abs(sum_settled / n - sum_reference / n) < 0.1);
+}
+
+namespace {
+
+/// Whether every attitude of `estimates` is finite and of unit norm.
+bool all_finite_unit(const std::vector<Quat>& estimates) {
+  return std::all_of(estimates.begin(), estimates.end(),
+                     [](const Quat& q) { return q.coeffs().allFinite() && std::abs(q.norm() - 1.0) < 1e-9; });
+}
+
+/// A turning trial at `rate_hz` with a fresh magnetometer sample every `mag_every` samples.
+Trial turning_trial_at(double rate_hz, int mag_every = 1, double duration_s = 20.0) {
+  SyntheticOptions o = base_options(duration_s);
+  o.rate_hz = rate_hz;
+  o.mag_every = mag_every;
+  o.initial_attitude = quat_from_euler(0.2, -0.1, 0.5);
+  o.body_rate_rad_s = [](double t) { return Vec3(0.5 * std::sin(t), 0.4 * std::cos(0.7 * t), 0.6); };
+  return make_synthetic_trial(o);
+}
+
+}  // namespace
+
+TEST_CASE("vqf: a low-pass cut-off above the Nyquist frequency passes its input instead of diverging",
+          "[vqf][hostile]") {
+  // rest_filter_tau_s at its lower bounds puts f_c = sqrt(2)/(2 pi tau) (22.5 Hz at 0.01 s,
+  // 11.3 Hz at 0.02 s) above half these rates: the bilinear design's poles left the unit
+  // circle, the rest-detection references grew without bound and the estimate became NaN.
+  for (const auto& [tau_s, rate_hz] : {std::pair{0.01, 28.6}, {0.01, 40.8}, {0.02, 14.3}}) {
+    INFO("rest_filter_tau_s " << tau_s << " at " << rate_hz << " Hz");
+    VqfParams p;
+    p.rest_filter_tau_s = tau_s;
+    const Trial trial = turning_trial_at(rate_hz, 1, 120.0);
+    Vqf vqf(p, trial.sensor);
+    std::vector<Quat> estimates;
+    double largest_deviation = 0.0;
+    run_with(vqf, trial, trial.truth.front(), [&](std::size_t, Vqf& f) {
+      estimates.push_back(f.attitude());
+      const double d = std::sqrt(f.state().rest_gyr_deviation2) + std::sqrt(f.state().rest_acc_deviation2);
+      largest_deviation = std::max(largest_deviation, std::isfinite(d) ? d : 1e300);
+    });
+    CHECK(all_finite_unit(estimates));
+    // The references pass the input through (a cut-off above every frequency the samples
+    // hold): no deviation from them at all, where the diverging ones reached 1e300.
+    CHECK(largest_deviation == 0.0);
+    // And the estimate is still an estimate: the paper's defaults give about 0.1 deg on this
+    // turn; 2 deg separates tracking from a lost estimate.
+    CHECK(compute_metrics(trial, estimates).inclination_rmse_deg < 2.0);
+  }
+}
+
+TEST_CASE("vqf: a 6 Hz magnetometer keeps the field norm it sees finite and near the true one", "[vqf][hostile]") {
+  // mag_current_tau_s = 0.05 s is a 4.5 Hz cut-off, above a 6 Hz magnetometer's 3 Hz
+  // Nyquist frequency: the norm/dip low-pass diverged (mag_norm 2e136) and every field was
+  // called disturbed.
+  const Trial trial = turning_trial_at(102.0, 17);  // magnetometer at 6 Hz
+  REQUIRE(trial.sensor.mag_rate_hz == Approx(6.0));
+  Vqf vqf(VqfParams{}, trial.sensor);
+  const auto signals = vqf.diagnostic_signals();
+  const auto at = std::find_if(signals.begin(), signals.end(),
+                               [](const DiagnosticSignal& s) { return std::string(s.name) == "mag_norm"; });
+  REQUIRE(at != signals.end());
+  std::vector<double> values(signals.size());
+  const double field = trial.sensor.field_norm;
+  double lowest = 1e300, highest = 0.0;
+  run_with(vqf, trial, trial.truth.front(), [&](std::size_t, Vqf& f) {
+    f.read_diagnostics(values);
+    const double norm = values[static_cast<std::size_t>(at - signals.begin())];
+    lowest = std::min(lowest, std::isfinite(norm) ? norm : 0.0);
+    highest = std::max(highest, std::isfinite(norm) ? norm : 1e300);
+  });
+  // Passed through unfiltered, it is the measured norm: the true one within the 0.2 uT noise.
+  CHECK(lowest > 0.98 * field);
+  CHECK(highest < 1.02 * field);
+  CHECK(vqf.state().mag_ref_norm == Approx(field).epsilon(0.02));
+}
+
+TEST_CASE("vqf: rates near zero and a 1e300 rad/s gyro sample give a finite unit attitude", "[vqf][hostile]") {
+  const FilterInfo& info = builtin_registry().get("vqf");
+  const Trial base = turning_trial_at(100.0);
+  SECTION("rates of 0.5 Hz and 1e-300 Hz") {
+    for (const double rate_hz : {0.5, 1e-300}) {
+      INFO("rate " << rate_hz << " Hz");
+      Trial t = base;
+      t.sensor.imu_rate_hz = rate_hz;
+      t.sensor.mag_rate_hz = rate_hz;
+      for (std::size_t i = 0; i < t.samples.size(); ++i) t.samples[i].t = static_cast<double>(i) / rate_hz;
+      CHECK(all_finite_unit(run_filter(info, info.defaults(), t, InitMode::kTruth)));
+    }
+  }
+  SECTION("one gyro sample of 1e300 rad/s") {
+    Trial t = base;
+    t.samples[500].gyr = Vec3(1e300, 0.0, 0.0);
+    const auto estimates = run_filter(info, info.defaults(), t, InitMode::kTruth);
+    CHECK(all_finite_unit(estimates));
+    // The sample is skipped (the attitude held over its step): the run stays on track.
+    CHECK(compute_metrics(t, estimates).total_rmse_deg < 2.0);
+  }
 }

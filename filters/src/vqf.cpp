@@ -79,7 +79,10 @@ Quat Vqf::attitude() const { return magnetometer_ ? state_.quat_9d : state_.quat
 
 void Vqf::step(const MargSample& sample, double dt) {
   VqfState& s = state_;
-  if (sample.gyr.allFinite()) update_gyr(sample.gyr, dt);
+  // A rate whose squared norm overflows (1e300 rad/s) is no rate: its rest-filter deviation
+  // and rotation angle would be infinite, and sin/cos of that NaN. Skipped like a NaN one,
+  // the attitude held, as madgwick and mekf hold theirs.
+  if (sample.gyr.allFinite() && std::isfinite(sample.gyr.squaredNorm())) update_gyr(sample.gyr, dt);
   // The 6D attitude of this step, formed once (update_acc forms it after its correction).
   if (!(usable_vector(sample.acc) && std::isfinite(sample.acc.squaredNorm()) && update_acc(sample.acc)))
     s.quat_6d = s.acc_quat * s.gyr_quat;
@@ -106,8 +109,10 @@ void Vqf::update_gyr(const Vec3& gyr, double dt) {
   }
 
   // Strapdown integration (Sec. 3.1): q_gyr ← q_gyr ⊗ exp(½ (ω − b̂) Δt), exact for a rate
-  // held over the step.
-  if (dt > 0.0) s.gyr_quat = renormalized(s.gyr_quat * quat_exp((gyr - s.gyro_bias_rad_s) * dt));
+  // held over the step. A rotation whose squared angle overflows (a huge step at a rate near
+  // zero) has no direction left to integrate: held as well.
+  const Vec3 rotation = (gyr - s.gyro_bias_rad_s) * dt;
+  if (dt > 0.0 && std::isfinite(rotation.squaredNorm())) s.gyr_quat = renormalized(s.gyr_quat * quat_exp(rotation));
 }
 
 bool Vqf::update_acc(const Vec3& acc) {

@@ -14,7 +14,9 @@ struct ButterworthCoefficients {
   double tau_s = 0.0;     ///< time constant τ, s
   double sample_s = 0.0;  ///< sampling time, s
 };
-/// The coefficients for time constant `tau_s` at sampling time `sample_s` (both > 0).
+/// The coefficients for time constant `tau_s` at sampling time `sample_s` (both > 0). Where the
+/// cut-off reaches the Nyquist frequency (f_c T ≥ ½, beyond the design's range) they are those of
+/// the identity, b₀ = 1 and the rest 0: the design's limit there, and stable at every τ and T.
 ButterworthCoefficients butterworth_coefficients(double tau_s, double sample_s);
 
 /// The state of one such filter on N channels (direct form II transposed). Before it runs,
