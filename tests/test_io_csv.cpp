@@ -5,6 +5,7 @@
 #include "afckf/core/io.hpp"
 #include "afckf/io/trial.hpp"
 #include "afckf/core/synthetic.hpp"
+#include "afckf/core/text.hpp"
 #include "test_support.hpp"
 
 using namespace afckf;
@@ -203,4 +204,54 @@ TEST_CASE("estimates CSV and atomic writes", "[io][csv]") {
   CHECK_FALSE(std::filesystem::exists(path + ".tmp"));
   CHECK_THROWS_AS(write_estimates_csv({0.0}, {}, path), std::invalid_argument);
   std::filesystem::remove_all(dir);
+}
+
+namespace {
+/// A 6D CSV of `rows` samples at `rate_hz` after `header_lines`.
+std::string csv_at_rate(const std::string& header_lines, double rate_hz, int rows) {
+  std::string text = header_lines + kHeader;
+  for (int i = 0; i < rows; ++i) text += format_exact(i / rate_hz) + ",0,0,0,0,0,9.8\n";
+  return text;
+}
+}  // namespace
+
+TEST_CASE("CSV: a stated imu_rate_hz must agree with the time stamps within 5 %", "[io][csv][hostile]") {
+  // 0.5 Hz stated over 512 Hz stamps was taken as is: every filter then ran with a 2 s step.
+  expect_error(csv_at_rate("# imu_rate_hz = 0.5\n", 512.0, 20), "trial.csv:1: header key 'imu_rate_hz' = 0.5 Hz",
+               "median step 0.001953125 s, 512 Hz");
+  expect_error(csv_at_rate("# gyro_noise_rad_s = 0.01\n# imu_rate_hz = 256\n", 512.0, 20), "trial.csv:2:",
+               "disagrees with the time stamps");
+  // Two-sided, 5 % either way of the stamps' rate.
+  CHECK(parse_csv_trial(csv_at_rate("# imu_rate_hz = 104.9\n", 100.0, 20), "trial.csv").sensor.imu_rate_hz == 104.9);
+  CHECK(parse_csv_trial(csv_at_rate("# imu_rate_hz = 95.1\n", 100.0, 20), "trial.csv").sensor.imu_rate_hz == 95.1);
+  expect_error(csv_at_rate("# imu_rate_hz = 105.1\n", 100.0, 20), "trial.csv:1:", "within 5 %");
+  expect_error(csv_at_rate("# imu_rate_hz = 94.9\n", 100.0, 20), "trial.csv:1:", "within 5 %");
+  // The median step: a dropped sample or a late one does not move it.
+  std::string gappy = "# imu_rate_hz = 100\n" + kHeader;
+  for (const double t : {0.0, 0.01, 0.02, 0.04, 0.05, 0.06, 0.075, 0.08, 0.09}) gappy += format_exact(t) + ",0,0,0,0,0,9.8\n";
+  CHECK(parse_csv_trial(gappy, "trial.csv").sensor.imu_rate_hz == 100.0);
+  // A single row has no step to compare with: the stated rate is all there is.
+  CHECK(parse_csv_trial("# imu_rate_hz = 0.5\n" + kHeader + "0,0,0,0,0,0,9.8\n", "trial.csv").sensor.imu_rate_hz == 0.5);
+}
+
+TEST_CASE("CSV: CR-only line endings and numbers beyond double's range are named as such", "[io][csv][hostile]") {
+  // Classic Mac OS line endings: one long line to an LF reader, which was called an empty
+  // file (its first line a comment) or an unknown column "acc_z\r0".
+  const std::string header = "t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\r";
+  const std::string rows = "0,0,0,0,0,0,9.8\r0.01,0,0,0,0,0,9.8\r";
+  expect_error("# imu_rate_hz = 100\r" + header + rows, "trial.csv:1: carriage return (CR) inside the line",
+               "CR-only line endings");
+  expect_error(header + rows, "trial.csv:1:", "CR-only line endings");
+  // A CR-only file too long for one line says why it is one line.
+  std::string big = header;
+  while (big.size() <= (std::size_t{1} << 20)) big += rows;
+  expect_error(big, "trial.csv:1: line longer than", "CR-only line endings are not read");
+  // CRLF stays accepted (the CR before the LF is the line ending).
+  CHECK(parse_csv_trial("t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\r\n0,0,0,0,0,0,9.8\r\n", "trial.csv").size() == 1);
+
+  // 1e400 is a number, only not one a double holds: it was called "not a number".
+  expect_error(kHeader + "0,0,0,0,1e400,0,9.8\n", "trial.csv:2:5: column 'acc_x': '1e400' is out of range");
+  expect_error(kHeader + "0,-1e400,0,0,0,0,9.8\n", "trial.csv:2:2", "'-1e400' is out of range");
+  expect_error("# gravity_m_s2 = 1e400\n" + kHeader + "0,0,0,0,0,0,9.8\n", "trial.csv:1:", "out of range");
+  expect_error(kHeader + "0,0,0,0,1e4x,0,9.8\n", "trial.csv:2:5", "'1e4x' is not a number");
 }

@@ -40,8 +40,14 @@ bool LineReader::refill() {
 }
 
 void LineReader::too_long() const {
+  // A text file with CR-only line endings (classic Mac OS) is one line to a reader that ends
+  // lines at LF: say so rather than suggest it is no text file.
+  const bool has_cr = pending_.find('\r') != std::string::npos || text_.find('\r') != std::string_view::npos;
   throw InputError(where_ + ":" + std::to_string(line_number_ + 1) + ": line longer than " +
-                   std::to_string(kMaxLineBytes) + " bytes (not a text file of this kind?)");
+                   std::to_string(kMaxLineBytes) + " bytes " +
+                   (has_cr ? "(it holds carriage returns: CR-only line endings are not read, lines must end with LF "
+                             "or CRLF)"
+                           : "(not a text file of this kind?)"));
 }
 
 bool LineReader::next(std::string_view& line) {
@@ -74,6 +80,14 @@ bool LineReader::next(std::string_view& line) {
   if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
   if (line_number_ == 1) line = strip_bom(line);
   return true;
+}
+
+double median_time_step_s(const std::vector<MargSample>& samples) {
+  std::vector<double> dts;
+  dts.reserve(samples.size() - 1);
+  for (std::size_t i = 1; i < samples.size(); ++i) dts.push_back(samples[i].t - samples[i - 1].t);
+  std::nth_element(dts.begin(), dts.begin() + dts.size() / 2, dts.end());
+  return dts[dts.size() / 2];
 }
 
 }  // namespace detail
@@ -171,13 +185,7 @@ std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estima
 void finish_sensor_description(Trial& trial, bool rate_given) {
   auto& s = trial.sensor;
   const auto n = trial.samples.size();
-  if (!rate_given && n >= 2) {
-    std::vector<double> dts;
-    dts.reserve(n - 1);
-    for (std::size_t i = 1; i < n; ++i) dts.push_back(trial.samples[i].t - trial.samples[i - 1].t);
-    std::nth_element(dts.begin(), dts.begin() + dts.size() / 2, dts.end());
-    s.imu_rate_hz = 1.0 / dts[dts.size() / 2];
-  }
+  if (!rate_given && n >= 2) s.imu_rate_hz = 1.0 / detail::median_time_step_s(trial.samples);
   if (s.has_mag && s.field_norm <= 0.0) {
     if (s.earth_field_enu.squaredNorm() > 0.0) {
       s.field_norm = s.earth_field_enu.norm();

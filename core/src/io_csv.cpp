@@ -71,6 +71,13 @@ constexpr SensorKey kSensorKeys[] = {
     {"mag_unit", "magnetometer unit (text)", 0.0, false, false},
 };
 
+/// How far a stated imu_rate_hz may lie from the rate of the time stamps, relative. A real
+/// clock is within 0.1 % of its nominal rate, a rounded rate (286 Hz for 285.7 Hz) within
+/// 1 %, and the median step shrugs off a host's jitter and dropped samples; a wrong rate
+/// (another stream's, a unit slip, a decimated file with the original header) is off by a
+/// factor of 1.5 or more.
+constexpr double kRateTolerance = 0.05;
+
 /// Header lines that are no sensor key are kept as metadata; a file with more is no trial.
 constexpr std::size_t kMaxMetadataLines = 1000;
 
@@ -129,6 +136,13 @@ class CsvTrialBuilder {
   }
 
   void add_line(std::string_view line, std::size_t line_no) {
+    // Lines end with LF or CRLF (the LineReader removes both). A CR left inside a line is a
+    // file with CR-only line endings (classic Mac OS), read as one long line: refused by name,
+    // not as an "empty file" (all of it one comment) or an unknown column "acc_z\r0".
+    if (line.find('\r') != std::string_view::npos)
+      fail(where_, line_no,
+           "carriage return (CR) inside the line: lines must end with LF or CRLF; CR-only line endings (classic "
+           "Mac OS) are not read (convert them, e.g. tr '\\r' '\\n')");
     const std::string_view trimmed = trim(line);
     if (trimmed.empty()) return;
     if (trimmed[0] == '#') return add_comment(trimmed.substr(1), line_no);
@@ -140,11 +154,27 @@ class CsvTrialBuilder {
   Trial finish() {
     if (!have_header_) throw InputError(where_ + ": empty file (no header line)");
     if (trial_.samples.empty()) throw InputError(where_ + ": no data rows after the header");
+    if (rate_given_) check_rate_against_time_stamps();
     finish_sensor_description(trial_, rate_given_);
     return std::move(trial_);
   }
 
  private:
+  /// A stated imu_rate_hz must be the rate of the time stamps (their median step), within
+  /// kRateTolerance: every filter takes its nominal step, and its filter constants, from the
+  /// stated rate, so a wrong one (0.5 for 512 Hz stamps) silently detunes them all.
+  void check_rate_against_time_stamps() const {
+    if (trial_.samples.size() < 2) return;  // no step to compare with
+    const double step_s = detail::median_time_step_s(trial_.samples);
+    const double stamps_hz = 1.0 / step_s;
+    const double stated_hz = trial_.sensor.imu_rate_hz;
+    if (std::abs(stated_hz - stamps_hz) <= kRateTolerance * stamps_hz) return;
+    fail(where_, key_lines_.at("imu_rate_hz"),
+         "header key 'imu_rate_hz' = " + format_exact(stated_hz) + " Hz disagrees with the time stamps (median step " +
+             format_exact(step_s) + " s, " + format_exact(stamps_hz) + " Hz; they must agree within " +
+             format_exact(100.0 * kRateTolerance) + " %): correct it, or remove it to take the rate from the stamps");
+  }
+
   void add_comment(std::string_view text, std::size_t line_no) {
     if (have_header_) fail(where_, line_no, "comment lines are only allowed before the header");
     const std::string_view body = trim(text);

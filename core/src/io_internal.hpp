@@ -5,6 +5,7 @@
 #include <istream>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "afckf/core/types.hpp"
 
@@ -50,5 +51,9 @@ class LineReader {
   std::size_t line_number_ = 0;
   bool eof_ = false;
 };
+
+/// The median of the steps between successive time stamps of `samples` (at least two): the
+/// rate a recording was taken at, whatever a few dropped or late samples do to the mean.
+double median_time_step_s(const std::vector<MargSample>& samples);
 
 }  // namespace afckf::detail

@@ -32,6 +32,11 @@ std::string number_error(std::string_view text) {
   if (!unsigned_text.empty() && unsigned_text.front() == '+') unsigned_text.remove_prefix(1);
   const auto [end, error] = std::from_chars(unsigned_text.data(), unsigned_text.data() + unsigned_text.size(), value);
   const bool whole = error == std::errc() && end == unsigned_text.data() + unsigned_text.size();
+  // from_chars reports a number beyond double's range ("1e400", "-1e400"; "1e-400", which
+  // would round to zero) as result_out_of_range: a number, only not one a double holds.
+  const bool out_of_range =
+      error == std::errc::result_out_of_range && end == unsigned_text.data() + unsigned_text.size();
+  if (out_of_range) return "'" + shown + "' is out of range (beyond what a double holds)";
   return "'" + shown +
          (whole && !unsigned_text.empty() && !std::isfinite(value) ? "' is not finite" : "' is not a number");
 }

@@ -21,7 +21,8 @@ std::string_view trim(std::string_view text);
 std::optional<double> parse_real(std::string_view text);
 
 /// Why parse_real rejected `text`, for a message: "'<text>' is not finite" when it reads as
-/// an infinity or a NaN, otherwise "'<text>' is not a number" (the text as an excerpt).
+/// an infinity or a NaN, "'<text>' is out of range (...)" when it is a number beyond double's
+/// range (1e400, 1e-400), otherwise "'<text>' is not a number" (the text as an excerpt).
 std::string number_error(std::string_view text);
 
 /// 2⁵³: every integer up to it is exact as a double, so counts and seeds that result files
