@@ -240,3 +240,126 @@ TEST_CASE("conformance: tracing changes no estimate", "[conformance]") {
   CHECK(bitwise_equal(plain, traced));
   CHECK(trace.values.size() == trace.signals.size() * trial.size());
 }
+
+namespace {
+
+/// The parameter sets of the bounds sweep: the defaults, each parameter at its lower and
+/// at its upper bound with the others at their defaults, and all at their lower, all at
+/// their upper bounds, each with a label.
+std::vector<std::pair<std::string, ParamSet>> bound_parameter_sets(const FilterInfo& info) {
+  std::vector<std::pair<std::string, ParamSet>> sets{{"defaults", info.defaults()}};
+  ParamSet all_lower = info.defaults(), all_upper = info.defaults();
+  for (const ParamSpec& spec : info.schema) {
+    for (const auto& [label, value] : {std::pair{"lower", spec.lower}, {"upper", spec.upper}}) {
+      ParamSet p = info.defaults();
+      p.set(spec.name, value);
+      sets.emplace_back(spec.name + " at its " + label + " bound", std::move(p));
+    }
+    all_lower.set(spec.name, spec.lower);
+    all_upper.set(spec.name, spec.upper);
+  }
+  sets.emplace_back("all at their lower bounds", std::move(all_lower));
+  sets.emplace_back("all at their upper bounds", std::move(all_upper));
+  return sets;
+}
+
+/// `n` samples at `rate_hz` of a smooth tumble (gravity and field consistent with it), the
+/// magnetometer fresh at `mag_rate_hz` (none when 0), with extreme samples spliced in: huge
+/// and infinite gyro, NaN and infinite components, zero and huge accelerometer and
+/// magnetometer.
+std::vector<MargSample> extreme_samples(double rate_hz, double mag_rate_hz, std::size_t n) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  const Vec3 gravity_up(0.0, 0.0, kStandardGravity), field(0.0, 19.0, -45.0);
+  std::vector<MargSample> out(n);
+  Quat q = quat_from_euler(0.3, -0.2, 1.0);
+  long last_mag_slot = -1;
+  for (std::size_t i = 0; i < n; ++i) {
+    MargSample& s = out[i];
+    s.t = static_cast<double>(i) / rate_hz;
+    s.gyr = Vec3(0.7 * std::sin(0.9 * s.t), 0.5 * std::cos(0.6 * s.t), 0.8);
+    s.acc = rotate_earth_to_body(q, gravity_up);
+    s.mag = mag_rate_hz > 0.0 ? rotate_earth_to_body(q, field) : Vec3::Zero();
+    const long mag_slot = static_cast<long>(std::floor(s.t * mag_rate_hz));
+    s.mag_fresh = mag_rate_hz > 0.0 && mag_slot != last_mag_slot;
+    if (s.mag_fresh) last_mag_slot = mag_slot;
+    q = quat_multiply(q, quat_exp(s.gyr / rate_hz));
+    switch (i % 40) {
+      case 5: s.gyr = Vec3(1e300, 0.0, 0.0); break;
+      case 7: s.gyr = Vec3(1e150, -1e150, 1e150); break;  // huge, but its squared norm finite
+      case 9: s.gyr.x() = inf; break;
+      case 11: s.gyr.y() = nan; break;
+      case 13: s.acc.setZero(); break;
+      case 15:
+        s.mag.setZero();
+        s.mag_fresh = mag_rate_hz > 0.0;
+        break;
+      case 17: s.acc = Vec3(0.0, 1e300, 0.0); break;
+      case 19:
+        s.mag = Vec3(1e300, 0.0, 0.0);
+        s.mag_fresh = mag_rate_hz > 0.0;
+        break;
+      case 21: s.acc.z() = nan; break;
+      case 23: s.acc.x() = -inf; break;
+      case 25:
+        s.mag.y() = inf;
+        s.mag_fresh = mag_rate_hz > 0.0;
+        break;
+      case 27:
+        s.gyr.setZero();
+        s.acc.setZero();
+        s.mag.setZero();
+        break;
+      default: break;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("conformance: finite unit attitude at every parameter bound, sample rate and extreme sample",
+          "[conformance][bounds]") {
+  // From 1 Hz to 10 kHz; 14.3, 28.6 and 40.8 Hz put the fastest low-pass filters' cut-offs
+  // near and above the Nyquist frequency. The magnetometer at the IMU rate, at 6 Hz, at 1 Hz
+  // or absent. 120 samples: enough for the filters' start phases at the slow rates and for a
+  // diverging recursion to overflow, short enough for CI.
+  const double rates_hz[] = {1.0, 10.0, 14.3, 28.6, 40.8, 100.0, 512.0, 10000.0};
+  constexpr std::size_t kSteps = 120;
+  const Registry& registry = builtin_registry();
+  const std::string name = GENERATE_COPY(from_range(registry.names()));
+  const FilterInfo& info = registry.get(name);
+  std::size_t runs = 0, refused = 0;
+  for (const double rate_hz : rates_hz) {
+    for (const double mag_rate_wanted : {rate_hz, 6.0, 1.0, 0.0}) {
+      const double mag_rate_hz = std::min(mag_rate_wanted, rate_hz);
+      SensorDescription sensor = sensor_for(mag_rate_hz > 0.0);
+      sensor.imu_rate_hz = rate_hz;
+      sensor.mag_rate_hz = mag_rate_hz;
+      const auto samples = extreme_samples(rate_hz, mag_rate_hz, kSteps);
+      for (const auto& [label, values] : bound_parameter_sets(info)) {
+        // A combination the filter's relations refuse is refused with a message (checked
+        // elsewhere); every per-parameter bound must be accepted.
+        if (info.check_relations && !info.check_relations(values).empty()) {
+          ++refused;
+          continue;
+        }
+        auto est = info.make(values, sensor);
+        est->reset(quat_from_euler(0.1, 0.2, 0.3));
+        std::size_t first_bad = kSteps;
+        for (std::size_t i = 0; i < samples.size() && first_bad == kSteps; ++i) {
+          est->update(samples[i]);
+          const Quat q = est->attitude();
+          if (!q.coeffs().allFinite() || std::abs(q.norm() - 1.0) > 1e-6) first_bad = i;
+        }
+        ++runs;
+        if (first_bad != kSteps) {
+          FAIL_CHECK(name << ", " << label << ", " << rate_hz << " Hz, magnetometer " << mag_rate_hz
+                          << " Hz: bad attitude at sample " << first_bad << " (case " << first_bad % 40 << ")");
+        }
+      }
+    }
+  }
+  INFO(name << ": " << runs << " runs, " << refused << " combinations refused by the relations check");
+  CHECK(runs > 0);
+}
