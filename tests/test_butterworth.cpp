@@ -35,3 +35,32 @@ TEST_CASE("butterworth: unit DC gain, -3 dB at the cut-off, and a start at the m
   for (int i = 0; i < 100; ++i) CHECK(constant.step(Eigen::Matrix<double, 1, 1>(7.0), c)[0] == Approx(7.0));
   CHECK(constant.running);
 }
+
+TEST_CASE("butterworth: a cut-off at or above the Nyquist frequency is the identity, stable below it",
+          "[butterworth][hostile]") {
+  // f_c T = sqrt(2)/(2 pi tau) T. At f_c T >= 1/2 tan(pi f_c T) is infinite or negative: the
+  // design's poles lay outside the unit circle (tau = 0.01 s at 28.6 Hz: f_c T = 0.79).
+  for (const auto& [tau, sample] : {std::pair{0.01, 1.0 / 28.6}, {0.01, 1.0 / 40.8}, {0.02, 1.0 / 14.3},
+                                    {0.05, 1.0 / 6.0}, {0.5, 2.0}, {3.0, 1e300}}) {
+    INFO("tau " << tau << " s, T " << sample << " s");
+    const ButterworthCoefficients c = butterworth_coefficients(tau, sample);
+    CHECK(c.b0 == 1.0);
+    CHECK(c.b1 == 0.0);
+    CHECK(c.b2 == 0.0);
+    CHECK(c.a1 == 0.0);
+    CHECK(c.a2 == 0.0);
+    ButterworthLowPass<1> lp;
+    for (int i = 0; i < 1000; ++i) CHECK(lp.step(Eigen::Matrix<double, 1, 1>(i % 7), c)[0] == Approx(i % 7));
+  }
+  // Just below 1/2 the design is kept, and its poles (radius sqrt(a2) for the complex pair)
+  // are inside the unit circle.
+  for (const double cycles : {0.3, 0.45, 0.499}) {
+    const double tau = std::sqrt(2.0) / (2.0 * kPi * cycles * 0.01);
+    const ButterworthCoefficients c = butterworth_coefficients(tau, 0.01);
+    INFO("f_c T " << cycles);
+    CHECK(c.b0 < 1.0);
+    CHECK(c.a2 > 0.0);
+    CHECK(c.a2 < 1.0);
+    CHECK(c.a1 * c.a1 < 4.0 * c.a2 + 1e-12);  // complex (or double) pair: |pole|^2 = a2
+  }
+}
