@@ -7,6 +7,7 @@
 #include <set>
 #include <string>
 
+#include "afckf/core/metrics.hpp"
 #include "afckf/core/runner.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
@@ -362,4 +363,32 @@ TEST_CASE("conformance: finite unit attitude at every parameter bound, sample ra
   }
   INFO(name << ": " << runs << " runs, " << refused << " combinations refused by the relations check");
   CHECK(runs > 0);
+}
+
+TEST_CASE("conformance: one 1e300 rad/s gyro sample leaves every diagnostic finite and the estimate on track",
+          "[conformance][hostile]") {
+  // A rate whose squared norm overflows is no rate: mekf's transition matrix became NaN and
+  // its covariance stayed NaN for good (every later update refused: gyro-only from there),
+  // afckf's gradient step size became infinite, vqf's attitude NaN.
+  const Registry& registry = builtin_registry();
+  const std::string name = GENERATE_COPY(from_range(registry.names()));
+  INFO("filter " << name);
+  const FilterInfo& info = registry.get(name);
+  const Trial clean = smooth_trial();
+  Trial spiked = clean;
+  spiked.samples[500].gyr = Vec3(1e300, 0.0, 0.0);
+  auto est = info.make(info.defaults(), spiked.sensor);
+  DiagnosticTrace trace;
+  const auto estimates = run_estimator(*est, spiked, spiked.truth.front(), trace);
+  const auto bad = std::find_if(trace.values.begin(), trace.values.end(), [](double v) { return !std::isfinite(v); });
+  if (bad != trace.values.end()) {
+    const auto at = static_cast<std::size_t>(bad - trace.values.begin());
+    FAIL_CHECK("non-finite " << trace.signals[at % trace.signals.size()].name << " at sample "
+                             << at / trace.signals.size());
+  }
+  // The one skipped sample (5 ms of a 1 rad/s turn held) costs little: the RMSE stays within
+  // 0.5 deg of the clean run's (each filter's own accuracy is checked elsewhere).
+  const double clean_rmse =
+      compute_metrics(clean, run_filter(info, info.defaults(), clean, InitMode::kTruth)).total_rmse_deg;
+  CHECK(std::abs(compute_metrics(spiked, estimates).total_rmse_deg - clean_rmse) < 0.5);
 }

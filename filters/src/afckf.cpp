@@ -64,8 +64,10 @@ void Afckf::step(const MargSample& sample, double dt) {
 
   const Vec4 q_prev = state_.q;  // q_{t−1}
   last.q_previous = q_prev;
-  // An unusable (non-finite) gyro sample is skipped: zero rate, the attitude is held.
-  const bool gyro_usable = sample.gyr.allFinite();
+  // An unusable gyro sample is skipped: zero rate, the attitude is held. Unusable: not
+  // finite, or so large that its squared norm overflows (1e300 rad/s), which made the
+  // gradient step size μ infinite.
+  const bool gyro_usable = sample.gyr.allFinite() && std::isfinite(sample.gyr.squaredNorm());
   const Vec3 gyro = gyro_usable ? sample.gyr : Vec3::Zero();
   Vec3 rate = gyro_usable ? Vec3(gyro - state_.gyro_bias_rad_s) : Vec3::Zero();
 

@@ -277,8 +277,12 @@ void Mekf::step(const MargSample& sample, double dt) {
   s.last_heading_variance = 0.0;
 
   // (1)-(3). Without a usable rate the attitude is held (ω̂ = 0) while P still grows: time
-  // passes and the gyro's noise and the bias walk with it.
-  const Vec3 rate = sample.gyr.allFinite() ? Vec3(sample.gyr - s.gyro_bias_rad_s) : Vec3::Zero();
+  // passes and the gyro's noise and the bias walk with it. A rate whose rotation over the
+  // step has an overflowing squared angle (a 1e300 rad/s sample, or the nominal step of a
+  // rate near zero) is no usable rate either: its transition matrix is NaN, and through it P
+  // stayed NaN for good, every later update refused.
+  Vec3 rate = sample.gyr.allFinite() ? Vec3(sample.gyr - s.gyro_bias_rad_s) : Vec3::Zero();
+  if (!std::isfinite((rate * dt).squaredNorm())) rate.setZero();
   predict(rate, dt);
 
   const double acc_norm = sample.acc.norm();
