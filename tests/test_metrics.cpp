@@ -1,6 +1,9 @@
 // Metrics on hand-computed cases.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+#include <limits>
+
 #include "afckf/core/metrics.hpp"
 
 using namespace afckf;
@@ -113,4 +116,69 @@ TEST_CASE("the streaming accumulator on hand-computed errors", "[metrics]") {
   CHECK(s.inclination_rmse_deg == r.inclination_rmse_deg);
 
   CHECK_THROWS_WITH(MetricsAccumulator().result(), Catch::Contains("no samples"));
+}
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// Every metric of `m` is NaN: a failed run carries no number a caller could take for an error.
+void check_all_nan(const ErrorMetrics& m) {
+  for (double v : {m.euler_rms_deg.roll, m.euler_rms_deg.pitch, m.euler_rms_deg.yaw, m.euler_var_deg2.roll,
+                   m.euler_var_deg2.pitch, m.euler_var_deg2.yaw, m.total_rmse_deg, m.heading_rmse_deg,
+                   m.inclination_rmse_deg})
+    CHECK(std::isnan(v));
+}
+}  // namespace
+
+TEST_CASE("an all-NaN estimate is a failed run, not a 0 degree error", "[metrics][nonfinite]") {
+  // acos(min(1, NaN)) is acos(1) = 0: without the check every BROAD error of NaN was 0°.
+  const Trial t = trial_with_truth(std::vector<Quat>(5, quat_from_euler(0.1, 0.2, 0.3)));
+  const ErrorMetrics m = compute_metrics(t, std::vector<Quat>(5, Quat(kNaN, kNaN, kNaN, kNaN)));
+  CHECK(m.samples == 5);
+  CHECK(m.failed_samples == 5);
+  CHECK(m.failed());
+  check_all_nan(m);
+  CHECK(failure_text(m) == "failed (5 of 5 estimates non-finite or not unit)");
+}
+
+TEST_CASE("a partly NaN estimate counts exactly its evaluated NaN samples", "[metrics][nonfinite]") {
+  std::vector<Quat> truth(10, Quat::Identity()), est(10, quat_from_euler(0, 0, 1 * kRadPerDeg));
+  Trial t = trial_with_truth(truth);
+  t.eval = {0, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+  est[0] = Quat(kNaN, 0, 0, 0);                   // not evaluated: does not count
+  est[3] = Quat(1, kNaN, 0, 0);                   // one NaN component is enough
+  est[7] = Quat(std::numeric_limits<double>::infinity(), 0, 0, 0);
+  est[9] = Quat(kNaN, kNaN, kNaN, kNaN);
+  const ErrorMetrics m = compute_metrics(t, est);
+  CHECK(m.samples == 9);
+  CHECK(m.failed_samples == 3);
+  check_all_nan(m);
+  // The streaming form agrees, with any selection (the tuner's objective uses one).
+  MetricSelection broad_only;
+  broad_only.euler_rms = broad_only.euler_variance = false;
+  MetricsAccumulator some(broad_only);
+  for (std::size_t i = 0; i < t.size(); ++i) some.add(t, i, est[i]);
+  CHECK(some.failed_samples() == 3);
+  CHECK(std::isnan(some.result().total_rmse_deg));
+  CHECK(std::isnan(some.result().inclination_rmse_deg));
+}
+
+TEST_CASE("a zero or non-unit estimate fails; round-off within the tolerance is scored", "[metrics][nonfinite]") {
+  const std::vector<Quat> truth(4, Quat::Identity());
+  // Zero (normalized() of it is NaN or identity, depending on Eigen), twice unit, half unit.
+  for (const Quat& bad : {Quat(0, 0, 0, 0), Quat(2, 0, 0, 0), Quat(0.5, 0, 0, 0),
+                          Quat(1 + 2 * kEstimateNormTolerance, 0, 0, 0)}) {
+    INFO("norm " << bad.norm());
+    std::vector<Quat> est(4, Quat::Identity());
+    est[2] = bad;
+    const ErrorMetrics m = compute_metrics(trial_with_truth(truth), est);
+    CHECK(m.failed_samples == 1);
+    check_all_nan(m);
+  }
+  // 1 + tolerance/2 is round-off a filter may carry: scored, and as the normalised attitude.
+  std::vector<Quat> est(4, Quat::Identity());
+  est[2] = Quat(1 + 0.5 * kEstimateNormTolerance, 0, 0, 0);
+  const ErrorMetrics m = compute_metrics(trial_with_truth(truth), est);
+  CHECK_FALSE(m.failed());
+  CHECK(m.total_rmse_deg == Approx(0.0).margin(1e-9));
 }

@@ -1,6 +1,7 @@
 #include "afckf/core/metrics.hpp"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -24,9 +25,27 @@ AxisTriple euler_errors(const Quat& estimate, const Quat& reference) {
   return {wrap_pi(a.roll - b.roll), wrap_pi(a.pitch - b.pitch), wrap_pi(a.yaw - b.yaw)};
 }
 
+bool usable_estimate(const Quat& estimate) {
+  // A NaN norm fails the comparison as well: `!(… <= …)`, not `… > …`.
+  return estimate.coeffs().allFinite() && std::abs(estimate.norm() - 1.0) <= kEstimateNormTolerance;
+}
+
+std::string failure_text(const ErrorMetrics& m) {
+  return "failed (" + std::to_string(m.failed_samples) + " of " + std::to_string(m.samples) +
+         " estimates non-finite or not unit)";
+}
+
+std::string metrics_status(const ErrorMetrics& m) { return m.failed() ? "filter_failed" : "ok"; }
+
 MetricsAccumulator::MetricsAccumulator(MetricSelection selection) : selection_(selection) {}
 
 void MetricsAccumulator::add(const Quat& estimate, const Quat& truth) {
+  if (!usable_estimate(estimate)) {
+    // Counted, not scored: the sums of the others are unchanged, the result is NaN.
+    ++failed_;
+    ++n_;
+    return;
+  }
   if (selection_.euler_rms || selection_.euler_variance) {
     const AxisTriple e = euler_errors(estimate, truth);
     const std::array<double, 3> deg = {e.roll * kDegPerRad, e.pitch * kDegPerRad, e.yaw * kDegPerRad};
@@ -49,6 +68,13 @@ ErrorMetrics MetricsAccumulator::result() const {
   if (n_ == 0) throw std::invalid_argument("no samples marked for evaluation");
   ErrorMetrics m;
   m.samples = n_;
+  if (failed_ > 0) {
+    constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+    m.failed_samples = failed_;
+    m.euler_rms_deg = m.euler_var_deg2 = {nan, nan, nan};
+    m.total_rmse_deg = m.heading_rmse_deg = m.inclination_rmse_deg = nan;
+    return m;
+  }
   const double inv = 1.0 / static_cast<double>(n_);
   if (selection_.euler_rms)
     m.euler_rms_deg = {std::sqrt(sum_sq_[0] * inv), std::sqrt(sum_sq_[1] * inv), std::sqrt(sum_sq_[2] * inv)};

@@ -5,9 +5,20 @@
 // RMS = sqrt(mean e²) and variance = mean (e − mean e)² (population variance).
 // BROAD: q_err = q_est ⊗ q_ref* (earth frame); total 2·acos|w|, heading 2·atan(|z|/|w|),
 // inclination 2·acos(sqrt(w² + z²)); RMSE of each, degrees.
+//
+// Failed runs: an evaluated sample whose estimate is not finite, or whose norm is off 1 by
+// more than kEstimateNormTolerance, is a failed estimate, never a score (acos(min(1, NaN))
+// would be 0°). MetricsAccumulator counts such samples in ErrorMetrics::failed_samples, and
+// when there is one every metric of the result is NaN, so a consumer that reads a number
+// reads no error at all. Consumers test ErrorMetrics::failed() and show failure_text()
+// instead of numbers: `afckf eval`/`broad` mark the row "failed" in every format (exit 0,
+// like the sweep's filter_failed rows), tables show "failed" in a mean it enters, the
+// tuner's objective gives the parameter set its penalty and never returns it as the
+// result, and afckf.metrics in Python reports status "failed" with the count.
 
 #include <array>
 #include <cstddef>
+#include <string>
 #include <vector>
 
 #include "afckf/core/types.hpp"
@@ -18,14 +29,31 @@ struct AxisTriple {
   double roll = 0.0, pitch = 0.0, yaw = 0.0;
 };
 
+/// Tolerance on |q| − 1 of an estimate (that of truth quaternions, kTruthNormTolerance in
+/// io.hpp): a filter's attitude is a unit quaternion to round-off, one further off is broken.
+inline constexpr double kEstimateNormTolerance = 1e-3;
+
+/// True when `estimate` can be scored: finite, and of unit norm within kEstimateNormTolerance.
+bool usable_estimate(const Quat& estimate);
+
 struct ErrorMetrics {
   std::size_t samples = 0;            ///< samples evaluated
+  std::size_t failed_samples = 0;     ///< of them, with an estimate usable_estimate refuses
   AxisTriple euler_rms_deg;           ///< paper: RMS of Euler-angle errors, deg
   AxisTriple euler_var_deg2;          ///< paper: variance of Euler-angle errors, deg²
   double total_rmse_deg = 0.0;        ///< BROAD
   double heading_rmse_deg = 0.0;      ///< BROAD
   double inclination_rmse_deg = 0.0;  ///< BROAD
+
+  /// Some estimate failed: every metric above is NaN (see the top of this header).
+  bool failed() const { return failed_samples > 0; }
 };
+
+/// "failed (N of M estimates non-finite or not unit)", what outputs show for a failed run.
+std::string failure_text(const ErrorMetrics& metrics);
+/// The status of a run in the outputs' status field: "ok", or "filter_failed" when failed
+/// (the word the sweep's results use for a filter that gave no metrics).
+std::string metrics_status(const ErrorMetrics& metrics);
 
 /// BROAD error angles of one sample, radians.
 struct BroadErrors {
@@ -53,7 +81,7 @@ class MetricsAccumulator {
  public:
   explicit MetricsAccumulator(MetricSelection selection = {});
 
-  /// Adds one evaluated sample.
+  /// Adds one evaluated sample; an estimate usable_estimate refuses counts as failed.
   void add(const Quat& estimate, const Quat& truth);
   /// Adds sample i of `trial` when its evaluation mask marks it (trial.evaluated(i)).
   void add(const Trial& trial, std::size_t i, const Quat& estimate) {
@@ -62,7 +90,10 @@ class MetricsAccumulator {
 
   /// Samples added so far.
   std::size_t samples() const { return n_; }
-  /// The metrics of the samples added so far. Throws std::invalid_argument when none was.
+  /// Samples added so far whose estimate failed.
+  std::size_t failed_samples() const { return failed_; }
+  /// The metrics of the samples added so far (all NaN when one failed). Throws
+  /// std::invalid_argument when none was added.
   ErrorMetrics result() const;
 
  private:
@@ -71,9 +102,11 @@ class MetricsAccumulator {
   double total_sq_ = 0, heading_sq_ = 0, inclination_sq_ = 0;
   std::vector<std::array<double, 3>> euler_deg_;  // for the variance's second pass
   std::size_t n_ = 0;
+  std::size_t failed_ = 0;
 };
 
-/// Metrics of `estimates` against the trial's truth over its evaluation mask. Throws
+/// Metrics of `estimates` against the trial's truth over its evaluation mask (failed when an
+/// evaluated estimate is not finite or not unit, see the top of this header). Throws
 /// std::invalid_argument when the trial has no truth or the sizes differ.
 ErrorMetrics compute_metrics(const Trial& trial, const std::vector<Quat>& estimates);
 
