@@ -10,6 +10,7 @@
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "afckf/tuning/tuner.hpp"
+#include "failing_estimator.hpp"
 #include "test_support.hpp"
 
 using namespace afckf;
@@ -221,6 +222,64 @@ TEST_CASE("tuning: an invalid parameter combination gets the finite penalty", "[
   CHECK(s.best_train < 1e3);
   // The reported best is what the objective gives for the returned parameters.
   CHECK(objective.evaluate(s.best).value == s.best_train);
+}
+
+TEST_CASE("tuning: a run with NaN estimates is the worst objective, never an improvement", "[tuning][nonfinite]") {
+  // BROAD's errors of a NaN estimate were acos(min(1, NaN)) = 0°: a filter that broke at
+  // some setting scored a perfect 0 there, and tune reported "improvement 100 %".
+  const FilterInfo failing = test::failing_filter_info("failing", 0.5);  // NaN for k_acc < 0.5
+  const std::vector<Trial> trials{lively_trial(4, 3.0)};
+  ObjectiveOptions oo;
+  oo.metric = Metric::kBroadTotal;
+  oo.threads = 1;
+  ParamSet broken = failing.defaults();
+  broken.set("k_acc", 0.1);
+  std::size_t evaluated = 0;
+  for (std::size_t i = 0; i < trials[0].size(); ++i) evaluated += trials[0].evaluated(i) ? 1 : 0;
+  const std::string count = std::to_string(evaluated);
+  CHECK_THROWS_WITH(evaluate_trial(failing, broken, trials[0], oo.init, oo.metric, {1.0}),
+                    Catch::Contains("failed (" + count + " of " + count + " estimates non-finite"));
+  const Objective objective(failing, pointers(trials), oo);
+  const Evaluation e = objective.evaluate(broken);
+  CHECK_FALSE(e.valid);
+  CHECK(e.value == oo.invalid_penalty);
+  CHECK_THAT(e.invalid_reason, Catch::Contains("lively_4") && Catch::Contains("non-finite"));
+  const Evaluation good = objective.evaluate(failing.defaults());
+  REQUIRE(good.valid);
+  CHECK(good.value > 0.1);  // the tilt filter on a lively flight: some degrees, not 0
+  CHECK(good.value < 100.0);
+
+  // Every point of the box fails: the defaults (outside it, and sound) stay the result.
+  TunerOptions options;
+  options.objective = oo;
+  options.max_evals = 20;
+  options.free_names = {"k_acc"};
+  options.bounds = {"k_acc=0.01:0.4"};
+  const Summary s = tune(failing, pointers(trials), {}, options);
+  CHECK(s.best.get("k_acc") == 1.0);
+  CHECK(s.best_train == good.value);
+  CHECK(s.train_improvement() == 0.0);
+  CHECK(s.invalid_evaluations == s.evaluations - 1);
+  CHECK_THAT(s.brief_report(), Catch::Contains("improvement 0.00 %"));
+
+  // A start point that fails is no number to improve on; a sound point found is the result.
+  const FilterInfo failing_at_default = test::failing_filter_info("failing_at_default", 2.0);
+  options.bounds = {"k_acc=1:10"};
+  const Summary from_failed = tune(failing_at_default, pointers(trials), {}, options);
+  CHECK_FALSE(from_failed.initial_train_valid);
+  CHECK(from_failed.best.get("k_acc") >= 2.0);
+  CHECK(from_failed.best_train < 100.0);
+  CHECK(std::isnan(from_failed.train_improvement()));
+  CHECK_THAT(from_failed.brief_report(), Catch::Contains("train failed ->") && Catch::Contains("improvement n/a") &&
+                                             Catch::Contains("the defaults failed: lively_4: run failed ("));
+
+  // Nothing but failures: no parameter set is handed out as the tuned one.
+  const FilterInfo always_failing = test::failing_filter_info("always_failing", 100.0);
+  CHECK_THROWS_WITH(tune(always_failing, pointers(trials), {}, options),
+                    Catch::Contains("tuning always_failing: none of the ") &&
+                        Catch::Contains(" parameter sets tried gives a valid objective on the training trials (the "
+                                        "defaults: lively_4: run failed (") &&
+                        Catch::Contains("no parameters to write"));
 }
 
 TEST_CASE("tuning: recovers the best value of one AFCKF parameter from a perturbed start", "[tuning]") {

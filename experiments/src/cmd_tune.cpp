@@ -1,6 +1,7 @@
 // afckf tune: tune filter parameters against ground truth with NLopt.
 #include <boost/program_options.hpp>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -139,12 +140,15 @@ std::string summary_table(const std::vector<tuning::Summary>& runs) {
   std::ostringstream os;
   os << "| filter | train defaults | train tuned | train gain | test defaults | test tuned | test gain | "
         "evaluations | time s |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  // A value that is the penalty (a failed run) is no number to print, nor to improve on.
+  auto value = [](double v, bool valid) { return valid ? fixed(v, 4) : std::string("failed"); };
+  auto gain = [](double fraction) { return std::isfinite(fraction) ? fixed(100.0 * fraction, 2) + " %" : "n/a"; };
   for (const auto& r : runs) {
-    os << "| " << r.filter << " | " << fixed(r.initial_train, 4) << " | " << fixed(r.best_train, 4) << " | "
-       << fixed(100.0 * r.train_improvement(), 2) << " % | ";
+    os << "| " << r.filter << " | " << value(r.initial_train, r.initial_train_valid) << " | " << fixed(r.best_train, 4)
+       << " | " << gain(r.train_improvement()) << " | ";
     if (r.best_test)
-      os << fixed(*r.initial_test, 4) << " | " << fixed(*r.best_test, 4) << " | "
-         << fixed(100.0 * *r.test_improvement(), 2) << " % | ";
+      os << value(*r.initial_test, r.initial_test_valid) << " | " << value(*r.best_test, r.best_test_valid) << " | "
+         << gain(*r.test_improvement()) << " | ";
     else os << "– | – | – | ";
     os << r.evaluations << " | " << fixed(r.elapsed_s, 1) << " |\n";
   }

@@ -1,5 +1,6 @@
 #include "format.hpp"
 
+#include <cmath>
 #include <cstdio>
 
 #include "afckf/core/text.hpp"
@@ -12,7 +13,9 @@ std::string fixed(double v, int digits) {
   return buf;
 }
 
-std::string percent(double fraction) { return fixed(100.0 * fraction, 2) + " %"; }
+std::string percent(double fraction) { return std::isfinite(fraction) ? fixed(100.0 * fraction, 2) + " %" : "n/a"; }
+
+std::string objective_text(double v, bool valid, int digits) { return valid ? fixed(v, digits) : "failed"; }
 
 std::string range_text(double lo, double hi) {
   // Appended piece by piece: "[" + std::string prepends, which GCC 12's -Wrestrict misreads.

@@ -22,7 +22,10 @@ double evaluate_trial(const FilterInfo& filter, const ParamSet& params, const Tr
     if (trial.evaluated(i)) accumulator.add(estimator->attitude(), trial.truth[i]);
   }
   if (accumulator.samples() == 0) throw Error(trial.name + ": no samples marked for evaluation");
-  return trial_error(accumulator.result(), metric, weights);
+  const ErrorMetrics m = accumulator.result();
+  // A failed run is no score (its metrics are NaN): Objective::evaluate penalises it.
+  if (m.failed()) throw Error("run " + failure_text(m));
+  return trial_error(m, metric, weights);
 }
 
 std::vector<double> ObjectiveOptions::effective_weights() const {

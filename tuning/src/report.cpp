@@ -1,5 +1,6 @@
 // The reports of a tuning run: one line, Markdown, the trace CSV and the INI eval reads back.
 #include <algorithm>
+#include <limits>
 #include <sstream>
 
 #include "afckf/core/text.hpp"
@@ -10,24 +11,28 @@ namespace afckf::tuning {
 
 using detail::fixed;
 using detail::join_numbers;
+using detail::objective_text;
 using detail::percent;
 
 double Summary::train_improvement() const {
+  if (!initial_train_valid) return std::numeric_limits<double>::quiet_NaN();
   return initial_train != 0.0 ? (initial_train - best_train) / initial_train : 0.0;
 }
 
 std::optional<double> Summary::test_improvement() const {
   if (!initial_test || !best_test) return std::nullopt;
+  if (!initial_test_valid || !best_test_valid) return std::numeric_limits<double>::quiet_NaN();
   return *initial_test != 0.0 ? (*initial_test - *best_test) / *initial_test : 0.0;
 }
 
 std::string Summary::brief_report() const {
   std::ostringstream os;
-  os << filter << ": train " << fixed(initial_train, 4) << " -> " << fixed(best_train, 4) << " (improvement "
-     << percent(train_improvement()) << ")";
+  os << filter << ": train " << objective_text(initial_train, initial_train_valid, 4) << " -> "
+     << fixed(best_train, 4) << " (improvement " << percent(train_improvement()) << ")";
   if (best_test)
-    os << ", test " << fixed(*initial_test, 4) << " -> " << fixed(*best_test, 4) << " (improvement "
-       << percent(*test_improvement()) << ")";
+    os << ", test " << objective_text(*initial_test, initial_test_valid, 4) << " -> "
+       << objective_text(*best_test, best_test_valid, 4) << " (improvement " << percent(*test_improvement()) << ")";
+  if (!initial_train_valid) os << "; the defaults failed: " << initial_train_invalid_reason;
   os << "; " << evaluations << " evaluations in " << fixed(elapsed_s, 1) << " s (" << algorithm << ", metric " << metric
      << ")";
   return os.str();
@@ -54,11 +59,11 @@ void settings_table(const Summary& s, std::ostream& os) {
 
 void objective_tables(const Summary& s, std::ostream& os) {
   os << "\n## Objective\n\n| set | defaults | tuned | improvement |\n|---|---:|---:|---:|\n";
-  os << "| train | " << fixed(s.initial_train, 6) << " | " << fixed(s.best_train, 6) << " | "
-     << percent(s.train_improvement()) << " |\n";
+  os << "| train | " << objective_text(s.initial_train, s.initial_train_valid, 6) << " | " << fixed(s.best_train, 6)
+     << " | " << percent(s.train_improvement()) << " |\n";
   if (s.best_test)
-    os << "| test | " << fixed(*s.initial_test, 6) << " | " << fixed(*s.best_test, 6) << " | "
-       << percent(*s.test_improvement()) << " |\n";
+    os << "| test | " << objective_text(*s.initial_test, s.initial_test_valid, 6) << " | "
+       << objective_text(*s.best_test, s.best_test_valid, 6) << " | " << percent(*s.test_improvement()) << " |\n";
 
   os << "\n## Per trial\n\n| set | trial | defaults | tuned |\n|---|---|---:|---:|\n";
   auto rows = [&](const char* set, const std::vector<std::string>& names, const std::vector<double>& a,
@@ -115,10 +120,12 @@ std::string Summary::best_ini() const {
      << init << "\n";
   os << "algorithm " << algorithm << ", max evals " << max_evals << ", max time " << fixed(max_time_s, 1) << " s, seed "
      << seed << "\n";
-  os << "train objective: defaults " << format_exact(initial_train) << ", tuned " << format_exact(best_train) << " ("
+  os << "train objective: defaults " << (initial_train_valid ? format_exact(initial_train) : "failed") << ", tuned "
+     << format_exact(best_train) << " ("
      << train_trials.size() << " trials: " << join(train_trials, " ") << ")\n";
   if (best_test)
-    os << "test objective: defaults " << format_exact(*initial_test) << ", tuned " << format_exact(*best_test) << " ("
+    os << "test objective: defaults " << (initial_test_valid ? format_exact(*initial_test) : "failed") << ", tuned "
+       << (best_test_valid ? format_exact(*best_test) : "failed") << " ("
        << test_trials.size() << " trials: " << join(test_trials, " ") << ")\n";
   os << evaluations << " evaluations in " << fixed(elapsed_s, 1) << " s";
   return best.to_ini(os.str());
@@ -131,8 +138,10 @@ std::string CrossValidationSummary::report() const {
         "|---:|---|---:|---:|---:|---:|\n";
   for (std::size_t k = 0; k < runs.size(); ++k) {
     const Summary& r = runs[k];
-    os << "| " << k + 1 << " | " << join(r.test_trials, ", ") << " | " << fixed(r.initial_train, 4) << " | "
-       << fixed(r.best_train, 4) << " | " << fixed(*r.initial_test, 4) << " | " << fixed(*r.best_test, 4) << " |\n";
+    os << "| " << k + 1 << " | " << join(r.test_trials, ", ") << " | "
+       << objective_text(r.initial_train, r.initial_train_valid, 4) << " | " << fixed(r.best_train, 4) << " | "
+       << objective_text(*r.initial_test, r.initial_test_valid, 4) << " | "
+       << objective_text(*r.best_test, r.best_test_valid, 4) << " |\n";
   }
   const double gain =
       mean_initial_heldout != 0.0 ? (mean_initial_heldout - mean_best_heldout) / mean_initial_heldout : 0.0;

@@ -41,6 +41,7 @@ class Run {
   int evaluations() const { return static_cast<int>(summary_.trace.size()); }
   int evaluations_left() const { return options_.max_evals - evaluations(); }
   const std::vector<double>& best_unit() const { return best_unit_; }
+  bool best_valid() const { return best_valid_; }
 
   void set_phase(std::string phase) {
     phase_ = std::move(phase);
@@ -82,14 +83,18 @@ class Run {
   void record(const Evaluation& e, const ParamSet& params, const std::vector<double>& u) {
     const bool first = summary_.trace.empty();
     if (!e.valid) ++summary_.invalid_evaluations;
-    // Strictly better only: ties keep the earlier point, so the result is deterministic.
-    if (first || e.value < summary_.best_train) {
+    // A valid point beats any invalid one (a failed run's penalty is no score); among equals,
+    // strictly better only: ties keep the earlier point, so the result is deterministic.
+    if (first || (e.valid && !best_valid_) || (e.valid == best_valid_ && e.value < summary_.best_train)) {
+      best_valid_ = e.valid;
       summary_.best_train = e.value;
       summary_.best = params;
       summary_.best_train_per_trial = e.per_trial;
       best_unit_ = u;
     }
     if (first) {
+      summary_.initial_train_valid = e.valid;
+      summary_.initial_train_invalid_reason = e.invalid_reason;
       summary_.initial_train = e.value;
       summary_.initial_train_per_trial = e.per_trial;
     }
@@ -124,6 +129,7 @@ class Run {
   std::string phase_ = "defaults";
   std::string stop_reason_ = "forced stop";
   std::vector<double> best_unit_;
+  bool best_valid_ = false;
   double last_shown_s_ = 0.0;
   bool shown_once_ = false;
 };
@@ -206,6 +212,8 @@ void evaluate_on_test(const FilterInfo& filter, const std::vector<const Trial*>&
   const Evaluation best = test_objective.evaluate(s.best);
   s.initial_test = initial.value;
   s.best_test = best.value;
+  s.initial_test_valid = initial.valid;
+  s.best_test_valid = best.valid;
   s.initial_test_per_trial = initial.per_trial;
   s.best_test_per_trial = best.per_trial;
 }
@@ -228,6 +236,11 @@ Summary tune(const FilterInfo& filter, const std::vector<const Trial*>& train, c
   if (n > 0 && algorithm.local) s.local_termination = local_phase(run, algorithm, n);
   s.evaluations = run.evaluations();
   run.finish_progress();
+  // The penalty is no result: a set whose run failed is never handed out as the tuned one.
+  if (!run.best_valid())
+    throw Error("tuning " + filter.name + ": none of the " + std::to_string(s.evaluations) +
+                " parameter sets tried gives a valid objective on the training trials (the defaults: " +
+                s.initial_train_invalid_reason + "); no parameters to write");
 
   evaluate_on_test(filter, test, options, s);
   s.elapsed_s = run.elapsed();

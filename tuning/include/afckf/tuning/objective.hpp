@@ -8,8 +8,8 @@
 // errors are computed in parallel and summed in trial order, so the value does not depend
 // on the thread count (bitwise).
 //
-// Parameter sets the filter rejects (FilterInfo::validate) and non-finite errors get the
-// finite penalty `invalid_penalty` plus the normalised distance outside the bounds, so the
+// Parameter sets the filter rejects (FilterInfo::validate), failed runs (an estimate not
+// finite or not unit, metrics.hpp) and non-finite errors get the finite penalty `invalid_penalty` plus the normalised distance outside the bounds, so the
 // optimiser is steered back and never crashes.
 
 #include <memory>
@@ -28,8 +28,9 @@ namespace afckf::tuning {
 /// The weighted error of `filter` with `params` on one trial: equal to
 /// trial_error(compute_metrics(trial, run_filter(filter, params, trial, init)), ...) (the
 /// same MetricsAccumulator), but streamed (no estimate vector) and computing only the sums
-/// the metric needs. Throws like FilterInfo::make on invalid parameters and afckf::Error
-/// without truth.
+/// the metric needs. Throws like FilterInfo::make on invalid parameters, and afckf::Error
+/// without truth or when an evaluated estimate is not finite or not unit (a failed run,
+/// metrics.hpp), which Objective::evaluate turns into the penalty.
 double evaluate_trial(const FilterInfo& filter, const ParamSet& params, const Trial& trial, InitMode init,
                       Metric metric, const std::vector<double>& weights);
 

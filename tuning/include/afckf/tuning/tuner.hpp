@@ -87,6 +87,11 @@ struct Summary {
   ParamSet best;     ///< best parameters found (== initial when nothing better was seen)
   double initial_train = 0.0, best_train = 0.0;
   std::optional<double> initial_test, best_test;  ///< when test trials were given
+  /// False when that value is the penalty (Evaluation::valid): a set the filter refuses, or
+  /// a failed run (an estimate not finite or not unit). tune() never returns a summary whose
+  /// best training value is invalid, so `best` is always a set that ran.
+  bool initial_train_valid = true, initial_test_valid = true, best_test_valid = true;
+  std::string initial_train_invalid_reason;  ///< Evaluation::invalid_reason of the start point
   std::vector<double> initial_train_per_trial, best_train_per_trial;
   std::vector<double> initial_test_per_trial, best_test_per_trial;
 
@@ -99,7 +104,8 @@ struct Summary {
   std::string local_termination;   ///< NLopt's result of the local phase ("" if none)
   std::vector<TraceEntry> trace;
 
-  /// Relative improvement (initial − best)/initial on train / test, 0 when initial is 0.
+  /// Relative improvement (initial − best)/initial on train / test, 0 when initial is 0;
+  /// NaN when either value is the penalty (no error to improve on; reports print "n/a").
   double train_improvement() const;
   std::optional<double> test_improvement() const;
 
@@ -112,8 +118,10 @@ struct Summary {
 };
 
 /// Tunes `filter` on `train`, and evaluates the start and best points on `test` (may be
-/// empty). Throws afckf::Error on invalid options or search space; NLopt failures
-/// end a phase (its result is recorded) but the best point seen is still returned.
+/// empty). Throws afckf::Error on invalid options or search space, and when no point tried
+/// (the defaults included) gave a valid objective on `train`; NLopt failures end a phase
+/// (its result is recorded) but the best point seen is still returned. A valid point is
+/// always preferred to the penalty of an invalid one, whatever their values.
 Summary tune(const FilterInfo& filter, const std::vector<const Trial*>& train, const std::vector<const Trial*>& test,
              const TunerOptions& options);
 
