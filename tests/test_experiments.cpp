@@ -11,9 +11,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "ablate.hpp"
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/core/synthetic.hpp"
+#include "afckf/filters/builtin.hpp"
 #include "broad.hpp"
+#include "failing_estimator.hpp"
 #include "paper.hpp"
 #include "test_support.hpp"
 #include "trial_source.hpp"
@@ -295,6 +299,119 @@ TEST_CASE("broad steps: groups of trials.json in its order, restricted to the tr
     }
   }
   fs::remove_all(dir);
+}
+
+TEST_CASE("failed runs: eval and broad mark a filter whose estimates are NaN, in every format, never as 0",
+          "[experiments][broad][nonfinite]") {
+  // acos(min(1, NaN)) = 0: a filter that output NaN used to get BROAD errors of 0.000.
+  SyntheticOptions o;
+  o.name = "flight";
+  o.duration_s = 2.0;
+  o.rate_hz = 100.0;
+  o.body_rate_rad_s = [](double t) { return Vec3(0.3, 0.2 * t, 0.4); };
+  const std::vector<Trial> trials{make_synthetic_trial(o)};
+  const std::size_t n = trials[0].size();
+  Registry registry;
+  register_builtin_filters(registry);
+  registry.add(test::failing_filter_info("all_nan", 100.0));         // NaN throughout
+  registry.add(test::failing_filter_info("half_nan", 100.0, n / 2));  // NaN from the middle on
+  const std::vector<std::string> names = {"gyro", "all_nan", "half_nan"};
+  std::map<std::string, ParamSet> params;
+  for (const auto& f : names) params.emplace(f, registry.get(f).defaults());
+  Progress progress("", false);
+  // What `afckf eval` and `afckf broad` do per run: run_filter, then compute_metrics.
+  const cli::broad::Results results{
+      {"flight"}, names, cli::broad::run_filters(trials, registry, names, params, InitMode::kTruth, 1, progress)};
+  REQUIRE(results.rows.size() == 3);
+  CHECK_FALSE(results.rows[0].metrics.failed());
+  CHECK(results.rows[1].metrics.failed_samples == n);
+  CHECK(results.rows[2].metrics.failed_samples == n - n / 2);
+  const std::string all = std::to_string(n), half = std::to_string(n - n / 2);
+
+  const std::string md = cli::format_eval_markdown(results.rows);
+  INFO(md);
+  CHECK(contains(md, "| flight | all_nan | " + all + " | failed (" + all + " of " + all +
+                         " estimates non-finite or not unit) | – | – | – | – | – |\n"));
+  CHECK(contains(md, "| flight | half_nan | " + all + " | failed (" + half + " of " + all));
+  const std::string csv = cli::format_eval_csv(results.rows);
+  INFO(csv);
+  CHECK(contains(csv, "trial,filter,status,samples,failed_samples,roll_rms_deg,"));
+  CHECK(contains(csv, "\nflight,gyro,ok," + all + ",0,"));
+  CHECK(contains(csv, "\nflight,all_nan,filter_failed," + all + "," + all + ",,,,,,,,,\n"));
+  CHECK(contains(csv, "\nflight,half_nan,filter_failed," + all + "," + half + ",,,,,,,,,\n"));
+  const auto json = nlohmann::json::parse(cli::format_eval_json(results.rows)).at("results");
+  CHECK(json[0].at("status") == "ok");
+  CHECK(json[0].at("failed_samples") == 0);
+  CHECK(json[0].at("broad_rmse_deg").at("total").is_number_float());
+  for (int r : {1, 2}) {
+    CHECK(json[r].at("status") == "filter_failed");
+    CHECK(json[r].at("samples") == n);
+    CHECK(json[r].at("broad_rmse_deg").at("total").is_null());
+    CHECK(json[r].at("euler_rms_deg").at("yaw").is_null());
+  }
+  CHECK(json[2].at("failed_samples") == n - n / 2);
+
+  // broad's tables: the failed cells and every mean over them say "failed", in each format.
+  const cli::NumberTable per_trial = cli::broad::per_trial_table(results, 0);
+  const std::string per_trial_md = cli::number_table_markdown(per_trial, 2);
+  INFO(per_trial_md);
+  CHECK(contains(per_trial_md, "| mean | " + cli::fixed(results.metric(0, 0, 0), 2) + " | failed | failed |"));
+  CHECK(contains(cli::number_table_csv(per_trial), "flight," + format_exact(results.metric(0, 0, 0)) + ",failed,failed\n"));
+  CHECK(contains(cli::number_table_latex(per_trial, 2), " & failed & failed \\\\"));
+  CHECK(contains(cli::number_table_markdown(cli::broad::mean_table(results), 2), "| all_nan | failed | failed | failed |"));
+
+  // A Markdown mean over trials of eval says how many runs failed rather than a number.
+  std::vector<cli::EvalRow> two = {results.rows[0], results.rows[1], results.rows[0], results.rows[0]};
+  two[1].trial = two[3].trial = "again";
+  two[3].filter = two[1].filter;
+  const std::string means = cli::format_eval_markdown(two);
+  INFO(means);
+  CHECK(contains(means, "| mean | all_nan | 2 | failed (1 of 2 trials) | – | – | – | – | – |\n"));
+}
+
+TEST_CASE("failed runs: paper and ablate tables keep a failed run in their means", "[experiments][paper][nonfinite]") {
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  ErrorMetrics ok, failed;
+  ok.samples = failed.samples = 10;
+  ok.euler_rms_deg = {1, 2, 3};
+  ok.total_rmse_deg = ok.heading_rmse_deg = ok.inclination_rmse_deg = 4;
+  failed.failed_samples = 3;
+  failed.euler_rms_deg = failed.euler_var_deg2 = {nan, nan, nan};
+  failed.total_rmse_deg = failed.heading_rmse_deg = failed.inclination_rmse_deg = nan;
+  // Paper: one seed of two failed. std::min/max_element would drop or keep its NaN by order.
+  const auto& spec = cli::paper::scenarios().front();
+  for (const bool failed_first : {true, false}) {
+    const std::vector<cli::paper::Run> runs = {{1, {failed_first ? failed : ok, ok}}, {2, {failed_first ? ok : failed, ok}}};
+    const auto tables = cli::paper::axis_tables(spec, {"f", "g"}, runs);
+    const cli::Spread& s = tables[0].rows[0][0];
+    CHECK(s.failed == 1);
+    CHECK(std::isnan(s.mean));
+    CHECK(std::isnan(s.min));
+    CHECK(std::isnan(s.max));
+    CHECK(tables[0].rows[0][1].mean == 3.0);
+    const std::string md = cli::table_markdown(tables[0], 2);
+    INFO(md);
+    CHECK(contains(md, "| Yaw (ψ°) | failed (1 of 2 seeds) | 3.00 [3.00–3.00] |"));
+    CHECK(contains(cli::table_csv(tables[0]), "\nyaw,failed,failed,failed,3,3,3\n"));
+    CHECK(contains(cli::table_latex(tables[0], 2), "Yaw ($\\psi^\\circ$) & failed & 3.00 \\\\"));
+  }
+  // Ablate: a variant with one failed trial has a failed group mean; its trial row says so.
+  const std::vector<Ablation> variants = {{"defaults", "d", {}, false}, {"off", "o", {}, false}};
+  std::vector<cli::ablate::TrialGroup> groups(1);
+  groups[0].name = "broad";
+  groups[0].broad_metrics = true;
+  groups[0].trials.resize(2);
+  groups[0].trials[0].name = "t1";
+  groups[0].trials[1].name = "t2";
+  const auto jobs = cli::ablate::jobs_of(2, groups);
+  const auto summary = cli::ablate::summarize("f", variants, groups, jobs, {ok, ok, ok, failed});
+  const std::string table = cli::number_table_markdown(summary.table, 2);
+  INFO(table);
+  CHECK(contains(table, "| defaults | 4.00 | 4.00 | 4.00 |"));
+  CHECK(contains(table, "| off | failed | failed | failed |"));
+  CHECK(contains(summary.trials_csv, "variant,group,trial,status,total_rmse_deg,"));
+  CHECK(contains(summary.trials_csv, "\noff,broad,t2,filter_failed,,,,,,\n"));
+  CHECK(contains(summary.trials_csv, "\noff,broad,t1,ok,4,4,4,1,2,3\n"));
 }
 
 TEST_CASE("trial specs: at most 10000 seeds in one spec, however they are listed", "[experiments]") {

@@ -3,6 +3,7 @@
 #include <boost/program_options.hpp>
 
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -202,6 +203,8 @@ std::string fixed(double v, int digits) {
   return buf;
 }
 
+std::string table_number(double v, int digits) { return std::isnan(v) ? std::string("failed") : fixed(v, digits); }
+
 std::string format_eval_markdown(const std::vector<EvalRow>& rows) {
   std::ostringstream os;
   os << "| trial | filter | samples | roll RMS° | pitch RMS° | yaw RMS° | total RMSE° | heading RMSE° | "
@@ -209,10 +212,15 @@ std::string format_eval_markdown(const std::vector<EvalRow>& rows) {
   os << "|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& r : rows) {
     const auto& m = r.metrics;
-    os << "| " << r.trial << " | " << r.filter << " | " << m.samples << " | " << fixed(m.euler_rms_deg.roll, 3) << " | "
-       << fixed(m.euler_rms_deg.pitch, 3) << " | " << fixed(m.euler_rms_deg.yaw, 3) << " | "
-       << fixed(m.total_rmse_deg, 3) << " | " << fixed(m.heading_rmse_deg, 3) << " | "
-       << fixed(m.inclination_rmse_deg, 3) << " |\n";
+    os << "| " << r.trial << " | " << r.filter << " | " << m.samples << " | ";
+    // A failed run has no numbers (metrics.hpp): the row says so across the metric columns.
+    if (m.failed()) {
+      os << failure_text(m) << " | – | – | – | – | – |\n";
+      continue;
+    }
+    os << fixed(m.euler_rms_deg.roll, 3) << " | " << fixed(m.euler_rms_deg.pitch, 3) << " | "
+       << fixed(m.euler_rms_deg.yaw, 3) << " | " << fixed(m.total_rmse_deg, 3) << " | "
+       << fixed(m.heading_rmse_deg, 3) << " | " << fixed(m.inclination_rmse_deg, 3) << " |\n";
   }
   // Per-filter means over trials, when more than one trial.
   std::vector<std::string> filters;
@@ -224,7 +232,7 @@ std::string format_eval_markdown(const std::vector<EvalRow>& rows) {
     os << "|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const auto& f : filters) {
       double s[6] = {0, 0, 0, 0, 0, 0};
-      int n = 0;
+      int n = 0, failed = 0;
       for (const auto& r : rows) {
         if (r.filter != f) continue;
         const auto& m = r.metrics;
@@ -232,9 +240,13 @@ std::string format_eval_markdown(const std::vector<EvalRow>& rows) {
                              m.total_rmse_deg,     m.heading_rmse_deg,    m.inclination_rmse_deg};
         for (int k = 0; k < 6; ++k) s[k] += v[k];
         ++n;
+        failed += m.failed() ? 1 : 0;
       }
       os << "| mean | " << f << " | " << n;
-      for (int k = 0; k < 6; ++k) os << " | " << fixed(s[k] / n, 3);
+      // A mean over a failed run is no mean: it would hide the failure (or be NaN).
+      if (failed > 0) os << " | failed (" << failed << " of " << n << " trials) | – | – | – | – | –";
+      else
+        for (int k = 0; k < 6; ++k) os << " | " << fixed(s[k] / n, 3);
       os << " |\n";
     }
   }
@@ -243,15 +255,16 @@ std::string format_eval_markdown(const std::vector<EvalRow>& rows) {
 
 std::string format_eval_csv(const std::vector<EvalRow>& rows) {
   std::ostringstream os;
-  os << "trial,filter,samples,roll_rms_deg,pitch_rms_deg,yaw_rms_deg,roll_var_deg2,pitch_var_deg2,yaw_var_deg2,"
-        "total_rmse_deg,heading_rmse_deg,inclination_rmse_deg\n";
+  os << "trial,filter,status,samples,failed_samples,roll_rms_deg,pitch_rms_deg,yaw_rms_deg,roll_var_deg2,"
+        "pitch_var_deg2,yaw_var_deg2,total_rmse_deg,heading_rmse_deg,inclination_rmse_deg\n";
   for (const auto& r : rows) {
     const auto& m = r.metrics;
-    os << r.trial << "," << r.filter << "," << m.samples;
+    os << r.trial << "," << r.filter << "," << metrics_status(m) << "," << m.samples << "," << m.failed_samples;
+    // A failed run's metric cells are empty, as in the sweep's filter_failed rows.
     for (double v :
          {m.euler_rms_deg.roll, m.euler_rms_deg.pitch, m.euler_rms_deg.yaw, m.euler_var_deg2.roll,
           m.euler_var_deg2.pitch, m.euler_var_deg2.yaw, m.total_rmse_deg, m.heading_rmse_deg, m.inclination_rmse_deg})
-      os << "," << format_exact(v);
+      os << "," << (m.failed() ? std::string() : format_exact(v));
     os << "\n";
   }
   return os.str();
@@ -260,8 +273,11 @@ std::string format_eval_csv(const std::vector<EvalRow>& rows) {
 nlohmann::ordered_json metrics_json(const ErrorMetrics& m) {
   using Json = nlohmann::ordered_json;
   auto triple = [](const AxisTriple& t) { return Json{{"roll", t.roll}, {"pitch", t.pitch}, {"yaw", t.yaw}}; };
+  // A failed run's metrics are NaN, which nlohmann writes as null.
   return Json{
+      {"status", metrics_status(m)},
       {"samples", m.samples},
+      {"failed_samples", m.failed_samples},
       {"euler_rms_deg", triple(m.euler_rms_deg)},
       {"euler_var_deg2", triple(m.euler_var_deg2)},
       {"broad_rmse_deg",

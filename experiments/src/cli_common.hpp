@@ -94,13 +94,18 @@ struct EvalRow {
   ErrorMetrics metrics;
 };
 
+/// The eval tables. A failed run (ErrorMetrics::failed, metrics.hpp) is a marked row, not an
+/// error: status filter_failed (as the sweep's results) with its failed_samples, empty CSV
+/// cells and JSON nulls for its metrics, failure_text() in Markdown, never a number; a
+/// Markdown mean over trials that includes one says "failed (k of n trials)".
 std::string format_eval_markdown(const std::vector<EvalRow>& rows);
 std::string format_eval_csv(const std::vector<EvalRow>& rows);
 /// {"results":[...]}: per row the trial, the filter and metrics_json's members.
 std::string format_eval_json(const std::vector<EvalRow>& rows);
 
-/// One run's metrics as results.json holds them: samples, euler_rms_deg, euler_var_deg2 and
-/// broad_rmse_deg (a value that is not finite is null). Keys in that order.
+/// One run's metrics as results.json holds them: status ("ok" or "filter_failed"), samples,
+/// failed_samples, euler_rms_deg, euler_var_deg2 and broad_rmse_deg (a value that is not
+/// finite, every one of a failed run, is null). Keys in that order.
 nlohmann::ordered_json metrics_json(const ErrorMetrics& m);
 
 /// `value` as compact JSON text with a final newline, what every results file holds.
@@ -108,5 +113,8 @@ std::string json_text(const nlohmann::ordered_json& value);
 
 /// A number with `digits` decimals (fixed), for tables.
 std::string fixed(double v, int digits);
+/// fixed(v, digits), or "failed" for NaN: a table cell whose number a failed run (or a mean
+/// over one) took away (metrics.hpp).
+std::string table_number(double v, int digits);
 
 }  // namespace afckf::cli

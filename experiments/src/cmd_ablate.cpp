@@ -157,7 +157,7 @@ Summary summarize(const std::string& filter, const std::vector<Ablation>& varian
   for (const TrialGroup& g : groups)
     for (const std::string& c : group_columns(g)) table.columns.push_back(c);
   std::ostringstream trials_csv;
-  trials_csv << "variant,group,trial,total_rmse_deg,heading_rmse_deg,inclination_rmse_deg,roll_rms_deg,pitch_rms_deg,"
+  trials_csv << "variant,group,trial,status,total_rmse_deg,heading_rmse_deg,inclination_rmse_deg,roll_rms_deg,pitch_rms_deg,"
                 "yaw_rms_deg\n";
   for (std::size_t v = 0; v < variants.size(); ++v) {
     std::vector<double> row;
@@ -169,10 +169,11 @@ Summary summarize(const std::string& filter, const std::vector<Ablation>& varian
         for (int k = 0; k < 3; ++k) sum[k] += n[k];
         const ErrorMetrics& m = results[j];
         trials_csv << csv_field(variants[v].label) << "," << groups[g].name << ","
-                   << csv_field(groups[g].trials[jobs[j].trial].name);
+                   << csv_field(groups[g].trials[jobs[j].trial].name) << "," << metrics_status(m);
+        // A failed run (metrics.hpp): empty cells here, "failed" in the group's mean.
         for (double x : {m.total_rmse_deg, m.heading_rmse_deg, m.inclination_rmse_deg, m.euler_rms_deg.roll,
                          m.euler_rms_deg.pitch, m.euler_rms_deg.yaw})
-          trials_csv << "," << format_exact(x);
+          trials_csv << "," << (m.failed() ? std::string() : format_exact(x));
         trials_csv << "\n";
       }
       for (int k = 0; k < 3; ++k) row.push_back(sum[k] / static_cast<double>(groups[g].trials.size()));

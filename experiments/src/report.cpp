@@ -1,6 +1,8 @@
 #include "report.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -9,10 +11,18 @@
 
 namespace afckf::cli {
 
+std::string csv_number(double v) { return std::isnan(v) ? std::string("failed") : format_exact(v); }
+
 Spread spread_of(const std::vector<double>& values) {
   Spread s;
   if (values.empty()) return s;
   s.n = static_cast<int>(values.size());
+  // A failed run's metric is NaN (metrics.hpp); min/max would drop it or not by position.
+  for (double v : values) s.failed += std::isnan(v) ? 1 : 0;
+  if (s.failed > 0) {
+    s.mean = s.min = s.max = std::numeric_limits<double>::quiet_NaN();
+    return s;
+  }
   s.min = *std::min_element(values.begin(), values.end());
   s.max = *std::max_element(values.begin(), values.end());
   double sum = 0.0;
@@ -61,6 +71,8 @@ std::string paper_label(const std::string& filter) {
 
 namespace {
 std::string cell(const Spread& s, int digits) {
+  if (s.failed > 0)
+    return s.n <= 1 ? "failed" : "failed (" + std::to_string(s.failed) + " of " + std::to_string(s.n) + " seeds)";
   if (s.n <= 1) return fixed(s.mean, digits);
   return fixed(s.mean, digits) + " [" + fixed(s.min, digits) + "–" + fixed(s.max, digits) + "]";
 }
@@ -115,7 +127,7 @@ std::string table_csv(const AxisTable& t) {
   for (int r = 0; r < 3; ++r) {
     os << axes[r];
     for (const auto& c : t.rows[r])
-      os << "," << format_exact(c.mean) << "," << format_exact(c.min) << "," << format_exact(c.max);
+      os << "," << csv_number(c.mean) << "," << csv_number(c.min) << "," << csv_number(c.max);
     os << "\n";
   }
   return os.str();
@@ -140,11 +152,14 @@ std::string table_latex(const AxisTable& t, int digits) {
   os << " \\\\\n\\midrule\n";
   for (int r = 0; r < 3; ++r) {
     os << axes[r];
-    for (const auto& c : t.rows[r]) os << " & " << fixed(c.mean, digits);
+    for (const auto& c : t.rows[r]) os << " & " << table_number(c.mean, digits);
     os << " \\\\\n";
     if (!t.rows[r].empty() && t.rows[r][0].n > 1) {
       for (const auto& c : t.rows[r])
-        os << " & {\\scriptsize " << fixed(c.min, digits) << "--" << fixed(c.max, digits) << "}";
+        os << " & {\\scriptsize "
+           << (c.failed > 0 ? std::to_string(c.failed) + " of " + std::to_string(c.n) + " failed"
+                            : fixed(c.min, digits) + "--" + fixed(c.max, digits))
+           << "}";
       os << " \\\\\n";
     }
   }
@@ -221,7 +236,7 @@ std::string number_table_markdown(const NumberTable& t, int digits) {
   os << "\n";
   for (const auto& [label, values] : t.rows) {
     os << "| " << label << " |";
-    for (double v : values) os << " " << fixed(v, digits) << " |";
+    for (double v : values) os << " " << table_number(v, digits) << " |";
     os << "\n";
   }
   return os.str();
@@ -233,7 +248,7 @@ std::string number_table_csv(const NumberTable& t) {
   os << "\n";
   for (const auto& [label, values] : t.rows) {
     os << label;
-    for (double v : values) os << "," << format_exact(v);
+    for (double v : values) os << "," << csv_number(v);
     os << "\n";
   }
   return os.str();
@@ -247,7 +262,7 @@ std::string number_table_latex(const NumberTable& t, int digits) {
   os << " \\\\\n\\midrule\n";
   for (const auto& [label, values] : t.rows) {
     os << latex_escape(label);
-    for (double v : values) os << " & " << fixed(v, digits);
+    for (double v : values) os << " & " << table_number(v, digits);
     os << " \\\\\n";
   }
   os << "\\bottomrule\n\\end{tabular}\n\\end{table}\n";

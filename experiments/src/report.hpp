@@ -14,8 +14,14 @@ namespace afckf::cli {
 struct Spread {
   double mean = 0.0, min = 0.0, max = 0.0;
   int n = 0;
+  int failed = 0;  ///< values that are NaN (failed runs, metrics.hpp): then mean, min, max are NaN
 };
 Spread spread_of(const std::vector<double>& values);
+
+/// A table's numbers: NaN, a failed run or a mean over one (metrics.hpp), is the word
+/// "failed" in every format (Markdown and LaTeX via table_number, CSV via csv_number),
+/// never a number and never left out.
+std::string csv_number(double v);
 
 /// One of the paper's Tables I–IV: rows yaw, pitch, roll (in that order, as printed).
 struct AxisTable {

@@ -502,6 +502,8 @@ std::vector<SweepRow> run_sweep_unit(const SweepDefinition& definition, const Re
       const std::vector<Quat> estimates = run_filter(info, params, trial, definition.init);
       const ErrorMetrics m = compute_metrics(trial, estimates);
       row.samples = m.samples;
+      // A failed run (metrics.hpp) is a filter_failed row with no metrics, not a NaN score.
+      if (m.failed()) throw Error("run " + failure_text(m));
       row.metrics = metric_values(m);
     } catch (const std::exception& e) {
       row.status = "filter_failed";
