@@ -256,6 +256,20 @@ py::dict read_trial_py(const py::object& path_obj) {
 /// A metric value as `afckf eval --format json` writes it: a number, or null (None) when not finite.
 py::object json_number(double v) { return std::isfinite(v) ? py::object(py::float_(v)) : py::object(py::none()); }
 
+/// afckf::Error naming row i of `name` unless it is a unit quaternion within `tolerance`;
+/// with `nan_allowed`, a row with a non-finite component passes (a failed estimate, which the
+/// metrics count, metrics.hpp).
+void check_quaternion_row(const double* q, py::ssize_t i, const char* name, bool nan_allowed) {
+  const Quat quat(q[0], q[1], q[2], q[3]);
+  const bool finite = quat.coeffs().allFinite();
+  if (!finite && nan_allowed) return;
+  if (finite && std::abs(quat.norm() - 1.0) <= kTruthNormTolerance) return;
+  throw Error(std::string(name) + "[" + std::to_string(i) + "] = (" + format_exact(q[0]) + ", " + format_exact(q[1]) +
+              ", " + format_exact(q[2]) + ", " + format_exact(q[3]) + ")" +
+              (finite ? " has norm " + format_exact(quat.norm()) : std::string(" is not finite")) +
+              ": expected a unit quaternion w, x, y, z (norm 1 within " + format_exact(kTruthNormTolerance) + ")");
+}
+
 py::dict metrics_py(const py::object& est_obj, const py::object& ref_obj, const py::object& mask_obj) {
   const RealArray est = real_array(est_obj, "q_est", -1, 4);
   const py::ssize_t n = est.shape(0);
@@ -264,6 +278,13 @@ py::dict metrics_py(const py::object& est_obj, const py::object& ref_obj, const 
   if (!mask_obj.is_none()) mask = bool_array(mask_obj, "eval_mask", n);
   const double *e = est.data(), *r = ref.data();
   const bool* m = mask ? mask->data() : nullptr;
+  // The samples that count: a reference must be a unit quaternion there (a trial's truth may
+  // be NaN where it marks none); an estimate too, or NaN: a filter that failed there.
+  for (py::ssize_t i = 0; i < n; ++i)
+    if (m == nullptr || m[i]) {
+      check_quaternion_row(r + 4 * i, i, "q_ref", false);
+      check_quaternion_row(e + 4 * i, i, "q_est", true);
+    }
   ErrorMetrics result;
   {
     py::gil_scoped_release release;
@@ -289,7 +310,9 @@ py::dict metrics_py(const py::object& est_obj, const py::object& ref_obj, const 
   broad["heading"] = json_number(result.heading_rmse_deg);
   broad["inclination"] = json_number(result.inclination_rmse_deg);
   py::dict d;
+  d["status"] = metrics_status(result);
   d["samples"] = result.samples;
+  d["failed_samples"] = result.failed_samples;
   d["euler_rms_deg"] = triple(result.euler_rms_deg);
   d["euler_var_deg2"] = triple(result.euler_var_deg2);
   d["broad_rmse_deg"] = broad;
@@ -630,8 +653,8 @@ s (default: number of updates since reset / imu_rate_hz).)doc")
            R"doc(Runs the filter over arrays and returns the attitude after each sample, (N, 4) w, x, y, z.
 
 gyr, acc, mag: (N, 3) arrays (anything convertible to float64: lists, integer or float32
-arrays); mag None: no magnetometer. mag_fresh: (N,) flags (default: every sample fresh
-when mag is given). t: (N,) time stamps, s (default: i / imu_rate_hz).
+arrays); mag None: no magnetometer. mag_fresh: (N,) flags, bool or 0/1 (default: every
+sample fresh when mag is given; another number raises afckf.Error naming the index). t: (N,) time stamps, s (default: i / imu_rate_hz).
 q0: the initial attitude [w, x, y, z]; None starts as `afckf eval --init first` does,
 from the first usable accelerometer sample and the magnetometer (when the sensor has one).
 
@@ -651,11 +674,16 @@ when the file cannot be read.)doc");
         R"doc(Error metrics of estimates against a reference, as `afckf eval --format json` gives them.
 
 q_est, q_ref: (N, 4) w, x, y, z; eval_mask: (N,) flags of the samples that count (None:
-all). Returns {"samples", "euler_rms_deg": {roll, pitch, yaw}, "euler_var_deg2": {...},
+all; numbers other than 0 and 1 raise afckf.Error). Returns {"status", "samples",
+"failed_samples", "euler_rms_deg": {roll, pitch, yaw}, "euler_var_deg2": {...},
 "broad_rmse_deg": {total, heading, inclination}} with the same numbers as one entry of the
 command's "results" (a value that is not finite is None, as JSON null). Paper: RMS and
 population variance of the Z-Y-X Euler errors, deg; BROAD: total, heading and inclination
-RMSE, deg. Raises ValueError when no sample is marked.)doc");
+RMSE, deg. A marked estimate with a non-finite component is a failed estimate, never a
+score: status is then "filter_failed", failed_samples counts them and every metric is None
+(status "ok" and failed_samples 0 otherwise). A marked reference or a finite marked
+estimate that is no unit quaternion (norm 1 within 1e-3; zero included) raises afckf.Error
+naming the array and row. Raises ValueError when no sample is marked.)doc");
 
   m.def("simulate", &simulate_py, py::arg("scenario") = "damaged-rotor", py::arg("seed") = 1,
         py::arg("duration") = py::none(), R"doc(A simulated flight, as `afckf simulate` makes it.

@@ -96,6 +96,16 @@ RealArray real_array(py::handle obj, const std::string& name, py::ssize_t rows, 
 BoolArray bool_array(py::handle obj, const std::string& name, py::ssize_t rows) {
   const py::array a = typed_array(obj, name, "biuf", "flags (bool or numbers)");
   check_shape(a, name, rows, 0);
+  if (a.dtype().kind() != 'b') {
+    // A number is a flag only when it is 0 or 1: 0.5 or 2 is no truth value but a mistake
+    // (a weight, a count), which the cast to bool would take silently as true.
+    const RealArray values = RealArray::ensure(a);
+    if (!values) throw py::type_error(name + ": cannot be converted to float64");
+    for (py::ssize_t i = 0; i < values.shape(0); ++i)
+      if (const double v = values.at(i); v != 0.0 && v != 1.0)
+        throw Error(name + "[" + std::to_string(i) + "] = " + format_exact(v) +
+                    " is not a flag: give bool, or numbers 0 and 1");
+  }
   BoolArray out = BoolArray::ensure(a);
   if (!out) throw py::type_error(name + ": cannot be converted to bool");
   return out;

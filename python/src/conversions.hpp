@@ -26,7 +26,8 @@ using BoolArray = py::array_t<bool, py::array::c_style | py::array::forcecast>;
 /// (complex, bool, strings, objects) raises TypeError, a wrong shape ValueError, both naming
 /// `name`.
 RealArray real_array(py::handle obj, const std::string& name, py::ssize_t rows, py::ssize_t cols);
-/// The same for a flag per sample (bool, or numbers: nonzero is true), shape (rows,).
+/// The same for a flag per sample (bool, or the numbers 0 and 1), shape (rows,); any other
+/// number raises afckf.Error naming `name` and the index.
 BoolArray bool_array(py::handle obj, const std::string& name, py::ssize_t rows);
 
 /// Python's truth of `obj` (bool(obj)).
