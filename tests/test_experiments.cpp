@@ -17,6 +17,7 @@
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "broad.hpp"
+#include "commands.hpp"
 #include "failing_estimator.hpp"
 #include "paper.hpp"
 #include "test_support.hpp"
@@ -367,6 +368,47 @@ TEST_CASE("failed runs: eval and broad mark a filter whose estimates are NaN, in
   const std::string means = cli::format_eval_markdown(two);
   INFO(means);
   CHECK(contains(means, "| mean | all_nan | 2 | failed (1 of 2 trials) | – | – | – | – | – |\n"));
+}
+
+TEST_CASE("failed runs: afckf eval marks a NaN-emitting filter's row and exits 0", "[experiments][cli][nonfinite]") {
+  // The whole command, with a registry that holds a filter of the test's own.
+  const auto dir = test::scratch_dir("eval_failed");
+  SyntheticOptions o;
+  o.name = "flight";
+  o.duration_s = 2.0;
+  o.rate_hz = 100.0;
+  o.body_rate_rad_s = [](double t) { return Vec3(0.3, 0.2 * t, 0.4); };
+  const Trial trial = make_synthetic_trial(o);
+  const std::string data = (dir / "flight.csv").string();
+  write_csv_trial(trial, data);
+  Registry registry;
+  register_builtin_filters(registry);
+  registry.add(test::failing_filter_info("half_nan", 100.0, trial.size() / 2));
+  const std::string n = std::to_string(trial.size()), failed = std::to_string(trial.size() - trial.size() / 2);
+  auto eval = [&](const std::string& format) {
+    const std::string out = (dir / ("out." + format)).string();
+    std::vector<std::string> args = {"eval",     "--data", data, "--filter", "madgwick,half_nan", "--format",
+                                     format,     "--out",  out,  "--threads", "1"};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    CHECK(cli::cmd_eval(static_cast<int>(argv.size()), argv.data(), registry) == 0);
+    return test::file_text(out);
+  };
+  const std::string md = eval("md");
+  INFO(md);
+  CHECK(contains(md, "| flight | half_nan | " + n + " | failed (" + failed + " of " + n +
+                         " estimates non-finite or not unit) | – | – | – | – | – |\n"));
+  const std::string csv = eval("csv");
+  INFO(csv);
+  CHECK(contains(csv, "\nflight,madgwick,ok," + n + ",0,"));
+  CHECK(contains(csv, "\nflight,half_nan,filter_failed," + n + "," + failed + ",,,,,,,,,\n"));
+  const auto json = nlohmann::json::parse(eval("json")).at("results");
+  REQUIRE(json.size() == 2);
+  CHECK(json[1].at("status") == "filter_failed");
+  CHECK(json[1].at("failed_samples") == trial.size() - trial.size() / 2);
+  CHECK(json[1].at("broad_rmse_deg").at("inclination").is_null());
+  CHECK(json[0].at("broad_rmse_deg").at("inclination").get<double>() > 0.0);
+  fs::remove_all(dir);
 }
 
 TEST_CASE("failed runs: paper and ablate tables keep a failed run in their means", "[experiments][paper][nonfinite]") {

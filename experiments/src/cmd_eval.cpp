@@ -103,7 +103,9 @@ void require_distinct_names(const std::vector<Trial>& trials) {
 
 }  // namespace
 
-int cmd_eval(int argc, char** argv) {
+int cmd_eval(int argc, char** argv) { return cmd_eval(argc, argv, builtin_registry()); }
+
+int cmd_eval(int argc, char** argv, const Registry& registry) {
   po::options_description opts(
       "afckf eval: run filters on trials and print error metrics (paper Euler RMS/variance and BROAD RMSE)");
   std::vector<std::string> data;
@@ -136,7 +138,6 @@ int cmd_eval(int argc, char** argv) {
   if (plot && trace_dir.empty()) throw Error("--plot needs --trace DIR");
   if (plot && !gnuplot_available()) throw Error("--plot: gnuplot is not installed (Debian: gnuplot-nox)");
   const InitMode mode = parse_init_mode(init);
-  const Registry& registry = builtin_registry();
   const auto names = filter_options.names(registry);
   auto param_sets = filter_options.parameters(registry, names);
   // Staged until every run is done; refused here already when not ours to replace.

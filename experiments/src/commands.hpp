@@ -5,10 +5,17 @@
 
 #include "option_values.hpp"  // unsigned options without wrap-around
 
+namespace afckf {
+class Registry;
+}
+
 namespace afckf::cli {
 
 int cmd_filters(int argc, char** argv);
 int cmd_eval(int argc, char** argv);
+/// cmd_eval over the filters of `registry` (cmd_eval: builtin_registry()), so a test can run
+/// the whole command with a filter of its own.
+int cmd_eval(int argc, char** argv, const Registry& registry);
 int cmd_identify(int argc, char** argv);
 int cmd_tune(int argc, char** argv);
 int cmd_paper(int argc, char** argv);
