@@ -273,6 +273,14 @@ TEST_CASE("tuning: a run with NaN estimates is the worst objective, never an imp
   CHECK_THAT(from_failed.brief_report(), Catch::Contains("train failed ->") && Catch::Contains("improvement n/a") &&
                                              Catch::Contains("the defaults failed: lively_4: run failed ("));
 
+  // Cross-validation: a held-out mean over failed start points is no number either.
+  const std::vector<Trial> two{lively_trial(4, 3.0), lively_trial(5, 3.0)};
+  const CrossValidationSummary cv = cross_validate(failing_at_default, pointers(two), 2, options);
+  CHECK_FALSE(cv.initial_heldout_valid);
+  CHECK(cv.best_heldout_valid);
+  CHECK_THAT(cv.report(), Catch::Contains("Mean held-out objective: defaults failed, tuned ") &&
+                              Catch::Contains("(improvement n/a)"));
+
   // Nothing but failures: no parameter set is handed out as the tuned one.
   const FilterInfo always_failing = test::failing_filter_info("always_failing", 100.0);
   CHECK_THROWS_WITH(tune(always_failing, pointers(trials), {}, options),

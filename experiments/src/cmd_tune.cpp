@@ -124,8 +124,9 @@ tuning::Summary tune_filter(const FilterInfo& info, const TuneArgs& a, tuning::T
   if (a.folds > 0) {
     const auto cv = tuning::cross_validate(info, pointers(train), a.folds, run_options);
     cv_report = cv.report();
-    std::cout << info.name << ": " << a.folds << "-fold mean held-out objective " << fixed(cv.mean_initial_heldout, 4)
-              << " -> " << fixed(cv.mean_best_heldout, 4) << "\n";
+    std::cout << info.name << ": " << a.folds << "-fold mean held-out objective "
+              << (cv.initial_heldout_valid ? fixed(cv.mean_initial_heldout, 4) : std::string("failed")) << " -> "
+              << (cv.best_heldout_valid ? fixed(cv.mean_best_heldout, 4) : std::string("failed")) << "\n";
   }
   tuning::Summary summary = tuning::tune(info, pointers(train), pointers(test), run_options);
   write_file_atomic(out.file(info.name + ".ini"), summary.best_ini());

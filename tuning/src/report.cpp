@@ -143,10 +143,12 @@ std::string CrossValidationSummary::report() const {
        << objective_text(*r.initial_test, r.initial_test_valid, 4) << " | "
        << objective_text(*r.best_test, r.best_test_valid, 4) << " |\n";
   }
-  const double gain =
-      mean_initial_heldout != 0.0 ? (mean_initial_heldout - mean_best_heldout) / mean_initial_heldout : 0.0;
-  os << "\nMean held-out objective: defaults " << fixed(mean_initial_heldout, 4) << ", tuned "
-     << fixed(mean_best_heldout, 4) << " (improvement " << percent(gain) << ")\n";
+  const double gain = !initial_heldout_valid || !best_heldout_valid ? std::numeric_limits<double>::quiet_NaN()
+                     : mean_initial_heldout != 0.0 ? (mean_initial_heldout - mean_best_heldout) / mean_initial_heldout
+                                                   : 0.0;
+  os << "\nMean held-out objective: defaults " << objective_text(mean_initial_heldout, initial_heldout_valid, 4)
+     << ", tuned " << objective_text(mean_best_heldout, best_heldout_valid, 4) << " (improvement " << percent(gain)
+     << ")\n";
   return os.str();
 }
 

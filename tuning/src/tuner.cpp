@@ -264,6 +264,8 @@ CrossValidationSummary cross_validate(const FilterInfo& filter, const std::vecto
     cv.runs.push_back(tune(filter, train, heldout, fold_options));
     cv.mean_initial_heldout += *cv.runs.back().initial_test / folds;
     cv.mean_best_heldout += *cv.runs.back().best_test / folds;
+    cv.initial_heldout_valid = cv.initial_heldout_valid && cv.runs.back().initial_test_valid;
+    cv.best_heldout_valid = cv.best_heldout_valid && cv.runs.back().best_test_valid;
   }
   return cv;
 }

@@ -132,6 +132,8 @@ struct CrossValidationSummary {
   std::vector<Summary> runs;          ///< one per fold; its test set is the held-out fold
   double mean_initial_heldout = 0.0;  ///< mean over folds of the start point's held-out objective
   double mean_best_heldout = 0.0;     ///< mean over folds of the tuned held-out objective
+  /// False when a fold's value is the penalty (a failed run): that mean is then no error.
+  bool initial_heldout_valid = true, best_heldout_valid = true;
   std::string report() const;         ///< Markdown table, one row per fold, and the means
 };
 
