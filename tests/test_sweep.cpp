@@ -14,6 +14,7 @@
 
 #include "afckf/core/io.hpp"
 #include "afckf/filters/builtin.hpp"
+#include "failing_estimator.hpp"
 #include "sweep.hpp"
 #include "test_support.hpp"
 
@@ -146,6 +147,30 @@ TEST_CASE("sweep: a unit's rows read back give their text; a row of another unit
   std::string tampered = text;
   tampered.replace(tampered.find(",ok,"), 4, ",ko,");
   CHECK_THROWS_WITH(parse_sweep_rows(d, points, {1}, tampered, "u.csv"), Catch::Contains("status"));
+}
+
+TEST_CASE("sweep: a filter whose estimates are NaN gives a filter_failed row, not NaN or 0 metrics",
+          "[sweep][nonfinite]") {
+  SweepDefinition d;
+  d.axes = {parse_values_axis("gyro_scale_error_z=0")};
+  d.seeds = {3};
+  d.sim_settings = {{"duration_s", "12"}};
+  d.filters = {"gyro", "all_nan"};
+  Registry registry;
+  register_builtin_filters(registry);
+  registry.add(test::failing_filter_info("all_nan", 100.0));
+  for (const auto& f : d.filters) d.params.emplace(f, registry.get(f).defaults());
+  d.record();
+  std::string log;
+  const auto rows = run_sweep_unit(d, registry, d.points(), 0, log);
+  REQUIRE(rows.size() == 2);
+  CHECK(rows[0].status == "ok");
+  CHECK(rows[1].status == "filter_failed");
+  CHECK(rows[1].metrics.empty());
+  CHECK(rows[1].samples == rows[0].samples);
+  CHECK(rows[1].text.find(",all_nan,filter_failed," + std::to_string(rows[0].samples) + ",,,,,,,") !=
+        std::string::npos);
+  CHECK_THAT(log, Catch::Contains("all_nan failed: run failed (") && Catch::Contains("estimates non-finite"));
 }
 
 TEST_CASE("sweep: break points — alone, anywhere and the failed share — from known statistics", "[sweep]") {
