@@ -25,6 +25,10 @@ int main(int argc, char** argv) {
       // The filter's defaults, with what the trial's sensor description knows (noise sigmas).
       const auto estimates = afckf::run_filter(info, info.defaults(), trial, afckf::InitMode::kFirstSample);
       const afckf::ErrorMetrics m = afckf::compute_metrics(trial, estimates);
+      if (m.failed()) {  // estimates that are not finite unit quaternions: no numbers
+        std::printf("%-10s %s\n", name.c_str(), afckf::failure_text(m).c_str());
+        continue;
+      }
       std::printf("%-10s %9.3f %9.3f %9.3f %10.3f %10.3f %10.3f\n", name.c_str(), m.euler_rms_deg.roll,
                   m.euler_rms_deg.pitch, m.euler_rms_deg.yaw, m.total_rmse_deg, m.heading_rmse_deg,
                   m.inclination_rmse_deg);
