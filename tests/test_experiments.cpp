@@ -436,6 +436,11 @@ TEST_CASE("failed runs: paper and ablate tables keep a failed run in their means
     CHECK(contains(md, "| Yaw (ψ°) | failed (1 of 2 seeds) | 3.00 [3.00–3.00] |"));
     CHECK(contains(cli::table_csv(tables[0]), "\nyaw,failed,failed,failed,3,3,3\n"));
     CHECK(contains(cli::table_latex(tables[0], 2), "Yaw ($\\psi^\\circ$) & failed & 3.00 \\\\"));
+    const auto json = nlohmann::json::parse(cli::json_text(cli::paper::scenario_json({"f", "g"}, runs, tables)));
+    CHECK(json.at("tables").at("I").at("f").at("yaw").at("mean").is_null());
+    CHECK(json.at("tables").at("I").at("f").at("yaw").at("failed_seeds") == 1);
+    CHECK(json.at("tables").at("I").at("g").at("yaw").at("failed_seeds") == 0);
+    CHECK(json.at("runs").at(failed_first ? 0 : 1).at("filters").at("f").at("status") == "filter_failed");
   }
   // Ablate: a variant with one failed trial has a failed group mean; its trial row says so.
   const std::vector<Ablation> variants = {{"defaults", "d", {}, false}, {"off", "o", {}, false}};

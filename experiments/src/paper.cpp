@@ -219,7 +219,8 @@ Json scenario_json(const std::vector<std::string>& names, const std::vector<Run>
       Json& cell = table[names[f]] = Json::object();
       for (int a = 0; a < 3; ++a) {
         const Spread& s = t.rows[a][f];
-        cell[kAxisNames[a]] = Json{{"mean", s.mean}, {"min", s.min}, {"max", s.max}};
+        // A failed seed makes mean, min and max NaN (null); failed_seeds says why.
+        cell[kAxisNames[a]] = Json{{"mean", s.mean}, {"min", s.min}, {"max", s.max}, {"failed_seeds", s.failed}};
       }
     }
   }
