@@ -26,7 +26,7 @@ AxisTriple euler_errors(const Quat& estimate, const Quat& reference) {
 }
 
 bool usable_estimate(const Quat& estimate) {
-  // A NaN norm fails the comparison as well: `!(… <= …)`, not `… > …`.
+  // Written as `<=` so that a NaN norm would fail too, not pass as `> tolerance` is false.
   return estimate.coeffs().allFinite() && std::abs(estimate.norm() - 1.0) <= kEstimateNormTolerance;
 }
 

@@ -10,11 +10,12 @@
 // more than kEstimateNormTolerance, is a failed estimate, never a score (acos(min(1, NaN))
 // would be 0°). MetricsAccumulator counts such samples in ErrorMetrics::failed_samples, and
 // when there is one every metric of the result is NaN, so a consumer that reads a number
-// reads no error at all. Consumers test ErrorMetrics::failed() and show failure_text()
-// instead of numbers: `afckf eval`/`broad` mark the row "failed" in every format (exit 0,
-// like the sweep's filter_failed rows), tables show "failed" in a mean it enters, the
-// tuner's objective gives the parameter set its penalty and never returns it as the
-// result, and afckf.metrics in Python reports status "failed" with the count.
+// reads no error at all. Consumers test ErrorMetrics::failed() and show failure_text() or
+// metrics_status() instead of numbers: `afckf eval`/`broad` mark the row (status
+// filter_failed, exit 0, as the sweep's rows) in every format, a table cell or mean it
+// enters reads "failed" (`broad`, `paper`, `ablate`), the tuner's objective gives the
+// parameter set its penalty and never returns it as the result, and afckf.metrics in
+// Python reports status filter_failed with the count.
 
 #include <array>
 #include <cstddef>
