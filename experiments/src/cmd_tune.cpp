@@ -1,6 +1,7 @@
 // afckf tune: tune filter parameters against ground truth with NLopt.
 #include <boost/program_options.hpp>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -123,8 +124,9 @@ tuning::Summary tune_filter(const FilterInfo& info, const TuneArgs& a, tuning::T
   if (a.folds > 0) {
     const auto cv = tuning::cross_validate(info, pointers(train), a.folds, run_options);
     cv_report = cv.report();
-    std::cout << info.name << ": " << a.folds << "-fold mean held-out objective " << fixed(cv.mean_initial_heldout, 4)
-              << " -> " << fixed(cv.mean_best_heldout, 4) << "\n";
+    std::cout << info.name << ": " << a.folds << "-fold mean held-out objective "
+              << (cv.initial_heldout_valid ? fixed(cv.mean_initial_heldout, 4) : std::string("failed")) << " -> "
+              << (cv.best_heldout_valid ? fixed(cv.mean_best_heldout, 4) : std::string("failed")) << "\n";
   }
   tuning::Summary summary = tuning::tune(info, pointers(train), pointers(test), run_options);
   write_file_atomic(out.file(info.name + ".ini"), summary.best_ini());
@@ -139,12 +141,15 @@ std::string summary_table(const std::vector<tuning::Summary>& runs) {
   std::ostringstream os;
   os << "| filter | train defaults | train tuned | train gain | test defaults | test tuned | test gain | "
         "evaluations | time s |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  // A value that is the penalty (a failed run) is no number to print, nor to improve on.
+  auto value = [](double v, bool valid) { return valid ? fixed(v, 4) : std::string("failed"); };
+  auto gain = [](double fraction) { return std::isfinite(fraction) ? fixed(100.0 * fraction, 2) + " %" : "n/a"; };
   for (const auto& r : runs) {
-    os << "| " << r.filter << " | " << fixed(r.initial_train, 4) << " | " << fixed(r.best_train, 4) << " | "
-       << fixed(100.0 * r.train_improvement(), 2) << " % | ";
+    os << "| " << r.filter << " | " << value(r.initial_train, r.initial_train_valid) << " | " << fixed(r.best_train, 4)
+       << " | " << gain(r.train_improvement()) << " | ";
     if (r.best_test)
-      os << fixed(*r.initial_test, 4) << " | " << fixed(*r.best_test, 4) << " | "
-         << fixed(100.0 * *r.test_improvement(), 2) << " % | ";
+      os << value(*r.initial_test, r.initial_test_valid) << " | " << value(*r.best_test, r.best_test_valid) << " | "
+         << gain(*r.test_improvement()) << " | ";
     else os << "– | – | – | ";
     os << r.evaluations << " | " << fixed(r.elapsed_s, 1) << " |\n";
   }
