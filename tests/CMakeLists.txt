@@ -32,6 +32,7 @@ add_executable(afckf_tests
   test_afckf_bias.cpp
   test_afckf_yaw.cpp
   test_cli.cpp
+  test_plot.cpp
   test_calibration.cpp
   test_identification.cpp
   test_tuning.cpp

@@ -15,12 +15,61 @@ namespace afckf::cli {
 
 namespace {
 
+/// `s` as a gnuplot string expression that reads back as exactly `s` and that nothing in `s`
+/// can end early or leave: runs of ordinary bytes single-quoted (gnuplot substitutes no
+/// backquoted command and no @macro there), and each control character (which a
+/// single-quoted string cannot hold: a newline would end the statement) and each quote
+/// (gnuplot 5.4 misreads the doubled '' when two follow each other) as an octal escape in a
+/// double-quoted string that holds escapes only (so no backquote), joined with gnuplot's '.'
+/// operator: "a\nb" is 'a'."\012".'b'. Every text a script holds (titles, labels, series
+/// and file names) goes through this, file names through file_argument first; comments
+/// through comment_text.
 std::string quoted(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += (c == '\'') ? std::string("''") : std::string(1, c);
-  return out + "'";
+  auto is_control = [](unsigned char c) { return c < 0x20 || c == 0x7f || c == '\''; };
+  std::string out;
+  std::size_t i = 0;
+  do {
+    if (!out.empty()) out += '.';
+    if (i < s.size() && is_control(static_cast<unsigned char>(s[i]))) {
+      out += '"';
+      for (; i < s.size() && is_control(static_cast<unsigned char>(s[i])); ++i) {
+        const unsigned char c = static_cast<unsigned char>(s[i]);
+        out += '\\';
+        out += static_cast<char>('0' + (c >> 6));
+        out += static_cast<char>('0' + ((c >> 3) & 7));
+        out += static_cast<char>('0' + (c & 7));
+      }
+      out += '"';
+    } else {
+      out += '\'';
+      for (; i < s.size() && !is_control(static_cast<unsigned char>(s[i])); ++i) out += s[i];
+      out += '\'';
+    }
+  } while (i < s.size());
+  return out;
 }
 
+/// `file` as a script names it to gnuplot: a relative name that does not start with a
+/// letter, digit, '_' or '.' gets "./" in front, since gnuplot gives names of such starts a
+/// meaning ("<cmd" plots the output of a shell command, "|cmd" as an output pipes into
+/// one, "$name" is a datablock, "-" standard input, "+" a pseudo-file).
+std::string file_argument(const std::string& file) {
+  const unsigned char c = file.empty() ? 0 : static_cast<unsigned char>(file.front());
+  const bool plain = c == '/' || c == '_' || c == '.' || (c >= '0' && c <= '9') || (c >= 'a' && c <= 'z') ||
+                     (c >= 'A' && c <= 'Z');
+  return plain ? file : "./" + file;
+}
+
+/// A file name as a gnuplot string: quoted(file_argument(file)).
+std::string quoted_file(const std::string& file) { return quoted(file_argument(file)); }
+
+/// `s` fit for a comment line of a script: printable, every control character and invalid
+/// UTF-8 byte written as \xNN (excerpt, uncut), so that no name ends the comment and
+/// becomes a command.
+std::string comment_text(const std::string& s) { return excerpt(s, std::string::npos); }
+
+/// POSIX shell single quoting: nothing is special inside but the quote itself (a newline
+/// included).
 std::string shell_quoted(const std::string& s) {
   std::string out = "'";
   for (char c : s) out += (c == '\'') ? std::string("'\\''") : std::string(1, c);
@@ -32,7 +81,7 @@ std::string first_log_line(const std::string& log_path) {
   std::ifstream in(log_path);
   std::string line;
   while (std::getline(in, line))
-    if (!trim(line).empty()) return ": " + std::string(trim(line));
+    if (!trim(line).empty()) return ": " + excerpt(trim(line), std::string::npos);
   return "";
 }
 
@@ -44,10 +93,12 @@ bool run_gnuplot(const std::string& script_path, std::string& error) {
   const std::string folder = script.has_parent_path() ? script.parent_path().string() : ".";
   const std::string name = script.filename().string();
   const std::string cmd =
-      "cd " + shell_quoted(folder) + " && gnuplot " + shell_quoted(name) + " 2>" + shell_quoted(name + ".log");
+      // "--" and "./": a folder or script name that starts with '-' is not an option.
+      "cd -- " + shell_quoted(folder) + " && gnuplot " + shell_quoted("./" + name) + " 2>" + shell_quoted(name + ".log");
   const int rc = std::system(cmd.c_str());
   if (rc != 0) {
-    error = "gnuplot failed on " + name + first_log_line(script_path + ".log") + " (see " + name + ".log)";
+    error = "gnuplot failed on " + excerpt(name, std::string::npos) + first_log_line(script_path + ".log") + " (see " +
+            excerpt(name, std::string::npos) + ".log)";
     return false;
   }
   std::remove((script_path + ".log").c_str());
@@ -68,17 +119,17 @@ std::string output_name(const std::string& out_base) { return std::filesystem::p
 /// The first line of every script: what it draws and how to run it again.
 std::string script_header(const std::string& out_base, const std::string& data) {
   const std::string name = output_name(out_base);
-  return "# Renders " + name + ".png/.svg from " + reference(data, out_base) +
-         "; file names are relative to this script's folder: run it there (gnuplot " + name + ".gp)\n";
+  return "# Renders " + comment_text(name) + ".png/.svg from " + comment_text(reference(data, out_base)) +
+         "; file names are relative to this script's folder: run it there (gnuplot " + comment_text(name) + ".gp)\n";
 }
 
 std::string terminals(const std::string& out_base, const std::string& body) {
   // The same plot body twice: once per terminal.
   const std::string name = output_name(out_base);
   std::ostringstream os;
-  os << "set terminal pngcairo size 1200,600 enhanced font 'sans,11'\nset output " << quoted(name + ".png") << "\n"
+  os << "set terminal pngcairo size 1200,600 enhanced font 'sans,11'\nset output " << quoted_file(name + ".png") << "\n"
      << body << "set terminal svg size 1200,600 enhanced font 'sans,11' background rgb 'white'\nset output "
-     << quoted(name + ".svg") << "\nreplot\nunset output\n";
+     << quoted_file(name + ".svg") << "\nreplot\nunset output\n";
   return os.str();
 }
 
@@ -86,7 +137,7 @@ std::string terminals(const std::string& out_base, const std::string& body) {
 
 bool gnuplot_available() { return std::system("gnuplot --version >/dev/null 2>&1") == 0; }
 
-bool render_line_plot(const LinePlot& p, const std::string& out_base, std::string& error) {
+std::string line_plot_script(const LinePlot& p, const std::string& out_base) {
   std::ostringstream body;
   body << "set datafile separator ','\nset key autotitle columnheader\nset key outside right top\nset grid\n"
        << "set title " << quoted(p.title) << " noenhanced\nset xlabel " << quoted(p.x_label) << "\nset ylabel "
@@ -94,15 +145,19 @@ bool render_line_plot(const LinePlot& p, const std::string& out_base, std::strin
   if (p.y_min < p.y_max) body << "set yrange [" << p.y_min << ":" << p.y_max << "]\n";
   body << "plot ";
   for (std::size_t i = 0; i < p.series.size(); ++i)
-    body << (i ? ", \\\n     " : "") << quoted(reference(p.data_csv, out_base)) << " using 1:" << (i + 2)
+    body << (i ? ", \\\n     " : "") << quoted_file(reference(p.data_csv, out_base)) << " using 1:" << (i + 2)
          << " with lines lw 1.5 title " << quoted(p.series[i]) << " noenhanced";
   body << "\n";
+  return script_header(out_base, p.data_csv) + terminals(out_base, body.str());
+}
+
+bool render_line_plot(const LinePlot& p, const std::string& out_base, std::string& error) {
   const std::string script = out_base + ".gp";
-  write_file_atomic(script, script_header(out_base, p.data_csv) + terminals(out_base, body.str()));
+  write_file_atomic(script, line_plot_script(p, out_base));
   return run_gnuplot(script, error);
 }
 
-bool render_heat_maps(const HeatMapFigure& f, const std::string& out_base, std::string& error) {
+std::string heat_map_script(const HeatMapFigure& f, const std::string& out_base) {
   const std::size_t n = f.panels.size();
   const std::size_t columns = std::min<std::size_t>(n, 4);
   const std::size_t rows = (n + columns - 1) / std::max<std::size_t>(columns, 1);
@@ -111,16 +166,17 @@ bool render_heat_maps(const HeatMapFigure& f, const std::string& out_base, std::
   const std::string name = output_name(out_base);
   const bool contour = !f.scattered && f.threshold > 0.0;
   std::ostringstream pre;
-  pre << "# Renders " << name << ".png/.svg from the .dat files beside it; file names are relative to this script's "
-      << "folder: run it there (gnuplot " << name << ".gp)\n";
+  pre << "# Renders " << comment_text(name)
+      << ".png/.svg from the .dat files beside it; file names are relative to this script's "
+      << "folder: run it there (gnuplot " << comment_text(name) << ".gp)\n";
   if (contour) {
     // The threshold's contour of each panel, traced once into a table before plotting.
     pre << "set view map\nunset surface\nset contour base\nset cntrparam linear\nset cntrparam levels discrete "
         << f.threshold << "\n";
     for (std::size_t i = 0; i < n; ++i)
       if (f.panels[i].no_contour_note.empty())
-        pre << "set table " << quoted(name + ".contour" + std::to_string(i) + ".dat") << "\nsplot "
-            << quoted(reference(f.panels[i].data_file, out_base)) << " using 1:2:3 with lines notitle\nunset table\n";
+        pre << "set table " << quoted_file(name + ".contour" + std::to_string(i) + ".dat") << "\nsplot "
+            << quoted_file(reference(f.panels[i].data_file, out_base)) << " using 1:2:3 with lines notitle\nunset table\n";
     pre << "unset contour\nset surface\n";
   }
   // Labels of every k-th cell, as many as fit side by side: about 90 characters across a
@@ -154,24 +210,28 @@ bool render_heat_maps(const HeatMapFigure& f, const std::string& out_base, std::
            << " at graph 0.97, graph 0.06 right front noenhanced boxed\n";
     else body << "unset label 1\n";
     body << "set title " << quoted(n > 1 ? f.panels[i].title : f.title) << " noenhanced\nplot "
-         << quoted(reference(f.panels[i].data_file, out_base));
+         << quoted_file(reference(f.panels[i].data_file, out_base));
     if (f.scattered) body << " using 1:2:3 with points pt 7 ps 1.2 palette notitle";
     else body << " using 1:2:3 with image notitle";
     const std::string& note = f.panels[i].no_contour_note;
     if (contour && note.empty())
-      body << ", " << quoted(name + ".contour" + std::to_string(i) + ".dat")
+      body << ", " << quoted_file(name + ".contour" + std::to_string(i) + ".dat")
            << " using 1:2 with lines lw 2 lc rgb 'black' title " << quoted(format_exact(f.threshold) + " deg");
     body << "\n";
   }
   if (n > 1) body << "unset multiplot\n";
   std::ostringstream script;
   script << pre.str() << "set terminal pngcairo size " << width << "," << height << " enhanced font 'sans,10'\n"
-         << "set output " << quoted(name + ".png") << "\n"
+         << "set output " << quoted_file(name + ".png") << "\n"
          << body.str() << "set terminal svg size " << width << "," << height
-         << " enhanced font 'sans,10' background rgb 'white'\nset output " << quoted(name + ".svg") << "\n"
+         << " enhanced font 'sans,10' background rgb 'white'\nset output " << quoted_file(name + ".svg") << "\n"
          << body.str() << "unset output\n";
+  return script.str();
+}
+
+bool render_heat_maps(const HeatMapFigure& f, const std::string& out_base, std::string& error) {
   const std::string path = out_base + ".gp";
-  write_file_atomic(path, script.str());
+  write_file_atomic(path, heat_map_script(f, out_base));
   return run_gnuplot(path, error);
 }
 
@@ -211,7 +271,7 @@ StripChart trace_strip_chart(const std::string& trace_csv, const std::vector<std
   return c;
 }
 
-bool render_strip_chart(const StripChart& c, const std::string& out_base, std::string& error) {
+std::string strip_chart_script(const StripChart& c, const std::string& out_base) {
   if (c.panels.empty()) throw Error(c.data_csv + ": nothing to plot (no panels)");
   auto column = [&c](const std::string& name) {
     for (std::size_t i = 0; i < c.header.size(); ++i)
@@ -229,7 +289,7 @@ bool render_strip_chart(const StripChart& c, const std::string& out_base, std::s
   for (std::size_t p = 0; p < n; ++p) {
     body << (p + 1 == n ? "set xlabel 't (s)'\n" : "unset xlabel\n") << "plot ";
     for (std::size_t k = 0; k < c.panels[p].size(); ++k)
-      body << (k ? ", \\\n     " : "") << quoted(reference(c.data_csv, out_base))
+      body << (k ? ", \\\n     " : "") << quoted_file(reference(c.data_csv, out_base))
            << " every ::1 using 1:" << column(c.panels[p][k]) << " with lines lw 1.2 title " << quoted(c.panels[p][k]);
     body << "\n";
   }
@@ -237,19 +297,24 @@ bool render_strip_chart(const StripChart& c, const std::string& out_base, std::s
   const int height = static_cast<int>(std::min<std::size_t>(160 + 150 * n, 6000));
   std::ostringstream os;
   os << "set terminal pngcairo size 1400," << height << " enhanced font 'sans,10'\nset output "
-     << quoted(output_name(out_base) + ".png") << "\n"
+     << quoted_file(output_name(out_base) + ".png") << "\n"
      << body.str();
   if (c.svg)
     os << "set terminal svg size 1400," << height << " enhanced font 'sans,10' background rgb 'white'\nset output "
-       << quoted(output_name(out_base) + ".svg") << "\n"
+       << quoted_file(output_name(out_base) + ".svg") << "\n"
        << body.str();
   os << "unset output\n";
+  return script_header(out_base, c.data_csv) + os.str();
+}
+
+bool render_strip_chart(const StripChart& c, const std::string& out_base, std::string& error) {
+  const std::string text = strip_chart_script(c, out_base);  // throws before anything is written
   const std::string script = out_base + ".gp";
-  write_file_atomic(script, script_header(out_base, c.data_csv) + os.str());
+  write_file_atomic(script, text);
   return run_gnuplot(script, error);
 }
 
-bool render_bar_plot(const BarPlot& p, const std::string& out_base, std::string& error) {
+std::string bar_plot_script(const BarPlot& p, const std::string& out_base) {
   std::ostringstream body;
   body << "set datafile separator ','\nset key autotitle columnheader\nset style data histogram\nset style histogram "
           "cluster gap 1\n"
@@ -257,11 +322,15 @@ bool render_bar_plot(const BarPlot& p, const std::string& out_base, std::string&
        << "set xtics rotate by -35 noenhanced\nset title " << quoted(p.title) << " noenhanced\nset ylabel "
        << quoted(p.y_label) << "\nset yrange [0:*]\nplot ";
   for (std::size_t i = 0; i < p.series.size(); ++i)
-    body << (i ? ", \\\n     " : "") << quoted(reference(p.data_csv, out_base)) << " using " << (i + 2)
+    body << (i ? ", \\\n     " : "") << quoted_file(reference(p.data_csv, out_base)) << " using " << (i + 2)
          << (i == 0 ? ":xtic(1)" : "") << " title " << quoted(p.series[i]) << " noenhanced";
   body << "\n";
+  return script_header(out_base, p.data_csv) + terminals(out_base, body.str());
+}
+
+bool render_bar_plot(const BarPlot& p, const std::string& out_base, std::string& error) {
   const std::string script = out_base + ".gp";
-  write_file_atomic(script, script_header(out_base, p.data_csv) + terminals(out_base, body.str()));
+  write_file_atomic(script, bar_plot_script(p, out_base));
   return run_gnuplot(script, error);
 }
 

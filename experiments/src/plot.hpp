@@ -86,6 +86,16 @@ bool render_strip_chart(const StripChart& chart, const std::string& out_base, st
 bool render_line_plot(const LinePlot& plot, const std::string& out_base, std::string& error);
 bool render_bar_plot(const BarPlot& plot, const std::string& out_base, std::string& error);
 
+/// The text of the script render_line_plot, render_bar_plot, render_heat_maps and
+/// render_strip_chart write at <out_base>.gp, without writing or running it. Whatever the
+/// titles, labels, series and file names hold, each is one gnuplot string expression on the
+/// line of its statement (control characters as escapes, no substitution), and comments hold
+/// printable text only: a name cannot end a line and become a command.
+std::string line_plot_script(const LinePlot& plot, const std::string& out_base);
+std::string bar_plot_script(const BarPlot& plot, const std::string& out_base);
+std::string heat_map_script(const HeatMapFigure& figure, const std::string& out_base);
+std::string strip_chart_script(const StripChart& chart, const std::string& out_base);
+
 /// True when `gnuplot` can be run.
 bool gnuplot_available();
 
