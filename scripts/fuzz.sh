@@ -12,8 +12,10 @@
 # Targets: csv_trial (parse_csv_trial), broad_hdf5 (read_broad_hdf5_image), params_ini
 # (ParamSet::apply_ini of every filter), calibration_ini (parse_calibration_ini), trial_spec
 # (parse_sim_spec), trials_json (BROAD's trials.json), sweep_folder (a shard's sweep.json and
-# results.csv, what afckf merge reads). A documented refusal (afckf::Error,
-# std::runtime_error, std::invalid_argument) is a normal outcome; see tests/fuzz/*.cpp.
+# results.csv, what afckf merge reads), script_names (the gnuplot script generators of
+# plot.cpp, with arbitrary trial, file and series names and titles). A documented refusal
+# (afckf::Error, std::runtime_error, std::invalid_argument) is a normal outcome; see
+# tests/fuzz/*.cpp.
 #
 # Needs clang-14 and libFuzzer: `scripts/setup.sh --fuzz` installs them (not part of the
 # default set, CI does not fuzz). The seeds come from `afckf simulate`, `afckf filters --ini`,
@@ -29,7 +31,7 @@ seconds=${1:-60}
 [[ $seconds =~ ^[1-9][0-9]*$ ]] || { echo "usage: scripts/fuzz.sh [SECONDS]" >&2; exit 2; }
 build=${AFCKF_FUZZ_BUILD_DIR:-$here/build-fuzz}
 jobs=${AFCKF_JOBS:-2}
-all_targets=(csv_trial broad_hdf5 params_ini calibration_ini trial_spec trials_json sweep_folder)
+all_targets=(csv_trial broad_hdf5 params_ini calibration_ini trial_spec trials_json sweep_folder script_names)
 read -r -a targets <<<"${AFCKF_FUZZ_TARGETS:-${all_targets[*]}}"
 
 "$here/scripts/setup.sh" --fuzz
@@ -116,6 +118,11 @@ make_seeds() {
       for s in grid lhs; do
         { cat "$scratch/sweep_$s/sweep.json"; printf '@@\n'; cat "$scratch/sweep_$s/results.csv"; } >"$dir/$s"
       done
+      ;;
+    script_names)  # texts separated by NUL: names meant to break out of a comment or a string
+      printf 'trial\0gyro.trace\0errors\0t (s)\0error (deg)\0err_total_deg\0kappa\0note' >"$dir/plain"
+      printf 't\nsystem("id > INJECTED")\nt\0a\rb\0`id`\0"`id`"\0x\047\nsystem(1)\0$(id)\0@m #;\0c\\' >"$dir/hostile"
+      printf '\001\033[31m\177\0\0\0\0\0\0\0' >"$dir/control"
       ;;
     trials_json)
       [[ -f $broad_dir/trials.json ]] && cp "$broad_dir/trials.json" "$dir/"

@@ -21,6 +21,7 @@ afckf_add_fuzzer(fuzz_calibration_ini afckf_core)
 afckf_add_fuzzer(fuzz_trial_spec afckf_experiments)
 afckf_add_fuzzer(fuzz_trials_json afckf_experiments)
 afckf_add_fuzzer(fuzz_sweep_folder afckf_experiments)
+afckf_add_fuzzer(fuzz_script_names afckf_experiments)
 
 # Writes the small HDF5 seeds fuzz.sh cuts from the published BROAD files.
 add_executable(afckf_fuzz_broad_seed make_broad_seed.cpp)
