@@ -13,6 +13,7 @@
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/filters/builtin.hpp"
 #include "broad.hpp"
 #include "paper.hpp"
 #include "test_support.hpp"
@@ -307,4 +308,36 @@ TEST_CASE("trial specs: at most 10000 seeds in one spec, however they are listed
   for (int i = 0; i < 1999; ++i) many += ",0-9999";
   CHECK_THROWS_AS(cli::parse_sim_spec(many), Error);
   CHECK_THROWS_WITH(cli::parse_sim_spec(many), Catch::Contains("over 10000 seeds in all"));
+}
+
+TEST_CASE("broad: the README states the parameters the filters ran with, not 'default parameters' after --set",
+          "[experiments][broad]") {
+  const Registry& registry = builtin_registry();
+  const auto dir = test::scratch_dir("broad_params");
+  const fs::path ini = dir / "madgwick.ini";
+  write_file_atomic(ini.string(), "zeta = 0.01\n");
+  cli::broad::Settings s;
+  s.dir = "trials";
+  const std::vector<std::string> names = {"madgwick", "gyro"};
+  // At the defaults the header says so, as before.
+  const auto defaults = cli::load_parameters(registry, names, {}, "", {});
+  CHECK(contains(cli::broad::index_header(s, names, defaults, 2), "; default parameters."));
+  // A --params file and a --set: each changed parameter with its value and where it came from.
+  s.filter_options.params = {"madgwick=" + ini.string()};
+  s.filter_options.sets = {"madgwick.beta=0.05"};
+  const auto changed =
+      cli::load_parameters(registry, names, s.filter_options.params, "", s.filter_options.sets);
+  const std::string header = cli::broad::index_header(s, names, changed, 2);
+  INFO(header);
+  CHECK_FALSE(contains(header, "default parameters"));
+  CHECK(contains(header, "; parameters: madgwick: defaults but beta = 0.05 (command line --set madgwick.beta=0.05), "
+                         "zeta = 0.01 (file " + ini.string() + ":1)."));
+  CHECK_FALSE(contains(header, "gyro:"));  // a filter at its defaults is not listed as changed
+  // --params-dir without a file for the filters changes nothing: the header does not claim it did.
+  s.filter_options = {};
+  s.filter_options.params_dir = (dir / "empty").string();
+  fs::create_directories(dir / "empty");
+  const auto none = cli::load_parameters(registry, names, {}, s.filter_options.params_dir, {});
+  CHECK(contains(cli::broad::index_header(s, names, none, 2), "; default parameters."));
+  fs::remove_all(dir);
 }

@@ -186,13 +186,15 @@ std::string write_group_chart(const std::string& out, const NumberTable& per_gro
   return "Bar chart not rendered: " + error + " (data: `group_means_total.csv`, script `.gp`)\n\n";
 }
 
-std::string index_header(const Settings& s, const std::vector<std::string>& names, std::size_t trials) {
+std::string index_header(const Settings& s, const std::vector<std::string>& names,
+                         const std::map<std::string, ParamSet>& params, std::size_t trials) {
   const FilterOptions& options = s.filter_options;
+  const std::string changed = describe_parameter_origins(params, names);
   std::ostringstream index;
   index << "# BROAD benchmark results\n\nWritten by `afckf broad` on " << utc_timestamp() << ", commit "
         << source_commit() << ", " << machine_description() << ".\n\nTrials: " << trials << " from `" << s.dir
         << "`; filters: " << join(names, ", ") << "; initialisation: " << s.init
-        << (options.params_dir.empty() ? "; default parameters" : "; parameters from " + options.params_dir)
+        << (changed.empty() ? "; default parameters" : "; parameters: " + changed)
         << (options.calibration.empty() ? std::string()
                                         : "; calibration " + options.calibration_list() + " applied to every trial")
         << ".\nErrors: BROAD's total, heading and inclination RMSE (deg) over each trial's movement phase.\n\n";

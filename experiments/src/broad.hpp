@@ -81,8 +81,11 @@ std::string write_table(const std::filesystem::path& base, const NumberTable& ta
 std::string write_group_chart(const std::string& out, const NumberTable& per_group,
                               const std::vector<std::string>& names, std::ostream& log);
 
-/// The start of README.md: what was run, how, on which machine.
-std::string index_header(const Settings& settings, const std::vector<std::string>& names, std::size_t trials);
+/// The start of README.md: what was run, how, on which machine, and with which parameters:
+/// "default parameters", or each parameter `params` (as the filters ran) holds that is not
+/// at its default, with its value and origin (describe_parameter_origins).
+std::string index_header(const Settings& settings, const std::vector<std::string>& names,
+                         const std::map<std::string, ParamSet>& params, std::size_t trials);
 
 /// Every step in order: writes the tables, the chart, results.json and README.md into
 /// settings.out and prints the means. Throws afckf::Error on invalid settings or input.

@@ -26,7 +26,15 @@ bool parse_options(int argc, char** argv, const boost::program_options::options_
   po::command_line_parser parser(argc, argv);
   parser.options(opts);
   if (positional != nullptr) parser.positional(*positional);
-  po::store(parser.run(), vm);
+  const po::parsed_options parsed = parser.run();
+  // An empty value ("--trace ''", "--filter=") is never what was meant: taken as given it
+  // would read as the option left out (no trace, every filter), so it is refused here, for
+  // every option of every command, positional ones included.
+  for (const po::basic_option<char>& option : parsed.options)
+    for (const std::string& value : option.value)
+      if (value.empty())
+        throw Error("option '--" + option.string_key + "' has an empty value");
+  po::store(parsed, vm);
   po::notify(vm);
   if (vm.count("help")) {
     std::cout << opts << "\n";
@@ -47,6 +55,7 @@ std::vector<std::string> split_list(const std::vector<std::string>& items) {
 
 std::vector<std::string> resolve_filters(const Registry& registry, const std::vector<std::string>& requested) {
   std::vector<std::string> names = split_list(requested);
+  if (names.empty() && !requested.empty()) throw Error("--filter '" + join(requested, " ") + "': names no filter");
   if (names.empty()) return registry.names();
   for (const auto& n : names) (void)registry.get(n);  // throws listing the registered ones
   return names;
@@ -134,6 +143,23 @@ std::string describe_parameters(const FilterInfo& info, const ParamSet& values, 
            (origin.where.empty() ? "" : ": " + origin.where) + ")\n";
   }
   return out;
+}
+
+std::string describe_parameter_origins(const std::map<std::string, ParamSet>& params,
+                                      const std::vector<std::string>& names) {
+  std::vector<std::string> filters;
+  for (const std::string& name : names) {
+    const ParamSet& values = params.at(name);
+    std::vector<std::string> changed;
+    for (const ParamSpec& spec : values.schema()) {
+      const ParamOrigin& origin = values.origin(spec.name);
+      if (origin.source == ParamSource::kDefault) continue;
+      changed.push_back(spec.name + " = " + spec.format(values.get(spec.name)) + " (" + to_string(origin.source) +
+                        (origin.where.empty() ? "" : " " + origin.where) + ")");
+    }
+    if (!changed.empty()) filters.push_back(name + ": defaults but " + join(changed, ", "));
+  }
+  return filters.empty() ? "" : join(filters, "; ");
 }
 
 std::string FilterOptions::calibration_list() const { return join(calibration, ", "); }

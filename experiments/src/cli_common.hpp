@@ -32,7 +32,8 @@ bool parse_options(int argc, char** argv, const boost::program_options::options_
 /// "a,b" "c" → {"a", "b", "c"}; empty items dropped.
 std::vector<std::string> split_list(const std::vector<std::string>& items);
 
-/// Filter names from --filter (all registered filters when empty); checks each exists.
+/// Filter names from --filter (all registered filters when none is given); checks each
+/// exists. A --filter that names none (",") is an error, not every filter.
 std::vector<std::string> resolve_filters(const Registry& registry, const std::vector<std::string>& requested);
 
 /// Parameters per filter: defaults, then `--params NAME=FILE.ini`, then files NAME.ini in
@@ -68,6 +69,13 @@ struct FilterOptions {
 /// For `eval --show-params`: every parameter of `info` as the filter runs on `trial` (after
 /// the sensor description's inputs), one `  name = value  (origin)` line each.
 std::string describe_parameters(const FilterInfo& info, const ParamSet& values, const Trial& trial);
+
+/// For reports: the parameters of `names` that are not at their defaults, with their values
+/// and origins, "NAME: defaults but a = 1 (file tuned/NAME.ini:3), b = 2 (command line
+/// --set NAME.b=2); ..." (filters at their defaults are not named), or "" when every
+/// parameter of every filter is at its default.
+std::string describe_parameter_origins(const std::map<std::string, ParamSet>& params,
+                                       const std::vector<std::string>& names);
 
 /// `--calibration FILE...`: reads the calibration files `paths` (what `afckf identify`
 /// writes, or a simulator truth file), merged in order by afckf::merge_calibration (a

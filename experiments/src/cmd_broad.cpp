@@ -44,7 +44,7 @@ void run(const Settings& s) {
   if (fs::exists(json_path)) groups = read_groups(json_path, results.trials, std::cerr);
   else std::cerr << "afckf broad: warning: no trials.json in " << s.dir << ": only the per-trial tables are written\n";
 
-  std::string index = index_header(s, names, trials.size());
+  std::string index = index_header(s, names, params, trials.size());
   for (int which = 0; which < 3; ++which) {
     index += write_table(fs::path(out.path()) / (std::string("per_trial_") + kMetricNames[which]),
                          per_trial_table(results, which));
