@@ -24,6 +24,7 @@
 
 #include "afckf/core/io.hpp"
 #include "afckf/core/synthetic.hpp"
+#include "afckf/core/text.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "test_support.hpp"
 
@@ -671,4 +672,73 @@ TEST_CASE("cli: eval --trace --plot renders in place, with scripts that name the
   CHECK(fs::file_size(chart.string() + ".png") > 1000);
   CHECK(leftovers(dir).empty());
   fs::remove_all(dir);
+}
+
+namespace {
+/// The options of `command --help` that take a value: "--name" of each "  --name arg" line.
+std::vector<std::string> value_options(const std::string& command) {
+  std::istringstream in(cli(command + " --help").out);
+  std::vector<std::string> names;
+  for (std::string line; std::getline(in, line);) {
+    const auto at = line.find("--");
+    if (at == std::string::npos || line.find_first_not_of(' ') != at) continue;
+    const auto end = line.find(' ', at);
+    if (end != std::string::npos && line.compare(end, 4, " arg") == 0 && (end + 4 == line.size() || line[end + 4] == ' '))
+      names.push_back(line.substr(at, end - at));
+  }
+  return names;
+}
+}  // namespace
+
+TEST_CASE("cli: an empty option value is an error naming the option, for every option of every command", "[cli]") {
+  std::size_t checked = 0;
+  for (const std::string& command : listed_subcommands()) {
+    for (const std::string& option : value_options(command)) {
+      // ("--option=" Boost refuses itself: "should follow immediately after the equal sign".)
+      const Run r = cli(command + " " + option + " ''");
+      INFO(command << " " << option << " ''\n" << r.out);
+      CHECK(r.code == 1);
+      CHECK_THAT(r.out, Catch::Contains("afckf " + command + ": error: option '" + option + "' has an empty value"));
+      ++checked;
+    }
+  }
+  // eval alone has --data, --estimates, --trace, --filter, --params-dir...: the help was read.
+  CHECK(checked > 40);
+  // The reported cases, with everything else valid: each ran as if the option were absent.
+  const auto dir = test::scratch_dir("cli_empty_values");
+  const auto trial = dir / "trial.csv";
+  write_small_trial(trial);
+  for (const std::string bad : {"--estimates ''", "--trace ''", "--params-dir ''", "--filter ''", "--filter ,",
+                                 "--filter gyro ''"}) {
+    const Run r = cli("eval --data " + trial.string() + " --threads 1 " + bad);
+    INFO(bad << "\n" << r.out);
+    CHECK(r.code == 1);
+    CHECK_THAT(r.out, Catch::Contains("--filter") || Catch::Contains("--estimates") || Catch::Contains("--trace") ||
+                          Catch::Contains("--params-dir"));
+    CHECK_THAT(r.out, !Catch::Contains("total RMSE"));
+  }
+  // A positional argument given empty names its option too.
+  const Run plot = cli("plot ''");
+  CHECK(plot.code == 1);
+  CHECK_THAT(plot.out, Catch::Contains("has an empty value"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cli: --help shows real defaults as their shortest exact decimal", "[cli]") {
+  std::size_t defaults = 0;
+  for (const std::string& command : listed_subcommands()) {
+    const std::string help = cli(command + " --help").out;
+    for (std::size_t at = help.find("(="); at != std::string::npos; at = help.find("(=", at + 2)) {
+      const std::string value = help.substr(at + 2, help.find(')', at) - at - 2);
+      INFO(command << " --help: (=" << value << ")");
+      // A number of 17 significant digits is lexical_cast's text, not the number given
+      // (every default of the commands has at most 6).
+      if (parse_real(value)) CHECK(value.size() <= 8);
+      ++defaults;
+    }
+  }
+  CHECK(defaults > 10);
+  const std::string tune = cli("tune --help").out;
+  CHECK_THAT(tune, Catch::Contains("--global-fraction arg (=0.6)"));
+  CHECK_THAT(cli("paper --help").out, Catch::Contains("--timing-min-time arg (=0.2)"));
 }

@@ -244,7 +244,7 @@ int cmd_ablate(int argc, char** argv) {
       "broad", po::value(&s.broad_dir),
       "folder of BROAD .hdf5 trials (e.g. ../shared/data/broad); without it no BROAD column")(
       "seeds", po::value(&s.seeds)->default_value(5), "simulated flights per scenario, seeds 1..N (0: none)")(
-      "duration", po::value(&s.duration)->default_value(0.0), "simulated flight length, s (0: the scenario's, 60 s)")(
+      "duration", real_value(&s.duration, 0.0), "simulated flight length, s (0: the scenario's, 60 s)")(
       "out", po::value(&s.out)->default_value("results/ablation"),
       "output folder: ablation.md, ablation.csv, ablation_trials.csv")(
       "threads", po::value(&s.threads)->default_value(0), "worker threads (0: all cores); results do not depend on it");

@@ -209,7 +209,7 @@ int cmd_identify(int argc, char** argv) {
       "problems: all or a list of noise,gyro,acc,centrifugal,lever-arm,mag (named problems that lack their data "
       "are an error; with 'all' they are skipped with a note)")("out", po::value(&out),
                                                                 "write the calibration INI here (default: print it)")(
-      "field-norm", po::value(&field_norm)->default_value(0.0),
+      "field-norm", real_value(&field_norm, 0.0),
       "known local magnetic field norm, trial unit (0: the trials' earth field, or det(M) = 1)")(
       "truth", po::value(&truth), "a simulator truth file (FILE.truth.ini): print identified against true")(
       "threads", po::value(&threads)->default_value(0), "threads for loading trials")(

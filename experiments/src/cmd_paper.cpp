@@ -73,12 +73,12 @@ int cmd_paper(int argc, char** argv) {
   opts.add_options()("help,h", "show this help")("out", po::value(&s.out)->default_value("results/paper"),
                                                  "output folder")("seeds", po::value(&s.seeds)->default_value(5),
                                                                   "simulated flights per scenario (seeds 1..N)")(
-      "duration", po::value(&s.duration)->default_value(0.0), "flight length, s (0: the scenario's default, 60 s)")(
+      "duration", real_value(&s.duration, 0.0), "flight length, s (0: the scenario's default, 60 s)")(
       "sim", po::value(&s.sim_sets)->multitoken(),
       "simulator overrides key=value for both scenarios (see afckf simulate --list)")(
       "init", po::value(&s.init)->default_value("truth"),
       "initial attitude: 'truth' (the paper's set-up, default) or 'first' (from the first acc/mag sample)")(
-      "timing-min-time", po::value(&s.timing_min_s)->default_value(0.2), "Table V: minimum seconds per timed pass")(
+      "timing-min-time", real_value(&s.timing_min_s, 0.2), "Table V: minimum seconds per timed pass")(
       "timing-repetitions", po::value(&s.timing_reps)->default_value(5),
       "Table V: timed passes per filter (median reported)")(
       "threads", po::value(&s.threads)->default_value(0), "worker threads (0: all cores); results do not depend on it");

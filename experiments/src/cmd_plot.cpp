@@ -28,8 +28,8 @@ int cmd_plot(int argc, char** argv) {
       "signals", po::value(&signals)->multitoken(),
       "panels below the errors: each value one panel, 'a,b' puts a and b in one panel (default: one panel "
       "per signal of the trace; 'afckf filters' lists each filter's signals)")(
-      "from", po::value(&from)->default_value(0.0), "start of the time window, s")(
-      "to", po::value(&to)->default_value(0.0), "end of the time window, s (0: to the end)")(
+      "from", real_value(&from, 0.0), "start of the time window, s")(
+      "to", real_value(&to, 0.0), "end of the time window, s (0: to the end)")(
       "svg", po::bool_switch(&svg), "also write BASE.svg (large: one point per sample and panel)")(
       "out", po::value(&out),
       "output base name: writes BASE.png and the gnuplot script BASE.gp (default: the trace's "

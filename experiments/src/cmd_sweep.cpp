@@ -149,7 +149,7 @@ int cmd_sweep(int argc, char** argv) {
                      "give each filter, per flight, the calibration constants it takes as inputs (the AFCKF's "
                      "omega1_m, omega2_m) from the simulator's truth, as a perfect identification would; the "
                      "readings stay uncorrected")(
-      "lost-flight-m", po::value(&d.lost_position_error_m)->default_value(d.lost_position_error_m),
+      "lost-flight-m", real_value(&d.lost_position_error_m, d.lost_position_error_m),
       "a flight more than this off its planned path, m, is lost (the vehicle lost control): no filter runs on it")(
       "init", po::value(&init)->default_value("first"),
       "initial attitude: 'first' (from the first acc/mag sample) or 'truth'")(
@@ -157,7 +157,7 @@ int cmd_sweep(int argc, char** argv) {
       "metric of the maps and break points: roll_rms_deg, pitch_rms_deg, yaw_rms_deg, total_rmse_deg, "
       "heading_rmse_deg or inclination_rmse_deg")("stat", po::value(&report.stat)->default_value(report.stat),
                                                   "statistic over the seeds of a point: median, mean or max")(
-      "fail-deg", po::value(&report.fail_deg)->default_value(report.fail_deg),
+      "fail-deg", real_value(&report.fail_deg, report.fail_deg),
       "a filter fails at a point where the statistic exceeds this, deg (the maps' contour)")(
       "shard", po::value(&shard_text), "K/N: run only the K-th of N shares of the flights (merge with afckf merge)")(
       "threads", po::value(&threads)->default_value(0), "worker threads (0: all cores); results do not depend on it")(

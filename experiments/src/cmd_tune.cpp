@@ -57,10 +57,10 @@ po::options_description describe_options(TuneArgs& a) {
       "with BOBYQA); LOCAL: bobyqa (LN_BOBYQA), sbplx (LN_SBPLX)")(
       "max-evals", po::value(&a.max_evals)->default_value(800),
       "objective evaluations per tuning run (defaults included)")(
-      "max-time", po::value(&a.max_time)->default_value(480.0),
+      "max-time", real_value(&a.max_time, 480.0),
       "wall-clock budget in s for all tuning runs of the command: with --all or several filters each "
       "gets the time still left divided by the filters still to tune; with --folds K each filter's share "
-      "is split over its K+1 runs")("global-fraction", po::value(&a.global_fraction)->default_value(0.6),
+      "is split over its K+1 runs")("global-fraction", real_value(&a.global_fraction, 0.6),
                                     "share of evaluations and time for the global phase")(
       "seed", po::value(&a.seed)->default_value(1), "seed of NLopt's random numbers (nlopt::srand)")(
       "threads", po::value(&a.threads)->default_value(0),

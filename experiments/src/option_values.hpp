@@ -62,3 +62,15 @@ inline void validate(boost::any& value, const std::vector<std::string>& tokens, 
 }
 
 }  // namespace boost
+
+namespace afckf::cli {
+
+/// `po::value(target)` with the default `fallback`, which --help shows as its shortest exact
+/// decimal (format_exact): Boost writes a default through lexical_cast with 17 significant
+/// digits, "(=0.59999999999999998)" for 0.6. Every real option with a default is declared
+/// through this.
+inline boost::program_options::typed_value<double>* real_value(double* target, double fallback) {
+  return boost::program_options::value(target)->default_value(fallback, afckf::format_exact(fallback));
+}
+
+}  // namespace afckf::cli
