@@ -25,14 +25,14 @@ namespace {
 /// and file names) goes through this, file names through file_argument first; comments
 /// through comment_text.
 std::string quoted(const std::string& s) {
-  auto is_control = [](unsigned char c) { return c < 0x20 || c == 0x7f || c == '\''; };
+  auto escaped = [](unsigned char c) { return c < 0x20 || c == 0x7f || c == '\''; };
   std::string out;
   std::size_t i = 0;
   do {
     if (!out.empty()) out += '.';
-    if (i < s.size() && is_control(static_cast<unsigned char>(s[i]))) {
+    if (i < s.size() && escaped(static_cast<unsigned char>(s[i]))) {
       out += '"';
-      for (; i < s.size() && is_control(static_cast<unsigned char>(s[i])); ++i) {
+      for (; i < s.size() && escaped(static_cast<unsigned char>(s[i])); ++i) {
         const unsigned char c = static_cast<unsigned char>(s[i]);
         out += '\\';
         out += static_cast<char>('0' + (c >> 6));
@@ -42,7 +42,7 @@ std::string quoted(const std::string& s) {
       out += '"';
     } else {
       out += '\'';
-      for (; i < s.size() && !is_control(static_cast<unsigned char>(s[i])); ++i) out += s[i];
+      for (; i < s.size() && !escaped(static_cast<unsigned char>(s[i])); ++i) out += s[i];
       out += '\'';
     }
   } while (i < s.size());
