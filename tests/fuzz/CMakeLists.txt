@@ -15,7 +15,8 @@ set(afckf_fuzz_targets
   calibration_ini:afckf_core
   trial_spec:afckf_experiments
   trials_json:afckf_experiments
-  sweep_folder:afckf_experiments)
+  sweep_folder:afckf_experiments
+  script_names:afckf_experiments)
 
 foreach(_entry IN LISTS afckf_fuzz_targets)
   string(REPLACE ":" ";" _parts "${_entry}")
