@@ -58,7 +58,9 @@ inline std::string gnuplot_script_problem(std::string_view script) {
   bool continued = false;  // the previous line ended with a backslash
   std::size_t line_no = 0;
   std::string statement;  // its first word
-  std::string prev;       // the token before: a word, "," or "'" for a string
+  // The token before: a word, "," or "'" for a string; a view into `script` or a literal (a
+  // std::string here trips GCC 12's false -Wrestrict at -O3 on assigning literals).
+  std::string_view prev;
   for (std::size_t start = 0; start < script.size();) {
     const std::size_t end = script.find('\n', start);
     const std::string_view line = script.substr(start, end - start);
@@ -79,7 +81,8 @@ inline std::string gnuplot_script_problem(std::string_view script) {
       if ((word != "set" && word != "unset" && word != "plot" && word != "splot" && word != "replot") ||
           (i < line.size() && line[i] != ' '))
         return at + "a statement that does not start with set, unset, plot, splot or replot";
-      statement = prev = std::string(word);
+      statement = std::string(word);
+      prev = word;
     }
     continued = false;
     while (i < line.size()) {
@@ -120,7 +123,7 @@ inline std::string gnuplot_script_problem(std::string_view script) {
         while (i < line.size() && (std::isalnum(static_cast<unsigned char>(line[i])) || line[i] == '_')) ++i;
         const std::string_view word = line.substr(from, i - from);
         if (!known_word(word)) return at + "unexpected word '" + std::string(word) + "'";
-        prev = std::string(word);
+        prev = word;
       } else if (std::isdigit(static_cast<unsigned char>(c))) {
         while (i < line.size() && (std::isdigit(static_cast<unsigned char>(line[i])) || line[i] == '.')) ++i;
         if (i < line.size() && (line[i] == 'e' || line[i] == 'E')) {  // exponent of a number
@@ -135,7 +138,7 @@ inline std::string gnuplot_script_problem(std::string_view script) {
         continued = true;
         ++i;
       } else if (std::string_view(",:()[]-+*.").find(c) != std::string_view::npos) {
-        if (c != '.' || prev != "'") prev = std::string(1, c);  // '.' joins strings: the name goes on
+        if (c != '.' || prev != "'") prev = line.substr(i, 1);  // '.' joins strings: the name goes on
         ++i;
       } else {
         return at + "unexpected character '" + std::string(1, c) + "' outside strings";

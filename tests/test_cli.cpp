@@ -813,6 +813,7 @@ TEST_CASE("cli: the staging folder of a run killed by SIGKILL is removed by the 
   CHECK(leftovers(dir).empty());
   CHECK(listing(est) == std::vector<std::string>{".afckf-output", "trial.gyro.csv"});
   fs::remove_all(dir);
+}
 
 namespace {
 /// The options of `command --help` that take a value: "--name" of each "  --name arg" line.
