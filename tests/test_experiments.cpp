@@ -526,3 +526,22 @@ TEST_CASE("broad: the README states the parameters the filters ran with, not 'de
   CHECK(contains(cli::broad::index_header(s, names, none, 2), "; default parameters."));
   fs::remove_all(dir);
 }
+
+TEST_CASE("paper: the README states the parameters the filters ran with, not 'defaults' after --set",
+          "[experiments][paper]") {
+  // It once said "parameters: defaults" unless --params-dir was given, whatever --set and
+  // --params changed (the numbers then were not those of the defaults).
+  const Registry& registry = builtin_registry();
+  const std::vector<std::string> names = {"madgwick", "gyro"};
+  cli::paper::Settings s;
+  s.seeds = 2;
+  std::ostringstream log;
+  const auto defaults = cli::paper::seed_setup(s, registry, names, log);
+  CHECK(contains(cli::paper::index_header(s, names, {}, defaults), "; parameters: defaults\n"));
+  s.filter_options.sets = {"madgwick.beta=0.05"};
+  const auto changed = cli::paper::seed_setup(s, registry, names, log);
+  const std::string header = cli::paper::index_header(s, names, {}, changed);
+  INFO(header);
+  CHECK(contains(header, "; parameters: madgwick: defaults but beta = 0.05 (command line --set madgwick.beta=0.05)\n"));
+  CHECK_FALSE(contains(header, "parameters: defaults"));
+}

@@ -31,7 +31,7 @@ void run(const Settings& s) {
   OutputDirectory out(s.out);
   Progress progress("[paper] ");
 
-  std::string index = index_header(s, names, overrides, setup.per_seed);
+  std::string index = index_header(s, names, overrides, setup);
   Json json{{"settings", settings_json(s)}, {"scenarios", Json::object()}};
   Trial timing_trial;  // seed 1 of the first scenario: the damaged-rotor flight
   for (const ScenarioSpec& spec : scenarios()) {

@@ -246,8 +246,10 @@ std::string write_timing_tables(const std::string& out, const std::vector<Timing
 }
 
 std::string index_header(const Settings& s, const std::vector<std::string>& names,
-                         const std::vector<std::pair<std::string, std::string>>& overrides, bool per_seed_calibration) {
+                         const std::vector<std::pair<std::string, std::string>>& overrides, const SeedSetup& setup) {
   const FilterOptions& options = s.filter_options;
+  const bool per_seed_calibration = setup.per_seed;
+  const std::string changed = describe_parameter_origins(setup.params.at(0), names);
   std::ostringstream index;
   index << "# Paper reproduction: Solanki & de Visser 2022, Tables I–V and Figures 2–7\n\n"
         << "**Our numbers come from simulated flights** (`afckf simulate`: a Bebop 2 model with one rotor lost, and "
@@ -257,7 +259,9 @@ std::string index_header(const Settings& s, const std::vector<std::string>& name
         << "- machine: " << machine_description() << "\n"
         << "- seeds 1.." << s.seeds << " per scenario; flight length "
         << (s.duration > 0 ? format_exact(s.duration) + " s" : "scenario default") << "; initialisation: " << s.init
-        << "; parameters: " << (options.params_dir.empty() ? "defaults" : "from " + options.params_dir) << "\n";
+        << "; parameters: " << (changed.empty() ? "defaults" : changed)
+        << (per_seed_calibration && !changed.empty() ? " (seed 1; the calibration's constants differ per seed)" : "")
+        << "\n";
   if (!options.calibration.empty())
     index << "- calibration: `" << options.calibration_list() << "` applied to every flight"
           << (per_seed_calibration ? " ({seed} = the flight's seed)" : "") << "\n";

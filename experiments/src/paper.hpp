@@ -115,9 +115,10 @@ std::vector<TimingRow> time_filters(const Registry& registry, const std::vector<
 /// Writes table_V.md/.csv/.tex into `out`; returns its README section.
 std::string write_timing_tables(const std::string& out, const std::vector<TimingRow>& timing);
 
-/// The start of README.md: what was run, how, on which machine.
+/// The start of README.md: what was run, how, on which machine, and with which parameters
+/// (those of seed 1's flights; with a per-seed calibration, its constants differ per seed).
 std::string index_header(const Settings& settings, const std::vector<std::string>& names,
-                         const std::vector<std::pair<std::string, std::string>>& overrides, bool per_seed_calibration);
+                         const std::vector<std::pair<std::string, std::string>>& overrides, const SeedSetup& setup);
 
 /// The "settings" object of results.json.
 Json settings_json(const Settings& settings);
