@@ -1,9 +1,19 @@
 // BROAD HDF5 reader: real trials when present, and defects on files made here.
 #include <H5Cpp.h>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <atomic>
 #include <catch2/catch.hpp>
+#include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <functional>
+#include <limits>
+#include <set>
+#include <thread>
+#include <tuple>
 
 #include "afckf/core/io.hpp"
 #include "afckf/io/trial.hpp"
@@ -44,6 +54,91 @@ std::string make_file(const std::filesystem::path& dir, const std::string& skip,
     attr.write(H5::PredType::NATIVE_DOUBLE, &rate);
   }
   return path;
+}
+
+/// A dataset of `rows` × `cols` doubles written with HDF5's C API (`create`: its layout).
+void put(hid_t loc, const char* name, const std::vector<double>& data, hsize_t rows, hsize_t cols,
+         hid_t create = H5P_DEFAULT) {
+  const hsize_t dims[2] = {rows, cols};
+  const hid_t space = H5Screate_simple(cols == 1 ? 1 : 2, dims, nullptr);
+  const hid_t ds = H5Dcreate2(loc, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, create, H5P_DEFAULT);
+  REQUIRE(ds >= 0);
+  REQUIRE(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) >= 0);
+  H5Dclose(ds);
+  H5Sclose(space);
+}
+
+constexpr hsize_t kRows = 10;
+/// The values of a valid 10-row trial: IMU rows (0, 0, 9.81), identity quaternions, moving.
+std::vector<double> imu_rows() {
+  std::vector<double> v(3 * kRows, 0.0);
+  for (hsize_t i = 0; i < kRows; ++i) v[3 * i + 2] = 9.81;
+  return v;
+}
+std::vector<double> quat_rows() {
+  std::vector<double> q(4 * kRows, 0.0);
+  for (hsize_t i = 0; i < kRows; ++i) q[4 * i] = 1.0;
+  return q;
+}
+
+/// A valid 10-row BROAD-like file made with the C API, except for the datasets named in
+/// `own`: `make` creates those (or links in their place) in the open file.
+std::string crafted_file(const std::filesystem::path& dir, const std::string& stem, const std::set<std::string>& own,
+                         const std::function<void(hid_t)>& make) {
+  const std::string path = (dir / (stem + ".hdf5")).string();
+  const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  for (const char* name : {"imu_gyr", "imu_acc", "imu_mag"})
+    if (!own.count(name)) put(f, name, imu_rows(), kRows, 3);
+  if (!own.count("opt_quat")) put(f, "opt_quat", quat_rows(), kRows, 4);
+  if (!own.count("movement")) put(f, "movement", std::vector<double>(kRows, 1.0), kRows, 1);
+  const double rate = 100.0;
+  const hid_t scalar = H5Screate(H5S_SCALAR);
+  const hid_t attr = H5Acreate2(f, "sampling_rate", H5T_NATIVE_DOUBLE, scalar, H5P_DEFAULT, H5P_DEFAULT);
+  REQUIRE(H5Awrite(attr, H5T_NATIVE_DOUBLE, &rate) >= 0);
+  H5Aclose(attr);
+  H5Sclose(scalar);
+  make(f);
+  REQUIRE(H5Fclose(f) >= 0);
+  return path;
+}
+
+/// A file whose imu_gyr is an external link to `target`'s imu_gyr.
+std::string external_link_file(const std::filesystem::path& dir, const std::string& stem, const std::string& target) {
+  return crafted_file(dir, stem, {"imu_gyr"}, [&](hid_t f) {
+    REQUIRE(H5Lcreate_external(target.c_str(), "/imu_gyr", f, "imu_gyr", H5P_DEFAULT, H5P_DEFAULT) >= 0);
+  });
+}
+
+/// An imu_gyr of 10×3 doubles, contiguous or chunked in chunks of `chunk_rows` rows, created
+/// and then written only in its first `written_rows` rows.
+void partly_written_gyr(hid_t f, hsize_t chunk_rows, hsize_t written_rows) {
+  const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
+  if (chunk_rows > 0) {
+    const hsize_t chunk[2] = {chunk_rows, 3};
+    REQUIRE(H5Pset_chunk(create, 2, chunk) >= 0);
+  }
+  const hsize_t dims[2] = {kRows, 3};
+  const hid_t space = H5Screate_simple(2, dims, nullptr);
+  const hid_t ds = H5Dcreate2(f, "imu_gyr", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, create, H5P_DEFAULT);
+  REQUIRE(ds >= 0);
+  if (written_rows > 0) {
+    const hsize_t start[2] = {0, 0}, count[2] = {written_rows, 3};
+    REQUIRE(H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, count, nullptr) >= 0);
+    const hid_t memory = H5Screate_simple(2, count, nullptr);
+    const std::vector<double> rows(3 * written_rows, 0.01);
+    REQUIRE(H5Dwrite(ds, H5T_NATIVE_DOUBLE, memory, space, H5P_DEFAULT, rows.data()) >= 0);
+    H5Sclose(memory);
+  }
+  H5Dclose(ds);
+  H5Sclose(space);
+  H5Pclose(create);
+}
+
+/// A filter of the tests' own, registered only while a file using it is written: the
+/// identity, under LZF's number and name (h5py's LZF is a plugin libhdf5 does not ship).
+std::size_t identity_filter(unsigned, std::size_t, const unsigned[], std::size_t nbytes, std::size_t*, void**) {
+  return nbytes;
 }
 
 }  // namespace
@@ -195,5 +290,223 @@ TEST_CASE("BROAD reader reads an in-memory image as it reads the file", "[io][br
   CHECK_THROWS_WITH(read_broad_hdf5_image(bytes.data(), 0, "none.hdf5"), Catch::Contains("none.hdf5: empty"));
   const std::string text = "t,gyr_x\n";
   CHECK_THROWS_AS(read_broad_hdf5_image(text.data(), text.size(), "text.hdf5"), InputError);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("BROAD reader reads only the given file: external links and storage, virtual datasets and soft links "
+          "out of the trial's datasets are refused",
+          "[io][broad][hostile]") {
+  namespace fs = std::filesystem;
+  const auto dir = test::scratch_dir("broad_other_files");
+  const std::string donor = (dir / "donor.hdf5").string();
+  fs::copy_file(make_file(dir, "", ""), donor);
+  // Raw bytes any file could hold: 30 doubles of 0.5 rad/s.
+  const std::string secret = (dir / "secret.bin").string();
+  {
+    const std::vector<double> bytes(3 * kRows, 0.5);
+    std::ofstream(secret, std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(8 * bytes.size()));
+  }
+  // Each is refused by name, from the file and from its image in memory alike.
+  const auto refused = [](const std::string& path, const std::string& why) {
+    INFO(path << ": " << why);
+    CHECK_THROWS_WITH(read_trial(path), Catch::Contains(path + ": dataset 'imu_gyr' ") && Catch::Contains(why));
+    const std::string bytes = read_file(path);
+    CHECK_THROWS_WITH(read_broad_hdf5_image(bytes.data(), bytes.size(), "mem.hdf5"),
+                      Catch::Contains("mem.hdf5: dataset 'imu_gyr' ") && Catch::Contains(why));
+  };
+  refused(external_link_file(dir, "elink", donor), "is an external link to '/imu_gyr' in '" + donor + "'");
+  refused(crafted_file(dir, "efile", {"imu_gyr"},
+                       [&](hid_t f) {
+                         const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
+                         REQUIRE(H5Pset_external(create, secret.c_str(), 0, 8 * 3 * kRows) >= 0);
+                         const hsize_t dims[2] = {kRows, 3};
+                         const hid_t space = H5Screate_simple(2, dims, nullptr);
+                         const hid_t ds = H5Dcreate2(f, "imu_gyr", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, create,
+                                                     H5P_DEFAULT);
+                         REQUIRE(ds >= 0);
+                         H5Dclose(ds);
+                         H5Sclose(space);
+                         H5Pclose(create);
+                       }),
+          "stores its values in external file '" + secret + "'");
+  refused(crafted_file(dir, "vds", {"imu_gyr"},
+                       [&](hid_t f) {
+                         const hsize_t dims[2] = {kRows, 3};
+                         const hid_t space = H5Screate_simple(2, dims, nullptr);
+                         const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
+                         REQUIRE(H5Pset_virtual(create, space, donor.c_str(), "/imu_gyr", space) >= 0);
+                         const hid_t ds = H5Dcreate2(f, "imu_gyr", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, create,
+                                                     H5P_DEFAULT);
+                         REQUIRE(ds >= 0);
+                         H5Dclose(ds);
+                         H5Pclose(create);
+                         H5Sclose(space);
+                       }),
+          "is a virtual dataset");
+  refused(crafted_file(dir, "soft_out", {"imu_gyr"},
+                       [&](hid_t f) {
+                         const hid_t group = H5Gcreate2(f, "hidden", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+                         put(group, "gyr", std::vector<double>(3 * kRows, 0.5), kRows, 3);
+                         H5Gclose(group);
+                         REQUIRE(H5Lcreate_soft("/hidden/gyr", f, "imu_gyr", H5P_DEFAULT, H5P_DEFAULT) >= 0);
+                       }),
+          "is a soft link to '/hidden/gyr'");
+  // What stays allowed: a soft link to another dataset of the trial (imu_mag to imu_acc).
+  const Trial aliased = read_trial(crafted_file(dir, "soft_in", {"imu_mag"}, [](hid_t f) {
+    REQUIRE(H5Lcreate_soft("/imu_acc", f, "imu_mag", H5P_DEFAULT, H5P_DEFAULT) >= 0);
+  }));
+  REQUIRE(aliased.size() == kRows);
+  CHECK(aliased.samples[4].mag == aliased.samples[4].acc);
+  // The donor was only ever named, never read: still the file it was.
+  CHECK(read_trial(donor).size() == kRows);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("BROAD reader reads only regular files: a FIFO, a directory and a device are refused before reading",
+          "[io][broad][hostile]") {
+  const auto dir = test::scratch_dir("broad_not_regular");
+  const std::string fifo = (dir / "fifo.hdf5").string();
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  // A reader that opened the FIFO would wait for a writer for ever: this thread plays one
+  // for 5 s (a non-blocking open for writing succeeds only while a reader waits), so a
+  // regression fails here instead of hanging the suite.
+  std::atomic<bool> done{false};
+  std::thread writer([&] {
+    for (int i = 0; i < 100 && !done; ++i) {
+      const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+      if (fd >= 0) ::close(fd);
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  });
+  CHECK_THROWS_WITH(read_trial(fifo), Catch::Contains(fifo + ": is a fifo, not a regular file"));
+  done = true;
+  writer.join();
+  const std::string folder = (dir / "folder.hdf5").string();
+  std::filesystem::create_directories(folder);
+  CHECK_THROWS_WITH(read_trial(folder), Catch::Contains(folder + ": is a directory, not a regular file"));
+  CHECK_THROWS_WITH(read_broad_hdf5("/dev/zero"), Catch::Contains("/dev/zero: is a character device"));
+  // A symbolic link to a trial is read as the trial.
+  const std::string link = (dir / "link.hdf5").string();
+  std::filesystem::create_symlink(make_file(dir, "", ""), link);
+  CHECK(read_trial(link).size() == kRows);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("BROAD reader refuses a dataset created but never (fully) written instead of reading fill values",
+          "[io][broad][hostile]") {
+  const auto dir = test::scratch_dir("broad_unwritten");
+  const auto gyr = [&](const std::string& stem, hsize_t chunk_rows, hsize_t written_rows) {
+    return crafted_file(dir, stem, {"imu_gyr"}, [=](hid_t f) { partly_written_gyr(f, chunk_rows, written_rows); });
+  };
+  const std::string unwritten = gyr("chunked_unwritten", 5, 0);
+  CHECK_THROWS_WITH(read_trial(unwritten),
+                    Catch::Contains(unwritten + ": dataset 'imu_gyr' has 0 of its 2 chunks written"));
+  const std::string half = gyr("chunked_half", 5, 5);
+  CHECK_THROWS_WITH(read_trial(half), Catch::Contains(half + ": dataset 'imu_gyr' has 1 of its 2 chunks written"));
+  const std::string contiguous = gyr("contiguous_unwritten", 0, 0);
+  CHECK_THROWS_WITH(read_trial(contiguous),
+                    Catch::Contains(contiguous + ": dataset 'imu_gyr' was never written (no storage allocated)"));
+  // Written whole, in one chunk or two, and contiguous: read, with the rows written.
+  for (const auto& [stem, chunk_rows] : {std::pair{"chunked_one", hsize_t{10}}, {"chunked_two", 5}, {"contiguous", 0}}) {
+    const Trial t = read_trial(gyr(stem, chunk_rows, kRows));
+    REQUIRE(t.size() == kRows);
+    CHECK(t.samples[9].gyr == Vec3(0.01, 0.01, 0.01));
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("BROAD reader names the dataset it cannot open, a filter it lacks, a type that is not real numbers, and "
+          "refuses an infinite reference",
+          "[io][broad][hostile]") {
+  const auto dir = test::scratch_dir("broad_named");
+  // imu_acc a group: "H5Dopen2 failed" named no dataset.
+  const std::string group = crafted_file(dir, "group", {"imu_acc"}, [](hid_t f) {
+    H5Gclose(H5Gcreate2(f, "imu_acc", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  });
+  CHECK_THROWS_WITH(read_trial(group), Catch::Contains(group + ": dataset 'imu_acc' cannot be opened"));
+
+  // A filter registered while writing and gone when reading: LZF's number unless a plugin
+  // really provides LZF here, then one of the numbers HDF5 keeps for tests.
+  const H5Z_filter_t id = H5Zfilter_avail(32000) > 0 ? 300 : 32000;
+  const H5Z_class2_t filter{H5Z_CLASS_T_VERS, id, 1, 1, "lzf", nullptr, nullptr, identity_filter};
+  REQUIRE(H5Zregister(&filter) >= 0);
+  const std::string lzf = crafted_file(dir, "lzf", {"imu_gyr"}, [id](hid_t f) {
+    const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
+    const hsize_t chunk[2] = {kRows, 3};
+    REQUIRE(H5Pset_chunk(create, 2, chunk) >= 0);
+    REQUIRE(H5Pset_filter(create, id, H5Z_FLAG_MANDATORY, 0, nullptr) >= 0);
+    put(f, "imu_gyr", imu_rows(), kRows, 3, create);
+    H5Pclose(create);
+  });
+  REQUIRE(H5Zunregister(id) >= 0);
+  CHECK_THROWS_WITH(read_trial(lzf), Catch::Contains(lzf + ": dataset 'imu_gyr' is stored with HDF5 filter " +
+                                                     std::to_string(id) + " ('lzf'), which this HDF5 library does "
+                                                                          "not have"));
+
+  // A bool (h5py: an 8-bit enum) imu_gyr and an integer imu_acc: not rates of 0/1 rad/s.
+  const std::string boolean = crafted_file(dir, "bool", {"imu_gyr"}, [](hid_t f) {
+    const hid_t type = H5Tenum_create(H5T_NATIVE_SCHAR);
+    signed char no = 0, yes = 1;
+    H5Tenum_insert(type, "FALSE", &no);
+    H5Tenum_insert(type, "TRUE", &yes);
+    const hsize_t dims[2] = {kRows, 3};
+    const hid_t space = H5Screate_simple(2, dims, nullptr);
+    const hid_t ds = H5Dcreate2(f, "imu_gyr", type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const std::vector<signed char> ones(3 * kRows, 1);
+    REQUIRE(H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, ones.data()) >= 0);
+    H5Dclose(ds);
+    H5Sclose(space);
+    H5Tclose(type);
+  });
+  CHECK_THROWS_WITH(read_trial(boolean),
+                    Catch::Contains(boolean + ": dataset 'imu_gyr' has type enum (h5py's bool) (1 bytes), expected "
+                                              "floating point"));
+  const auto integer_file = [&](const std::string& name) {
+    return crafted_file(dir, "int_" + name, {name}, [&](hid_t f) {
+      const hsize_t cols = name == "opt_quat" ? hsize_t{4} : name == "movement" ? hsize_t{1} : hsize_t{3};
+      const hsize_t dims[2] = {kRows, cols};
+      const hid_t space = H5Screate_simple(name == "movement" ? 1 : 2, dims, nullptr);
+      const hid_t ds = H5Dcreate2(f, name.c_str(), H5T_STD_I32LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      std::vector<int> values(kRows * dims[1], 0);
+      for (hsize_t i = 0; i < kRows; ++i) values[i * dims[1]] = 1;  // unit quaternions, moving
+      REQUIRE(H5Dwrite(ds, H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0);
+      H5Dclose(ds);
+      H5Sclose(space);
+    });
+  };
+  for (const std::string name : {"imu_acc", "imu_mag", "opt_quat"}) {
+    const std::string path = integer_file(name);
+    CHECK_THROWS_WITH(read_trial(path), Catch::Contains(path + ": dataset '" + name +
+                                                        "' has type integer (4 bytes), expected floating point"));
+  }
+  CHECK(read_trial(integer_file("movement")).size() == kRows);  // flags may be integers
+
+  // opt_quat: NaN is a gap, an infinity is corrupt.
+  for (const auto& [row, column, value] : {std::tuple{3, 0, std::numeric_limits<double>::infinity()},
+                                          {5, 3, -std::numeric_limits<double>::infinity()}}) {
+    std::vector<double> q = quat_rows();
+    q[static_cast<std::size_t>(4 * row + column)] = value;
+    const std::string path = crafted_file(dir, "inf" + std::to_string(row), {"opt_quat"}, [&](hid_t f) {
+      put(f, "opt_quat", q, kRows, 4);
+    });
+    CHECK_THROWS_WITH(read_trial(path), Catch::Contains(path + ": dataset 'opt_quat' row " + std::to_string(row) +
+                                                        " is infinite (a reference gap is NaN)"));
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("afckf eval --data LINKER --out DONOR: LINKER's external link to DONOR is refused and DONOR left whole",
+          "[io][broad][hostile][cli]") {
+  const auto dir = test::scratch_dir("broad_cli_link");
+  const std::string donor = (dir / "donor.hdf5").string();
+  std::filesystem::copy_file(make_file(dir, "", ""), donor);
+  const std::string before = test::file_text(donor);
+  const std::string linker = external_link_file(dir, "linker", donor);
+  const test::CliRun r = test::run_cli("eval --data " + linker + " --filter gyro --out " + donor);
+  INFO(r.out);
+  CHECK(r.code == 1);
+  CHECK_THAT(r.out, Catch::Contains("afckf eval: error: " + linker + ": dataset 'imu_gyr' is an external link"));
+  CHECK(test::file_text(donor) == before);
   std::filesystem::remove_all(dir);
 }

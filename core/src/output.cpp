@@ -288,6 +288,8 @@ void rename_checked(const std::string& staged, const std::string& target) {
 
 }  // namespace
 
+const char* file_kind(mode_t mode) { return kind_of(mode); }
+
 // ---- Inputs ------------------------------------------------------------------------------------
 
 void track_inputs() { g_tracking_inputs = true; }

@@ -5,12 +5,25 @@
 // The optical reference has gaps (NaN quaternions while markers are occluded): those
 // samples keep the last valid reference and are excluded from evaluation (eval = 0), as
 // the benchmark ignores them. Every other defect is an error naming file and dataset.
+//
+// A file can make libhdf5 read other files: external links, external raw storage, virtual
+// datasets. None is followed; libhdf5 is given the file's bytes (an image in memory), never
+// its path, and each dataset is checked for all of these before its extent is read.
 #include <H5Cpp.h>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
+#include <string_view>
 
+#include "afckf/core/output.hpp"
 #include "afckf/core/params.hpp"
 #include "afckf/core/text.hpp"
 #include "afckf/io/trial.hpp"
@@ -21,17 +34,165 @@ namespace {
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) { throw InputError(path + ": " + what); }
 
+/// The datasets of a BROAD trial, all in the root group.
+constexpr std::string_view kDatasets[] = {"imu_gyr", "imu_acc", "imu_mag", "opt_quat", "movement"};
+
 /// The most rows a dataset may have: BROAD's trials have about 10⁵ (at 286 Hz); 10⁷ is
 /// nearly 3 h at 1 kHz and still fits in memory with every dataset read whole, while a
 /// crafted extent (a chunked dataset claims 2⁴⁰ rows without storing them) is refused before
 /// anything is allocated for it.
 constexpr hsize_t kMaxRows = 10'000'000;
 
-/// Reads a 1-D or 2-D numeric dataset as doubles (row-major), checking its shape.
+/// The largest file read_broad_hdf5 reads into memory: BROAD's are 4 MB; 10⁷ rows of the
+/// five datasets uncompressed are about 1 GB.
+constexpr std::size_t kMaxFileBytes = std::size_t{2} << 30;
+
+/// An external link is never followed, whatever name reaches it: libhdf5 calls this before
+/// it opens the link's file, and a failure ends the traversal there. Set on the access list
+/// of every lookup and dataset open, behind the explicit link checks of open_dataset.
+herr_t refuse_external_link(const char*, const char*, const char*, const char*, unsigned*, hid_t, void*) {
+  return -1;
+}
+
+const char* type_class_name(H5T_class_t cls) {
+  switch (cls) {
+    case H5T_INTEGER: return "integer";
+    case H5T_FLOAT: return "floating point";
+    case H5T_TIME: return "time";
+    case H5T_STRING: return "string";
+    case H5T_BITFIELD: return "bitfield";
+    case H5T_OPAQUE: return "opaque";
+    case H5T_COMPOUND: return "compound";
+    case H5T_REFERENCE: return "reference";
+    case H5T_ENUM: return "enum (h5py's bool)";
+    case H5T_VLEN: return "variable-length";
+    case H5T_ARRAY: return "array";
+    default: return "unknown";
+  }
+}
+
+/// What a dataset holds: real numbers (the sensors and the reference), or 0/1 flags
+/// (movement, a bool in BROAD's files).
+enum class Values { kReal, kFlags };
+
+/// Checks the link `name` of the root group and follows it only within this file: a hard
+/// link, or a soft link to another of kDatasets that is itself a hard link. External and
+/// user-defined links are refused, naming where they lead.
+void check_link(hid_t file, const std::string& path, const std::string& name, hid_t lapl) {
+  H5L_info_t info{};
+  if (H5Lget_info(file, name.c_str(), &info, lapl) < 0) fail(path, "link '" + name + "' cannot be read (corrupt)");
+  if (info.type == H5L_TYPE_HARD) return;
+  std::string value(std::min<std::size_t>(info.u.val_size, 1 << 16), '\0');
+  if (value.empty() || H5Lget_val(file, name.c_str(), value.data(), value.size(), lapl) < 0)
+    fail(path, "dataset '" + name + "' is a link whose value cannot be read (corrupt)");
+  if (info.type == H5L_TYPE_SOFT) {
+    std::string target(value.c_str());
+    if (!target.empty() && target.front() == '/') target.erase(0, 1);
+    H5L_info_t to{};
+    const bool expected = std::find(std::begin(kDatasets), std::end(kDatasets), target) != std::end(kDatasets);
+    if (!expected || H5Lget_info(file, target.c_str(), &to, lapl) < 0 || to.type != H5L_TYPE_HARD)
+      fail(path, "dataset '" + name + "' is a soft link to '" + excerpt(value.c_str()) +
+                     "'; a link is followed only to another of imu_gyr, imu_acc, imu_mag, opt_quat, movement");
+    return;
+  }
+  if (info.type == H5L_TYPE_EXTERNAL) {
+    unsigned flags = 0;
+    const char* target_file = nullptr;
+    const char* target_object = nullptr;
+    if (H5Lunpack_elink_val(value.data(), value.size(), &flags, &target_file, &target_object) < 0 ||
+        target_file == nullptr || target_object == nullptr)
+      fail(path, "dataset '" + name + "' is an external link (to another file; corrupt)");
+    fail(path, "dataset '" + name + "' is an external link to '" + excerpt(target_object) + "' in '" +
+                   excerpt(target_file, 256) + "'; only the given file is read");
+  }
+  fail(path, "dataset '" + name + "' is a user-defined link (type " + std::to_string(static_cast<int>(info.type)) +
+                 "); only datasets of the file itself are read");
+}
+
+/// Refuses what would make a dataset's values come from anywhere but its own stored bytes:
+/// a virtual dataset (mapped from other datasets, in other files too), external raw storage
+/// (bytes of any file named in the header), a filter this libhdf5 lacks (which it would call
+/// a read error), and storage that was never written (which reads as the fill value).
+/// Called before the dataspace is read: libhdf5 may open a virtual dataset's sources for it.
+void check_storage_kind(const H5::DataSet& ds, const std::string& path, const std::string& name) {
+  const H5::DSetCreatPropList create = ds.getCreatePlist();
+  const hid_t dcpl = create.getId();
+  const H5D_layout_t layout = H5Pget_layout(dcpl);
+  if (layout == H5D_VIRTUAL)
+    fail(path, "dataset '" + name + "' is a virtual dataset (its values would come from other datasets or files)");
+  if (layout != H5D_CONTIGUOUS && layout != H5D_CHUNKED && layout != H5D_COMPACT)
+    fail(path, "dataset '" + name + "' has an unknown storage layout");
+  const int external = H5Pget_external_count(dcpl);
+  if (external != 0) {
+    char file_name[256] = {};
+    off_t offset = 0;
+    hsize_t size = 0;
+    if (external < 0 || H5Pget_external(dcpl, 0, sizeof file_name, file_name, &offset, &size) < 0)
+      fail(path, "dataset '" + name + "' stores its values in external files (corrupt list)");
+    fail(path, "dataset '" + name + "' stores its values in external file '" + excerpt(file_name, 256) +
+                   "'; only the given file is read");
+  }
+  const int filters = H5Pget_nfilters(dcpl);
+  if (filters < 0) fail(path, "dataset '" + name + "' has a corrupt filter pipeline");
+  for (int i = 0; i < filters; ++i) {
+    unsigned flags = 0, config = 0;
+    std::size_t values = 0;
+    char filter_name[128] = {};
+    const H5Z_filter_t id = H5Pget_filter2(dcpl, static_cast<unsigned>(i), &flags, &values, nullptr,
+                                           sizeof filter_name, filter_name, &config);
+    if (id < 0) fail(path, "dataset '" + name + "' has a corrupt filter pipeline");
+    if (H5Zfilter_avail(id) <= 0)
+      fail(path, "dataset '" + name + "' is stored with HDF5 filter " + std::to_string(id) +
+                     (filter_name[0] != '\0' ? " ('" + excerpt(filter_name) + "')" : std::string()) +
+                     ", which this HDF5 library does not have (BROAD's files use deflate)");
+  }
+}
+
+/// Refuses a dataset with `rows` × `cols` values whose storage was never (fully) written:
+/// contiguous storage not allocated, or a chunked dataset missing some of its chunks.
+void check_written(const H5::DataSet& ds, const std::string& path, const std::string& name, int rank,
+                   const hsize_t (&dims)[2]) {
+  if (dims[0] == 0) return;  // nothing to read (an empty trial is refused as such)
+  const hid_t id = ds.getId();
+  const H5::DSetCreatPropList create = ds.getCreatePlist();
+  const H5D_layout_t layout = H5Pget_layout(create.getId());
+  if (layout == H5D_CONTIGUOUS) {
+    H5D_space_status_t status = H5D_SPACE_STATUS_ERROR;
+    if (H5Dget_space_status(id, &status) < 0 || status != H5D_SPACE_STATUS_ALLOCATED)
+      fail(path, "dataset '" + name + "' was never written (no storage allocated)");
+  } else if (layout == H5D_CHUNKED) {
+    hsize_t chunk[2] = {0, 0};
+    if (H5Pget_chunk(create.getId(), rank, chunk) != rank || chunk[0] == 0 || (rank == 2 && chunk[1] == 0))
+      fail(path, "dataset '" + name + "' has a corrupt chunk shape");
+    // Rank and extent are checked (at most 10⁷ rows), so the product does not overflow.
+    hsize_t expected = 1;
+    for (int d = 0; d < rank; ++d) expected *= (dims[d] + chunk[d] - 1) / chunk[d];
+    hsize_t stored = 0;
+    const H5::DataSpace all = ds.getSpace();  // every element selected (H5S_ALL is refused here)
+    if (H5Dget_num_chunks(id, all.getId(), &stored) < 0)
+      fail(path, "dataset '" + name + "' has a corrupt chunk index");
+    if (stored < expected)
+      fail(path, "dataset '" + name + "' has " + std::to_string(stored) + " of its " + std::to_string(expected) +
+                     " chunks written; the rest would read as fill values");
+  }
+}
+
+/// Opens `name` of the root group with every check above, then reads it as doubles
+/// (row-major), checking its shape and type.
 std::vector<double> read_matrix(H5::H5File& file, const std::string& path, const std::string& name, std::size_t cols,
-                                std::size_t& rows_out) {
-  if (!H5Lexists(file.getId(), name.c_str(), H5P_DEFAULT)) fail(path, "missing dataset '" + name + "'");
-  H5::DataSet ds = file.openDataSet(name);
+                                Values values, std::size_t& rows_out) {
+  H5::DSetAccPropList access;  // a link access list too: H5Lexists and H5Lget_info take it
+  if (H5Pset_elink_cb(access.getId(), refuse_external_link, nullptr) < 0)
+    fail(path, "cannot set up the HDF5 link access list");
+  if (H5Lexists(file.getId(), name.c_str(), access.getId()) <= 0) fail(path, "missing dataset '" + name + "'");
+  check_link(file.getId(), path, name, access.getId());
+  H5::DataSet ds;
+  try {
+    ds = file.openDataSet(name, access);
+  } catch (const H5::Exception& e) {
+    fail(path, "dataset '" + name + "' cannot be opened (not a dataset, or corrupt): " + e.getDetailMsg());
+  }
+  check_storage_kind(ds, path, name);
   H5::DataSpace space = ds.getSpace();
   // The rank first: the extent is written into an array of that many entries.
   const int rank = space.getSimpleExtentNdims();
@@ -47,20 +208,24 @@ std::vector<double> read_matrix(H5::H5File& file, const std::string& path, const
   if (dims[0] > kMaxRows)
     fail(path, "dataset '" + name + "' has " + std::to_string(dims[0]) + " rows; at most " + std::to_string(kMaxRows) +
                    " are read");
+  const H5T_class_t cls = ds.getTypeClass();
+  const H5::DataType type = ds.getDataType();
+  const bool enum_flags = cls == H5T_ENUM && type.getSize() == 1;  // h5py stores numpy bool so
+  const bool accepted = values == Values::kReal ? cls == H5T_FLOAT : cls == H5T_FLOAT || cls == H5T_INTEGER || enum_flags;
+  if (!accepted)
+    fail(path, "dataset '" + name + "' has type " + type_class_name(cls) + " (" + std::to_string(type.getSize()) +
+                   " bytes), expected " +
+                   (values == Values::kReal ? "floating point" : "0/1 flags (bool, integer or floating point)"));
+  check_written(ds, path, name, rank, dims);
   const std::size_t rows = static_cast<std::size_t>(dims[0]);
   std::vector<double> data(rows * cols);
-  const H5T_class_t cls = ds.getTypeClass();
   try {
-    if (cls == H5T_FLOAT || cls == H5T_INTEGER) {
-      ds.read(data.data(), H5::PredType::NATIVE_DOUBLE);
-    } else if (cls == H5T_ENUM) {  // h5py stores numpy bool as an 8-bit enum
-      H5::DataType type = ds.getDataType();
-      if (type.getSize() != 1) fail(path, "dataset '" + name + "' has an unsupported enum type");
+    if (enum_flags) {
       std::vector<unsigned char> raw(rows * cols);
       ds.read(raw.data(), type);
       for (std::size_t i = 0; i < raw.size(); ++i) data[i] = raw[i];
     } else {
-      fail(path, "dataset '" + name + "' is not numeric");
+      ds.read(data.data(), H5::PredType::NATIVE_DOUBLE);
     }
   } catch (const H5::Exception& e) {
     fail(path, "dataset '" + name + "' cannot be read (truncated or corrupt): " + e.getDetailMsg());
@@ -80,11 +245,11 @@ Trial read_broad(const std::string& path, Open open) {
   try {
     H5::H5File file = open();
     std::size_t n_gyr = 0, n_acc = 0, n_mag = 0, n_quat = 0, n_mov = 0;
-    const auto gyr = read_matrix(file, path, "imu_gyr", 3, n_gyr);
-    const auto acc = read_matrix(file, path, "imu_acc", 3, n_acc);
-    const auto mag = read_matrix(file, path, "imu_mag", 3, n_mag);
-    const auto quat = read_matrix(file, path, "opt_quat", 4, n_quat);
-    const auto mov = read_matrix(file, path, "movement", 1, n_mov);
+    const auto gyr = read_matrix(file, path, "imu_gyr", 3, Values::kReal, n_gyr);
+    const auto acc = read_matrix(file, path, "imu_acc", 3, Values::kReal, n_acc);
+    const auto mag = read_matrix(file, path, "imu_mag", 3, Values::kReal, n_mag);
+    const auto quat = read_matrix(file, path, "opt_quat", 4, Values::kReal, n_quat);
+    const auto mov = read_matrix(file, path, "movement", 1, Values::kFlags, n_mov);
     for (auto [name, n] : {std::pair{"imu_acc", n_acc}, {"imu_mag", n_mag}, {"opt_quat", n_quat}, {"movement", n_mov}})
       if (n != n_gyr)
         fail(path, std::string("dataset '") + name + "' has " + std::to_string(n) + " rows but imu_gyr has " +
@@ -127,6 +292,9 @@ Trial read_broad(const std::string& path, Open open) {
         if (!v.allFinite())
           fail(path, std::string("dataset '") + name + "' row " + std::to_string(i) + " is not finite");
       const Quat q(quat[4 * i], quat[4 * i + 1], quat[4 * i + 2], quat[4 * i + 3]);
+      // BROAD marks a gap with NaN; an infinity is no gap but a corrupt value.
+      if (q.coeffs().array().isInf().any())
+        fail(path, "dataset 'opt_quat' row " + std::to_string(i) + " is infinite (a reference gap is NaN)");
       const double n = q.norm();
       const bool valid = std::isfinite(n);
       if (valid && std::abs(n - 1.0) > kTruthNormTolerance)
@@ -149,11 +317,50 @@ Trial read_broad(const std::string& path, Open open) {
   return trial;
 }
 
+/// The bytes of the regular file `path`, read from one descriptor: a FIFO, a device or a
+/// directory is refused before it is opened (stat) and again once it is (fstat, in case
+/// `path` changed between the two), and O_NONBLOCK keeps the open itself from waiting for a
+/// FIFO's writer. libhdf5 is then given the bytes, never the path.
+std::string read_regular_file(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT) throw InputError(path + ": no such file");
+    throw InputError(path + ": cannot open for reading: " + std::strerror(errno));
+  }
+  if (!S_ISREG(st.st_mode)) throw InputError(path + ": is " + file_kind(st.st_mode) + ", not a regular file");
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  if (fd < 0) throw InputError(path + ": cannot open for reading: " + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  if (::fstat(fd, &st) != 0) throw InputError(path + ": cannot stat: " + std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) throw InputError(path + ": is " + file_kind(st.st_mode) + ", not a regular file");
+  if (static_cast<std::uintmax_t>(st.st_size) > kMaxFileBytes)
+    throw InputError(path + ": larger than " + std::to_string(kMaxFileBytes) + " bytes (not a BROAD trial?)");
+  std::string bytes(static_cast<std::size_t>(st.st_size), '\0');
+  std::size_t got = 0;
+  while (true) {
+    if (got == bytes.size()) {  // the file may have grown since fstat: read on, within the bound
+      if (bytes.size() >= kMaxFileBytes)
+        throw InputError(path + ": larger than " + std::to_string(kMaxFileBytes) + " bytes (not a BROAD trial?)");
+      bytes.resize(std::min(kMaxFileBytes, bytes.size() + (std::size_t{1} << 16)));
+    }
+    const ssize_t n = ::read(fd, bytes.data() + got, bytes.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw InputError(path + ": read error: " + std::strerror(errno));
+    if (n == 0) break;
+    got += static_cast<std::size_t>(n);
+  }
+  bytes.resize(got);
+  return bytes;
+}
+
 }  // namespace
 
 Trial read_broad_hdf5(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw InputError(path + ": no such file");
-  return read_broad(path, [&] { return H5::H5File(path, H5F_ACC_RDONLY); });
+  const std::string bytes = read_regular_file(path);
+  return read_broad_hdf5_image(bytes.data(), bytes.size(), path);
 }
 
 Trial read_broad_hdf5_image(const void* data, std::size_t size, const std::string& where) {

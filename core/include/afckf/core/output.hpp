@@ -12,6 +12,8 @@
 // - Temporaries are unique names beside the target, removed on failure and, once the CLI has
 //   called install_output_cleanup_handlers(), on SIGINT, SIGTERM and SIGHUP.
 
+#include <sys/types.h>
+
 #include <cstddef>
 #include <string>
 
@@ -32,6 +34,10 @@ void note_input(const std::string& path);
 /// path no longer leads to the same inode (deleted or replaced since) no longer counts: its
 /// inode number may have been reused by another file.
 std::string noted_input_at(const std::string& path);
+
+/// What a stat mode is, as messages say it: "a directory", "a fifo", "a character device",
+/// "a regular file"... For readers that refuse anything but a regular file.
+const char* file_kind(mode_t mode);
 
 /// Throws std::runtime_error when a file may not be written at `path`: it exists and is not a
 /// regular file, or it is an input of this run. Lets a command refuse before a long job.

@@ -5,7 +5,9 @@
 //
 // BROAD files are read as published (datasets imu_gyr, imu_acc, imu_mag, opt_quat,
 // movement; attribute sampling_rate). Every defect is an afckf::InputError naming the file
-// and the dataset; nothing half-read is returned.
+// and the dataset; nothing half-read is returned. Nothing but the given file is read: an
+// external link, a soft link out of those five datasets, external raw storage and a virtual
+// dataset are refused, and so is storage never written and a filter libhdf5 lacks.
 
 #include <cstddef>
 #include <string>
@@ -17,7 +19,8 @@ namespace afckf {
 /// Reads a trial, choosing the format by extension: .csv, or .hdf5/.h5 (BROAD).
 Trial read_trial(const std::string& path);
 
-/// Reads a BROAD HDF5 trial.
+/// Reads a BROAD HDF5 trial: the regular file `path` (a FIFO, a device or a directory is
+/// refused before it is read, never waited on) read whole, then read_broad_hdf5_image.
 Trial read_broad_hdf5(const std::string& path);
 
 /// read_broad_hdf5 on an HDF5 file held in memory (`size` bytes at `data`, copied, never
