@@ -363,7 +363,8 @@ TEST_CASE("BROAD reader reads only the given file: external links and storage, v
   fs::remove_all(dir);
 }
 
-TEST_CASE("BROAD reader reads only regular files: a FIFO, a directory and a device are refused before reading",
+TEST_CASE("BROAD reader reads only regular files: a FIFO, a directory and a device are refused before reading, and "
+          "a FIFO named by a virtual dataset is never opened",
           "[io][broad][hostile]") {
   const auto dir = test::scratch_dir("broad_not_regular");
   const std::string fifo = (dir / "fifo.hdf5").string();
@@ -380,6 +381,22 @@ TEST_CASE("BROAD reader reads only regular files: a FIFO, a directory and a devi
     }
   });
   CHECK_THROWS_WITH(read_trial(fifo), Catch::Contains(fifo + ": is a fifo, not a regular file"));
+  // A virtual imu_gyr of unlimited extent mapped from the FIFO: libhdf5 opens the source to
+  // learn the extent, so the layout must be refused before the extent is asked for.
+  const std::string unlimited = crafted_file(dir, "vds_fifo", {"imu_gyr"}, [&](hid_t f) {
+    const hsize_t dims[2] = {0, 3}, max[2] = {H5S_UNLIMITED, 3};
+    const hsize_t start[2] = {0, 0}, stride[2] = {1, 1}, count[2] = {H5S_UNLIMITED, 1}, block[2] = {1, 3};
+    const hid_t space = H5Screate_simple(2, dims, max);
+    REQUIRE(H5Sselect_hyperslab(space, H5S_SELECT_SET, start, stride, count, block) >= 0);
+    const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
+    REQUIRE(H5Pset_virtual(create, space, fifo.c_str(), "/imu_gyr", space) >= 0);
+    const hid_t ds = H5Dcreate2(f, "imu_gyr", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, create, H5P_DEFAULT);
+    REQUIRE(ds >= 0);
+    H5Dclose(ds);
+    H5Pclose(create);
+    H5Sclose(space);
+  });
+  CHECK_THROWS_WITH(read_trial(unlimited), Catch::Contains(unlimited + ": dataset 'imu_gyr' is a virtual dataset"));
   done = true;
   writer.join();
   const std::string folder = (dir / "folder.hdf5").string();

@@ -111,9 +111,9 @@ void check_link(hid_t file, const std::string& path, const std::string& name, hi
 
 /// Refuses what would make a dataset's values come from anywhere but its own stored bytes:
 /// a virtual dataset (mapped from other datasets, in other files too), external raw storage
-/// (bytes of any file named in the header), a filter this libhdf5 lacks (which it would call
-/// a read error), and storage that was never written (which reads as the fill value).
-/// Called before the dataspace is read: libhdf5 may open a virtual dataset's sources for it.
+/// (bytes of any file named in the header); and a filter this libhdf5 lacks (which it would
+/// only call a read error). Called before the dataspace is read: libhdf5 may open a virtual
+/// dataset's sources for it. Storage never written is check_written's.
 void check_storage_kind(const H5::DataSet& ds, const std::string& path, const std::string& name) {
   const H5::DSetCreatPropList create = ds.getCreatePlist();
   const hid_t dcpl = create.getId();
