@@ -9,7 +9,10 @@
 #   scripts/fuzz.sh [SECONDS]
 #   AFCKF_FUZZ_TARGETS="csv_trial broad_hdf5" scripts/fuzz.sh 600    # some targets only
 #
-# Targets: csv_trial (parse_csv_trial), broad_hdf5 (read_broad_hdf5_image), params_ini
+# Targets: csv_trial (parse_csv_trial), broad_hdf5 (read_broad_hdf5_image), hdf5_links
+# (read_broad_hdf5_image on files built from the input with links, external storage, virtual
+# datasets, filters: it must read nothing but the image; a canary FIFO catches any other
+# file opened, as a timeout), params_ini
 # (ParamSet::apply_ini of every filter), calibration_ini (parse_calibration_ini), trial_spec
 # (parse_sim_spec), trials_json (BROAD's trials.json), sweep_folder (a shard's sweep.json and
 # results.csv, what afckf merge reads). A documented refusal (afckf::Error,
@@ -29,7 +32,7 @@ seconds=${1:-60}
 [[ $seconds =~ ^[1-9][0-9]*$ ]] || { echo "usage: scripts/fuzz.sh [SECONDS]" >&2; exit 2; }
 build=${AFCKF_FUZZ_BUILD_DIR:-$here/build-fuzz}
 jobs=${AFCKF_JOBS:-2}
-all_targets=(csv_trial broad_hdf5 params_ini calibration_ini trial_spec trials_json sweep_folder)
+all_targets=(csv_trial broad_hdf5 hdf5_links params_ini calibration_ini trial_spec trials_json sweep_folder)
 read -r -a targets <<<"${AFCKF_FUZZ_TARGETS:-${all_targets[*]}}"
 
 "$here/scripts/setup.sh" --fuzz
@@ -87,6 +90,18 @@ make_seeds() {
       if [[ $n -eq 0 ]]; then
         echo "fuzz: no BROAD trials in $broad_dir: broad_hdf5 starts from an empty corpus" >&2
       fi
+      ;;
+    hdf5_links)
+      # Programs (tests/fuzz/fuzz_hdf5_links.cpp): a flags byte, then per dataset form,
+      # parameter, tweak, position. A valid trial; chunked with deflate and shuffle; and one
+      # of each feature that reaches beyond the file, on imu_gyr.
+      printf '\x00' >"$dir/valid"
+      printf '\x02\x01\x1f\x00\x00\x01\x38\x00\x00\x02\x00\x00\x00\x01\x07\x00\x00\x01\x03\x00\x00' >"$dir/chunked"
+      local form
+      for form in 3 4 5 6 7 10; do printf "\\x02\\x0$(printf %x $form)" >"$dir/form_$form"; done
+      printf '\xe3\x01\x40' >"$dir/gone_filter"
+      printf '\x02\x06\x01' >"$dir/soft_hidden"
+      printf '\x02\x04\x04' >"$dir/virtual_unlimited"
       ;;
     params_ini)
       local name
@@ -149,8 +164,8 @@ export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 run_target() {
   local t=$1 dir=$run_dir/$1 dict=() asan=$asan_options lsan=
   [[ -f $dir/dict_path ]] && dict=(-dict="$(cat "$dir/dict_path")")
-  if [[ $t == broad_hdf5 ]]; then
-    # libhdf5 itself, on a corrupt image: it asks malloc for impossible sizes (terabytes, read
+  if [[ $t == broad_hdf5 || $t == hdf5_links ]]; then
+    # libhdf5 itself, on a corrupt image (hdf5_links: on a refused one): it asks malloc for impossible sizes (terabytes, read
     # from the image) and copes when malloc says no, as glibc's does, so ASan is told to say
     # no too instead of aborting; and its leaks on a failed open are suppressed (the .supp
     # file says which). Crashes, overflows and allocations over -malloc_limit_mb still count.

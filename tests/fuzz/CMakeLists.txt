@@ -16,6 +16,7 @@ endfunction()
 
 afckf_add_fuzzer(fuzz_csv_trial afckf_core)
 afckf_add_fuzzer(fuzz_broad_hdf5 afckf_io)
+afckf_add_fuzzer(fuzz_hdf5_links afckf_io hdf5::hdf5)  # builds its files with HDF5's C API
 afckf_add_fuzzer(fuzz_params_ini afckf_core afckf_filters)
 afckf_add_fuzzer(fuzz_calibration_ini afckf_core)
 afckf_add_fuzzer(fuzz_trial_spec afckf_experiments)
