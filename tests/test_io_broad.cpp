@@ -424,6 +424,43 @@ TEST_CASE("BROAD reader refuses a dataset created but never (fully) written inst
   const std::string contiguous = gyr("contiguous_unwritten", 0, 0);
   CHECK_THROWS_WITH(read_trial(contiguous),
                     Catch::Contains(contiguous + ": dataset 'imu_gyr' was never written (no storage allocated)"));
+  // Chunks of 2²² × 3 doubles (96 MiB) for 10 rows: not allocated to read them.
+  const std::string huge_chunks = crafted_file(dir, "huge_chunks", {"imu_gyr"}, [](hid_t f) {
+    const hsize_t dims[2] = {kRows, 3}, max[2] = {H5S_UNLIMITED, 3}, chunk[2] = {hsize_t{1} << 22, 3};
+    const hid_t space = H5Screate_simple(2, dims, max);
+    const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
+    REQUIRE(H5Pset_chunk(create, 2, chunk) >= 0);
+    const hid_t ds = H5Dcreate2(f, "imu_gyr", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, create, H5P_DEFAULT);
+    REQUIRE(ds >= 0);
+    H5Dclose(ds);
+    H5Pclose(create);
+    H5Sclose(space);
+  });
+  CHECK_THROWS_WITH(read_trial(huge_chunks), Catch::Contains(huge_chunks + ": dataset 'imu_gyr' has chunks of "
+                                                                           "4194304x3 values, over 67108864 bytes"));
+  // Compact storage whose stored size (the layout message's) is cut from 240 to 16 bytes.
+  const std::string compact = crafted_file(dir, "compact", {"imu_gyr"}, [](hid_t f) {
+    const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
+    REQUIRE(H5Pset_layout(create, H5D_COMPACT) >= 0);
+    put(f, "imu_gyr", std::vector<double>(3 * kRows, 0.01), kRows, 3, create);
+    H5Pclose(create);
+  });
+  CHECK(read_trial(compact).samples[9].gyr == Vec3(0.01, 0.01, 0.01));
+  {
+    std::string bytes = read_file(compact);
+    // The layout message: version 3, class 0 (compact), size 240 (little-endian), the values.
+    double first = 0.01;
+    std::string pattern("\x03\x00\xf0\x00", 4);
+    pattern.append(reinterpret_cast<const char*>(&first), sizeof first);
+    const auto at = bytes.find(pattern);
+    REQUIRE(at != std::string::npos);
+    REQUIRE(bytes.find(pattern, at + 1) == std::string::npos);
+    bytes[at + 2] = '\x10';
+    const std::string cut = (dir / "compact_cut.hdf5").string();
+    std::ofstream(cut, std::ios::binary) << bytes;
+    CHECK_THROWS_WITH(read_trial(cut), Catch::Contains(cut + ": dataset 'imu_gyr' has 16 bytes of compact storage for "
+                                                             "240 bytes of values"));
+  }
   // Written whole, in one chunk or two, and contiguous: read, with the rows written.
   for (const auto& [stem, chunk_rows] : {std::pair{"chunked_one", hsize_t{10}}, {"chunked_two", 5}, {"contiguous", 0}}) {
     const Trial t = read_trial(gyr(stem, chunk_rows, kRows));
@@ -498,6 +535,28 @@ TEST_CASE("BROAD reader names the dataset it cannot open, a filter it lacks, a t
                                                         "' has type integer (4 bytes), expected floating point"));
   }
   CHECK(read_trial(integer_file("movement")).size() == kRows);  // flags may be integers
+  // A floating-point type of 1 MB per number (libhdf5 read past the chunk converting it);
+  // float32 stays allowed.
+  for (const std::size_t size : {std::size_t{4}, std::size_t{1} << 20}) {
+    const std::string path = crafted_file(dir, "float" + std::to_string(size), {"imu_gyr"}, [size](hid_t f) {
+      const hid_t type = H5Tcopy(size == 4 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE);
+      if (size != 4) REQUIRE(H5Tset_size(type, size) >= 0);
+      const hsize_t dims[2] = {kRows, 3};
+      const hid_t space = H5Screate_simple(2, dims, nullptr);
+      const hid_t ds = H5Dcreate2(f, "imu_gyr", type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      REQUIRE(ds >= 0);
+      const std::vector<double> zeros(3 * kRows, 0.0);  // (libhdf5 does not convert to 1 MB numbers)
+      if (size == 4) REQUIRE(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, zeros.data()) >= 0);
+      H5Dclose(ds);
+      H5Sclose(space);
+      H5Tclose(type);
+    });
+    if (size == 4)
+      CHECK(read_trial(path).size() == kRows);
+    else
+      CHECK_THROWS_WITH(read_trial(path), Catch::Contains(path + ": dataset 'imu_gyr' has a 1048576-byte floating "
+                                                                 "point type; expected 4 or 8 bytes"));
+  }
 
   // opt_quat: NaN is a gap, an infinity is corrupt.
   for (const auto& [row, column, value] : {std::tuple{3, 0, std::numeric_limits<double>::infinity()},

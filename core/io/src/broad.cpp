@@ -47,6 +47,10 @@ constexpr hsize_t kMaxRows = 10'000'000;
 /// five datasets uncompressed are about 1 GB.
 constexpr std::size_t kMaxFileBytes = std::size_t{2} << 30;
 
+/// The largest chunk read: libhdf5 allocates a whole chunk to read any of it, and a crafted
+/// chunk shape (6 × 67108867 on a 6 × 3 dataset) asked for gigabytes. BROAD's are 1.3 MB.
+constexpr hsize_t kMaxChunkBytes = hsize_t{64} << 20;
+
 /// An external link is never followed, whatever name reaches it: libhdf5 calls this before
 /// it opens the link's file, and a failure ends the traversal there. Set on the access list
 /// of every lookup and dataset open, behind the explicit link checks of open_dataset.
@@ -148,8 +152,10 @@ void check_storage_kind(const H5::DataSet& ds, const std::string& path, const st
   }
 }
 
-/// Refuses a dataset with `rows` × `cols` values whose storage was never (fully) written:
-/// contiguous storage not allocated, or a chunked dataset missing some of its chunks.
+/// Refuses a dataset of extent `dims` whose storage was never (fully) written: contiguous
+/// storage not allocated, or a chunked dataset missing some of its chunks; and compact
+/// storage of another size than the extent's (libhdf5 1.10 copies the extent's size out of
+/// the stored bytes unchecked: a crafted header made it read past them, in the library).
 void check_written(const H5::DataSet& ds, const std::string& path, const std::string& name, int rank,
                    const hsize_t (&dims)[2]) {
   if (dims[0] == 0) return;  // nothing to read (an empty trial is refused as such)
@@ -160,10 +166,22 @@ void check_written(const H5::DataSet& ds, const std::string& path, const std::st
     H5D_space_status_t status = H5D_SPACE_STATUS_ERROR;
     if (H5Dget_space_status(id, &status) < 0 || status != H5D_SPACE_STATUS_ALLOCATED)
       fail(path, "dataset '" + name + "' was never written (no storage allocated)");
+  } else if (layout == H5D_COMPACT) {
+    const hsize_t expected = dims[0] * (rank == 2 ? dims[1] : 1) * ds.getDataType().getSize();
+    const hsize_t stored = H5Dget_storage_size(id);
+    if (stored != expected)
+      fail(path, "dataset '" + name + "' has " + std::to_string(stored) + " bytes of compact storage for " +
+                     std::to_string(expected) + " bytes of values (corrupt)");
   } else if (layout == H5D_CHUNKED) {
     hsize_t chunk[2] = {0, 0};
     if (H5Pget_chunk(create.getId(), rank, chunk) != rank || chunk[0] == 0 || (rank == 2 && chunk[1] == 0))
       fail(path, "dataset '" + name + "' has a corrupt chunk shape");
+    const hsize_t type_size = ds.getDataType().getSize();  // 1 to 8 bytes: checked before
+    if (chunk[0] > kMaxChunkBytes / type_size || (rank == 2 && chunk[1] > kMaxChunkBytes / type_size / chunk[0])) {
+      const std::string rows = std::to_string(chunk[0]), cols = std::to_string(rank == 2 ? chunk[1] : 1);
+      fail(path, "dataset '" + name + "' has chunks of " + rows + "x" + cols + " values, over " +
+                     std::to_string(kMaxChunkBytes) + " bytes");
+    }
     // Rank and extent are checked (at most 10⁷ rows), so the product does not overflow.
     hsize_t expected = 1;
     for (int d = 0; d < rank; ++d) expected *= (dims[d] + chunk[d] - 1) / chunk[d];
@@ -210,12 +228,20 @@ std::vector<double> read_matrix(H5::H5File& file, const std::string& path, const
                    " are read");
   const H5T_class_t cls = ds.getTypeClass();
   const H5::DataType type = ds.getDataType();
-  const bool enum_flags = cls == H5T_ENUM && type.getSize() == 1;  // h5py stores numpy bool so
+  const std::size_t type_size = type.getSize();
+  const bool enum_flags = cls == H5T_ENUM && type_size == 1;  // h5py stores numpy bool so
   const bool accepted = values == Values::kReal ? cls == H5T_FLOAT : cls == H5T_FLOAT || cls == H5T_INTEGER || enum_flags;
   if (!accepted)
-    fail(path, "dataset '" + name + "' has type " + type_class_name(cls) + " (" + std::to_string(type.getSize()) +
+    fail(path, "dataset '" + name + "' has type " + type_class_name(cls) + " (" + std::to_string(type_size) +
                    " bytes), expected " +
                    (values == Values::kReal ? "floating point" : "0/1 flags (bool, integer or floating point)"));
+  // Numbers of the sizes numpy writes: libhdf5 1.10 converts a crafted 1 MB "float" by
+  // reading past the chunk that holds it (in the library).
+  const bool usual_size = cls == H5T_FLOAT ? type_size == 4 || type_size == 8
+                                           : type_size == 1 || type_size == 2 || type_size == 4 || type_size == 8;
+  if (!usual_size)
+    fail(path, "dataset '" + name + "' has a " + std::to_string(type_size) + "-byte " + type_class_name(cls) +
+                   " type; expected " + (cls == H5T_FLOAT ? "4 or 8 bytes" : "1, 2, 4 or 8 bytes"));
   check_written(ds, path, name, rank, dims);
   const std::size_t rows = static_cast<std::size_t>(dims[0]);
   std::vector<double> data(rows * cols);
