@@ -172,9 +172,13 @@ run_target() {
     asan+=:allocator_may_return_null=1
     lsan=suppressions=$here/tests/fuzz/hdf5.lsan.supp:print_suppressions=0
   fi
-  ASAN_OPTIONS=$asan LSAN_OPTIONS=$lsan "$build/tests/fuzz/fuzz_$t" "$dir/corpus" -max_total_time="$seconds" -timeout=5 -rss_limit_mb=2048 \
+  # hdf5_links makes its canary FIFO and scratch file in $TMPDIR: one of its own, emptied
+  # after the run (children stopped at the time limit leave theirs).
+  rm -rf "$dir/tmp" && mkdir -p "$dir/tmp"
+  TMPDIR=$dir/tmp ASAN_OPTIONS=$asan LSAN_OPTIONS=$lsan "$build/tests/fuzz/fuzz_$t" "$dir/corpus" -max_total_time="$seconds" -timeout=5 -rss_limit_mb=2048 \
     -malloc_limit_mb=1024 -max_len=65536 -fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1 \
     -print_funcs=0 -artifact_prefix="$dir/findings/" "${dict[@]}" >"$dir/log.txt" 2>&1 || true
+  rm -rf "$dir/tmp"
 }
 echo "fuzz: ${#targets[@]} targets, ${seconds} s each, two at a time"
 pids=()

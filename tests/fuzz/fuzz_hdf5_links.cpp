@@ -63,15 +63,16 @@ enum Form : unsigned {
 };
 
 /// A folder of this process's own: the canary, a FIFO, and the scratch file the trials are
-/// built in. Made once per process.
+/// built in. Made once per process, in $TMPDIR (fuzz.sh gives the target one it empties
+/// afterwards: a fork-mode child stopped at the time limit never runs its atexit).
 struct Scratch {
   std::string folder, canary, build;
 };
 const Scratch& scratch() {
   static const Scratch paths = [] {
-    char dir[] = "/tmp/afckf-fuzz-canary-XXXXXX";
-    if (::mkdtemp(dir) == nullptr) afckf::fuzz::broken("cannot make the canary's folder");
-    Scratch p{dir, std::string(dir) + "/canary.hdf5", std::string(dir) + "/build.hdf5"};
+    std::string dir = (std::filesystem::temp_directory_path() / "afckf-fuzz-canary-XXXXXX").string();
+    if (::mkdtemp(dir.data()) == nullptr) afckf::fuzz::broken("cannot make the canary's folder");
+    Scratch p{dir, dir + "/canary.hdf5", dir + "/build.hdf5"};
     if (::mkfifo(p.canary.c_str(), 0600) != 0) afckf::fuzz::broken("cannot make the canary FIFO");
     std::atexit([] {
       ::unlink(scratch().canary.c_str());
