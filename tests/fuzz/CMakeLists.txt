@@ -11,6 +11,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 set(afckf_fuzz_targets
   csv_trial:afckf_core
   broad_hdf5:afckf_io
+  hdf5_links:afckf_io,hdf5::hdf5
   params_ini:afckf_core,afckf_filters
   calibration_ini:afckf_core
   trial_spec:afckf_experiments
