@@ -7,20 +7,21 @@
 
 find_package(HDF5 REQUIRED COMPONENTS C)
 
-# The targets and the libraries each reads through: one list for the fuzzers and their replays.
+# The targets and the libraries each reads through (TARGET=LIB,LIB): one list for the
+# fuzzers and their replays.
 set(afckf_fuzz_targets
-  csv_trial:afckf_core
-  broad_hdf5:afckf_io
-  hdf5_links:afckf_io,hdf5::hdf5
-  params_ini:afckf_core,afckf_filters
-  calibration_ini:afckf_core
-  trial_spec:afckf_experiments
-  trials_json:afckf_experiments
-  sweep_folder:afckf_experiments
-  script_names:afckf_experiments)
+  csv_trial=afckf_core
+  broad_hdf5=afckf_io
+  hdf5_links=afckf_io,hdf5::hdf5
+  params_ini=afckf_core,afckf_filters
+  calibration_ini=afckf_core
+  trial_spec=afckf_experiments
+  trials_json=afckf_experiments
+  sweep_folder=afckf_experiments
+  script_names=afckf_experiments)
 
 foreach(_entry IN LISTS afckf_fuzz_targets)
-  string(REPLACE ":" ";" _parts "${_entry}")
+  string(REPLACE "=" ";" _parts "${_entry}")
   list(GET _parts 0 _target)
   list(GET _parts 1 _libs)
   string(REPLACE "," ";" _libs "${_libs}")
