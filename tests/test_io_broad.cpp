@@ -586,3 +586,32 @@ TEST_CASE("afckf eval --data LINKER --out DONOR: LINKER's external link to DONOR
   CHECK(test::file_text(donor) == before);
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("BROAD reader refuses a sampling_rate whose steps no filter integrates: below 1 Hz, above 1 MHz",
+          "[io][broad][hostile]") {
+  // 0.5 Hz and 1e-300 Hz (steps of 2 s and 1e300 s) were read as they were and drove vqf's
+  // filter design to NaN; 1e300 Hz gives steps of 1e-300 s. The time stamps are i / rate.
+  const auto dir = test::scratch_dir("broad_rate_bounds");
+  auto with_rate = [&](const std::string& stem, double rate) {
+    return crafted_file(dir, stem, {}, [rate](hid_t f) {
+      REQUIRE(H5Adelete(f, "sampling_rate") >= 0);
+      const hid_t scalar = H5Screate(H5S_SCALAR);
+      const hid_t attr = H5Acreate2(f, "sampling_rate", H5T_NATIVE_DOUBLE, scalar, H5P_DEFAULT, H5P_DEFAULT);
+      REQUIRE(H5Awrite(attr, H5T_NATIVE_DOUBLE, &rate) >= 0);
+      H5Aclose(attr);
+      H5Sclose(scalar);
+    });
+  };
+  for (const double rate : {0.5, 1e-300, 0.999, 1.0000001e6, 1e300}) {
+    const std::string path = with_rate("rate", rate);
+    INFO(rate);
+    CHECK_THROWS_WITH(read_trial(path), Catch::Contains(path) && Catch::Contains("'sampling_rate'") &&
+                                            Catch::Contains("is outside 1 to 1e+06 Hz"));
+  }
+  // The bounds themselves are rates a recording may have.
+  for (const double rate : {1.0, 286.0, 1e6}) {
+    INFO(rate);
+    CHECK(read_trial(with_rate("rate", rate)).sensor.imu_rate_hz == rate);
+  }
+  std::filesystem::remove_all(dir);
+}

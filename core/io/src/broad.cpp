@@ -24,6 +24,7 @@
 #include <string_view>
 
 #include "afckf/core/output.hpp"
+#include "afckf/core/estimator.hpp"
 #include "afckf/core/params.hpp"
 #include "afckf/core/text.hpp"
 #include "afckf/io/trial.hpp"
@@ -42,6 +43,9 @@ constexpr std::string_view kDatasets[] = {"imu_gyr", "imu_acc", "imu_mag", "opt_
 /// crafted extent (a chunked dataset claims 2⁴⁰ rows without storing them) is refused before
 /// anything is allocated for it.
 constexpr hsize_t kMaxRows = 10'000'000;
+
+/// The highest sampling_rate taken, Hz: far above any MARG sensor's (tens of kHz at most).
+constexpr double kHighestRateHz = 1e6;
 
 /// The largest file read_broad_hdf5 reads into memory: BROAD's are 4 MB; 10⁷ rows of the
 /// five datasets uncompressed are about 1 GB.
@@ -296,6 +300,12 @@ Trial read_broad(const std::string& path, Open open) {
     }
     if (!std::isfinite(rate) || rate <= 0)
       fail(path, "attribute 'sampling_rate' = " + format_exact(rate) + " is not a positive rate");
+    // The time stamps are i / rate. Below 1 / kLongestStepSeconds every step is a gap longer
+    // than a filter integrates at once, which the CSV reader refuses too; above kHighestRateHz
+    // no MARG sensor samples, and a rate such as 1e300 (steps of 1e-300 s) is a corrupt value.
+    if (rate < 1.0 / kLongestStepSeconds || rate > kHighestRateHz)
+      fail(path, "attribute 'sampling_rate' = " + format_exact(rate) + " Hz is outside " +
+                     format_exact(1.0 / kLongestStepSeconds) + " to " + format_exact(kHighestRateHz) + " Hz");
 
     trial.sensor.imu_rate_hz = rate;
     trial.sensor.mag_rate_hz = rate;
