@@ -1,6 +1,13 @@
 // The project's CSV reader and writer: round trip and every rejection.
 #include <catch2/catch.hpp>
+#include <atomic>
+#include <chrono>
 #include <filesystem>
+#include <thread>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "afckf/core/io.hpp"
 #include "afckf/io/trial.hpp"
@@ -254,4 +261,34 @@ TEST_CASE("CSV: CR-only line endings and numbers beyond double's range are named
   expect_error(kHeader + "0,-1e400,0,0,0,0,9.8\n", "trial.csv:2:2", "'-1e400' is out of range");
   expect_error("# gravity_m_s2 = 1e400\n" + kHeader + "0,0,0,0,0,0,9.8\n", "trial.csv:1:", "out of range");
   expect_error(kHeader + "0,0,0,0,1e4x,0,9.8\n", "trial.csv:2:5", "'1e4x' is not a number");
+}
+
+TEST_CASE("Text readers read regular files only: a FIFO, a device and a directory are refused at once",
+          "[io][csv][hostile]") {
+  // A FIFO given as a CSV trial, a --params or a --calibration file blocked the reader for
+  // ever (an ifstream's open waits for a writer). A writer thread unblocks the old code after
+  // 5 s, so that it fails here instead of hanging the suite.
+  namespace fs = std::filesystem;
+  const auto dir = test::scratch_dir("text_fifo");
+  const std::string fifo = (dir / "trial.csv").string();
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  std::atomic<bool> done{false};
+  std::thread writer([&] {
+    for (int i = 0; i < 50 && !done; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (done) return;
+    const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+    if (fd >= 0) ::close(fd);
+  });
+  const auto start = std::chrono::steady_clock::now();
+  CHECK_THROWS_WITH(read_trial(fifo), Catch::Contains(fifo) && Catch::Contains("is a fifo, not a regular file"));
+  CHECK_THROWS_WITH(read_file(fifo), Catch::Contains(fifo) && Catch::Contains("is a fifo, not a regular file"));
+  CHECK(std::chrono::steady_clock::now() - start < std::chrono::seconds(2));
+  done = true;
+  writer.join();
+  CHECK_THROWS_WITH(read_file("/dev/null"), Catch::Contains("/dev/null: is a character device, not a regular file"));
+  CHECK_THROWS_WITH(read_file(dir.string()), Catch::Contains(dir.string() + ": is a directory, not a file"));
+  // A regular file is read as before.
+  write_file_atomic((dir / "x.ini").string(), "beta = 1\n");
+  CHECK(read_file((dir / "x.ini").string()) == "beta = 1\n");
+  fs::remove_all(dir);
 }

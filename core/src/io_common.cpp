@@ -5,6 +5,10 @@
 #include <filesystem>
 #include <map>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include "afckf/core/io.hpp"
 #include "afckf/core/metrics.hpp"
 #include "afckf/core/output.hpp"
@@ -17,13 +21,36 @@ namespace afckf {
 namespace detail {
 
 InputFile::InputFile(const std::string& path, bool note_as_input) {
-  // An ifstream opens a directory and then reads nothing: a directory given for a file
-  // (--params afckf=DIR) read as an empty file and ran with the defaults.
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory, not a file");
-  in_.open(path, std::ios::binary);
-  if (!in_) throw InputError(path + ": cannot open for reading: " + std::strerror(errno));
+  // Opened without waiting (O_NONBLOCK: a FIFO's open would wait for a writer) and checked
+  // on that descriptor, so what is checked is what is read: the stream then opens the same
+  // open file through /proc/self/fd, not the path, which may have been replaced meanwhile.
+  fd_ = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+  if (fd_ < 0) throw InputError(path + ": cannot open for reading: " + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd_, &st) != 0) {
+    const int err = errno;
+    ::close(fd_);
+    throw InputError(path + ": cannot stat: " + std::strerror(err));
+  }
+  if (!S_ISREG(st.st_mode)) {
+    ::close(fd_);
+    // An ifstream opens a directory and then reads nothing: a directory given for a file
+    // (--params afckf=DIR) read as an empty file and ran with the defaults.
+    if (S_ISDIR(st.st_mode)) throw InputError(path + ": is a directory, not a file");
+    throw InputError(path + ": is " + std::string(file_kind(st.st_mode)) + ", not a regular file");
+  }
+  in_.open("/proc/self/fd/" + std::to_string(fd_), std::ios::binary);
+  if (!in_) in_.open(path, std::ios::binary);  // no /proc: the path, checked a moment ago
+  if (!in_) {
+    const int err = errno;
+    ::close(fd_);
+    throw InputError(path + ": cannot open for reading: " + std::strerror(err));
+  }
   if (note_as_input) note_input(path);  // no output of this run may replace it
+}
+
+InputFile::~InputFile() {
+  if (fd_ >= 0) ::close(fd_);
 }
 
 LineReader::LineReader(std::istream& in, const std::string& where) : in_(&in), where_(where) {}

@@ -16,10 +16,17 @@ class InputFile {
  public:
   /// `note_as_input`: note_input(path) once opened (the default; not for a command's own
   /// state, such as a sweep's units, which it reads back and may rewrite).
+  /// A path that is not a regular file (a directory, a FIFO, a device, a socket) is an
+  /// InputError before anything is read: a directory read as an empty file, and a FIFO
+  /// without a writer blocked the reader for ever.
   explicit InputFile(const std::string& path, bool note_as_input = true);
+  ~InputFile();
+  InputFile(const InputFile&) = delete;
+  InputFile& operator=(const InputFile&) = delete;
   std::istream& stream() { return in_; }
 
  private:
+  int fd_ = -1;  // the file checked, held open so that the stream reads that file itself
   std::ifstream in_;
 };
 
