@@ -12,6 +12,7 @@
 #include <H5Cpp.h>
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -266,27 +267,35 @@ std::vector<double> read_matrix(H5::H5File& file, const std::string& path, const
 
 /// The reader proper, for a file on disk and an in-memory image alike: `open` returns the
 /// opened file, `path` names it in messages.
+/// What the HDF5 library is asked for: the five datasets as doubles (row-major) and the
+/// sampling rate, before any of it is made into a Trial.
+struct BroadArrays {
+  std::size_t rows = 0;
+  double rate = 0.0;
+  std::vector<double> gyr, acc, mag, quat, mov;
+};
+
+/// The HDF5 part of the reader: opens the file with `open` and reads the datasets and the
+/// rate, checking shapes, storage and types (read_matrix). Throws InputError.
 template <class Open>
-Trial read_broad(const std::string& path, Open open) {
+BroadArrays read_broad_arrays(const std::string& path, Open open) {
   H5::Exception::dontPrint();
-  Trial trial;
-  trial.source = path;
-  trial.name = std::filesystem::path(path).stem().string();
+  BroadArrays a;
   try {
     H5::H5File file = open();
     std::size_t n_gyr = 0, n_acc = 0, n_mag = 0, n_quat = 0, n_mov = 0;
-    const auto gyr = read_matrix(file, path, "imu_gyr", 3, Values::kReal, n_gyr);
-    const auto acc = read_matrix(file, path, "imu_acc", 3, Values::kReal, n_acc);
-    const auto mag = read_matrix(file, path, "imu_mag", 3, Values::kReal, n_mag);
-    const auto quat = read_matrix(file, path, "opt_quat", 4, Values::kReal, n_quat);
-    const auto mov = read_matrix(file, path, "movement", 1, Values::kFlags, n_mov);
+    a.gyr = read_matrix(file, path, "imu_gyr", 3, Values::kReal, n_gyr);
+    a.acc = read_matrix(file, path, "imu_acc", 3, Values::kReal, n_acc);
+    a.mag = read_matrix(file, path, "imu_mag", 3, Values::kReal, n_mag);
+    a.quat = read_matrix(file, path, "opt_quat", 4, Values::kReal, n_quat);
+    a.mov = read_matrix(file, path, "movement", 1, Values::kFlags, n_mov);
     for (auto [name, n] : {std::pair{"imu_acc", n_acc}, {"imu_mag", n_mag}, {"opt_quat", n_quat}, {"movement", n_mov}})
       if (n != n_gyr)
         fail(path, std::string("dataset '") + name + "' has " + std::to_string(n) + " rows but imu_gyr has " +
                        std::to_string(n_gyr));
     if (n_gyr == 0) fail(path, "datasets are empty");
+    a.rows = n_gyr;
 
-    double rate = 0.0;
     if (!file.attrExists("sampling_rate")) fail(path, "missing attribute 'sampling_rate'");
     {
       // One number: its shape and class are checked before it is read into one double.
@@ -296,8 +305,31 @@ Trial read_broad(const std::string& path, Open open) {
         fail(path, "attribute 'sampling_rate' has " + std::to_string(points) + " elements, expected one number");
       const H5T_class_t cls = attr.getTypeClass();
       if (cls != H5T_FLOAT && cls != H5T_INTEGER) fail(path, "attribute 'sampling_rate' is not a number");
-      attr.read(H5::PredType::NATIVE_DOUBLE, &rate);
+      attr.read(H5::PredType::NATIVE_DOUBLE, &a.rate);
     }
+  } catch (const H5::Exception& e) {
+    fail(path, "cannot read HDF5 file: " + e.getDetailMsg());
+  }
+  return a;
+}
+
+/// The Trial of what read_broad_arrays read: the rate and every value checked, reference
+/// gaps bridged and excluded from evaluation. Plain C++ on checked sizes.
+Trial make_broad_trial(const std::string& path, const BroadArrays& a) {
+  const std::size_t n_gyr = a.rows;
+  const double rate = a.rate;
+  if (a.gyr.size() != 3 * n_gyr || a.acc.size() != 3 * n_gyr || a.mag.size() != 3 * n_gyr ||
+      a.quat.size() != 4 * n_gyr || a.mov.size() != n_gyr)
+    fail(path, "the HDF5 reader returned datasets of inconsistent sizes");
+  const auto& gyr = a.gyr;
+  const auto& acc = a.acc;
+  const auto& mag = a.mag;
+  const auto& quat = a.quat;
+  const auto& mov = a.mov;
+  Trial trial;
+  trial.source = path;
+  trial.name = std::filesystem::path(path).stem().string();
+  {
     if (!std::isfinite(rate) || rate <= 0)
       fail(path, "attribute 'sampling_rate' = " + format_exact(rate) + " is not a positive rate");
     // The time stamps are i / rate. Below 1 / kLongestStepSeconds every step is a gap longer
@@ -346,8 +378,6 @@ Trial read_broad(const std::string& path, Open open) {
       trial.eval[i] = (valid && mov[i] != 0.0) ? 1 : 0;
     }
     if (!any_valid) fail(path, "dataset 'opt_quat' has no valid quaternion");
-  } catch (const H5::Exception& e) {
-    fail(path, "cannot read HDF5 file: " + e.getDetailMsg());
   }
   finish_sensor_description(trial, true);
   return trial;
@@ -392,28 +422,127 @@ std::string read_regular_file(const std::string& path) {
   return bytes;
 }
 
+/// Opens `size` bytes at `data` as an HDF5 file in memory.
+H5::H5File open_image(const void* data, std::size_t size) {
+  H5::FileAccPropList access;
+  access.setCore(64 * 1024, false);  // the core driver: in memory, never written back
+  // The image is copied into the property list, so the caller's bytes are only read.
+  if (H5Pset_file_image(access.getId(), const_cast<void*>(data), size) < 0)
+    throw H5::FileIException("H5Pset_file_image", "cannot use the HDF5 image");
+  // The name libhdf5 sees: its core driver refuses one that exists on disk even with an
+  // image given, and takes two open files of one name for the same file. Nothing can exist
+  // below /dev/null, and the counter makes each name new; messages name `where`.
+  static std::atomic<unsigned long> images{0};
+  const std::string name = "/dev/null/afckf-hdf5-image-" + std::to_string(++images);
+  return H5::H5File(name, H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, access);
+}
+
+bool write_all(int fd, const char* p, std::size_t n) {
+  while (n > 0) {
+    const ssize_t w = ::write(fd, p, n);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) return false;
+    p += w;
+    n -= static_cast<std::size_t>(w);
+  }
+  return true;
+}
+
+template <class T>
+void append_pod(std::string& out, const T& v) {
+  out.append(reinterpret_cast<const char*>(&v), sizeof v);
+}
+
+/// read_broad_arrays in a child process, whose answer comes back through a pipe: 'A', the
+/// rows, the rate and the five arrays, or 'E' and the refusal's message. libhdf5 1.10 has
+/// memory errors on crafted metadata (a fuzzer finds out-of-bounds reads and null
+/// dereferences inside H5Dread, H5Aexists and its B-trees), which no check before the call
+/// can rule out; in the child such a crash ends the child only, and the parent reports it
+/// as a refused file. The parent never calls libhdf5 here, so the child's copy of it is in
+/// the state of a fresh process whatever other threads do.
+BroadArrays read_broad_arrays_isolated(const std::string& path, const std::string& bytes) {
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0) throw Error(path + ": cannot make a pipe to read it: " + std::strerror(errno));
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    const int err = errno;
+    ::close(fds[0]);
+    ::close(fds[1]);
+    throw Error(path + ": cannot start a process to read it: " + std::strerror(err));
+  }
+  if (pid == 0) {  // the child: read, answer, and end without running the parent's exit code
+    ::close(fds[0]);
+    std::string out;
+    try {
+      const BroadArrays a = read_broad_arrays(path, [&] { return open_image(bytes.data(), bytes.size()); });
+      out.reserve(1 + 2 * sizeof(std::uint64_t) + 14 * sizeof(double) * a.rows);
+      out += 'A';
+      append_pod(out, static_cast<std::uint64_t>(a.rows));
+      append_pod(out, a.rate);
+      for (const auto* v : {&a.gyr, &a.acc, &a.mag, &a.quat, &a.mov})
+        out.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(double));
+    } catch (const std::exception& e) {
+      out = std::string("E") + e.what();
+    } catch (...) {
+      out = "E" + path + ": unknown error in the HDF5 reader";
+    }
+    ::_exit(write_all(fds[1], out.data(), out.size()) ? 0 : 3);
+  }
+  ::close(fds[1]);
+  // At most kMaxRows rows of 14 numbers and the header; a longer answer is not ours.
+  const std::size_t max_bytes = 1 + 2 * sizeof(std::uint64_t) + 14 * sizeof(double) * kMaxRows + 65536;
+  std::string in;
+  char buf[1 << 16];
+  bool too_long = false;
+  for (;;) {
+    const ssize_t r = ::read(fds[0], buf, sizeof buf);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) break;
+    if (in.size() + static_cast<std::size_t>(r) > max_bytes) {
+      too_long = true;
+      break;
+    }
+    in.append(buf, static_cast<std::size_t>(r));
+  }
+  ::close(fds[0]);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFSIGNALED(status))
+    fail(path, std::string("the HDF5 library crashed reading it (") + strsignal(WTERMSIG(status)) +
+                   "): a corrupt or crafted file");
+  if (too_long || !WIFEXITED(status) || WEXITSTATUS(status) != 0 || in.empty())
+    fail(path, "the HDF5 reader's process ended without an answer");
+  if (in[0] == 'E') throw InputError(in.substr(1));
+  BroadArrays a;
+  std::uint64_t rows = 0;
+  const std::size_t header = 1 + sizeof rows + sizeof a.rate;
+  if (in[0] != 'A' || in.size() < header) fail(path, "the HDF5 reader's answer is malformed");
+  std::memcpy(&rows, in.data() + 1, sizeof rows);
+  std::memcpy(&a.rate, in.data() + 1 + sizeof rows, sizeof a.rate);
+  if (rows > kMaxRows || in.size() != header + 14 * sizeof(double) * rows)
+    fail(path, "the HDF5 reader's answer is malformed");
+  a.rows = static_cast<std::size_t>(rows);
+  const char* p = in.data() + header;
+  for (auto [v, cols] : {std::pair{&a.gyr, 3}, {&a.acc, 3}, {&a.mag, 3}, {&a.quat, 4}, {&a.mov, 1}}) {
+    v->resize(a.rows * static_cast<std::size_t>(cols));
+    std::memcpy(v->data(), p, v->size() * sizeof(double));
+    p += v->size() * sizeof(double);
+  }
+  return a;
+}
+
 }  // namespace
 
 Trial read_broad_hdf5(const std::string& path) {
   const std::string bytes = read_regular_file(path);
-  return read_broad_hdf5_image(bytes.data(), bytes.size(), path);
+  if (bytes.empty()) throw InputError(path + ": empty HDF5 image");
+  return make_broad_trial(path, read_broad_arrays_isolated(path, bytes));
 }
 
 Trial read_broad_hdf5_image(const void* data, std::size_t size, const std::string& where) {
   if (data == nullptr || size == 0) throw InputError(where + ": empty HDF5 image");
-  return read_broad(where, [&] {
-    H5::FileAccPropList access;
-    access.setCore(64 * 1024, false);  // the core driver: in memory, never written back
-    // The image is copied into the property list, so the caller's bytes are only read.
-    if (H5Pset_file_image(access.getId(), const_cast<void*>(data), size) < 0)
-      throw H5::FileIException("H5Pset_file_image", "cannot use the HDF5 image");
-    // The name libhdf5 sees: its core driver refuses one that exists on disk even with an
-    // image given, and takes two open files of one name for the same file. Nothing can exist
-    // below /dev/null, and the counter makes each name new; messages name `where`.
-    static std::atomic<unsigned long> images{0};
-    const std::string name = "/dev/null/afckf-hdf5-image-" + std::to_string(++images);
-    return H5::H5File(name, H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, access);
-  });
+  return make_broad_trial(where, read_broad_arrays(where, [&] { return open_image(data, size); }));
 }
 
 }  // namespace afckf

@@ -20,7 +20,9 @@ namespace afckf {
 Trial read_trial(const std::string& path);
 
 /// Reads a BROAD HDF5 trial: the regular file `path` (a FIFO, a device or a directory is
-/// refused before it is read, never waited on) read whole, then read_broad_hdf5_image.
+/// refused before it is read, never waited on) read whole, then read as
+/// read_broad_hdf5_image does, with libhdf5 run in a child process: a file that crashes the
+/// library (1.10 has memory errors on crafted metadata) is an InputError, not a crash.
 Trial read_broad_hdf5(const std::string& path);
 
 /// read_broad_hdf5 on an HDF5 file held in memory (`size` bytes at `data`, copied, never
