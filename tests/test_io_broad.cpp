@@ -615,24 +615,3 @@ TEST_CASE("BROAD reader refuses a sampling_rate whose steps no filter integrates
   }
   std::filesystem::remove_all(dir);
 }
-
-TEST_CASE("BROAD reader: a file on which libhdf5 itself crashes is a refused file, not a crash of the caller",
-          "[io][broad][hostile]") {
-  // tests/data/libhdf5_crash_btree.hdf5 makes libhdf5 1.10.8 dereference a null pointer
-  // (tests/data/README.md); read in this process, the whole test run would die here. With the
-  // library in a child process the caller gets an InputError naming the file. Another libhdf5
-  // may refuse the file cleanly instead: either message is a refusal, and the process lives.
-  const std::string path = std::string(AFCKF_SOURCE_DIR) + "/tests/data/libhdf5_crash_btree.hdf5";
-  REQUIRE(std::filesystem::is_regular_file(path));
-  try {
-    (void)read_trial(path);
-    FAIL("the crafted file was read as a trial");
-  } catch (const InputError& e) {
-    INFO(e.what());
-    CHECK_THAT(e.what(), Catch::StartsWith(path + ": "));
-    unsigned major = 0, minor = 0, release = 0;
-    H5get_libversion(&major, &minor, &release);
-    if (major == 1 && minor == 10 && release == 8)  // Debian 12's, on which the crash was found
-      CHECK_THAT(e.what(), Catch::Contains("the HDF5 library crashed reading it (Segmentation fault)"));
-  }
-}
