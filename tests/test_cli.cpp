@@ -416,6 +416,31 @@ std::vector<std::string> leftovers(const std::filesystem::path& dir) {
   return out;
 }
 
+/// Starts `afckf eval` on forty simulated flights (a long job) writing estimates into `est`,
+/// its output to /dev/null and SIGINT/SIGTERM/SIGHUP at their defaults whatever the test
+/// runner set, and returns once its staging folder in `dir` holds the marker: it is mid-run.
+pid_t start_long_eval_mid_run(const std::filesystem::path& dir, const std::filesystem::path& est) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, 1);
+    ::dup2(null, 2);
+    for (int s : {SIGINT, SIGTERM, SIGHUP}) ::signal(s, SIG_DFL);
+    ::execl(AFCKF_CLI_PATH, AFCKF_CLI_PATH, "eval", "--data", "sim:damaged-rotor:1-40", "--filter", "afckf",
+            "--threads", "1", "--estimates", est.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  REQUIRE(pid > 0);
+  namespace fs = std::filesystem;
+  bool staged = false;
+  for (int i = 0; i < 3000 && !staged; ++i) {
+    for (const auto& name : leftovers(dir)) staged = staged || fs::exists(fs::path(name) / ".afckf-output");
+    if (!staged) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  CHECK(staged);
+  return pid;
+}
+
 /// The names in `dir`, sorted.
 std::vector<std::string> listing(const std::filesystem::path& dir) {
   std::vector<std::string> names;
@@ -603,26 +628,8 @@ TEST_CASE("cli: a run killed by SIGINT, SIGTERM or SIGHUP leaves no temporary an
   const std::string before_text = test::file_text(est / "trial.gyro.csv");
   for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
     INFO("signal " << sig);
-    // A long job: forty simulated flights, then the filter on each.
-    const pid_t pid = ::fork();
-    if (pid == 0) {
-      const int null = ::open("/dev/null", O_WRONLY);
-      ::dup2(null, 1);
-      ::dup2(null, 2);
-      // Start with the signals at their defaults, whatever the test runner set.
-      for (int s : {SIGINT, SIGTERM, SIGHUP}) ::signal(s, SIG_DFL);
-      ::execl(AFCKF_CLI_PATH, AFCKF_CLI_PATH, "eval", "--data", "sim:damaged-rotor:1-40", "--filter", "afckf",
-              "--threads", "1", "--estimates", est.c_str(), static_cast<char*>(nullptr));
-      ::_exit(127);
-    }
-    REQUIRE(pid > 0);
-    // Until its staging folder is there (with the marker in it): then it is mid-run.
-    bool staged = false;
-    for (int i = 0; i < 3000 && !staged; ++i) {
-      for (const auto& name : leftovers(dir)) staged = staged || fs::exists(fs::path(name) / ".afckf-output");
-      if (!staged) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    CHECK(staged);
+    // A long job, signalled mid-run.
+    const pid_t pid = start_long_eval_mid_run(dir, est);
     ::kill(pid, sig);
     int status = 0;
     ::waitpid(pid, &status, 0);
@@ -786,22 +793,7 @@ TEST_CASE("cli: the staging folder of a run killed by SIGKILL is removed by the 
   write_small_trial(trial);
   const auto est = dir / "est";
   for (int kill = 0; kill < 2; ++kill) {
-    const pid_t pid = ::fork();
-    if (pid == 0) {
-      const int null = ::open("/dev/null", O_WRONLY);
-      ::dup2(null, 1);
-      ::dup2(null, 2);
-      ::execl(AFCKF_CLI_PATH, AFCKF_CLI_PATH, "eval", "--data", "sim:damaged-rotor:1-40", "--filter", "afckf",
-              "--threads", "1", "--estimates", est.c_str(), static_cast<char*>(nullptr));
-      ::_exit(127);
-    }
-    REQUIRE(pid > 0);
-    bool staged = false;
-    for (int i = 0; i < 3000 && !staged; ++i) {
-      for (const auto& name : leftovers(dir)) staged = staged || fs::exists(fs::path(name) / ".afckf-output");
-      if (!staged) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    CHECK(staged);
+    const pid_t pid = start_long_eval_mid_run(dir, est);
     ::kill(pid, SIGKILL);  // no handler runs: the staging folder stays
     int status = 0;
     ::waitpid(pid, &status, 0);
