@@ -100,9 +100,12 @@ const Row kRows[] = {
     // Heading through the Kalman gain of a slow, noise-weighted magnetometer channel: the
     // turn's scale error is still 1 deg off after 10 s, it follows a disturbance that keeps
     // the field's norm and dip (its field-adaptive noise cannot see one), and the z bias it
-    // learnt meanwhile makes the return slow.
-    {"mekf", at_most(0.21, 0.140), at_most(0.31, 0.204), at_most(1.8, 1.16), at_most(46, 40.6), at_most(8.9, 5.95),
-     at_most(0.10, 0.0680)},
+    // learnt meanwhile makes the return slow. Since the prefilter of (4) has τ_f = 3 s (was
+    // 1 s, where these three were 0.204, 5.95 and 0.068) f lags the drift of a bias not yet
+    // learnt by 3 s: the 1 °/s bias, the return and the wrong 6D start are slower
+    // (mekf.hpp, acc_prefilter_tau_s, says why the longer τ_f is still the default).
+    {"mekf", at_most(0.21, 0.140), at_most(0.66, 0.442), at_most(1.8, 1.15), at_most(46, 44.5), at_most(20, 14.6),
+     at_most(0.59, 0.390)},
 };
 
 // The generic default row: the limits for a registered filter that has no row yet (a new

@@ -150,8 +150,11 @@ TEST_CASE("mekf: magnetic disturbance: the magnetometer cannot tilt the MEKF", "
   // tilt-tilt nor the tilt-bias block of P (the one-step check below pins that exactly). The
   // inclinations then differ only where the propagation mixes the vertical blocks (which the
   // two filters hold differently) into the tilt: where the estimated rate is off the
-  // vertical, through the estimated horizontal bias (a few thousandths of a degree here) and
-  // the gyro noise (a few hundredths). The headings differ by degrees.
+  // vertical, through the estimated horizontal bias, and through the prefilter of (4), whose
+  // strapdown frame integrates the gyro corrected by each filter's own bias (the z bias the
+  // magnetometer teaches included), which f then lags by τ_f (a few thousandths of a degree
+  // here: 0.0042° at the default τ_f = 3 s, 0.0016° at 1 s), and the gyro noise (a few
+  // hundredths). The headings differ by degrees.
   SyntheticOptions o;
   o.duration_s = 60.0;
   o.rate_hz = 200.0;
@@ -162,7 +165,7 @@ TEST_CASE("mekf: magnetic disturbance: the magnetometer cannot tilt the MEKF", "
   test::realistic_noise(o);
   const double noisy_gyro = o.gyro_noise_rad_s;
   o.gyro_noise_rad_s = 0.0;
-  const double limit_deg = GENERATE(0.003, 0.05);
+  const double limit_deg = GENERATE(0.0065, 0.05);
   if (limit_deg > 0.01) o.gyro_noise_rad_s = noisy_gyro;
   INFO("gyro noise " << o.gyro_noise_rad_s << " rad/s");
   const Trial clean = make_synthetic_trial(o);
@@ -288,7 +291,8 @@ TEST_CASE("mekf: spinning with a body-fixed acceleration: the prefilter averages
   const double with_prefilter = worst_tilt_after_30s(*prefiltered);
   const double without = worst_tilt_after_30s(*raw);
   INFO("worst tilt error from 30 s: prefiltered " << with_prefilter << " deg, raw " << without << " deg");
-  // Measured when written: 0.33° prefiltered, 6.7° raw.
+  // Measured when written: 0.33° prefiltered, 6.7° raw; 0.19° prefiltered since the norm
+  // deviation of (4) is f's (with τ_f = 3 s; at 1 s the bias drifted and it was 1.0°).
   CHECK(with_prefilter < 0.5);
   CHECK(without > 5.0 * with_prefilter);
 }

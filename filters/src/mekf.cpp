@@ -296,7 +296,14 @@ void Mekf::step(const MargSample& sample, double dt) {
       f = strapdown.transpose() * s.acc_prefilter.step3(strapdown * sample.acc, acc_prefilter_);
     }
     const double f_norm = f.norm();
-    if (f.allFinite() && f_norm > 1e-9 && std::isfinite(f_norm)) update_accelerometer(f * (1.0 / f_norm), acc_norm, dt);
+    // The norm deviation of (4) is that of the vector the update uses: with the prefilter,
+    // its residual acceleration, which is what can tilt the estimate (header). While the
+    // prefilter still averages its first τ_f of input it is the raw norm's: a running mean
+    // leaves a residual that decays only as 1/t and lies mostly across gravity, where the
+    // norm does not show it (a spinning vehicle's centripetal acceleration, taken for a bias).
+    const double deviation_norm = params_.acc_prefilter_tau_s > 0.0 && s.acc_prefilter.running ? f_norm : acc_norm;
+    if (f.allFinite() && f_norm > 1e-9 && std::isfinite(f_norm))
+      update_accelerometer(f * (1.0 / f_norm), deviation_norm, dt);
   }
 
   if (params_.use_magnetometer && sample.mag_fresh && usable_vector(sample.mag) && std::isfinite(sample.mag.norm()))

@@ -43,7 +43,7 @@
 //       y ≈ u + [u×] δθ, processed as two scalar measurements e_iᵀ(y − u) along an
 //       orthonormal pair e_1, e_2 ⊥ u (the component along u carries no attitude
 //       information to first order), H_i = [(e_i × u)ᵀ, 0], variance
-//       r_a = (σ_a² + (k_a d_a)²) / g²,  d_a = held | |a| − g |     [norm-adaptive, see below]
+//       r_a = (σ_a² + (k_a d_a)²) / g²,  d_a = held | |f| − g |     [norm-adaptive, see below]
 //   (5) magnetometer (heading only)  h = R̂ m (measured field seen in ENU through q̂),
 //       ν = atan2(h_E, h_N) (measured north east of the estimated north),
 //       H = [uᵀ, 0]: a body-frame error δθ turns the estimate about the world vertical by
@@ -75,7 +75,11 @@
 // with q_s the strapdown integral of the bias-corrected gyro alone (uncorrected, so the
 // filter's own corrections do not enter the filtered signal) and LP the second-order
 // Butterworth filter of time constant τ_f. Gravity is constant in that frame, so it passes
-// without delay. The norm deviation of r_a is still that of the raw a. On the simulated
+// without delay. The norm deviation d_a of r_a is then that of f (of the raw a while the
+// prefilter averages its first τ_f, when f is a running mean), not of the raw a: what can
+// tilt the estimate is the acceleration left in f, and the raw norm, off by metres per second
+// squared for as long as a hand-held motion lasts, made r_a so large that the tilt ran on
+// the gyro alone for tens of seconds (docs/baselines.md has the numbers). On the simulated
 // damaged-rotor flight it removes most of the roll/pitch error the IMU's 1.2 cm lever arm
 // causes (docs/baselines.md).
 //
@@ -131,12 +135,17 @@ struct MekfParams {
   /// hold of about one period bridges those crossings.
   double acc_hold_time_s = 1.0;
   /// τ_f, s: time constant of the specific-force prefilter of (4), 0 off (the raw direction is
-  /// the measurement). Extension added by this project (the filter of Laidig & Seel's VQF,
-  /// applied before the Kalman update; header). Default 1 s: it must span a few periods of
-  /// the rotations whose body-fixed accelerations it is to average out (hand-held and flight
-  /// motion has its energy at 0.5-3 Hz, a spinning vehicle turns at a few Hz), and stay short
-  /// against the filter's own tilt time constant (several seconds at rest).
-  double acc_prefilter_tau_s = 1.0;
+  /// the measurement, and d_a that of the raw norm). Extension added by this project (the
+  /// filter of Laidig & Seel's VQF, applied before the Kalman update; header). Default 3 s,
+  /// VQF's τ_acc, chosen by its authors on their own recordings: a motion whose velocity
+  /// changes by Δv leaves about Δv/τ_f in f, ≈ 0.3 m/s² (2° of tilt) for a hand's ±1 m/s, and
+  /// a body-fixed acceleration turning at ω is attenuated by (ω_c/ω)², ω_c = √2/τ_f: at 1 s
+  /// the 2 % left of a centripetal acceleration in a 10 rad/s spin looks like a gyro bias the
+  /// filter cannot see (it wobbles the tilt at the spin rate, which f averages out) and the
+  /// estimated bias drifted without bound (tests/test_mekf.cpp). The cost: f lags a drift of
+  /// the strapdown frame by τ_f, so a bias not yet learnt, and the z bias learnt from an
+  /// undetectable magnetic disturbance, are corrected more slowly (docs/baselines.md).
+  double acc_prefilter_tau_s = 3.0;
   /// σ_m, magnetometer unit (µT in this project's files): magnetometer white noise per
   /// sample (the sensor description's mag_noise when given), the floor of (5); the heading
   /// sigma is σ_m / |h_⊥|. Default 0.5 µT: consumer magnetometers (AK8963, LIS3MDL, BMM150)
@@ -216,7 +225,7 @@ class Mekf final : public FilterBase<Mekf, MekfParams, MekfState> {
 void mekf_transition(const Vec3& rate_rad_s, double dt, Mat3& phi11, Mat3& phi12);
 
 /// Variance of each component of the measured gravity direction, (4), rad²:
-/// (σ_a² + (k_a d_a)²) / g², with d_a the (held) norm deviation | |a| − g |, m/s².
+/// (σ_a² + (k_a d_a)²) / g², with d_a the (held) norm deviation | |f| − g | (f the vector the update uses), m/s².
 double mekf_acc_variance(double deviation_m_s2, double gravity_m_s2, double acc_sigma_m_s2, double acc_norm_gain);
 
 /// Heading innovation ν of (5), rad: the angle about the ENU vertical from the estimated
