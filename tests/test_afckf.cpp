@@ -163,11 +163,15 @@ TEST_CASE("afckf_paper: the registered filter is presets/afckf_paper.ini over th
   CHECK(p.heading_bias_gain == 0.0);
   CHECK(p.rest_bias_tau_s == 0.0);
   CHECK(p.kappa_reference_rate_hz == 0.0);
+  CHECK(p.alignment_s == 0.0);
   CHECK(d.acc_lowpass_tau_s > 0.0);
+  CHECK(d.alignment_s > 0.0);
   CHECK(d.tilt_only_update == 1.0);
-  // The paper's own constants are mostly shared; alpha_mag is ours at 5 (docs/afckf.md).
+  // The paper's own constants are mostly shared; alpha_mag (5) and omega_d (0.01) are ours
+  // (docs/afckf.md).
   CHECK(p.beta == d.beta);
   CHECK(p.kappa_4 == d.kappa_4);
-  CHECK(p.omega_d == d.omega_d);
+  CHECK(p.omega_d == 0.05);
+  CHECK(d.omega_d == 0.01);
   CHECK(p.alpha_mag == 3.0);
 }

@@ -81,7 +81,10 @@ TEST_CASE(
   const double worst_plain = afckf::test::max_inclination_error_deg(est_plain, trial, after_1s);
   INFO("max inclination error: corrected " << worst_corrected << " deg, uncorrected " << worst_plain << " deg");
   CHECK(worst_corrected < 0.5);
-  CHECK(worst_plain > 2.0);
+  // Measured when written: 0.18° corrected, 1.03° uncorrected (2.4° when extension A's
+  // low-pass had τ = 1 s and the gate tested the raw norm; at 3 s the low-pass, turning with
+  // the body, averages most of the body-fixed term out, and the model removes the rest).
+  CHECK(worst_plain > 3.0 * worst_corrected);
   // Roll/pitch of C itself (its quaternion) agree with the output's inclination.
   CHECK(inclination_error_deg(with_model.roll_pitch_quaternion(), trial.truth.back()) < 0.5);
 }
@@ -128,12 +131,18 @@ TEST_CASE("afckf A ext: the transported low-pass attenuates an acceleration that
 }
 
 TEST_CASE(
-    "afckf A ext: under hand-held accelerations whose norm crosses 1 g the low-pass keeps "
-    "the tilt, the paper's raw a_cor does not",
+    "afckf A ext: under sustained oscillating accelerations the low-pass bounds the tilt error by "
+    "its residual, which the gate cannot see",
     "[afckf]") {
-  // Zero-mean accelerations of 0.3-0.6 g on three axes (hand-held fast translation): the
-  // norm of the specific force passes 1 g many times a second and eq. 35-36 accept those
-  // samples, whose direction is up to tens of degrees off the vertical.
+  // Zero-mean accelerations of 0.3-0.6 g on three axes at 0.7-1.1 Hz (hand-held fast
+  // translation): the norm of the specific force passes 1 g many times a second and eq. 35-36
+  // accept those samples, whose direction is up to tens of degrees off the vertical. The
+  // first-order low-pass leaves a/(ωτ) of each, 0.02-0.05 g at τ = 3 s, and a residual across
+  // gravity changes the norm only to second order, so the gate (which tests the low-pass)
+  // passes it: the tilt error is that residual's angle, 1-3°. The paper's raw a_cor, gated
+  // per sample, is then no worse (2.3° here: its gate closes for most of each second); the
+  // difference is on real motion, where the raw gate stays closed for tens of seconds and the
+  // tilt drifts with the gyro (docs/afckf.md, BROAD by motion class).
   SyntheticOptions o;
   o.duration_s = 40.0;
   o.rate_hz = 286.0;
@@ -156,6 +165,10 @@ TEST_CASE(
   };
   const double raw = inclination_rms(0.0), lowpassed = inclination_rms(AfckfParams{}.acc_lowpass_tau_s);
   INFO("inclination RMS: raw a_cor " << raw << " deg, low-passed " << lowpassed << " deg");
-  CHECK(lowpassed < 0.5 * raw);
-  CHECK(lowpassed < 1.0);
+  // Measured when written: raw 2.30°, low-passed 3.12° (τ = 3 s). The bound is the residual's
+  // angle: 0.05 g is 2.9°, and RMS over three axes of different amplitude stays below 4°.
+  const double worst_residual_deg = std::atan(0.6 / (2.0 * kPi * 0.7 * AfckfParams{}.acc_lowpass_tau_s)) * kDegPerRad;
+  CHECK(lowpassed < 1.5 * worst_residual_deg);
+  CHECK(lowpassed > 0.3 * worst_residual_deg);  // the residual is there: the gate does not see it
+  CHECK(raw > 1.0);
 }

@@ -200,6 +200,9 @@ TEST_CASE("afckf D ext: beyond the windup limit a large gravity error is not int
   auto largest_false_bias_deg_s = [&](double limit) {
     AfckfParams p;
     p.bias_windup_limit = limit;
+    // Without the start-up, which removes a wrong start before anything is integrated (with
+    // it both give 0.066 °/s): the limit is for a large error met later, as after a gap.
+    p.alignment_s = 0.0;
     Afckf filter(p, trial.sensor);
     filter.reset(quat_from_euler(30.0 * kRadPerDeg, 0.0, 0.0));
     double largest = 0.0;

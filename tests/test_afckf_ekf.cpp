@@ -108,7 +108,13 @@ TEST_CASE("afckf C: the gate skips updates under a sustained 0.5 g horizontal ac
   afckf::test::realistic_noise(o);
   const Trial trial = make_synthetic_trial(o);
 
-  Afckf gated(AfckfParams{}, trial.sensor);
+  // Eq. 35–36 on the raw â_cor (extension A off): the gate as printed. The default gate tests
+  // the low-pass, which turns towards the apparent vertical over τ and passes the gate until
+  // its norm leaves it: below.
+  AfckfParams raw_gate;
+  raw_gate.acc_lowpass_tau_s = 0.0;
+  raw_gate.alignment_s = 0.0;  // the start-up's last sample is the first one accelerated
+  Afckf gated(raw_gate, trial.sensor);
   gated.reset(trial.truth[0]);
   std::size_t accepted_before = 0, accepted_during = 0;
   double worst = 0.0;
@@ -122,8 +128,20 @@ TEST_CASE("afckf C: the gate skips updates under a sustained 0.5 g horizontal ac
   CHECK(accepted_during == 0);   // and closed throughout the acceleration
   CHECK(worst < 0.3);            // the estimate follows the gyro instead
 
+  // The defaults: the low-pass passes the gate while |‖LP‖ − 1| ≤ λ_a, i.e. while it is
+  // within acos(1/(1 + λ_a)) ≈ 13° of gravity, so the onset of a sustained acceleration is let
+  // in and the tilt follows it at the EKF's rate until the low-pass's norm closes the gate.
+  // Measured when written: 4.5° worst. The bound: more than the raw gate's 0.3°, less than
+  // the low-pass's 13° at the gate's edge.
+  Afckf defaults(AfckfParams{}, trial.sensor);
+  const auto est_defaults = afckf::test::run_afckf(defaults, trial, trial.truth[0]);
+  const double worst_defaults = afckf::test::max_inclination_error_deg(est_defaults, trial, 0);
+  INFO("worst tilt error with the default low-pass gate: " << worst_defaults << " deg");
+  CHECK(worst_defaults > 1.0);
+  CHECK(worst_defaults < 13.0);
+
   // A gate too wide to reject it: the filter tilts towards the apparent vertical (26.6°).
-  AfckfParams wide;
+  AfckfParams wide = raw_gate;
   wide.alpha_acc = 50.0;
   Afckf ungated(wide, trial.sensor);
   const auto est = afckf::test::run_afckf(ungated, trial, trial.truth[0]);
@@ -150,6 +168,8 @@ TEST_CASE("afckf C: the gate hold time rejects brief crossings of 1 g under a su
   auto run = [&](double hold_s, std::size_t* accepted_before, std::size_t* accepted_during) {
     AfckfParams p;
     p.gate_hold_s = hold_s;
+    p.acc_lowpass_tau_s = 0.0;  // eq. 35–36 on the raw â_cor, whose crossings the hold is for
+    p.alignment_s = 0.0;        // (the start-up ends on the first accelerated sample)
     Afckf filter(p, trial.sensor);
     filter.reset(trial.truth[0]);
     double worst = 0.0;

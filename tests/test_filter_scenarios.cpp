@@ -87,9 +87,13 @@ const Row kRows[] = {
      at_most(0.51, 0.338), at_most(0.54, 0.356)},
     {"mahony", at_most(0.28, 0.183), at_most(0.67, 0.446), at_most(0.30, 0.198), at_most(37, 32.0),
      at_most(0.41, 0.269), at_most(0.20, 0.127)},
-    // Both follow a disturbance that keeps the field's norm and dip.
-    {"afckf", at_most(0.21, 0.134), at_most(0.18, 0.120), at_most(0.41, 0.273), at_most(35, 29.8), at_most(2.0, 1.32),
-     at_most(0.89, 0.590)},
+    // Both follow a disturbance that keeps the field's norm and dip. The wrong start (0.134
+    // before the start-up, alignment_s): the start-up turns the heading with each tilt
+    // correction, as for a heading read from the magnetometer through the start tilt (what
+    // `--init first` gives); this start is an arbitrary 30° rotation, and the heading it is
+    // turned by is taken out by the κ₄ blend over the next seconds.
+    {"afckf", at_most(0.73, 0.486), at_most(0.22, 0.148), at_most(0.48, 0.319), at_most(35, 30.0), at_most(1.6, 1.06),
+     at_most(0.17, 0.113)},
     {"afckf_paper", at_most(6.9, 4.57), at_most(3.6, 2.38), at_most(0.090, 0.060), at_most(35, 30.0),
      at_most(0.48, 0.314), at_most(0.96, 0.638)},
     // Heading through τ_mag = 9 s: the turn's scale error mostly stays 10 s after the turn,
@@ -114,14 +118,17 @@ const Row kRows[] = {
 // gravity and by the horizontal magnetic direction, at a time constant of the order of a
 // second) meets on these scenarios, set from the three general-purpose MARG filters above:
 // about twice the worst measured value of madgwick, mahony and afckf in each column, rounded
-// up (wrong start 0.344 madgwick, gyro bias 0.693 madgwick, turn 0.273 afckf, after the
-// disturbance 1.32 afckf, tilt without magnetometer 0.590 afckf). During the disturbance
+// up, set when the afckf had alignment_s = 0, acc_lowpass_tau_s = 1 s and the raw gate (wrong
+// start 0.344 madgwick, gyro bias 0.693 madgwick, turn 0.273 afckf, after the disturbance 1.32
+// afckf, tilt without magnetometer 0.590 afckf); the measured values now are the worst of the
+// rows (wrong start 0.486 afckf, turn 0.319 afckf, after 1.06 afckf, tilt without
+// magnetometer 0.356 madgwick), each still under the limit. During the disturbance
 // all three follow the turned field (about 30 deg; mahony 32.0): nothing asks a generic
 // filter to reject it, so the limit is that worst value plus 8 deg, which still fails a
 // filter that overshoots or turns the wrong way. A filter designed for less (no reference,
 // no magnetometer) gets its own row with "not applicable" entries.
-constexpr Row kDefaultRow = {"(default row)",   at_most(0.75, 0.344), at_most(1.5, 0.693), at_most(0.6, 0.273),
-                             at_most(40, 32.0), at_most(2.75, 1.32),  at_most(1.25, 0.590)};
+constexpr Row kDefaultRow = {"(default row)",   at_most(0.75, 0.486), at_most(1.5, 0.693), at_most(0.6, 0.319),
+                             at_most(40, 32.0), at_most(2.75, 1.06),  at_most(1.25, 0.356)};
 /// The filters the default row is derived from (their worst measured value per column).
 constexpr const char* kDefaultRowFrom[] = {"madgwick", "mahony", "afckf"};
 

@@ -56,6 +56,7 @@ void Afckf::start(const Quat& q0) {
   state_.covariance = params_.p0 * (Mat4::Identity() - state_.q * state_.q.transpose());  // AEKF: P₀ "large"
   state_.field_norm = sensor_field_norm_;
   state_.attitude = q;
+  state_.alignment_left_s = params_.alignment_s;
 }
 
 void Afckf::step(const MargSample& sample, double dt) {
@@ -75,25 +76,41 @@ void Afckf::step(const MargSample& sample, double dt) {
   Vec3 a_cor = Vec3::Zero();
   bool use_acc = false;
   const bool acc_usable = usable_vector(sample.acc);
+  // Alignment (extension, alignment_s): the first seconds after reset, while the start
+  // attitude is still the one sample's guess of `--init first`.
+  const bool aligning = state_.alignment_left_s > 0.0;
   if (acc_usable) {
     a_cor =
         parts::corrected_accelerometer(sample.acc, rate.z(), params_.omega_1_m, params_.omega_2_m, inv_gravity_m_s2_);
-    // Gate of eq. 35–36 (width: eq. 38 as read in docs/afckf.md), on the raw â_cor. A rejected
-    // sample gets R = ∞: no EKF update and, below, no bias integration.
-    use_acc = a_cor.allFinite() && gate_.open(a_cor);
-    last.acc_corrected = a_cor;  // ξ is derived from it when read
-    // Extension: B and D use the low-pass, which sees every sample (the gate's rejects too:
-    // it averages accelerations out rather than picking the samples whose norm is ≈ 1).
-    if (params_.acc_lowpass_tau_s > 0.0 && a_cor.allFinite()) {
-      state_.acc_lowpass = state_.acc_lowpass_valid ? parts::transported_lowpass_step(state_.acc_lowpass, a_cor, rate,
-                                                                                      dt, acc_lowpass_gain_(dt))
-                                                    : a_cor;
+    // Extension: B and D use the low-pass, which sees every sample. While aligning its gain
+    // is at least 1/n (n the samples since reset): the low-pass starts as the running mean of
+    // the samples so far, not as the first sample with a weight that decays over τ.
+    // (While aligning the running mean is kept without the low-pass too, acc_lowpass_tau_s = 0:
+    // one sample's noise is the error the start-up is there to average out.)
+    if ((params_.acc_lowpass_tau_s > 0.0 || aligning) && a_cor.allFinite()) {
+      if (state_.acc_lowpass_valid) {
+        double gain = params_.acc_lowpass_tau_s > 0.0 ? acc_lowpass_gain_(dt) : 0.0;
+        if (aligning) gain = std::max(gain, 1.0 / static_cast<double>(++state_.alignment_acc_samples));
+        state_.acc_lowpass = parts::transported_lowpass_step(state_.acc_lowpass, a_cor, rate, dt, gain);
+      } else {
+        state_.acc_lowpass = a_cor;
+        state_.alignment_acc_samples = 1;
+      }
       state_.acc_lowpass_valid = true;
     }
   } else if (state_.acc_lowpass_valid) {
     state_.acc_lowpass = parts::transport_body_vector(state_.acc_lowpass, rate, dt);  // no sample
   }
-  const Vec3 acc_measured = params_.acc_lowpass_tau_s > 0.0 ? state_.acc_lowpass : a_cor;
+  const Vec3 acc_measured = params_.acc_lowpass_tau_s > 0.0 || aligning ? state_.acc_lowpass : a_cor;
+  // Gate of eq. 35–36 (width: eq. 38 as read in docs/afckf.md) on the vector B and D use: â_cor,
+  // or with the extension its low-pass. A rejected sample gets R = ∞: no EKF update and, below,
+  // no bias integration. What the gate is to keep out is a vector that points away from
+  // gravity; with the low-pass that is the low-pass's own acceleration residual, which the
+  // raw norm does not measure: under sustained hand-held motion the raw norm is off by more
+  // than λ_a almost always (the tilt then ran on the gyro alone for tens of seconds), while
+  // accelerations of a bounded motion average out of the low-pass (docs/afckf.md).
+  const bool gate_passed = acc_usable && acc_measured.allFinite() && gate_.open(acc_measured);
+  use_acc = gate_passed;
   last.acc_measured = use_acc ? acc_measured : Vec3::Zero();
   last.norm_test_passed = use_acc;
   // Hold time (gate_hold_s): the gate opens once the norm test has held that long.
@@ -114,7 +131,8 @@ void Afckf::step(const MargSample& sample, double dt) {
   // an externally accelerated â_cor would integrate its error into the bias. ω_e is
   // clipped at λ_a against windup after large attitude errors (clip_gravity_error).
   // Extension (bias_windup_limit): an error beyond that many λ_a is not integrated at all.
-  if (use_acc) {
+  // While aligning, the attitude error is the start's, not a bias: nothing is integrated.
+  if (use_acc && !aligning) {
     const Vec3 gravity_error = parts::gravity_error(acc_measured, q_prev);
     if (!(windup_limit_ > 0.0) || gravity_error.squaredNorm() <= windup_limit_ * windup_limit_) {
       state_.gyro_bias_rad_s = parts::bias_integral_step(
@@ -131,8 +149,23 @@ void Afckf::step(const MargSample& sample, double dt) {
   // makes q_∇ = q_{t−1} with R_t = 0: the "measurement" is the previous estimate itself.
   // The paper's K = I would then return q_{t−1} (= q_ω at rest) and collapse P to 0; we
   // skip the update instead, which gives the same attitude and keeps P meaningful.
-  const double mu = use_acc ? parts::gradient_step_size(rate, dt, params_.beta, params_.mu_min) : 0.0;
+  // While aligning, P is held at its start value P₀: the start attitude is one sample's
+  // guess, and each gradient step is taken almost whole (K ≈ I for P₀ ≫ R) instead of the
+  // covariance collapsing to the O(μ²) of R_t after the first updates (eq. 33), after which
+  // the tilt corrects at a rate set by the gyro noise (≈ 0.1 °/s at the defaults).
+  if (aligning) state_.covariance = params_.p0 * (Mat4::Identity() - state_.q * state_.q.transpose());
+  double mu = use_acc ? parts::gradient_step_size(rate, dt, params_.beta, params_.mu_min) : 0.0;
+  // With K ≈ I the estimate lands on q_∇, a step of μ whatever the error: in fast rotation μ
+  // (0.05 at 15.5 rad/s and 500 Hz) is far larger than the tilt error, and the estimate would
+  // chatter by μ about the measured vertical. While aligning the step is therefore at most
+  // what closes the error (the quaternion moves by half the tilt angle).
+  double alignment_error = 0.0;
+  if (aligning && use_acc) {
+    alignment_error = parts::tilt_angle(acc_measured, parts::gravity_direction_body(q_prev));
+    mu = std::min(mu, 0.5 * alignment_error);
+  }
   last.step_size = mu;
+  const Vec4 q_before_update = state_.q;
   if (mu > 0.0) {
     const parts::GradientStep step = parts::gradient_descent_step(q_prev, acc_measured, mu);
     if (step.valid && params_.tilt_only_update) {
@@ -148,6 +181,21 @@ void Afckf::step(const MargSample& sample, double dt) {
       const Vec4 measured = parts::align_measurement_yaw(step.quaternion, state_.q);
       if (r.allFinite()) last.accelerometer_used = parts::ekf_update(state_.q, state_.covariance, measured, r);
     }
+  }
+
+  // While aligning, a tilt correction moves the heading with it: the start heading is the
+  // magnetometer's seen through the start tilt (`--init first`), and a tilt error of ε turns
+  // that tilt-compensated heading by up to ε tan(dip) (8° for a 5° tilt at 60° dip). The
+  // update is a swing that keeps ψ_C, so δ takes the change of the magnetometer's heading
+  // offset (eq. 44–45, the last fresh sample) between the tilt before and after it; a true
+  // start attitude is hardly corrected, and keeps its heading.
+  double offset_before = 0.0, offset_after = 0.0;
+  if (aligning && last.accelerometer_used && state_.have_alignment_mag &&
+      parts::magnetometer_heading_offset(state_.alignment_mag, q_before_update, params_.declination_rad,
+                                         &offset_before) &&
+      parts::magnetometer_heading_offset(state_.alignment_mag, state_.q, params_.declination_rad, &offset_after)) {
+    state_.yaw_offset_rad = parts::wrap_angle(state_.yaw_offset_rad + parts::wrap_angle(offset_after - offset_before));
+    state_.yaw_offset_dir = parts::Vec2(std::cos(state_.yaw_offset_rad), std::sin(state_.yaw_offset_rad));
   }
 
   // ---- E. yaw channel (eq. 43–53) ----
@@ -169,6 +217,10 @@ void Afckf::step(const MargSample& sample, double dt) {
   const Vec4& q_c = state_.q;
   if (use_magnetometer_ && sample.mag_fresh && usable_vector(sample.mag)) {
     const double mag_norm = sample.mag.norm();
+    if (aligning && std::isfinite(mag_norm)) {
+      state_.alignment_mag = sample.mag;
+      state_.have_alignment_mag = true;
+    }
     // ‖b_e‖ (eq. 50): the sensor description's field norm, else the first fresh sample's.
     if (!(state_.field_norm > 0.0) && std::isfinite(mag_norm)) state_.field_norm = mag_norm;
     double mag_offset = 0.0;  // ψ_m − ψ_C (eq. 44–45 via magnetometer_heading_offset)
@@ -190,7 +242,7 @@ void Afckf::step(const MargSample& sample, double dt) {
       // The time since the last fresh sample; an unusable time stamp (NaN, repeated,
       // backwards) gives no step.
       const double gap = sample.t - state_.t_mag_prev;
-      if (params_.heading_bias_gain > 0.0 && gap > 0.0) {
+      if (params_.heading_bias_gain > 0.0 && gap > 0.0 && !aligning) {
         state_.gyro_bias_rad_s = parts::heading_bias_step(
             state_.gyro_bias_rad_s, last.yaw_innovation_rad, 1.0 - y_field, params_.heading_bias_gain,
             std::min(gap, kMaxMagnetometerGap), parts::gravity_direction_body(q_c));
@@ -212,6 +264,13 @@ void Afckf::step(const MargSample& sample, double dt) {
   // valid through θ = ±90°, where the Z-Y-X yaw ψ_C itself jumps and an average of yaws
   // from both sides would be meaningless (it produced single-sample yaw glitches;
   // docs/afckf.md has their size).
+  // The start-up lasts alignment_s, and beyond it for as long as the tilt is still more than
+  // λ_a from the running mean (at rest the floor μ_min Δt closes 23°/s: a 30° start takes
+  // 1.3 s); a closed gate ends it (no measurement to align to).
+  if (aligning && dt > 0.0) {
+    state_.alignment_left_s -= dt;
+    if (!(state_.alignment_left_s > 0.0) && use_acc && alignment_error > gate_width_) state_.alignment_left_s = dt * 0.5;
+  }
   state_.yaw_window.push_direction(state_.yaw_offset_dir);
   const parts::YawRateFraction yaw_rate = parts::euler_yaw_rate_fraction(rate, parts::gravity_direction_body(q_c));
   const int window = window_(yaw_rate.numerator, yaw_rate.denominator);
@@ -346,6 +405,9 @@ std::vector<ParamField<AfckfParams>> afckf_fields() {
       real_param(&P::rest_min_s, "rest_min_s", 0.0, 10.0, S::kLinear, "s", "rest detection: minimum time"),
       real_param(&P::kappa_reference_rate_hz, "kappa_reference_rate_hz", 0.0, 1000.0, S::kLinear, "Hz",
                  "extension E: magnetometer rate the kappa_i are per sample of (0: paper, any rate)", false),
+      real_param(&P::alignment_s, "alignment_s", 0.0, 30.0, S::kLinear, "s",
+                 "extension: start-up time in which P is held at P0, the low-pass and yaw start as running means "
+                 "and no bias is integrated (0: paper)"),
       switch_param(&P::use_magnetometer, "use_magnetometer",
                    "false: yaw from the gyro alone, as without a magnetometer"),
   };
@@ -421,6 +483,7 @@ std::vector<Ablation> afckf_ablations() {
       {"ext: bias_windup_limit = 0", "every gravity error integrated (clipped)", {{"bias_windup_limit", 0.0}}, false});
   out.push_back({"ext: heading_bias_gain = 0", "no yaw innovation into the bias", {{"heading_bias_gain", 0.0}}, false});
   out.push_back({"ext: rest_bias_tau_s = 0", "no bias from the gyro at rest", {{"rest_bias_tau_s", 0.0}}, false});
+  out.push_back({"ext: alignment_s = 0", "no start-up: P collapses after the first updates", {{"alignment_s", 0.0}}, false});
   out.push_back({"ext: kappa_reference_rate_hz = 0",
                  "kappa_i per sample at any magnetometer rate",
                  {{"kappa_reference_rate_hz", 0.0}},

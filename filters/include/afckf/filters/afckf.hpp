@@ -44,7 +44,8 @@ struct AfckfParams {
 
   // ---- C: EKF and accelerometer gate (eq. 31–38) ----
   /// α (1), eq. 37–38 gate width in accelerometer sigmas: updates are skipped when
-  /// |‖a_cor‖ − 1| > α √3 σ_a/|g|. Default 3 (the paper's α = 1, 2, …, n; 3σ keeps noise
+  /// |‖a‖ − 1| > α √3 σ_a/|g|, a the vector B and D use (â_cor, or its low-pass with
+  /// acc_lowpass_tau_s > 0: the gate then keeps out the low-pass's residual acceleration). Default 3 (the paper's α = 1, 2, …, n; 3σ keeps noise
   /// from closing the gate while rejecting accelerations above ≈ 2.6 % of g).
   double alpha_acc = 3.0;
   /// Hold time of the gate (s), added by this project: an accelerometer sample is used only
@@ -71,10 +72,13 @@ struct AfckfParams {
 
   // ---- D: bias drift (eq. 40–42) ----
   /// ω_d (rad/s²), eq. 41–42 estimated rate of change of the gyro bias; ρ = √(3/4) ω_d is
-  /// the integral gain (rad/s² per unit gravity error). Default 0.05: a 1 °/s bias is
-  /// learnt within about a minute at rest, slow against the tilt loop so the two loops do
-  /// not oscillate.
-  double omega_d = 0.05;
+  /// the integral gain (rad/s² per unit gravity error). Default 0.01: with the gate testing
+  /// the low-pass (acc_lowpass_tau_s) the integral runs through motion too, where the
+  /// low-pass's acceleration residual (≈ 0.03 rad for seconds) is indistinguishable from a
+  /// tilt error caused by a bias; at 0.01 such a residual held for 10 s winds up 0.15 °/s of
+  /// false bias (0.75 °/s at the previous 0.05). A bias at rest is learnt by the rest detector
+  /// (rest_bias_tau_s) within seconds, so the integral only has to follow slow drift in motion.
+  double omega_d = 0.01;
 
   // ---- A: centrifugal model (eq. 13) ----
   /// ω₁ (m), eq. 13 x constant: a_C = ω_z² [ω₁, ω₂, 0]. For an IMU at lever arm r from the
@@ -141,11 +145,15 @@ struct AfckfParams {
   // printed, and presets/afckf_paper.ini sets all of them so, with mu_min = 0 and
   // gate_hold_s = 0. docs/afckf.md has the failure each one answers and the ablation. ----
   /// A: τ (s) of the low-pass of â_cor in the gyro-carried frame (transported_lowpass_step),
-  /// which parts B and D then use; the gate of eq. 35–36 still tests the raw â_cor. Off: 0.
-  /// Default 1 s: accelerations of hand-held motion and of a multicopter's manoeuvres change
-  /// sign within a second or two; a longer τ lets the gyro's scale and misalignment errors
-  /// (0.3 % of 15.5 rad/s in the damaged-rotor spin) rotate the low-passed vector further.
-  double acc_lowpass_tau_s = 1.0;
+  /// which parts B and D use and the gate of eq. 35–36 tests. Off: 0 (B, D and the gate take
+  /// the raw â_cor). Default 3 s, the time constant of Laidig & Seel's VQF (Information Fusion
+  /// 91, 2023) for its filter of the same vector in an almost-inertial frame, chosen by them on
+  /// their own recordings: the acceleration of a motion whose velocity changes by Δv leaves
+  /// about Δv/τ in the low-pass, so a hand's or a multicopter's ±1 m/s leaves ≈ 0.3 m/s²
+  /// (2° of tilt) at 3 s, and 1 m/s² at the previous 1 s; longer, the gyro's scale and
+  /// misalignment errors (0.3 % of 15.5 rad/s in the damaged-rotor spin) turn the carried
+  /// vector further. docs/afckf.md has the choice checked one held-out motion class at a time.
+  double acc_lowpass_tau_s = 3.0;
   /// C: true makes the EKF update tilt-only (ekf_update_tilt instead of ekf_update, both in
   /// afckf_parts.hpp): no weight along the rotation about the vertical, and the update is a
   /// swing. Off: false. Default true.
@@ -183,6 +191,18 @@ struct AfckfParams {
   /// they are converted to the same time constant (rate_normalised_gain). Off: 0 (per sample
   /// at any rate, eq. 46 as printed). Default 100 Hz, the Bebop 2's AK8963, the paper's.
   double kappa_reference_rate_hz = 100.0;
+  /// Start-up (s) after reset, for a start attitude from one sample (`--init first`): P is
+  /// held at P₀, the low-pass of â_cor starts as the running mean of the samples so far (gain
+  /// at least 1/n), each tilt correction turns the heading by what it changes in the
+  /// magnetometer's tilt-compensated heading, and no bias is integrated. Off: 0 (the filter
+  /// starts from P₀ once, and its covariance collapses to the O(μ²) of R_t within a few
+  /// updates, after which the tilt corrects at ≈ 0.1 °/s: a 5° start error, one vibrating
+  /// hover sample's, took 30 s to go). Default 1 s: long enough that a running mean of the
+  /// accelerometer averages out a vibrating hover's or a hand's tremor (a few hundred samples at
+  /// 100–1000 Hz) and that the heading's mean covers the magnetometer's noise (0.6° a sample),
+  /// short against the seconds of rest a recording or flight starts with. A start in motion
+  /// costs nothing more than a second of gyro-only bias (none is integrated then).
+  double alignment_s = 1.0;
   /// E: false runs the yaw channel on the gyro alone (eq. 44–51 never run), as on a trial
   /// without a magnetometer. Default true.
   bool use_magnetometer = true;
@@ -228,6 +248,10 @@ struct AfckfState {
   Quat attitude = Quat::Identity();                                  ///< output, body → ENU
   afckf_parts::Vec2 output_turn = afckf_parts::Vec2(1.0, 0.0);       ///< (cos δ̄, sin δ̄) of the output
   afckf_parts::Vec2 output_half_turn = afckf_parts::Vec2(1.0, 0.0);  ///< its half angle
+  double alignment_left_s = 0.0;     ///< alignment_s still to run after reset, s
+  long alignment_acc_samples = 0;    ///< accelerometer samples in the low-pass since reset (aligning)
+  Vec3 alignment_mag = Vec3::Zero();  ///< last fresh magnetometer sample while aligning, mag unit
+  bool have_alignment_mag = false;    ///< alignment_mag holds one
   double gate_open_s = 0.0;  ///< time |‖â_cor‖ − 1| ≤ λ_a has held without a break, s
   AfckfStepSignals last;     ///< what the last update computed (the diagnostics)
 };
