@@ -72,14 +72,16 @@ MeanRmse sim_means(const std::string& filter, const std::string& scenario, bool 
 }  // namespace
 
 TEST_CASE("afckf: BROAD regression with default parameters", "[afckf][broad]") {
-  // Measured with the defaults of docs/afckf.md when they were set: a slow rotation, a fast
-  // rotation (the tilt-only update), a fast translation (the low-passed accelerometer), a
-  // stationary magnet under vigorous motion and a magnet attached 2 cm from the sensor.
-  test::check_broad_regression("afckf", {{"02_undisturbed_slow_rotation_B", 1.32, 1.26, 0.38},
-                                         {"07_undisturbed_fast_rotation_B", 2.49, 2.21, 1.14},
-                                         {"15_undisturbed_fast_translation_A", 4.32, 4.14, 1.26},
-                                         {"30_disturbed_stationary_magnet_C", 5.87, 4.37, 3.92},
-                                         {"33_disturbed_attached_magnet_2cm", 6.74, 6.60, 1.37}});
+  // Measured with the defaults of docs/afckf.md when they were set (2026-12-22: the gate on
+  // the 3 s low-pass and the start-up): a slow rotation, a fast rotation (the tilt-only
+  // update), a fast translation (the low-passed accelerometer), a stationary magnet under
+  // vigorous motion (the gate on the low-pass: 5.87 / 4.37 / 3.92 with the raw gate) and a
+  // magnet attached 2 cm from the sensor.
+  test::check_broad_regression("afckf", {{"02_undisturbed_slow_rotation_B", 1.39, 1.34, 0.36},
+                                         {"07_undisturbed_fast_rotation_B", 2.58, 2.34, 1.09},
+                                         {"15_undisturbed_fast_translation_A", 2.93, 2.83, 0.75},
+                                         {"30_disturbed_stationary_magnet_C", 2.95, 2.19, 1.98},
+                                         {"33_disturbed_attached_magnet_2cm", 6.81, 6.75, 0.93}});
 }
 
 TEST_CASE("afckf: the defaults meet their targets on all BROAD trials and the simulated flights",

@@ -15,6 +15,7 @@
 #include "afckf/filters/builtin.hpp"
 #include "afckf/filters/mekf.hpp"
 #include "afckf_test_support.hpp"
+#include "broad_regression.hpp"
 
 using namespace afckf;
 
@@ -295,4 +296,16 @@ TEST_CASE("mekf: spinning with a body-fixed acceleration: the prefilter averages
   // deviation of (4) is f's (with τ_f = 3 s; at 1 s the bias drifted and it was 1.0°).
   CHECK(with_prefilter < 0.5);
   CHECK(without > 5.0 * with_prefilter);
+}
+
+TEST_CASE("mekf: BROAD regression with default parameters", "[mekf][broad]") {
+  // Measured with the defaults when they were set (2026-12-22: the norm deviation of (4) from
+  // the prefiltered f, τ_f = 3 s): a fast rotation, a fast translation and a stationary magnet
+  // under vigorous motion, where the raw norm's deviation had kept r_a so large that the tilt
+  // ran on the gyro (16: 4.12 / 2.18 inclination; 30: 3.79 / 2.47), and a magnet attached 2 cm
+  // from the sensor (10.6 before).
+  test::check_broad_regression("mekf", {{"07_undisturbed_fast_rotation_B", 1.77, 1.43, 1.04},
+                                        {"16_undisturbed_fast_translation_B", 0.93, 0.80, 0.46},
+                                        {"30_disturbed_stationary_magnet_C", 3.16, 2.66, 1.71},
+                                        {"33_disturbed_attached_magnet_2cm", 3.27, 3.15, 0.86}});
 }
