@@ -12,6 +12,7 @@ add_library(afckf_experiments STATIC
   src/cmd_identify.cpp
   src/cmd_tune.cpp
   src/trial_source.cpp
+  src/trial_groups.cpp
   src/cmd_paper.cpp
   src/paper.cpp
   src/cmd_broad.cpp

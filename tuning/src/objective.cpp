@@ -28,6 +28,49 @@ double evaluate_trial(const FilterInfo& filter, const ParamSet& params, const Tr
   return trial_error(m, metric, weights);
 }
 
+std::string aggregate_name(Aggregate aggregate) {
+  switch (aggregate) {
+    case Aggregate::kTrials: return "trials";
+    case Aggregate::kGroups: return "groups";
+    case Aggregate::kWorstGroup: return "worst-group";
+  }
+  return "?";
+}
+
+Aggregate parse_aggregate(const std::string& text) {
+  for (Aggregate a : {Aggregate::kTrials, Aggregate::kGroups, Aggregate::kWorstGroup})
+    if (text == aggregate_name(a)) return a;
+  throw Error("--aggregate '" + text + "': expected trials, groups or worst-group");
+}
+
+double aggregate_errors(const std::vector<double>& errors, const std::vector<std::size_t>& group_of,
+                        std::size_t groups, Aggregate aggregate) {
+  if (errors.empty()) throw Error("aggregate_errors: no errors");
+  if (aggregate == Aggregate::kTrials) {
+    double sum = 0.0;
+    for (double e : errors) sum += e;
+    return sum / static_cast<double>(errors.size());
+  }
+  if (group_of.size() != errors.size())
+    throw Error("aggregate_errors: " + std::to_string(errors.size()) + " errors but " +
+                std::to_string(group_of.size()) + " group indices");
+  std::vector<double> sum(groups, 0.0);
+  std::vector<std::size_t> count(groups, 0);
+  for (std::size_t i = 0; i < errors.size(); ++i) {
+    if (group_of[i] >= groups) throw Error("aggregate_errors: group index out of range");
+    sum[group_of[i]] += errors[i];
+    ++count[group_of[i]];
+  }
+  double total = 0.0, worst = 0.0;
+  for (std::size_t g = 0; g < groups; ++g) {
+    if (count[g] == 0) throw Error("aggregate_errors: group " + std::to_string(g) + " has no trial");
+    const double mean = sum[g] / static_cast<double>(count[g]);
+    total += mean;
+    worst = g == 0 ? mean : std::max(worst, mean);
+  }
+  return aggregate == Aggregate::kGroups ? total / static_cast<double>(groups) : worst;
+}
+
 std::vector<double> ObjectiveOptions::effective_weights() const {
   return weights.empty() ? default_weights(metric) : weights;
 }
@@ -46,6 +89,8 @@ std::string ObjectiveOptions::validate() const {
     if (!any_positive) return "at least one weight must be > 0";
   }
   if (!std::isfinite(invalid_penalty) || invalid_penalty <= 0.0) return "invalid_penalty must be finite and > 0";
+  if (aggregate != Aggregate::kTrials && trial_groups.empty())
+    return "aggregate " + aggregate_name(aggregate) + " needs the trials' groups (trial_groups is empty)";
   return {};
 }
 
@@ -71,6 +116,20 @@ Objective::Objective(const FilterInfo& filter, std::vector<const Trial*> trials,
   if (trials_.empty()) throw Error("tuning " + filter_.name + ": no trials to evaluate on");
   for (const Trial* t : trials_) check_tunable(t);
   weights_ = options_.effective_weights();
+  group_of_.assign(trials_.size(), 0);
+  if (options_.aggregate != Aggregate::kTrials) {
+    std::vector<std::string> names;  // groups in the order of their first trial
+    for (std::size_t i = 0; i < trials_.size(); ++i) {
+      const auto g = options_.trial_groups.find(trials_[i]->name);
+      if (g == options_.trial_groups.end())
+        throw Error("objective aggregate " + aggregate_name(options_.aggregate) + ": trial " + trials_[i]->name +
+                    " has no group");
+      const auto at = std::find(names.begin(), names.end(), g->second);
+      group_of_[i] = static_cast<std::size_t>(at - names.begin());
+      if (at == names.end()) names.push_back(g->second);
+    }
+    group_count_ = names.size();
+  }
   // No more threads than trials: a thread per trial is the most one evaluation can use.
   const unsigned threads = std::min<unsigned>(thread_count(options_.threads), static_cast<unsigned>(trials_.size()));
   pool_ = std::make_unique<ThreadPool>(threads);
@@ -101,13 +160,11 @@ Evaluation Objective::evaluate(const ParamSet& params, double distance_outside) 
     }
   });
   // Reduction in trial order: the value does not depend on the thread count.
-  double sum = 0.0;
   for (std::size_t i = 0; i < trials_.size(); ++i) {
     if (!failures[i].empty()) return penalty(trials_[i]->name + ": " + failures[i]);
     if (!std::isfinite(errors[i])) return penalty("non-finite error in " + trials_[i]->name);
-    sum += errors[i];
   }
-  out.value = sum / static_cast<double>(trials_.size());
+  out.value = aggregate_errors(errors, group_of_, group_count_, options_.aggregate);
   out.per_trial = std::move(errors);
   if (!std::isfinite(out.value)) return penalty("non-finite objective");
   return out;

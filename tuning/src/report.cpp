@@ -1,5 +1,6 @@
 // The reports of a tuning run: one line, Markdown, the trace CSV and the INI eval reads back.
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <sstream>
 
@@ -149,6 +150,62 @@ std::string CrossValidationSummary::report() const {
   os << "\nMean held-out objective: defaults " << objective_text(mean_initial_heldout, initial_heldout_valid, 4)
      << ", tuned " << objective_text(mean_best_heldout, best_heldout_valid, 4) << " (improvement " << percent(gain)
      << ")\n";
+  return os.str();
+}
+
+namespace {
+
+/// A mean in a report: 4 decimals, or "failed" when a run in it failed (NaN).
+std::string mean_text(double v) { return std::isnan(v) ? std::string("failed") : fixed(v, 4); }
+/// A number in the CSV: exact, or empty when a run in it failed.
+std::string csv_number(double v) { return std::isnan(v) ? std::string() : format_exact(v); }
+std::string ratio_text(double r) { return std::isfinite(r) ? fixed(r, 3) : std::string("n/a"); }
+
+}  // namespace
+
+std::string GroupCrossValidation::report() const {
+  std::ostringstream os;
+  os << "## Leave-one-group-out cross-validation (" << groups.size() << " groups)\n\n";
+  if (evaluate_only)
+    os << "Nothing is tuned (no free parameter): every column is the start point, scored per group; no "
+          "parameter was chosen on any group, so the out-of-group error is the in-sample one.\n\n";
+  else
+    os << "Each group is held out once: " << filter << " is tuned on the other groups' trials and scored on the "
+       << "held-out group's. In-sample: the set tuned on all " << trials.size()
+       << " trials, scored on the same trials. Errors: the metric's (" << metric
+       << ") weighted error per trial; means over trials and over groups (each group weighs the same).\n\n";
+  os << "| mean | defaults | in-sample tuned | out-of-group tuned |\n|---|---:|---:|---:|\n";
+  os << "| over " << trials.size() << " trials | " << mean_text(defaults_means.trials) << " | "
+     << mean_text(in_sample_means.trials) << " | " << mean_text(out_of_group_means.trials) << " |\n";
+  os << "| over " << groups.size() << " groups | " << mean_text(defaults_means.groups) << " | "
+     << mean_text(in_sample_means.groups) << " | " << mean_text(out_of_group_means.groups) << " |\n";
+  auto worst = [](const Means& m) { return mean_text(m.worst) + " (" + m.worst_group + ")"; };
+  os << "| worst group | " << worst(defaults_means) << " | " << worst(in_sample_means) << " | "
+     << worst(out_of_group_means) << " |\n\n";
+  os << "Out-of-group / in-sample: " << ratio_text(ratio()) << " (mean over trials), " << ratio_text(group_ratio())
+     << " (mean over groups).\n\n";
+  os << "| group | trials | defaults | in-sample tuned | out-of-group tuned |\n|---|---:|---:|---:|---:|\n";
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const auto n = std::count(trial_group.begin(), trial_group.end(), groups[g]);
+    os << "| " << groups[g] << " | " << n << " | " << mean_text(group_mean(defaults, g)) << " | "
+       << mean_text(group_mean(in_sample, g)) << " | " << mean_text(group_mean(out_of_group, g)) << " |\n";
+  }
+  return os.str();
+}
+
+std::string GroupCrossValidation::csv() const {
+  std::ostringstream os;
+  os << "group,trials,defaults,in_sample,out_of_group\n";
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    os << groups[g] << "," << std::count(trial_group.begin(), trial_group.end(), groups[g]) << ","
+       << csv_number(group_mean(defaults, g)) << "," << csv_number(group_mean(in_sample, g)) << ","
+       << csv_number(group_mean(out_of_group, g)) << "\n";
+  os << "mean over trials," << trials.size() << "," << csv_number(defaults_means.trials) << ","
+     << csv_number(in_sample_means.trials) << "," << csv_number(out_of_group_means.trials) << "\n";
+  os << "mean over groups," << trials.size() << "," << csv_number(defaults_means.groups) << ","
+     << csv_number(in_sample_means.groups) << "," << csv_number(out_of_group_means.groups) << "\n";
+  os << "worst group," << trials.size() << "," << csv_number(defaults_means.worst) << ","
+     << csv_number(in_sample_means.worst) << "," << csv_number(out_of_group_means.worst) << "\n";
   return os.str();
 }
 

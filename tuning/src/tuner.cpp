@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/progress.hpp"
@@ -231,7 +232,7 @@ Summary tune(const FilterInfo& filter, const std::vector<const Trial*>& train, c
   nlopt::srand(static_cast<unsigned long>(options.seed));
   Run run(space, objective, options, s);
   run.evaluate_params(s.initial);  // evaluation 0: the defaults (with the fixes)
-  const unsigned n = static_cast<unsigned>(space.size());
+  const unsigned n = options.evaluate_only ? 0u : static_cast<unsigned>(space.size());
   if (n > 0 && algorithm.global) s.global_termination = global_phase(run, algorithm, options, n);
   if (n > 0 && algorithm.local) s.local_termination = local_phase(run, algorithm, n);
   s.evaluations = run.evaluations();
@@ -269,5 +270,99 @@ CrossValidationSummary cross_validate(const FilterInfo& filter, const std::vecto
   }
   return cv;
 }
+
+}  // namespace afckf::tuning
+
+namespace afckf::tuning {
+
+GroupCrossValidation cross_validate_groups(const FilterInfo& filter, const std::vector<const Trial*>& trials,
+                                           const std::vector<std::string>& groups, const TunerOptions& options,
+                                           const Summary& in_sample, const FoldCallback& on_fold_done) {
+  if (groups.size() != trials.size())
+    throw Error("cross_validate_groups: " + std::to_string(trials.size()) + " trials but " +
+                std::to_string(groups.size()) + " group labels");
+  GroupCrossValidation cv;
+  cv.filter = filter.name;
+  cv.metric = metric_name(options.objective.metric);
+  for (const Trial* t : trials) cv.trials.push_back(t->name);
+  if (cv.trials != in_sample.train_trials)
+    throw Error("cross_validate_groups: the in-sample run was tuned on other trials than the ones given");
+  cv.trial_group = groups;
+  for (const auto& g : groups)
+    if (std::find(cv.groups.begin(), cv.groups.end(), g) == cv.groups.end()) cv.groups.push_back(g);
+  if (cv.groups.size() < 2)
+    throw Error("--folds group: the " + std::to_string(trials.size()) + " trials form " +
+                std::to_string(cv.groups.size()) + " group (" + (cv.groups.empty() ? "" : cv.groups.front()) +
+                "); leaving one group out needs at least 2");
+
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto column = [&](const std::vector<double>& per_trial) {
+    return per_trial.size() == trials.size() ? per_trial : std::vector<double>(trials.size(), nan);
+  };
+  cv.defaults = column(in_sample.initial_train_per_trial);
+  cv.in_sample = column(in_sample.best_train_per_trial);
+  const SearchSpace space(filter.defaults(), options.free_names, options.fixes, options.bounds);
+  cv.evaluate_only = options.evaluate_only || space.size() == 0;
+  if (cv.evaluate_only) {
+    cv.out_of_group = cv.in_sample;
+  } else {
+    cv.out_of_group.assign(trials.size(), nan);
+    for (std::size_t g = 0; g < cv.groups.size(); ++g) {
+      std::vector<const Trial*> train, heldout;
+      std::vector<std::size_t> heldout_index;
+      for (std::size_t i = 0; i < trials.size(); ++i) {
+        if (groups[i] == cv.groups[g]) {
+          heldout.push_back(trials[i]);
+          heldout_index.push_back(i);
+        } else {
+          train.push_back(trials[i]);
+        }
+      }
+      TunerOptions group_options = options;
+      group_options.progress_label = options.progress_label + (options.progress_label.empty() ? "" : " ") +
+                                     "without " + cv.groups[g] + " (" + std::to_string(g + 1) + "/" +
+                                     std::to_string(cv.groups.size()) + ")";
+      cv.runs.push_back(tune(filter, train, heldout, group_options));
+      const std::vector<double> scored = cv.runs.back().best_test_per_trial;
+      if (scored.size() == heldout.size())
+        for (std::size_t k = 0; k < heldout.size(); ++k) cv.out_of_group[heldout_index[k]] = scored[k];
+      if (on_fold_done) on_fold_done(g + 1, cv.groups.size(), cv.groups[g], cv.runs.back());
+    }
+  }
+  auto means = [&](const std::vector<double>& col) {
+    GroupCrossValidation::Means m;
+    for (double v : col) m.trials += v;
+    m.trials /= static_cast<double>(col.size());
+    for (std::size_t g = 0; g < cv.groups.size(); ++g) {
+      const double mean = cv.group_mean(col, g);
+      m.groups += mean;
+      // A failed group (NaN) makes the worst no number, and stays it.
+      if (g == 0 || (!std::isnan(m.worst) && (std::isnan(mean) || mean > m.worst))) {
+        m.worst = mean;
+        m.worst_group = cv.groups[g];
+      }
+    }
+    m.groups /= static_cast<double>(cv.groups.size());
+    return m;
+  };
+  cv.defaults_means = means(cv.defaults);
+  cv.in_sample_means = means(cv.in_sample);
+  cv.out_of_group_means = means(cv.out_of_group);
+  return cv;
+}
+
+double GroupCrossValidation::group_mean(const std::vector<double>& column, std::size_t g) const {
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < trials.size(); ++i)
+    if (trial_group[i] == groups.at(g)) {
+      sum += column.at(i);
+      ++n;
+    }
+  return sum / static_cast<double>(n);
+}
+
+double GroupCrossValidation::ratio() const { return out_of_group_means.trials / in_sample_means.trials; }
+double GroupCrossValidation::group_ratio() const { return out_of_group_means.groups / in_sample_means.groups; }
 
 }  // namespace afckf::tuning

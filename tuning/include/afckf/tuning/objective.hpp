@@ -1,17 +1,27 @@
 #pragma once
 // The tuning objective over a fixed set of trials:
 //
-//   objective(p) = (1/N) Σ_trials  e(trial, p)        (mean over the trials)
+//   objective(p) = (1/N) Σ_trials  e(trial, p)        (mean over the trials, the default)
 //
 // with e the metric's weighted error (metric.hpp). The mean (not the plain sum) over
 // trials keeps train, test and held-out folds of different sizes on one scale. Per-trial
 // errors are computed in parallel and summed in trial order, so the value does not depend
 // on the thread count (bitwise).
 //
+// Robust aggregates (ObjectiveOptions::aggregate) over groups of trials (motion classes,
+// simulated scenarios; ObjectiveOptions::trial_groups):
+//   groups       (1/G) Σ_groups (1/N_g) Σ_{trial in g} e    every group weighs the same,
+//                however many trials it holds, so no motion class dominates the choice;
+//   worst-group  max_groups (1/N_g) Σ_{trial in g} e        the set that is least bad on
+//                its worst group (a minimax choice).
+// Groups are summed in the order of their first trial, trials in trial order: still
+// bitwise independent of the thread count.
+//
 // Parameter sets the filter rejects (FilterInfo::validate), failed runs (an estimate not
 // finite or not unit, metrics.hpp) and non-finite errors get the finite penalty `invalid_penalty` plus the normalised distance outside the bounds, so the
 // optimiser is steered back and never crashes.
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -34,6 +44,13 @@ namespace afckf::tuning {
 double evaluate_trial(const FilterInfo& filter, const ParamSet& params, const Trial& trial, InitMode init,
                       Metric metric, const std::vector<double>& weights);
 
+/// How the per-trial errors become one value (see the header comment).
+enum class Aggregate { kTrials, kGroups, kWorstGroup };
+/// "trials", "groups", "worst-group".
+std::string aggregate_name(Aggregate aggregate);
+/// The inverse of aggregate_name; throws afckf::Error naming the choices otherwise.
+Aggregate parse_aggregate(const std::string& text);
+
 /// How the objective is computed. Plain struct with documented defaults (Ceres style).
 struct ObjectiveOptions {
   Metric metric = Metric::kPaper;
@@ -48,6 +65,12 @@ struct ObjectiveOptions {
   /// Objective of an invalid or non-finite parameter set (plus the distance outside the
   /// bounds); far above any attitude error in degrees, finite so optimisers cope.
   double invalid_penalty = 1e6;
+  /// Mean over trials (default: what the objective always was, so existing scripts and
+  /// tuned sets keep their values), or over groups, or the worst group's mean.
+  Aggregate aggregate = Aggregate::kTrials;
+  /// Trial name (Trial::name) → its group, for the groups / worst-group aggregates (unused
+  /// with kTrials). Every trial of an Objective must be listed.
+  std::map<std::string, std::string> trial_groups;
 
   /// Empty when usable; else a message naming the offending field.
   std::string validate() const;
@@ -63,12 +86,20 @@ struct Evaluation {
   std::vector<double> per_trial;  ///< weighted error per trial (empty when invalid)
 };
 
+/// The aggregate of per-trial errors `errors` (trial i in group `group_of[i]`, groups
+/// numbered 0..G-1): the mean over trials, over group means, or the largest group mean.
+/// Groups and trials are summed in index order (bitwise reproducible). The errors are
+/// finite (Objective::evaluate penalises a set before). Throws afckf::Error
+/// when the sizes differ, a group index is out of range or a group is empty.
+double aggregate_errors(const std::vector<double>& errors, const std::vector<std::size_t>& group_of,
+                        std::size_t groups, Aggregate aggregate);
+
 /// The objective over a fixed set of trials. Keeps a pool of worker threads; evaluate()
 /// is not re-entrant (one caller at a time).
 class Objective {
  public:
-  /// Throws afckf::Error when the options are invalid, there are no trials, or a trial has
-  /// no ground truth. The trials must outlive the objective.
+  /// Throws afckf::Error when the options are invalid, there are no trials, a trial has
+  /// no ground truth, or (groups / worst-group) a trial is not in trial_groups. The trials must outlive the objective.
   Objective(const FilterInfo& filter, std::vector<const Trial*> trials, ObjectiveOptions options);
   Objective(const Objective&) = delete;
   Objective& operator=(const Objective&) = delete;
@@ -85,6 +116,8 @@ class Objective {
   std::vector<const Trial*> trials_;
   ObjectiveOptions options_;
   std::vector<double> weights_;
+  std::vector<std::size_t> group_of_;  // group index per trial (by first appearance); all 0 with kTrials
+  std::size_t group_count_ = 1;
   std::unique_ptr<ThreadPool> pool_;  // parallel_for is not const; evaluate() is
 };
 

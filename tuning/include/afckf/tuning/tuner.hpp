@@ -22,6 +22,7 @@
 // evaluation budget or convergence (a run cut by `max_time_s` depends on machine speed).
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -56,6 +57,9 @@ struct TunerOptions {
   bool show_progress = false;
   /// Prefix of the progress line, e.g. the filter name.
   std::string progress_label;
+  /// No search: only the start point (defaults with the fixes) is evaluated, on the
+  /// training and test trials; `best` is the start point. Default false.
+  bool evaluate_only = false;
 
   /// Empty when usable; else a message naming the offending field.
   std::string validate() const;
@@ -140,5 +144,55 @@ struct CrossValidationSummary {
 /// Throws afckf::Error unless 2 ≤ folds ≤ trials.size().
 CrossValidationSummary cross_validate(const FilterInfo& filter, const std::vector<const Trial*>& trials, int folds,
                                       const TunerOptions& options);
+
+/// Leave-one-group-out cross-validation: how a parameter choice does on a kind of motion
+/// it was not chosen on. Each group (a motion class, a simulated scenario) is held out
+/// once: the filter is tuned on the other groups and scored on it. Next to that the
+/// in-sample error (the set tuned on every trial, scored on the same trials) and the
+/// start point's. Errors are the metric's weighted error per trial (ObjectiveOptions;
+/// whatever `aggregate` the tuner minimised, the means here are plain means).
+struct GroupCrossValidation {
+  /// Means of one column: over trials, over groups (each group weighs the same) and the
+  /// largest group mean. NaN when a run in it failed (reports print "failed").
+  struct Means {
+    double trials = 0.0, groups = 0.0, worst = 0.0;
+    std::string worst_group;
+  };
+  std::string filter, metric;
+  bool evaluate_only = false;             ///< nothing free: every column is the start point
+  std::vector<std::string> trials;        ///< trial names, in order
+  std::vector<std::string> trial_group;   ///< group of each trial
+  std::vector<std::string> groups;        ///< distinct groups, in the order of their first trial
+  std::vector<Summary> runs;              ///< one per group (tuned without it, tested on it); empty when evaluate_only
+  /// Per trial: the start point, the set tuned on all trials, the set tuned without the
+  /// trial's group. NaN where that run failed.
+  std::vector<double> defaults, in_sample, out_of_group;
+  Means defaults_means, in_sample_means, out_of_group_means;
+
+  /// out-of-group / in-sample mean over trials (NaN when either is no number).
+  double ratio() const;
+  /// The same with the means over groups.
+  double group_ratio() const;
+  /// Mean of `column` (defaults, in_sample or out_of_group) over group g's trials.
+  double group_mean(const std::vector<double>& column, std::size_t g) const;
+  /// Markdown: the means and their ratio, then one row per group.
+  std::string report() const;
+  /// group,trials,defaults,in_sample,out_of_group rows, then "mean over trials",
+  /// "mean over groups" and "worst group" rows (format_exact numbers; empty when failed).
+  std::string csv() const;
+};
+
+/// Leave-one-group-out cross-validation of `filter`. `groups[i]` is trial i's group;
+/// `in_sample` is tune(filter, trials, ..., options) on the same trials (the caller has it
+/// already: its per-trial training errors are the in-sample and start-point columns).
+/// With options.evaluate_only, or when the search space has no free parameter, nothing is
+/// tuned per group: no parameter is chosen on any group, so the out-of-group error is the
+/// in-sample one. Throws afckf::Error when the sizes differ, in_sample was run on other
+/// trials, or the trials form fewer than 2 groups.
+/// `on_fold_done` (may be empty) is called after each group's run: (done, total, group, run).
+using FoldCallback = std::function<void(std::size_t, std::size_t, const std::string&, const Summary&)>;
+GroupCrossValidation cross_validate_groups(const FilterInfo& filter, const std::vector<const Trial*>& trials,
+                                           const std::vector<std::string>& groups, const TunerOptions& options,
+                                           const Summary& in_sample, const FoldCallback& on_fold_done = {});
 
 }  // namespace afckf::tuning
