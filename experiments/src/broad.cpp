@@ -13,6 +13,7 @@
 #include "afckf/core/text.hpp"
 #include "plot.hpp"
 #include "run_info.hpp"
+#include "trial_groups.hpp"
 
 namespace fs = std::filesystem;
 
@@ -163,6 +164,36 @@ std::string write_table(const fs::path& base, const NumberTable& t) {
   write_file_atomic(base.string() + ".csv", number_table_csv(t));
   write_file_atomic(base.string() + ".tex", number_table_latex(t, 2));
   return "## " + t.caption + "\n\n" + md + "\n(also `" + base.filename().string() + ".csv`, `.tex`)\n\n";
+}
+
+std::string write_class_tables(const std::string& out, const Results& results, const std::vector<Trial>& trials,
+                               std::ostream& log) {
+  std::vector<const Trial*> pointers;
+  for (const Trial& t : trials) pointers.push_back(&t);
+  const std::vector<std::string> classes = trial_groups(pointers, log);
+  std::string section =
+      "## Motion classes: the leave-one-out view\n\nThe trials by motion class (undisturbed by speed and motion, "
+      "disturbed by disturbance; `afckf tune --folds group` holds out one class at a time): each class's mean, "
+      "the mean over classes (each class weighs the same, however many trials it holds) and the worst class, "
+      "next to the mean over trials. A mean over classes far from the mean over trials, or a worst class far "
+      "above both, says one kind of motion dominates.\n\n";
+  nlohmann::json doc;
+  for (int which = 0; which < 3; ++which) {
+    std::vector<std::vector<double>> values(results.trials.size(), std::vector<double>(results.filters.size()));
+    for (std::size_t t = 0; t < results.trials.size(); ++t)
+      for (std::size_t f = 0; f < results.filters.size(); ++f) values[t][f] = results.metric(t, f, which);
+    const GroupView view = group_view(std::string("BROAD ") + kMetricNames[which] + " RMSE (deg) per motion class",
+                                      results.filters, results.trials, classes, values);
+    const fs::path base = fs::path(out) / (std::string("classes_") + kMetricNames[which]);
+    write_file_atomic(base.string() + ".md", number_table_markdown(view.table, 2));
+    write_file_atomic(base.string() + ".csv", number_table_csv(view.table));
+    write_file_atomic(base.string() + ".tex", number_table_latex(view.table, 2));
+    section += view.markdown + "\n(also `" + base.filename().string() +
+               ".csv`, `.tex`)\n\n";
+    doc[kMetricNames[which]] = view.json;
+  }
+  write_file_atomic((fs::path(out) / "classes.json").string(), doc.dump(2) + "\n");
+  return section + "`classes.json` holds each class's trials and means, the means and the worst class.\n\n";
 }
 
 std::string write_group_chart(const std::string& out, const NumberTable& per_group,

@@ -73,6 +73,13 @@ NumberTable per_group_table(const Results& results, const std::vector<Group>& gr
 /// The three metrics averaged over all trials, one row per filter (what stdout shows).
 NumberTable mean_table(const Results& results);
 
+/// The leave-one-out motion classes (trial_groups.hpp) of the trials: per class the mean of
+/// each filter's total, heading and inclination RMSE, the mean over classes, the worst class
+/// and the mean over trials. Writes classes_METRIC.md/.csv/.tex and classes.json into `out`;
+/// returns the README section.
+std::string write_class_tables(const std::string& out, const Results& results, const std::vector<Trial>& trials,
+                               std::ostream& log);
+
 /// Writes BASE.md/.csv/.tex; returns the table's README section.
 std::string write_table(const std::filesystem::path& base, const NumberTable& table);
 

@@ -21,6 +21,7 @@
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "report.hpp"
+#include "trial_groups.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
@@ -39,13 +40,6 @@ std::array<double, 3> group_numbers(const ErrorMetrics& m, bool broad) {
 std::array<std::string, 3> group_columns(const TrialGroup& g) {
   if (g.broad_metrics) return {g.name + "_total_deg", g.name + "_heading_deg", g.name + "_inclination_deg"};
   return {g.name + "_roll_deg", g.name + "_pitch_deg", g.name + "_yaw_deg"};
-}
-
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
 }
 
 }  // namespace
@@ -196,6 +190,24 @@ std::string markdown(const Settings& s, const std::vector<Ablation>& variants, c
   return md.str();
 }
 
+/// The BROAD trials by motion class (trial_groups.hpp): each variant's total RMSE per
+/// class, the mean over classes, the worst class and the mean over trials.
+GroupView broad_class_view(const std::vector<Ablation>& variants, const TrialGroup& broad, std::size_t group_index,
+                           const std::vector<Job>& jobs, const std::vector<ErrorMetrics>& results) {
+  std::vector<const Trial*> trials;
+  std::vector<std::string> names, labels;
+  for (const Trial& t : broad.trials) {
+    trials.push_back(&t);
+    names.push_back(t.name);
+  }
+  for (const Ablation& a : variants) labels.push_back(a.label);
+  std::vector<std::vector<double>> values(trials.size(), std::vector<double>(variants.size(), 0.0));
+  for (std::size_t j = 0; j < jobs.size(); ++j)
+    if (jobs[j].group == group_index) values[jobs[j].trial][jobs[j].variant] = results[j].total_rmse_deg;
+  return group_view("BROAD total RMSE (deg) per motion class", labels, names, trial_groups(trials, std::cerr),
+                    values);
+}
+
 void run(const Settings& s) {
   if (const std::string why = s.validate(); !why.empty()) throw Error(why);
   const Registry& registry = builtin_registry();
@@ -219,14 +231,26 @@ void run(const Settings& s) {
   progress.done();
 
   const Summary summary = summarize(s.filter, variants, groups, jobs, results);
-  const std::string md = markdown(s, variants, groups, summary.table);
+  std::string md = markdown(s, variants, groups, summary.table);
+  if (!s.broad_dir.empty()) {
+    // The BROAD column is a mean over trials; by motion class a variant that only helps
+    // where most trials are shows as such.
+    const GroupView classes = broad_class_view(variants, groups.front(), 0, jobs, results);
+    md += "\n## BROAD by motion class\n\nThe BROAD trials by motion class (`afckf tune --folds group` holds out "
+          "one class at a time): each variant's total RMSE per class, the mean over classes (each class weighs "
+          "the same), the worst class and the mean over trials (the table above).\n\n" +
+          classes.markdown;
+    write_file_atomic(out.file("ablation_classes.csv"), number_table_csv(classes.table));
+    write_file_atomic(out.file("ablation_classes.json"), classes.json.dump(2) + "\n");
+  }
   write_file_atomic(out.file("ablation.md"), md);
   write_file_atomic(out.file("ablation.csv"), number_table_csv(summary.table));
   write_file_atomic(out.file("ablation_trials.csv"), summary.trials_csv);
   out.commit();
   std::cout << md;
   std::cerr << "afckf ablate: wrote " << (fs::path(s.out) / "ablation.md").string()
-            << ", ablation.csv, ablation_trials.csv\n";
+            << ", ablation.csv, ablation_trials.csv" << (s.broad_dir.empty() ? "" : ", ablation_classes.csv/.json")
+            << "\n";
 }
 
 }  // namespace ablate
@@ -247,7 +271,8 @@ int cmd_ablate(int argc, char** argv) {
       "seeds", po::value(&s.seeds)->default_value(5), "simulated flights per scenario, seeds 1..N (0: none)")(
       "duration", real_value(&s.duration, 0.0), "simulated flight length, s (0: the scenario's, 60 s)")(
       "out", po::value(&s.out)->default_value("results/ablation"),
-      "output folder: ablation.md, ablation.csv, ablation_trials.csv")(
+      "output folder: ablation.md, ablation.csv, ablation_trials.csv (and with --broad "
+      "ablation_classes.csv/.json: BROAD by motion class)")(
       "threads", po::value(&s.threads)->default_value(0), "worker threads (0: all cores); results do not depend on it");
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed

@@ -3,6 +3,7 @@
 // are in broad.cpp; this file is the command line and the order they run in.
 #include <boost/program_options.hpp>
 #include <iostream>
+#include <sstream>
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
@@ -42,7 +43,7 @@ void run(const Settings& s) {
   std::vector<Group> groups;
   const fs::path json_path = fs::path(s.dir) / "trials.json";
   if (fs::exists(json_path)) groups = read_groups(json_path, results.trials, std::cerr);
-  else std::cerr << "afckf broad: warning: no trials.json in " << s.dir << ": only the per-trial tables are written\n";
+  else std::cerr << "afckf broad: warning: no trials.json in " << s.dir << ": no per-group tables (the motion classes come from the file names)\n";
 
   std::string index = index_header(s, names, params, trials.size());
   for (int which = 0; which < 3; ++which) {
@@ -52,6 +53,11 @@ void run(const Settings& s) {
     const NumberTable per_group = per_group_table(results, groups, which);
     index += write_table(fs::path(out.path()) / (std::string("groups_") + kMetricNames[which]), per_group);
     if (which == 0) index += write_group_chart(out.path(), per_group, names, std::cerr);
+  }
+  {
+    // read_groups above has warned of any trial trials.json does not list; once is enough.
+    std::ostringstream warned;
+    index += write_class_tables(out.path(), results, trials, warned);
   }
   // Every number, machine-readable.
   write_file_atomic(out.file("results.json"), format_eval_json(results.rows));

@@ -242,12 +242,20 @@ std::string number_table_markdown(const NumberTable& t, int digits) {
   return os.str();
 }
 
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
 std::string number_table_csv(const NumberTable& t) {
   std::ostringstream os;
-  for (std::size_t i = 0; i < t.columns.size(); ++i) os << (i ? "," : "") << t.columns[i];
+  // A label such as the ablation "E: fixed gain, no fuzzy logic" is one field, not two.
+  for (std::size_t i = 0; i < t.columns.size(); ++i) os << (i ? "," : "") << csv_field(t.columns[i]);
   os << "\n";
   for (const auto& [label, values] : t.rows) {
-    os << label;
+    os << csv_field(label);
     for (double v : values) os << "," << csv_number(v);
     os << "\n";
   }

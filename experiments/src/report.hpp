@@ -66,7 +66,11 @@ struct NumberTable {
   std::vector<std::pair<std::string, std::vector<double>>> rows;
 };
 std::string number_table_markdown(const NumberTable& t, int digits);
+/// CSV: labels and column names holding a comma, quote or line break are quoted (csv_field).
 std::string number_table_csv(const NumberTable& t);
+/// `s` as one CSV field: as is, or in double quotes (inner quotes doubled) when it holds a
+/// comma, quote or line break (RFC 4180).
+std::string csv_field(const std::string& s);
 std::string number_table_latex(const NumberTable& t, int digits);
 
 std::string latex_escape(const std::string& s);

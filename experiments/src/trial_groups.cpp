@@ -196,7 +196,7 @@ GroupView group_view(const std::string& caption, const std::vector<std::string>&
     doc["mean_over_trials"][columns[c]] = number(over_trials[c]);
     doc["worst_group"][columns[c]] = {{"name", view.worst_group[c]}, {"mean", number(worst[c])}};
   }
-  view.json = doc.dump(2) + "\n";
+  view.json = std::move(doc);
 
   std::ostringstream md;
   md << number_table_markdown(view.table, 2) << "\nWorst group: ";

@@ -18,6 +18,7 @@
 // attached_magnet, office_environment, mixed).
 
 #include <iosfwd>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -50,7 +51,7 @@ struct GroupView {
   NumberTable table;  ///< rows "GROUP (N)", "mean over G groups", "worst group", "mean over N trials"
   std::vector<std::string> worst_group;  ///< per column: the group with the largest mean
   std::string markdown;                  ///< the table and a line naming each column's worst group
-  std::string json;                      ///< groups with their trials and means, the means, the worst group
+  nlohmann::json json;                   ///< groups with their trials and means, the means, the worst group
 };
 /// Throws afckf::Error when the sizes differ or there are no trials. Groups in the order of
 /// their first trial; every group weighs the same in the mean over groups.
