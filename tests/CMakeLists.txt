@@ -36,6 +36,7 @@ add_executable(afckf_tests
   test_calibration.cpp
   test_identification.cpp
   test_tuning.cpp
+  test_group_cv.cpp
   test_no_allocation.cpp
   test_step_timing.cpp
   test_report.cpp
