@@ -440,6 +440,16 @@ TEST_CASE("group cv: afckf tune --folds group end to end", "[group_cv][cli]") {
   CHECK(folds.code != 0);
   CHECK_THAT(folds.out, Catch::Contains("--folds 'groups': expected 0 (off), a number K >= 2 or 'group'"));
 
+  // --aggregate groups: the report and the INI say what was minimised.
+  const auto robust = test::run_cli("tune --filter madgwick --free beta --metric inclination --init truth --threads 1 "
+                                    "--max-evals 10 --aggregate groups --train" + train + " --out " +
+                                    (dir / "robust").string());
+  INFO(robust.out);
+  REQUIRE(robust.code == 0);
+  CHECK_THAT(test::file_text(dir / "robust" / "madgwick.report.md"),
+             Catch::Contains("(weights 1; mean over groups of the group means, degrees)"));
+  CHECK_THAT(test::file_text(dir / "robust" / "madgwick.ini"), Catch::Contains("(weights 1), aggregate groups, init truth"));
+
   // --evaluate-only: every column is the defaults.
   const auto eval = test::run_cli("tune --filter madgwick --metric inclination --init truth --threads 1 --folds group "
                                   "--evaluate-only --train" + train + " --out " + (dir / "eval").string());

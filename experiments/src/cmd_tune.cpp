@@ -120,7 +120,9 @@ tuning::TunerOptions tuner_options(const TuneArgs& a) {
   options.bounds = a.bounds;
   options.show_progress = stderr_is_terminal();
   options.max_time_s = a.max_time;
-  options.objective.aggregate = tuning::parse_aggregate(a.aggregate);
+  // The aggregate is set once the trials' groups are known (cmd_tune); parsed here so that a
+  // misspelt one is refused before any trial is loaded.
+  tuning::parse_aggregate(a.aggregate);
   options.evaluate_only = a.evaluate_only;
   if (const std::string why = options.validate(); !why.empty()) throw Error(why);
   return options;
@@ -333,6 +335,7 @@ int cmd_tune(int argc, char** argv) {
   // The motion groups, of the training and test trials together (the objective of either
   // may average over groups). One name, one group: the objective keys groups by trial name.
   tuning::TunerOptions grouped = options;
+  grouped.objective.aggregate = tuning::parse_aggregate(a.aggregate);
   std::vector<std::string> train_groups;
   if (a.group_folds || grouped.objective.aggregate != tuning::Aggregate::kTrials) {
     std::vector<const Trial*> both = pointers(train);
@@ -356,6 +359,7 @@ int cmd_tune(int argc, char** argv) {
                   "; leaving one group out needs trials of at least 2 groups (see docs/tuning.md for how trials "
                   "are grouped)");
   }
+  if (const std::string why = grouped.validate(); !why.empty()) throw Error(why);
   if (a.folds > 0 && static_cast<std::size_t>(a.folds) > train.size())
     throw Error("--folds " + std::to_string(a.folds) + " exceeds the number of training trials (" +
                 std::to_string(train.size()) + ")");

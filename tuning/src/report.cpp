@@ -43,7 +43,10 @@ namespace {
 
 void settings_table(const Summary& s, std::ostream& os) {
   os << "| setting | value |\n|---|---|\n";
-  os << "| metric | " << s.metric << " (weights " << join_numbers(s.weights) << "; mean over trials, degrees) |\n";
+  const std::string over = s.aggregate == "groups"        ? "mean over groups of the group means"
+                           : s.aggregate == "worst-group" ? "largest group mean"
+                                                          : "mean over trials";
+  os << "| metric | " << s.metric << " (weights " << join_numbers(s.weights) << "; " << over << ", degrees) |\n";
   os << "| algorithm | " << s.algorithm << " |\n";
   os << "| initial attitude | " << s.init << " |\n";
   os << "| seed | " << s.seed << " |\n";
@@ -117,8 +120,8 @@ std::string Summary::trace_csv() const {
 
 std::string Summary::best_ini() const {
   std::ostringstream os;
-  os << "afckf tune: filter " << filter << ", metric " << metric << " (weights " << join_numbers(weights) << "), init "
-     << init << "\n";
+  os << "afckf tune: filter " << filter << ", metric " << metric << " (weights " << join_numbers(weights) << ")"
+     << (aggregate == "trials" ? std::string() : ", aggregate " + aggregate) << ", init " << init << "\n";
   os << "algorithm " << algorithm << ", max evals " << max_evals << ", max time " << fixed(max_time_s, 1) << " s, seed "
      << seed << "\n";
   os << "train objective: defaults " << (initial_train_valid ? format_exact(initial_train) : "failed") << ", tuned "

@@ -159,6 +159,7 @@ Summary start_summary(const FilterInfo& filter, const std::vector<const Trial*>&
   s.algorithm = options.algorithm;
   s.metric = metric_name(options.objective.metric);
   s.weights = options.objective.effective_weights();
+  s.aggregate = aggregate_name(options.objective.aggregate);
   s.init = options.objective.init == InitMode::kTruth ? "truth" : "first";
   s.seed = options.seed;
   s.max_evals = options.max_evals;

@@ -80,6 +80,7 @@ struct Summary {
   std::string algorithm;
   std::string metric;
   std::vector<double> weights;
+  std::string aggregate = "trials";  ///< aggregate_name of the objective's aggregate
   std::string init;
   std::uint64_t seed = 0;
   int max_evals = 0;
