@@ -12,6 +12,7 @@
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
 #include "afckf/core/synthetic.hpp"
+#include "afckf/core/text.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "afckf/tuning/tuner.hpp"
 #include "report.hpp"
@@ -316,7 +317,10 @@ TEST_CASE("group cv: a parameter fitted to one group is worse on the other, and 
   CHECK_THAT(report, Catch::Contains("## Leave-one-group-out cross-validation (2 groups)") &&
                          Catch::Contains("| group | trials | defaults | in-sample tuned | out-of-group tuned |") &&
                          Catch::Contains("| drift | 2 | ") && Catch::Contains("| shaky | 2 | ") &&
-                         Catch::Contains("Out-of-group / in-sample: "));
+                         Catch::Contains("Out-of-group / in-sample: ") &&
+                         Catch::Contains("| held out | beta |") &&
+                         Catch::Contains("| drift | " + format_exact(fold_beta_shaky) + " |") &&
+                         Catch::Contains("| (in-sample) | " + format_exact(in_sample.best.get("beta")) + " |"));
   const std::string csv = cv.csv();
   CHECK(csv.rfind("group,trials,defaults,in_sample,out_of_group\ndrift,2,", 0) == 0);
   CHECK_THAT(csv, Catch::Contains("\nmean over trials,4,") && Catch::Contains("\nworst group,4,"));

@@ -193,6 +193,22 @@ std::string GroupCrossValidation::report() const {
     os << "| " << groups[g] << " | " << n << " | " << mean_text(group_mean(defaults, g)) << " | "
        << mean_text(group_mean(in_sample, g)) << " | " << mean_text(group_mean(out_of_group, g)) << " |\n";
   }
+  if (runs.empty()) return os.str();
+  // The free parameters each held-out run chose: how far the choice moves with the data.
+  os << "\nFree parameters tuned without each group (in-sample: tuned on all trials):\n\n| held out |";
+  const auto& dims = runs.front().free_parameters;
+  for (const auto& d : dims) os << " " << d.name << " |";
+  os << "\n|---|" << [&] {
+    std::string s;
+    for (std::size_t i = 0; i < dims.size(); ++i) s += "---:|";
+    return s;
+  }() << "\n";
+  for (std::size_t g = 0; g <= runs.size(); ++g) {  // the last row: in-sample
+    const Summary* r = g < runs.size() ? &runs[g] : nullptr;
+    os << "| " << (r ? groups[g] : std::string("(in-sample)")) << " |";
+    for (const auto& d : dims) os << " " << (r ? format_exact(r->best.get(d.name)) : format_exact(in_sample_parameters.get(d.name))) << " |";
+    os << "\n";
+  }
   return os.str();
 }
 

@@ -289,6 +289,7 @@ GroupCrossValidation cross_validate_groups(const FilterInfo& filter, const std::
   if (cv.trials != in_sample.train_trials)
     throw Error("cross_validate_groups: the in-sample run was tuned on other trials than the ones given");
   cv.trial_group = groups;
+  cv.in_sample_parameters = in_sample.best;
   for (const auto& g : groups)
     if (std::find(cv.groups.begin(), cv.groups.end(), g) == cv.groups.end()) cv.groups.push_back(g);
   if (cv.groups.size() < 2)

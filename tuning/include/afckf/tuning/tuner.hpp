@@ -165,6 +165,7 @@ struct GroupCrossValidation {
   std::vector<std::string> trial_group;   ///< group of each trial
   std::vector<std::string> groups;        ///< distinct groups, in the order of their first trial
   std::vector<Summary> runs;              ///< one per group (tuned without it, tested on it); empty when evaluate_only
+  ParamSet in_sample_parameters;          ///< the set tuned on all trials
   /// Per trial: the start point, the set tuned on all trials, the set tuned without the
   /// trial's group. NaN where that run failed.
   std::vector<double> defaults, in_sample, out_of_group;
@@ -176,7 +177,8 @@ struct GroupCrossValidation {
   double group_ratio() const;
   /// Mean of `column` (defaults, in_sample or out_of_group) over group g's trials.
   double group_mean(const std::vector<double>& column, std::size_t g) const;
-  /// Markdown: the means and their ratio, then one row per group.
+  /// Markdown: the means and their ratio, one row per group, and the free parameters each
+  /// held-out run chose next to the in-sample ones.
   std::string report() const;
   /// group,trials,defaults,in_sample,out_of_group rows, then "mean over trials",
   /// "mean over groups" and "worst group" rows (format_exact numbers; empty when failed).
