@@ -15,6 +15,7 @@
 #include "afckf/core/text.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "afckf/tuning/tuner.hpp"
+#include "broad.hpp"
 #include "report.hpp"
 #include "test_support.hpp"
 #include "trial_groups.hpp"
@@ -123,7 +124,7 @@ TEST_CASE("group cv: trial_groups applies its rules in order", "[group_cv]") {
   // A trials.json that puts a trial into another class than its name says: the file wins;
   // a trial it does not list falls back to its name.
   write_file_atomic((dir / "trials.json").string(),
-                   R"({"groups": [{"name": "all_trials"}, {"name": "disturbed"}, {"name": "tapping"}],
+                    R"({"groups": [{"name": "all_trials"}, {"name": "disturbed"}, {"name": "tapping"}],
                        "trials": {"02_undisturbed_slow_rotation_B": {"groups": ["all_trials", "disturbed", "tapping"]}}})");
   auto trial = [&](const std::string& name, const std::string& source) {
     Trial t;
@@ -131,11 +132,11 @@ TEST_CASE("group cv: trial_groups applies its rules in order", "[group_cv]") {
     t.source = source;
     return t;
   };
-  std::vector<Trial> trials = {trial("02_undisturbed_slow_rotation_B", (dir / "02_undisturbed_slow_rotation_B.hdf5").string()),
-                               trial("11_undisturbed_slow_translation_B", (dir / "11_undisturbed_slow_translation_B.hdf5").string()),
-                               trial("healthy_seed3", "sim:healthy"),
-                               trial("flight", (dir / "flight.csv").string()),
-                               trial("other", (dir / "other.csv").string())};
+  std::vector<Trial> trials = {
+      trial("02_undisturbed_slow_rotation_B", (dir / "02_undisturbed_slow_rotation_B.hdf5").string()),
+      trial("11_undisturbed_slow_translation_B", (dir / "11_undisturbed_slow_translation_B.hdf5").string()),
+      trial("healthy_seed3", "sim:healthy"), trial("flight", (dir / "flight.csv").string()),
+      trial("other", (dir / "other.csv").string())};
   trials[4].metadata = {{"scenario", "x"}, {"group", "windy"}};
   std::ostringstream log;
   CHECK(cli::trial_groups(pointers(trials), log) ==
@@ -156,15 +157,28 @@ TEST_CASE("group cv: trial_groups applies its rules in order", "[group_cv]") {
 TEST_CASE("group cv: the 22 BROAD trials at hand form 8 classes", "[group_cv][broad]") {
   if (!test::require_shared_file("data/broad/trials.json")) return;
   const std::filesystem::path dir = test::shared_data_dir();
-  const std::vector<std::string> stems = {
-      "02_undisturbed_slow_rotation_B", "03_undisturbed_slow_rotation_C", "05_undisturbed_slow_rotation_with_breaks_B",
-      "07_undisturbed_fast_rotation_B", "09_undisturbed_fast_rotation_with_breaks_B",
-      "10_undisturbed_slow_translation_A", "11_undisturbed_slow_translation_B", "12_undisturbed_slow_translation_C",
-      "14_undisturbed_slow_translation_with_breaks_B", "15_undisturbed_fast_translation_A",
-      "16_undisturbed_fast_translation_B", "18_undisturbed_fast_translation_with_breaks_B", "24_disturbed_tapping_A",
-      "25_disturbed_tapping_B", "27_disturbed_phone_vibration_B", "30_disturbed_stationary_magnet_C",
-      "31_disturbed_stationary_magnet_D", "32_disturbed_attached_magnet_1cm", "33_disturbed_attached_magnet_2cm",
-      "34_disturbed_attached_magnet_3cm", "35_disturbed_attached_magnet_4cm", "36_disturbed_attached_magnet_5cm"};
+  const std::vector<std::string> stems = {"02_undisturbed_slow_rotation_B",
+                                          "03_undisturbed_slow_rotation_C",
+                                          "05_undisturbed_slow_rotation_with_breaks_B",
+                                          "07_undisturbed_fast_rotation_B",
+                                          "09_undisturbed_fast_rotation_with_breaks_B",
+                                          "10_undisturbed_slow_translation_A",
+                                          "11_undisturbed_slow_translation_B",
+                                          "12_undisturbed_slow_translation_C",
+                                          "14_undisturbed_slow_translation_with_breaks_B",
+                                          "15_undisturbed_fast_translation_A",
+                                          "16_undisturbed_fast_translation_B",
+                                          "18_undisturbed_fast_translation_with_breaks_B",
+                                          "24_disturbed_tapping_A",
+                                          "25_disturbed_tapping_B",
+                                          "27_disturbed_phone_vibration_B",
+                                          "30_disturbed_stationary_magnet_C",
+                                          "31_disturbed_stationary_magnet_D",
+                                          "32_disturbed_attached_magnet_1cm",
+                                          "33_disturbed_attached_magnet_2cm",
+                                          "34_disturbed_attached_magnet_3cm",
+                                          "35_disturbed_attached_magnet_4cm",
+                                          "36_disturbed_attached_magnet_5cm"};
   // Names and sources only: the grouping reads trials.json, not the recordings.
   std::vector<Trial> trials;
   for (const auto& stem : stems) {
@@ -191,7 +205,7 @@ TEST_CASE("group cv: aggregate_errors on hand-computed numbers", "[group_cv][tun
   // Trials 1, 2 in group 0, 3 in group 1, 10 in group 2.
   const std::vector<double> errors = {1.0, 2.0, 3.0, 10.0};
   const std::vector<std::size_t> group_of = {0, 0, 1, 2};
-  CHECK(aggregate_errors(errors, group_of, 3, Aggregate::kTrials) == 4.0);             // 16 / 4
+  CHECK(aggregate_errors(errors, group_of, 3, Aggregate::kTrials) == 4.0);               // 16 / 4
   CHECK(aggregate_errors(errors, group_of, 3, Aggregate::kGroups) == Approx(14.5 / 3));  // (1.5 + 3 + 10) / 3
   CHECK(aggregate_errors(errors, group_of, 3, Aggregate::kWorstGroup) == 10.0);
   // The large group no longer dominates: with three trials of 1 in group 0 the mean over
@@ -291,8 +305,7 @@ TEST_CASE("group cv: a parameter fitted to one group is worse on the other, and 
   // Out-of-group scores recomputed by a second path: evaluate_trial with the fold's set.
   for (std::size_t i = 0; i < trials.size(); ++i) {
     const ParamSet& p = cv.runs[groups[i] == "drift" ? 0 : 1].best;
-    CHECK(cv.out_of_group[i] ==
-          evaluate_trial(madgwick, p, trials[i], InitMode::kTruth, Metric::kInclination, {1.0}));
+    CHECK(cv.out_of_group[i] == evaluate_trial(madgwick, p, trials[i], InitMode::kTruth, Metric::kInclination, {1.0}));
     CHECK(cv.in_sample[i] == in_sample.best_train_per_trial[i]);
     CHECK(cv.defaults[i] == in_sample.initial_train_per_trial[i]);
   }
@@ -305,8 +318,8 @@ TEST_CASE("group cv: a parameter fitted to one group is worse on the other, and 
   }
   CHECK(cv.ratio() > 1.3);
   CHECK(cv.ratio() < 50.0);
-  CHECK(cv.out_of_group_means.trials == Approx((cv.out_of_group[0] + cv.out_of_group[1] + cv.out_of_group[2] +
-                                                cv.out_of_group[3]) / 4.0));
+  CHECK(cv.out_of_group_means.trials ==
+        Approx((cv.out_of_group[0] + cv.out_of_group[1] + cv.out_of_group[2] + cv.out_of_group[3]) / 4.0));
   CHECK(cv.out_of_group_means.groups ==
         Approx(0.5 * (cv.group_mean(cv.out_of_group, 0) + cv.group_mean(cv.out_of_group, 1))));
   const double worst = std::max(cv.group_mean(cv.out_of_group, 0), cv.group_mean(cv.out_of_group, 1));
@@ -317,8 +330,7 @@ TEST_CASE("group cv: a parameter fitted to one group is worse on the other, and 
   CHECK_THAT(report, Catch::Contains("## Leave-one-group-out cross-validation (2 groups)") &&
                          Catch::Contains("| group | trials | defaults | in-sample tuned | out-of-group tuned |") &&
                          Catch::Contains("| drift | 2 | ") && Catch::Contains("| shaky | 2 | ") &&
-                         Catch::Contains("Out-of-group / in-sample: ") &&
-                         Catch::Contains("| held out | beta |") &&
+                         Catch::Contains("Out-of-group / in-sample: ") && Catch::Contains("| held out | beta |") &&
                          Catch::Contains("| drift | " + format_exact(fold_beta_shaky) + " |") &&
                          Catch::Contains("| (in-sample) | " + format_exact(in_sample.best.get("beta")) + " |"));
   const std::string csv = cv.csv();
@@ -362,8 +374,8 @@ TEST_CASE("group cv: nothing free scores the set per group; one group is an erro
   CHECK(cv.out_of_group == cv.defaults);
   CHECK(cv.in_sample == cv.defaults);
   // The defaults, by a second path.
-  CHECK(cv.defaults[1] == evaluate_trial(madgwick, madgwick.defaults(), trials[1], InitMode::kTruth,
-                                         Metric::kInclination, {1.0}));
+  CHECK(cv.defaults[1] ==
+        evaluate_trial(madgwick, madgwick.defaults(), trials[1], InitMode::kTruth, Metric::kInclination, {1.0}));
   CHECK(cv.defaults_means.groups == Approx(0.5 * (cv.defaults[0] + 0.5 * (cv.defaults[1] + cv.defaults[2]))));
   CHECK_THAT(cv.report(), Catch::Contains("Nothing is tuned (no free parameter)"));
 
@@ -406,15 +418,17 @@ TEST_CASE("group cv: the per-group view of a fixed parameter set", "[group_cv]")
 TEST_CASE("group cv: afckf tune --folds group end to end", "[group_cv][cli]") {
   const auto dir = test::scratch_dir("cli_tune_group");
   std::string train;
-  for (const auto& [group, seed] : std::vector<std::pair<std::string, int>>{{"drift", 1}, {"shaky", 2}, {"drift", 3},
-                                                                           {"shaky", 4}}) {
+  for (const auto& [group, seed] :
+       std::vector<std::pair<std::string, int>>{{"drift", 1}, {"shaky", 2}, {"drift", 3}, {"shaky", 4}}) {
     const std::string path = (dir / (group + std::to_string(seed) + ".csv")).string();
     write_csv_trial(constructed_trial(group, static_cast<std::uint64_t>(seed)), path);  // "# group = ..." header
     train += " " + path;
   }
   const std::string out = (dir / "out").string();
-  const auto r = test::run_cli("tune --filter madgwick --free beta --metric inclination --init truth --max-evals 30 "
-                               "--threads 1 --folds group --train" + train + " --out " + out);
+  const auto r = test::run_cli(
+      "tune --filter madgwick --free beta --metric inclination --init truth --max-evals 30 "
+      "--threads 1 --folds group --train" +
+      train + " --out " + out);
   INFO(r.out);
   REQUIRE(r.code == 0);
   CHECK_THAT(r.out, Catch::Contains("2 groups among the training trials: drift, shaky") &&
@@ -430,36 +444,72 @@ TEST_CASE("group cv: afckf tune --folds group end to end", "[group_cv][cli]") {
              Catch::Contains("## Leave-one-group-out cross-validation (2 groups)"));
 
   // Bad input: one group, an unknown aggregate, a --folds that is no number.
-  const auto one = test::run_cli("tune --filter madgwick --folds group --threads 1 --max-evals 5 --train sim:healthy:1-2:2 --out " +
-                                 (dir / "one").string());
+  const auto one =
+      test::run_cli("tune --filter madgwick --folds group --threads 1 --max-evals 5 --train sim:healthy:1-2:2 --out " +
+                    (dir / "one").string());
   CHECK(one.code != 0);
   CHECK_THAT(one.out, Catch::Contains("--folds group: the 2 training trials are all in group healthy"));
   CHECK_FALSE(std::filesystem::exists(dir / "one"));
-  const auto bad = test::run_cli("tune --filter madgwick --aggregate median --train" + train + " --out " +
-                                 (dir / "bad").string());
+  const auto bad =
+      test::run_cli("tune --filter madgwick --aggregate median --train" + train + " --out " + (dir / "bad").string());
   CHECK(bad.code != 0);
   CHECK_THAT(bad.out, Catch::Contains("--aggregate 'median': expected trials, groups or worst-group"));
-  const auto folds = test::run_cli("tune --filter madgwick --folds groups --train" + train + " --out " +
-                                   (dir / "bad").string());
+  const auto folds =
+      test::run_cli("tune --filter madgwick --folds groups --train" + train + " --out " + (dir / "bad").string());
   CHECK(folds.code != 0);
   CHECK_THAT(folds.out, Catch::Contains("--folds 'groups': expected 0 (off), a number K >= 2 or 'group'"));
 
   // --aggregate groups: the report and the INI say what was minimised.
-  const auto robust = test::run_cli("tune --filter madgwick --free beta --metric inclination --init truth --threads 1 "
-                                    "--max-evals 10 --aggregate groups --train" + train + " --out " +
-                                    (dir / "robust").string());
+  const auto robust = test::run_cli(
+      "tune --filter madgwick --free beta --metric inclination --init truth --threads 1 "
+      "--max-evals 10 --aggregate groups --train" +
+      train + " --out " + (dir / "robust").string());
   INFO(robust.out);
   REQUIRE(robust.code == 0);
   CHECK_THAT(test::file_text(dir / "robust" / "madgwick.report.md"),
              Catch::Contains("(weights 1; mean over groups of the group means, degrees)"));
-  CHECK_THAT(test::file_text(dir / "robust" / "madgwick.ini"), Catch::Contains("(weights 1), aggregate groups, init truth"));
+  CHECK_THAT(test::file_text(dir / "robust" / "madgwick.ini"),
+             Catch::Contains("(weights 1), aggregate groups, init truth"));
 
   // --evaluate-only: every column is the defaults.
-  const auto eval = test::run_cli("tune --filter madgwick --metric inclination --init truth --threads 1 --folds group "
-                                  "--evaluate-only --train" + train + " --out " + (dir / "eval").string());
+  const auto eval = test::run_cli(
+      "tune --filter madgwick --metric inclination --init truth --threads 1 --folds group "
+      "--evaluate-only --train" +
+      train + " --out " + (dir / "eval").string());
   REQUIRE(eval.code == 0);
   const auto e = nlohmann::json::parse(test::file_text(dir / "eval" / "cross_validation.json"))["filters"][0];
   CHECK(e["evaluate_only"] == true);
   CHECK(e["out_of_group"] == e["defaults"]);
   CHECK(e["in_sample"] == e["defaults"]);
+}
+
+TEST_CASE("group cv: afckf broad writes the motion-class tables", "[group_cv]") {
+  const auto dir = test::scratch_dir("broad_classes");
+  // Three trials named as BROAD names them (no trials.json in the scratch folder): two of
+  // slow_rotation, one of vibration; one filter.
+  std::vector<Trial> trials(3);
+  trials[0].name = "02_undisturbed_slow_rotation_B";
+  trials[1].name = "05_undisturbed_slow_rotation_with_breaks_B";
+  trials[2].name = "27_disturbed_phone_vibration_B";
+  for (auto& t : trials) t.source = (dir / (t.name + ".hdf5")).string();
+  cli::broad::Results results{{trials[0].name, trials[1].name, trials[2].name}, {"f"}, std::vector<cli::EvalRow>(3)};
+  for (int i = 0; i < 3; ++i) {
+    results.rows[i].metrics.total_rmse_deg = 1.0 + i;  // 1, 2, 3
+    results.rows[i].metrics.heading_rmse_deg = 10.0 * (i + 1);
+    results.rows[i].metrics.inclination_rmse_deg = 0.5;
+  }
+  std::ostringstream log;
+  const std::string section = cli::broad::write_class_tables(dir.string(), results, trials, log);
+  CHECK_THAT(section, Catch::Contains("## Motion classes: the leave-one-out view") &&
+                          Catch::Contains("| slow_rotation (2) | 1.50 |") &&
+                          Catch::Contains("| vibration (1) | 3.00 |"));
+  // Mean over classes (1.5 + 3) / 2 = 2.25, over trials 6 / 3 = 2: the one vibration trial
+  // weighs as much as the two slow-rotation ones.
+  CHECK(test::file_text(dir / "classes_total.csv") ==
+        "group (trials),f\nslow_rotation (2),1.5\nvibration (1),3\nmean over 2 groups,2.25\nworst group,3\n"
+        "mean over 3 trials,2\n");
+  const auto json = nlohmann::json::parse(test::file_text(dir / "classes.json"));
+  CHECK(json["heading"]["worst_group"]["f"]["name"] == "vibration");
+  CHECK(json["heading"]["mean_over_groups"]["f"] == 22.5);
+  CHECK(json["inclination"]["mean_over_trials"]["f"] == 0.5);
 }

@@ -32,8 +32,8 @@ struct TuneArgs {
   std::vector<std::string> filters, train_specs, test_specs, fixes, free_lists, bounds;
   std::string metric = "paper", weights, algorithm = "direct+bobyqa", init = "first", out;
   std::string folds_text = "0", aggregate = "trials";
-  int max_evals = 800, folds = 0;      ///< folds: K of --folds K (0: off or group)
-  bool group_folds = false;            ///< --folds group
+  int max_evals = 800, folds = 0;  ///< folds: K of --folds K (0: off or group)
+  bool group_folds = false;        ///< --folds group
   bool evaluate_only = false;
   double max_time = 480.0, global_fraction = 0.6;
   std::uint64_t seed = 1;
@@ -88,7 +88,8 @@ po::options_description describe_options(TuneArgs& a) {
       "aggregate", po::value(&a.aggregate)->default_value("trials"),
       "objective over the trials: 'trials' (mean over trials), 'groups' (mean of the group means: every "
       "motion group weighs the same) or 'worst-group' (the largest group mean)")(
-      "evaluate-only", "tune nothing: score the defaults (with --fix) on the trials; with --folds group, "
+      "evaluate-only",
+      "tune nothing: score the defaults (with --fix) on the trials; with --folds group, "
       "per group")("out", po::value(&a.out), "output directory (required)");
   return opts;
 }
@@ -196,7 +197,7 @@ nlohmann::json means_json(const tuning::GroupCrossValidation::Means& m) {
 void write_group_results(const TuneArgs& a, const std::vector<FilterResult>& results, const OutputDirectory& out) {
   std::ostringstream csv;
   nlohmann::json doc{{"metric", a.metric}, {"aggregate", a.aggregate}, {"max_evals", a.max_evals},
-                     {"seed", a.seed}, {"init", a.init}, {"filters", nlohmann::json::array()}};
+                     {"seed", a.seed},     {"init", a.init},           {"filters", nlohmann::json::array()}};
   bool header = true;
   for (const auto& r : results) {
     const auto& g = *r.groups;

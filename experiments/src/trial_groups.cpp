@@ -25,13 +25,12 @@ bool contains(const std::vector<std::string>& v, const std::string& x) {
 
 /// The disturbed classes and the word of BROAD's file names that marks each.
 const std::vector<std::pair<std::string, std::string>>& disturbance_words() {
-  static const std::vector<std::pair<std::string, std::string>> words = {
-      {"tapping", "tapping"},
-      {"vibration", "vibration"},
-      {"stationary_magnet", "stationary_magnet"},
-      {"attached_magnet", "attached_magnet"},
-      {"office_environment", "office"},
-      {"mixed", "mixed"}};
+  static const std::vector<std::pair<std::string, std::string>> words = {{"tapping", "tapping"},
+                                                                         {"vibration", "vibration"},
+                                                                         {"stationary_magnet", "stationary_magnet"},
+                                                                         {"attached_magnet", "attached_magnet"},
+                                                                         {"office_environment", "office"},
+                                                                         {"mixed", "mixed"}};
   return words;
 }
 
@@ -59,9 +58,8 @@ std::map<std::string, std::vector<std::string>> json_groups(const fs::path& dir,
 
 const std::vector<std::string>& broad_motion_classes() {
   static const std::vector<std::string> classes = {
-      "slow_rotation",  "fast_rotation",     "slow_translation", "fast_translation",   "combined",
-      "tapping",        "vibration",         "stationary_magnet", "attached_magnet",   "office_environment",
-      "mixed"};
+      "slow_rotation", "fast_rotation",     "slow_translation", "fast_translation",   "combined", "tapping",
+      "vibration",     "stationary_magnet", "attached_magnet",  "office_environment", "mixed"};
   return classes;
 }
 

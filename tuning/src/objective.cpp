@@ -43,8 +43,8 @@ Aggregate parse_aggregate(const std::string& text) {
   throw Error("--aggregate '" + text + "': expected trials, groups or worst-group");
 }
 
-double aggregate_errors(const std::vector<double>& errors, const std::vector<std::size_t>& group_of,
-                        std::size_t groups, Aggregate aggregate) {
+double aggregate_errors(const std::vector<double>& errors, const std::vector<std::size_t>& group_of, std::size_t groups,
+                        Aggregate aggregate) {
   if (errors.empty()) throw Error("aggregate_errors: no errors");
   if (aggregate == Aggregate::kTrials) {
     double sum = 0.0;

@@ -321,8 +321,8 @@ GroupCrossValidation cross_validate_groups(const FilterInfo& filter, const std::
         }
       }
       TunerOptions group_options = options;
-      group_options.progress_label = options.progress_label + (options.progress_label.empty() ? "" : " ") +
-                                     "without " + cv.groups[g] + " (" + std::to_string(g + 1) + "/" +
+      group_options.progress_label = options.progress_label + (options.progress_label.empty() ? "" : " ") + "without " +
+                                     cv.groups[g] + " (" + std::to_string(g + 1) + "/" +
                                      std::to_string(cv.groups.size()) + ")";
       cv.runs.push_back(tune(filter, train, heldout, group_options));
       const std::vector<double> scored = cv.runs.back().best_test_per_trial;
