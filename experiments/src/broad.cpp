@@ -85,7 +85,7 @@ std::vector<Group> parse_groups(const std::string& text, const std::string& wher
     for (const auto& name : present) {
       const auto t = trials.find(name);
       if (t == trials.end()) {
-        log << "afckf broad: warning: " << name << " is not listed in " << where << ": it counts in no group\n";
+        log << "afckf: warning: " << name << " is not listed in " << where << ": it counts in no group\n";
         continue;
       }
       for (const auto& g : t->at("groups"))

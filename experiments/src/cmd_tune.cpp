@@ -44,10 +44,11 @@ struct TuneArgs {
 po::options_description describe_options(TuneArgs& a) {
   po::options_description opts(
       "afckf tune: tune filter parameters against ground truth with NLopt\n\n"
-      "Objective: mean over the training trials of the metric's weighted error, degrees (paper:\n"
-      "w_roll RMS roll + w_pitch RMS pitch + w_yaw RMS yaw; broad-total; broad-heading-inclination:\n"
-      "w_h heading + w_i inclination RMSE; inclination). Free parameters: every tunable one of the\n"
-      "registry schema, searched in normalised [0,1] coordinates (log-scale ones through log).\n"
+      "Objective: mean over the training trials (or over groups, --aggregate) of the metric's weighted\n"
+      "error, degrees (paper: w_roll RMS roll + w_pitch RMS pitch + w_yaw RMS yaw; broad-total;\n"
+      "broad-heading-inclination: w_h heading + w_i inclination RMSE; inclination).\n"
+      "Free parameters: every tunable one of the registry schema, searched in normalised [0,1]\n"
+      "coordinates (log-scale ones through log).\n"
       "Budget: the defaults are evaluated first; the global phase gets --global-fraction of the\n"
       "remaining evaluations and time, the local polish (from the best point so far) the rest.\n"
       "Trial SPECs: FILE.csv, FILE.hdf5, sim:SCENARIO:SEED[:DURATION_S], sim:SCENARIO:A-B[:DURATION_S].\n"
@@ -69,8 +70,8 @@ po::options_description describe_options(TuneArgs& a) {
       "max-time", real_value(&a.max_time, 480.0),
       "wall-clock budget in s for all tuning runs of the command: with --all or several filters each "
       "gets the time still left divided by the filters still to tune; with --folds K each filter's share "
-      "is split over its K+1 runs")("global-fraction", real_value(&a.global_fraction, 0.6),
-                                    "share of evaluations and time for the global phase")(
+      "is split over its K+1 runs (G+1 with --folds group and G groups)")(
+      "global-fraction", real_value(&a.global_fraction, 0.6), "share of evaluations and time for the global phase")(
       "seed", po::value(&a.seed)->default_value(1), "seed of NLopt's random numbers (nlopt::srand)")(
       "threads", po::value(&a.threads)->default_value(0),
       "worker threads over trials (0: all cores); the result does not depend on it")(
