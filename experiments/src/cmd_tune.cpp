@@ -172,10 +172,13 @@ FilterResult tune_filter(const FilterInfo& info, const TuneArgs& a, tuning::Tune
         });
     cv_report = result.groups->report();
     const auto& g = *result.groups;
-    std::cout << info.name << ": in-sample " << fixed(g.in_sample_means.trials, 4) << ", out-of-group "
-              << fixed(g.out_of_group_means.trials, 4) << " (mean over trials; ratio " << fixed(g.ratio(), 3)
-              << "), over groups " << fixed(g.in_sample_means.groups, 4) << " -> "
-              << fixed(g.out_of_group_means.groups, 4) << " (ratio " << fixed(g.group_ratio(), 3) << ")\n";
+    // A mean over a failed run is no number: "failed", as in the report.
+    auto mean = [](double v) { return std::isnan(v) ? std::string("failed") : fixed(v, 4); };
+    auto ratio = [](double r) { return std::isfinite(r) ? fixed(r, 3) : std::string("n/a"); };
+    std::cout << info.name << ": in-sample " << mean(g.in_sample_means.trials) << ", out-of-group "
+              << mean(g.out_of_group_means.trials) << " (mean over trials; ratio " << ratio(g.ratio())
+              << "), over groups " << mean(g.in_sample_means.groups) << " -> " << mean(g.out_of_group_means.groups)
+              << " (ratio " << ratio(g.group_ratio()) << ")\n";
   }
   write_file_atomic(out.file(info.name + ".ini"), summary.best_ini());
   write_file_atomic(out.file(info.name + ".trace.csv"), summary.trace_csv());
