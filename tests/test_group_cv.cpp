@@ -16,6 +16,7 @@
 #include "afckf/filters/builtin.hpp"
 #include "afckf/tuning/tuner.hpp"
 #include "broad.hpp"
+#include "failing_estimator.hpp"
 #include "report.hpp"
 #include "test_support.hpp"
 #include "trial_groups.hpp"
@@ -512,4 +513,26 @@ TEST_CASE("group cv: afckf broad writes the motion-class tables", "[group_cv]") 
   CHECK(json["heading"]["worst_group"]["f"]["name"] == "vibration");
   CHECK(json["heading"]["mean_over_groups"]["f"] == 22.5);
   CHECK(json["inclination"]["mean_over_trials"]["f"] == 0.5);
+}
+
+TEST_CASE("group cv: a failed start point is 'failed' in every output, never a number", "[group_cv][tuning]") {
+  // NaN estimates for k_acc < 2, the default 1: the defaults fail on every trial, the tuner
+  // finds sets that run (k_acc >= 2) in-sample and in each fold.
+  const FilterInfo failing = test::failing_filter_info("failing_at_default", 2.0);
+  const std::vector<Trial> trials = {constructed_trial("drift", 8), constructed_trial("shaky", 9)};
+  TunerOptions options = beta_options(1);
+  options.free_names = {"k_acc"};
+  options.bounds = {"k_acc=1:10"};
+  options.max_evals = 15;
+  const Summary in_sample = tune(failing, pointers(trials), {}, options);
+  REQUIRE_FALSE(in_sample.initial_train_valid);
+  const GroupCrossValidation cv =
+      cross_validate_groups(failing, pointers(trials), {"drift", "shaky"}, options, in_sample);
+  CHECK(std::isnan(cv.defaults[0]));
+  CHECK(std::isnan(cv.defaults_means.trials));
+  CHECK(std::isnan(cv.defaults_means.worst));
+  CHECK(std::isfinite(cv.out_of_group_means.groups));
+  CHECK(std::isfinite(cv.ratio()));
+  CHECK_THAT(cv.report(), Catch::Contains("| over 2 trials | failed | ") && Catch::Contains("| drift | 1 | failed | "));
+  CHECK_THAT(cv.csv(), Catch::Contains("\ndrift,1,,") && Catch::Contains("\nmean over trials,2,,"));
 }
