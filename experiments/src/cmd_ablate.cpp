@@ -190,6 +190,8 @@ std::string markdown(const Settings& s, const std::vector<Ablation>& variants, c
   return md.str();
 }
 
+namespace {
+
 /// The BROAD trials by motion class (trial_groups.hpp): each variant's total RMSE per
 /// class, the mean over classes, the worst class and the mean over trials.
 GroupView broad_class_view(const std::vector<Ablation>& variants, const TrialGroup& broad, std::size_t group_index,
@@ -207,6 +209,8 @@ GroupView broad_class_view(const std::vector<Ablation>& variants, const TrialGro
   return group_view("BROAD total RMSE (deg) per motion class", labels, names, trial_groups(trials, std::cerr),
                     values);
 }
+
+}  // namespace
 
 void run(const Settings& s) {
   if (const std::string why = s.validate(); !why.empty()) throw Error(why);
