@@ -11,6 +11,7 @@ add_library(afckf_sim
   src/simulator.cpp
   src/simulate.cpp
   src/calibration_sweep.cpp
+  src/handheld.cpp
 )
 target_link_libraries(afckf_sim PUBLIC afckf_core PRIVATE afckf_options)
 afckf_export_part(afckf_sim sim)

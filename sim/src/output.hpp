@@ -1,6 +1,6 @@
 #pragma once
 // Internal to afckf_sim: the parts of a SimulationOutput that the flight loop
-// (simulate.cpp) and the kinematic calibration sweep (calibration_sweep.cpp) share, so both
+// (simulate.cpp) and the kinematic scenarios (calibration_sweep.cpp, handheld.cpp) share, so both
 // write the same sensor description and the same truth-constant keys in the same order.
 
 #include <algorithm>
@@ -44,5 +44,7 @@ inline void quintic(double tau, double* s, double* ds, double* dds) {
 
 /// The calibration-sweep scenario (calibration_sweep.cpp).
 SimulationOutput simulate_calibration_sweep(const SimulationConfig& config, std::uint64_t seed);
+/// The handheld scenario (handheld.cpp).
+SimulationOutput simulate_handheld(const SimulationConfig& config, std::uint64_t seed);
 
 }  // namespace afckf::sim::detail

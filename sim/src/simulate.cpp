@@ -102,6 +102,7 @@ SimulationOutput simulate(const SimulationConfig& config, std::uint64_t seed) {
   // The calibration sweep is kinematic (no vehicle dynamics, controllers or rotors): its
   // own loop, with the same sensor suite (calibration_sweep.cpp).
   if (config.scenario == "calibration-sweep") return detail::simulate_calibration_sweep(config, seed);
+  if (config.scenario == "handheld") return detail::simulate_handheld(config, seed);
   using namespace detail;
   const FlightPlan& plan = config.plan;
   const VehicleModel model(config.vehicle);

@@ -83,6 +83,17 @@ KeyEntry int_key(std::string name, std::string meaning, std::function<int&(Simul
   return e;
 }
 
+// The sensor settings a scenario has on top of the preset (kept when sensor_preset is set).
+void apply_scenario_sensors(SimulationConfig& c) {
+  if (c.scenario == "handheld") {
+    // BROAD's IMU (myon aktos-t): 286 Hz (1/3.5 ms), the magnetometer at the IMU rate, a
+    // +-2000 deg/s gyro; the preset keeps its MPU-6050-class noise and error bounds.
+    c.sensors.imu_rate_hz = 286.0;
+    c.sensors.mag_rate_hz = 286.0;
+    c.sensors.gyro.range_rad_s = 2000.0 * kRadPerDeg;
+  }
+}
+
 const std::vector<KeyEntry>& key_table() {
   static const std::vector<KeyEntry> table = [] {
     std::vector<KeyEntry> k;
@@ -104,10 +115,12 @@ const std::vector<KeyEntry>& key_table() {
     k.push_back(real_key("settle_time_s", "s", "time after the failure at which the 'spinning phase' statistics start",
                          plan(&FlightPlan::settle_time_s)));
     k.push_back(real_key("hover_altitude_m", "m",
-                         "start position (0, 0, h) in ENU (calibration-sweep: the IMU's fixed point)",
+                         "start position (0, 0, h) in ENU (calibration-sweep: the IMU's fixed point; handheld: the centre of "
+                         "the motion)",
                          plan(&FlightPlan::hover_altitude_m)));
     k.push_back(real_key("initial_yaw_deg", "deg",
-                         "initial heading (ENU yaw, from east; calibration-sweep: heading of the first, level pose)",
+                         "initial heading (ENU yaw, from east; calibration-sweep: heading of the first, level pose; "
+                         "handheld: heading at the start, level)",
                          plan(&FlightPlan::initial_yaw_deg)));
     k.push_back(real_key("first_move_s", "s", "start of the first translation", plan(&FlightPlan::first_move_s)));
     k.push_back(real_key("move_distance_m", "m", "side of the square path flown", plan(&FlightPlan::move_distance_m)));
@@ -137,6 +150,46 @@ const std::vector<KeyEntry>& key_table() {
         "sweep_orientations",
         "calibration-sweep: rest poses held (in order 6 faces, 8 corners, 12 edges of a cube down, varied headings)",
         plan(&FlightPlan::sweep_orientations), 1, kMaxSweepOrientations));
+    // handheld (HandheldMotion in simulator.hpp).
+    k.push_back(real_key("handheld_rate_rms_rad_s", "rad/s",
+                         "handheld: RMS of the body rate |w| while moving (rests excluded; the realised value is in the "
+                         "truth file)",
+                         plan(&FlightPlan::handheld_rate_rms_rad_s)));
+    k.push_back(real_key("handheld_acc_rms_m_s2", "m/s^2",
+                         "handheld: RMS of the IMU's linear acceleration while moving (less on an axis the position "
+                         "bound scales down)",
+                         plan(&FlightPlan::handheld_acc_rms_m_s2)));
+    k.push_back(real_key("handheld_freq_min_hz", "Hz",
+                         "handheld: lowest frequency of the rotation's sinusoids (log-uniform up to the highest)",
+                         plan(&FlightPlan::handheld_freq_min_hz)));
+    k.push_back(real_key("handheld_freq_max_hz", "Hz", "handheld: highest frequency of the rotation's and translation's sinusoids",
+                         plan(&FlightPlan::handheld_freq_max_hz)));
+    k.push_back(real_key("handheld_translation_freq_min_hz", "Hz",
+                         "handheld: lowest frequency of the translation's sinusoids",
+                         plan(&FlightPlan::handheld_translation_freq_min_hz)));
+    k.push_back(int_key("handheld_components", "handheld: sinusoids per Euler angle and per position axis",
+                        plan(&FlightPlan::handheld_components), 1, 64));
+    k.push_back(real_key("handheld_position_max_m", "m",
+                         "handheld: bound of the IMU's excursion from the centre (0, 0, hover_altitude_m) per ENU axis",
+                         plan(&FlightPlan::handheld_position_max_m)));
+    k.push_back(real_key("handheld_rest_every_s", "s",
+                         "handheld: a still period starts at t = 0 and then every this many seconds, with 1 s speed "
+                         "ramps out of and into each (0: no rests)",
+                         plan(&FlightPlan::handheld_rest_every_s)));
+    k.push_back(real_key("handheld_rest_s", "s", "handheld: length of each still period",
+                         plan(&FlightPlan::handheld_rest_s)));
+    k.push_back(real_key("magnet_moment_a_m2", "A m^2",
+                         "handheld: dipole moment of the magnet of both disturbances (0.01: a ~3 mm neodymium magnet, "
+                         "field 0.1 m/d^3 uT beside it: 8 uT at 5 cm; assumption)",
+                         plan(&FlightPlan::magnet_moment_a_m2)));
+    k.push_back(real_key("stationary_magnet_distance_m", "m",
+                         "handheld: stationary magnet (moment up) at this closest approach, east of the path's "
+                         "easternmost point (0: no magnet)",
+                         plan(&FlightPlan::stationary_magnet_distance_m)));
+    k.push_back(real_key("attached_magnet_distance_m", "m",
+                         "handheld: magnet on the board at this distance from the sensor along body x, moment along "
+                         "body z: a constant body-frame field (0: no magnet)",
+                         plan(&FlightPlan::attached_magnet_distance_m)));
     k.push_back(int_key("substeps",
                         "RK4 steps per IMU sample (0: the fewest giving >= 4096 Hz, 8 at 512 Hz; else imu_rate_hz x "
                         "substeps >= 2 kHz)",
@@ -237,6 +290,7 @@ const std::vector<KeyEntry>& key_table() {
       e.set = [](SimulationConfig& c, const std::string& text) {
         c.sensors = sensor_preset(text);
         c.sensor_preset = text;
+        apply_scenario_sensors(c);  // a scenario's own rates and ranges survive the preset
       };
       k.push_back(e);
     }
@@ -406,6 +460,15 @@ SimulationConfig scenario_defaults(const std::string& scenario) {
     c.plan.duration_s = CalibrationSweep(c.plan).duration_s();
     return c;
   }
+  if (scenario == "handheld") {
+    // Kinematic (handheld.cpp): the handheld keys, the centre height and the first heading
+    // enter; no rotors run.
+    c.plan.rotor_failure = false;
+    c.plan.duration_s = 90.0;
+    c.plan.hover_altitude_m = 1.0;
+    apply_scenario_sensors(c);
+    return c;
+  }
   throw std::invalid_argument("unknown scenario '" + scenario + "'; valid: " + valid_scenario_names());
 }
 
@@ -448,6 +511,12 @@ std::vector<ScenarioInfo> list_scenarios() {
        "between (kinematic; keys sweep_orientations, hold_duration_s, move_duration_s, initial_yaw_deg; "
        "duration_s follows from them unless given); same sensor constants as the flights of the same seed "
        "and sensor_preset"},
+      {"handheld",
+       "90 s: an IMU moved by hand (BROAD-like): smooth random rotation (3 rad/s RMS) and translation (3 m/s^2 "
+       "RMS, within +-0.25 m) from sums of sinusoids in 0.2-3 Hz, still for 3 s at 0, 30 and 60 s; 286 Hz IMU and "
+       "magnetometer, +-2000 deg/s gyro; optional stationary or attached magnet (kinematic; keys handheld_*, "
+       "magnet_moment_a_m2, stationary_magnet_distance_m, attached_magnet_distance_m); same sensor constants as "
+       "the flights of the same seed and sensor_preset"},
   };
 }
 
@@ -478,6 +547,7 @@ SimulationConfig make_config(const std::string& scenario,
       c.plan.move_duration_s > 0.0 && c.plan.hold_duration_s >= 0.0)
     c.plan.duration_s = CalibrationSweep(c.plan).duration_s();
   std::string problem = validate_plan(c.plan, c.sensors.imu_rate_hz);
+  if (problem.empty() && scenario == "handheld") problem = HandheldMotion::validate(c.plan);
   if (problem.empty()) problem = c.vehicle.validate();
   if (problem.empty()) problem = c.sensors.validate();
   const auto& f = c.fault_tolerant;

@@ -21,6 +21,7 @@
 // state there by a partial RK4 step) and delivered, mag_fresh = true, with the first IMU
 // sample at or after that instant; MargSample::mag holds the last value in between.
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -61,6 +62,26 @@ struct FlightPlan {
   int substeps = 0;
   /// calibration-sweep: rest orientations held (1..kMaxSweepOrientations; CalibrationSweep).
   int sweep_orientations = 24;
+
+  // handheld (HandheldMotion below): an IMU moved by hand, BROAD-like.
+  double handheld_rate_rms_rad_s = 3.0;   ///< RMS of |ω| while moving (rests excluded), rad/s
+  double handheld_acc_rms_m_s2 = 3.0;     ///< RMS of the IMU's linear acceleration while moving, m/s²
+  double handheld_freq_min_hz = 0.2;      ///< lowest frequency of the rotation's sinusoids, Hz
+  double handheld_freq_max_hz = 3.0;      ///< highest frequency of the rotation's and translation's sinusoids, Hz
+  double handheld_translation_freq_min_hz = 0.8;  ///< lowest frequency of the translation's sinusoids, Hz
+  int handheld_components = 5;            ///< sinusoids per Euler angle and per position axis
+  double handheld_position_max_m = 0.25;  ///< bound of the IMU's excursion from the centre per axis, m
+  double handheld_rest_every_s = 30.0;    ///< a still period starts at 0 and then every this many s (0: none)
+  double handheld_rest_s = 3.0;           ///< length of each still period, s
+  /// Dipole moment of the (small) magnet of both disturbances, A·m² (0.01: a ≈ 3 mm neodymium
+  /// magnet; 0.1·m/d³ µT at distance d beside it, 8 µT at 5 cm).
+  double magnet_moment_a_m2 = 0.01;
+  /// Stationary magnet (moment vertical, up): its distance from the path at the closest
+  /// approach, m, east of the path's easternmost point (0: no magnet).
+  double stationary_magnet_distance_m = 0.0;
+  /// Magnet attached to the board beside the sensor on body x, moment along body z: its
+  /// distance from the sensor, m (0: no magnet). A constant body-frame field of 0.1·m/d³ µT along −z.
+  double attached_magnet_distance_m = 0.0;
 };
 
 /// The RK4 step rate the automatic substeps (FlightPlan::substeps = 0) reach at least, Hz.
@@ -182,5 +203,77 @@ class CalibrationSweep {
   std::vector<Vec3> turns_;  ///< φ_k, body rotation vector from pose k to pose k + 1
   double hold_ = 0.0, move_ = 0.0;
 };
+
+// ---- handheld (handheld.cpp) ----------------------------------------------------------------
+// An IMU moved by hand, like the BROAD benchmark's trials: smooth random rotation and
+// translation of a 9-axis IMU (the magnetometer at the IMU point) around a centre
+// (0, 0, hover_altitude_m), with still periods and optional magnets. Kinematic, like the
+// calibration sweep: the attitude and the IMU position are closed-form functions of time, the
+// gyro gets their exact body rate and the accelerometer the exact specific force
+// R(q)ᵀ (p̈ + g e_z).
+
+/// Length of each speed ramp into and out of a still period, s.
+inline constexpr double kHandheldRampS = 1.0;
+
+/// State of the hand-held motion at one instant.
+struct HandheldState {
+  Quat attitude = Quat::Identity();            ///< body → ENU
+  Vec3 rate_rad_s = Vec3::Zero();              ///< body rate, exact
+  Vec3 position_m = Vec3::Zero();              ///< IMU position, ENU
+  Vec3 velocity_m_s = Vec3::Zero();            ///< IMU velocity, ENU
+  Vec3 acceleration_m_s2 = Vec3::Zero();       ///< IMU acceleration, ENU (gravity not included)
+  double speed = 1.0;                          ///< dτ/dt: 1 moving, 0 still, in between on a ramp
+};
+
+/// The hand-held motion, fixed by a FlightPlan and a seed (its own random streams
+/// "handheld_rotation" and "handheld_translation", so the sensor draws are the flights').
+///
+/// Motion time τ(t) runs at speed dτ/dt = 1 except in the still periods (speed 0) and on
+/// the kHandheldRampS ramps into and out of them (speed 1 − s(u) and s(u), s the quintic
+/// 10u³ − 15u⁴ + 6u⁵; τ in closed form). Still period k covers [k·P, k·P + handheld_rest_s],
+/// P = handheld_rest_every_s, for every k·P < duration_s (none when P = 0); the last period
+/// has no ramp out.
+/// Attitude: q = quat_from_euler(φ, θ, ψ) (Z-Y-X) with each angle a sum of
+/// handheld_components sinusoids, α(τ) = Σ a_i (sin(2π f_i τ + p_i) − sin p_i) (+ initial
+/// yaw for ψ): level at the start. f_i log-uniform in [handheld_freq_min_hz,
+/// handheld_freq_max_hz], p_i uniform; each sinusoid's rate amplitude a_i 2π f_i is
+/// handheld_rate_rms_rad_s · √(2 / (3 n)), so each angle's rate has RMS rate_rms / √3 and |ω|,
+/// whose square is φ̇² + θ̇² + ψ̇² − 2 φ̇ ψ̇ sin θ, about rate_rms (the realised value is in the
+/// truth file). Body rate: the exact Z-Y-X kinematics, ω = (φ̇ − ψ̇ sθ, θ̇ cφ + ψ̇ sφ cθ,
+/// −θ̇ sφ + ψ̇ cφ cθ) with each α̇ = α'(τ) τ̇.
+/// Position: per ENU axis p(τ) = c + Σ b_i sin(2π f_i τ + p_i), f_i log-uniform in
+/// [handheld_translation_freq_min_hz, handheld_freq_max_hz], acceleration amplitude
+/// b_i (2π f_i)² = handheld_acc_rms_m_s2 · √(2 / (3 n)); an axis whose Σ |b_i| exceeds
+/// handheld_position_max_m is scaled down to it (its acceleration then falls short of the
+/// key). p̈ = p''(τ) τ̇² + p'(τ) τ̈, exact.
+class HandheldMotion {
+ public:
+  /// "" or what is wrong with the plan's handheld keys.
+  static std::string validate(const FlightPlan& plan);
+  /// Throws std::invalid_argument with validate()'s message.
+  HandheldMotion(const FlightPlan& plan, std::uint64_t seed);
+  HandheldState at(double t) const;
+  const Vec3& centre_m() const { return centre_; }
+  /// Per ENU axis, the factor the position bound scaled the translation by (1: not bound).
+  const Vec3& translation_scale() const { return translation_scale_; }
+
+ private:
+  struct Sinusoid {
+    double amplitude = 0.0, omega = 0.0, phase = 0.0;
+  };
+  /// τ, dτ/dt and d²τ/dt² at t.
+  void warp(double t, double* tau, double* speed, double* acceleration) const;
+  std::array<std::vector<Sinusoid>, 3> angles_;     ///< roll, pitch, yaw
+  std::array<std::vector<Sinusoid>, 3> positions_;  ///< east, north, up
+  double initial_yaw_rad_ = 0.0;
+  Vec3 centre_ = Vec3::Zero();
+  Vec3 translation_scale_ = Vec3::Ones();
+  int rests_ = 0;
+  double period_ = 0.0, rest_ = 0.0;
+};
+
+/// Field of a magnetic dipole of moment `moment_a_m2` (A·m²) at `offset_m` from it, µT:
+/// (μ0 / 4π) (3 (m·r̂) r̂ − m) / |r|³ with μ0 / 4π = 10⁻⁷ T·m/A.
+Vec3 dipole_field_uT(const Vec3& moment_a_m2, const Vec3& offset_m);
 
 }  // namespace afckf::sim
