@@ -312,3 +312,39 @@ TEST_CASE("handheld: a consumer filter tracks the default motion; trial specs si
   CHECK(cli::simulated_samples({"sim:handheld:1-5"}) == 5ull * 90 * 286);
   CHECK(cli::simulated_samples({"sim:handheld:1-2:20"}) == 2ull * 20 * 286);
 }
+
+TEST_CASE("handheld: turned about a pivot, the IMU feels the centripetal acceleration of the rotation",
+          "[sim][handheld]") {
+  const double r = 0.25;
+  const auto out = simulate("handheld", 6,
+                            {{"sensor_preset", "ideal"}, {"duration_s", "30"}, {"handheld_pivot_m", "0.25"},
+                             {"handheld_acc_rms_m_s2", "0"}});
+  const Trial& trial = out.trial;
+  const double dt = 1.0 / 286.0, g = trial.sensor.gravity_m_s2;
+  // The pivot is still (no translation), so the IMU's acceleration is R (ω̇ × r + ω × (ω × r))
+  // with r = (0.25, 0, 0): its body-x component is −r (ω_y² + ω_z²) exactly, from the rate
+  // alone (ω̇ × r has no x component), a closed form independent of the ω̇ the simulator uses.
+  double x_error = 0.0, centripetal = 0.0;
+  for (std::size_t k = 0; k < trial.size(); ++k) {
+    const Vec3 w = out.angular_rate_rad_s[k];
+    const Vec3 linear = trial.samples[k].acc - rotate_earth_to_body(trial.truth[k], Vec3(0.0, 0.0, g));
+    x_error = std::max(x_error, std::abs(linear.x() + r * (w.y() * w.y() + w.z() * w.z())));
+    centripetal += r * (w.y() * w.y() + w.z() * w.z());
+  }
+  CHECK(x_error < 1e-12);
+  // Sustained and one-sided: about r · (2/3) · 3² ≈ 1.5 m/s² on average while moving.
+  CHECK(centripetal / static_cast<double>(trial.size()) > 0.5);
+  // The whole acceleration, ω̇ term included, against the second difference of the IMU path
+  // (ideal: no lever arm, position_m is the IMU's): measured 1.2e-3 m/s² at worst.
+  double acc_error = 0.0;
+  for (std::size_t k = 1; k + 1 < trial.size(); ++k) {
+    const Vec3 second_difference =
+        (out.position_m[k + 1] - 2.0 * out.position_m[k] + out.position_m[k - 1]) / (dt * dt);
+    const Vec3 measured = rotate_body_to_earth(trial.truth[k], trial.samples[k].acc) - Vec3(0.0, 0.0, g);
+    acc_error = std::max(acc_error, (measured - second_difference).norm());
+  }
+  CHECK(acc_error < 5e-3);
+  // The IMU stays at r from the still pivot (the centre).
+  for (std::size_t k = 0; k < trial.size(); k += 53) CHECK((out.position_m[k] - Vec3(0.0, 0.0, 1.0)).norm() == Approx(r));
+  CHECK_THROWS_WITH(make_config("handheld", {{"handheld_pivot_m", "2"}}), Catch::Contains("handheld_pivot_m"));
+}

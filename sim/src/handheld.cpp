@@ -69,6 +69,7 @@ std::string HandheldMotion::validate(const FlightPlan& p) {
     return "handheld_rest_every_s - handheld_rest_s = " + std::to_string(p.handheld_rest_every_s - p.handheld_rest_s) +
            " s of motion between rests must be at least " + std::to_string(2.0 * kHandheldRampS) +
            " s (the ramps out of and into a rest)";
+  if (!finite_nonneg(p.handheld_pivot_m) || p.handheld_pivot_m > 1.0) return "handheld_pivot_m must be in [0, 1]";
   if (!finite_nonneg(p.magnet_moment_a_m2) || p.magnet_moment_a_m2 > 100.0)
     return "magnet_moment_a_m2 must be in [0, 100]";
   // Closer than 5 mm the point dipole is no model of a real magnet (whose size is millimetres).
@@ -82,7 +83,8 @@ HandheldMotion::HandheldMotion(const FlightPlan& plan, std::uint64_t seed)
     : initial_yaw_rad_(plan.initial_yaw_deg * kRadPerDeg),
       centre_(0.0, 0.0, plan.hover_altitude_m),
       period_(plan.handheld_rest_every_s),
-      rest_(plan.handheld_rest_s) {
+      rest_(plan.handheld_rest_s),
+      pivot_(plan.handheld_pivot_m, 0.0, 0.0) {
   const std::string problem = validate(plan);
   if (!problem.empty()) throw std::invalid_argument("handheld: " + problem);
   // The rests that start inside the recording (the tolerance keeps D / P = 3 at 3).
@@ -151,22 +153,34 @@ HandheldState HandheldMotion::at(double t) const {
   HandheldState h;
   h.speed = speed;
   // Euler angles and their τ-derivatives.
-  double angle[3], angle_d[3];
+  double angle[3], angle_d[3], angle_dd[3];
   for (int axis = 0; axis < 3; ++axis) {
     angle[axis] = axis == 2 ? initial_yaw_rad_ : 0.0;
-    angle_d[axis] = 0.0;
+    angle_d[axis] = angle_dd[axis] = 0.0;
     for (const Sinusoid& s : angles_[axis]) {
-      angle[axis] += s.amplitude * (std::sin(s.omega * tau + s.phase) - std::sin(s.phase));
-      angle_d[axis] += s.amplitude * s.omega * std::cos(s.omega * tau + s.phase);
+      const double arg = s.omega * tau + s.phase;
+      angle[axis] += s.amplitude * (std::sin(arg) - std::sin(s.phase));
+      angle_d[axis] += s.amplitude * s.omega * std::cos(arg);
+      angle_dd[axis] -= s.amplitude * s.omega * s.omega * std::sin(arg);
     }
   }
   const double roll = angle[0], pitch = angle[1], yaw = angle[2];
+  // Time derivatives through τ(t): α̇ = α' τ̇, α̈ = α'' τ̇² + α' τ̈.
   const double roll_rate = angle_d[0] * speed, pitch_rate = angle_d[1] * speed, yaw_rate = angle_d[2] * speed;
+  const double roll_acc = angle_dd[0] * speed * speed + angle_d[0] * tau_acc;
+  const double pitch_acc = angle_dd[1] * speed * speed + angle_d[1] * tau_acc;
+  const double yaw_acc = angle_dd[2] * speed * speed + angle_d[2] * tau_acc;
   h.attitude = canonical(quat_from_euler(roll, pitch, yaw));
   const double sr = std::sin(roll), cr = std::cos(roll), sp = std::sin(pitch), cp = std::cos(pitch);
   h.rate_rad_s = Vec3(roll_rate - yaw_rate * sp, pitch_rate * cr + yaw_rate * sr * cp,
                       -pitch_rate * sr + yaw_rate * cr * cp);
-  // Position: p(τ(t)), ṗ = p' τ̇, p̈ = p'' τ̇² + p' τ̈.
+  // Its time derivative (product rule on each term), for the pivot's lever arm.
+  const Vec3 rate_dot(roll_acc - yaw_acc * sp - yaw_rate * pitch_rate * cp,
+                      pitch_acc * cr - pitch_rate * roll_rate * sr + yaw_acc * sr * cp +
+                          yaw_rate * roll_rate * cr * cp - yaw_rate * pitch_rate * sr * sp,
+                      -pitch_acc * sr - pitch_rate * roll_rate * cr + yaw_acc * cr * cp -
+                          yaw_rate * roll_rate * sr * cp - yaw_rate * pitch_rate * cr * sp);
+  // Pivot position: p(τ(t)), ṗ = p' τ̇, p̈ = p'' τ̇² + p' τ̈.
   for (int axis = 0; axis < 3; ++axis) {
     double p = centre_[axis], d1 = 0.0, d2 = 0.0;
     for (const Sinusoid& s : positions_[axis]) {
@@ -178,6 +192,14 @@ HandheldState HandheldMotion::at(double t) const {
     h.position_m[axis] = p;
     h.velocity_m_s[axis] = d1 * speed;
     h.acceleration_m_s2[axis] = d2 * speed * speed + d1 * tau_acc;
+  }
+  // The IMU at r (body) from the pivot: p + R r, with the rigid-body terms
+  // d/dt (R r) = R (ω × r) and d²/dt² (R r) = R (ω̇ × r + ω × (ω × r)).
+  if (pivot_.x() != 0.0) {
+    const Vec3& w = h.rate_rad_s;
+    h.position_m += rotate_body_to_earth(h.attitude, pivot_);
+    h.velocity_m_s += rotate_body_to_earth(h.attitude, w.cross(pivot_));
+    h.acceleration_m_s2 += rotate_body_to_earth(h.attitude, rate_dot.cross(pivot_) + w.cross(w.cross(pivot_)));
   }
   return h;
 }

@@ -178,6 +178,10 @@ const std::vector<KeyEntry>& key_table() {
                          plan(&FlightPlan::handheld_rest_every_s)));
     k.push_back(real_key("handheld_rest_s", "s", "handheld: length of each still period",
                          plan(&FlightPlan::handheld_rest_s)));
+    k.push_back(real_key("handheld_pivot_m", "m",
+                         "handheld: the IMU turns about a pivot (wrist, elbow) this far behind it on body x, whose path "
+                         "the translation gives: a centripetal acceleration w^2 r (0: rotation about the IMU)",
+                         plan(&FlightPlan::handheld_pivot_m)));
     k.push_back(real_key("magnet_moment_a_m2", "A m^2",
                          "handheld: dipole moment of the magnet of both disturbances (0.01: a ~3 mm neodymium magnet, "
                          "field 0.1 m/d^3 uT beside it: 8 uT at 5 cm; assumption)",

@@ -73,6 +73,10 @@ struct FlightPlan {
   double handheld_position_max_m = 0.25;  ///< bound of the IMU's excursion from the centre per axis, m
   double handheld_rest_every_s = 30.0;    ///< a still period starts at 0 and then every this many s (0: none)
   double handheld_rest_s = 3.0;           ///< length of each still period, s
+  /// The hand turns the IMU about a pivot (wrist, elbow) this far behind it, m: the IMU sits
+  /// at (pivot, 0, 0) in body axes from the pivot, whose path the translation sinusoids
+  /// give. 0: the rotation is about the IMU itself (no centripetal term).
+  double handheld_pivot_m = 0.0;
   /// Dipole moment of the (small) magnet of both disturbances, A·m² (0.01: a ≈ 3 mm neodymium
   /// magnet; 0.1·m/d³ µT at distance d beside it, 8 µT at 5 cm).
   double magnet_moment_a_m2 = 0.01;
@@ -245,7 +249,9 @@ struct HandheldState {
 /// [handheld_translation_freq_min_hz, handheld_freq_max_hz], acceleration amplitude
 /// b_i (2π f_i)² = handheld_acc_rms_m_s2 · √(2 / (3 n)); an axis whose Σ |b_i| exceeds
 /// handheld_position_max_m is scaled down to it (its acceleration then falls short of the
-/// key). p̈ = p''(τ) τ̇² + p'(τ) τ̈, exact.
+/// key). p̈ = p''(τ) τ̇² + p'(τ) τ̈, exact. That is the path of the pivot; the IMU is at
+/// p + R (handheld_pivot_m, 0, 0), with p̈ + R (ω̇ × r + ω × (ω × r)) as its acceleration
+/// (ω̇ the exact derivative of the Euler kinematics), the same point when the pivot is 0.
 class HandheldMotion {
  public:
   /// "" or what is wrong with the plan's handheld keys.
@@ -270,6 +276,7 @@ class HandheldMotion {
   Vec3 translation_scale_ = Vec3::Ones();
   int rests_ = 0;
   double period_ = 0.0, rest_ = 0.0;
+  Vec3 pivot_ = Vec3::Zero();  ///< IMU from the pivot, body axes
 };
 
 /// Field of a magnetic dipole of moment `moment_a_m2` (A·m²) at `offset_m` from it, µT:
