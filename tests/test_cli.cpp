@@ -875,3 +875,26 @@ TEST_CASE("cli: --help shows real defaults as their shortest exact decimal", "[c
   CHECK_THAT(tune, Catch::Contains("--global-fraction arg (=0.6)"));
   CHECK_THAT(cli("paper --help").out, Catch::Contains("--timing-min-time arg (=0.2)"));
 }
+
+TEST_CASE("cli: simulate --scenario handheld writes a 286 Hz recording that eval reads, as a file and as sim:handheld",
+          "[cli][handheld]") {
+  const auto dir = test::scratch_dir("cli_handheld");
+  const std::string path = (dir / "h.csv").string();
+  const Run sim = cli("simulate --scenario handheld --seed 2 --duration 5 --out " + path);
+  REQUIRE(sim.code == 0);
+  const Trial trial = read_csv_trial(path);
+  CHECK(trial.size() == 5 * 286);
+  CHECK(trial.sensor.imu_rate_hz == 286.0);
+  CHECK(std::filesystem::exists(dir / "h.truth.ini"));
+  const Run from_file = cli("eval --data " + path + " --filter vqf --format json --threads 1");
+  const Run from_spec = cli("eval --data sim:handheld:2:5 --filter vqf --format json --threads 1");
+  REQUIRE(from_file.code == 0);
+  REQUIRE(from_spec.code == 0);
+  const auto a = nlohmann::json::parse(from_file.out).at("results").at(0);
+  const auto b = nlohmann::json::parse(from_spec.out).at("results").at(0);
+  CHECK(a.at("samples") == 5 * 286);
+  // The CSV round trip is exact (sim/README.md), so the file and the spec give the same errors.
+  CHECK(a.at("broad_rmse_deg") == b.at("broad_rmse_deg"));
+  CHECK(a.at("broad_rmse_deg").at("total").get<double>() > 0.0);
+  std::filesystem::remove_all(dir);
+}

@@ -83,7 +83,8 @@ TEST_CASE("handheld: listed with BROAD's rates and range, which a sensor preset 
 }
 
 TEST_CASE("handheld: bad keys are refused naming them", "[sim][handheld]") {
-  CHECK_THROWS_WITH(make_config("handheld", {{"handheld_rest_every_s", "4"}}), Catch::Contains("handheld_rest_every_s"));
+  CHECK_THROWS_WITH(make_config("handheld", {{"handheld_rest_every_s", "4"}}),
+                    Catch::Contains("handheld_rest_every_s"));
   CHECK_THROWS_WITH(make_config("handheld", {{"handheld_rest_s", "29"}}), Catch::Contains("handheld_rest_s"));
   CHECK_THROWS_WITH(make_config("handheld", {{"handheld_rest_s", "-1"}}), Catch::Contains("handheld_rest_s"));
   CHECK_THROWS_WITH(make_config("handheld", {{"attached_magnet_distance_m", "0.001"}}),
@@ -91,7 +92,8 @@ TEST_CASE("handheld: bad keys are refused naming them", "[sim][handheld]") {
   CHECK_THROWS_WITH(make_config("handheld", {{"stationary_magnet_distance_m", "-1"}}),
                     Catch::Contains("stationary_magnet_distance_m"));
   CHECK_THROWS_WITH(make_config("handheld", {{"handheld_freq_min_hz", "0"}}), Catch::Contains("handheld frequencies"));
-  CHECK_THROWS_WITH(make_config("handheld", {{"handheld_freq_max_hz", "0.1"}}), Catch::Contains("handheld frequencies"));
+  CHECK_THROWS_WITH(make_config("handheld", {{"handheld_freq_max_hz", "0.1"}}),
+                    Catch::Contains("handheld frequencies"));
   CHECK_THROWS_WITH(make_config("handheld", {{"handheld_rate_rms_rad_s", "nan"}}),
                     Catch::Contains("handheld_rate_rms_rad_s"));
   CHECK_THROWS_WITH(make_config("handheld", {{"handheld_components", "0"}}), Catch::Contains("handheld_components"));
@@ -133,9 +135,10 @@ TEST_CASE("handheld: same seed bitwise the same; another seed, or intensity, mov
   }
 }
 
-TEST_CASE("handheld: ideal sensors read the exact motion: the gyro integrates to the truth, the accelerometer is "
-          "the differenced position plus gravity",
-          "[sim][handheld]") {
+TEST_CASE(
+    "handheld: ideal sensors read the exact motion: the gyro integrates to the truth, the accelerometer is "
+    "the differenced position plus gravity",
+    "[sim][handheld]") {
   for (std::uint64_t seed : {1, 2}) {
     INFO("seed " << seed);
     const auto out = simulate("handheld", seed, {{"sensor_preset", "ideal"}});
@@ -163,7 +166,8 @@ TEST_CASE("handheld: ideal sensors read the exact motion: the gyro integrates to
     // or frame error is metres per second squared.
     double acc_error = 0.0, acc_rms = 0.0;
     for (std::size_t k = 1; k + 1 < trial.size(); ++k) {
-      const Vec3 second_difference = (out.position_m[k + 1] - 2.0 * out.position_m[k] + out.position_m[k - 1]) / (dt * dt);
+      const Vec3 second_difference =
+          (out.position_m[k + 1] - 2.0 * out.position_m[k] + out.position_m[k - 1]) / (dt * dt);
       const Vec3 measured = rotate_body_to_earth(trial.truth[k], trial.samples[k].acc) - Vec3(0.0, 0.0, g);
       acc_error = std::max(acc_error, (measured - second_difference).norm());
       acc_rms += second_difference.squaredNorm();
@@ -222,8 +226,9 @@ TEST_CASE("handheld: the intensity keys set the motion's RMS, and the hand stays
     CHECK(worst > 0.1);
     CHECK(truth_value(violent, "handheld_acc_rms_m_s2") < 40.0);
     // No rotation: the attitude stays at its start; no translation: the accelerometer reads gravity.
-    const auto still = simulate("handheld", seed,
-                                {{"sensor_preset", "ideal"}, {"handheld_rate_rms_rad_s", "0"}, {"handheld_acc_rms_m_s2", "0"}});
+    const auto still =
+        simulate("handheld", seed,
+                 {{"sensor_preset", "ideal"}, {"handheld_rate_rms_rad_s", "0"}, {"handheld_acc_rms_m_s2", "0"}});
     CHECK(truth_value(still, "handheld_max_rate_rad_s") == 0.0);
     CHECK(truth_value(still, "handheld_max_acc_m_s2") == 0.0);
   }
@@ -263,7 +268,8 @@ TEST_CASE("handheld: a stationary magnet disturbs the magnetometer near it only,
   // Closest approach: exactly the key's distance, east of the path, where the vertical
   // dipole's field is −(μ0/4π) m / d³ e_z = −37.04 µT, vertical.
   CHECK(closest == Approx(d).epsilon(1e-9));
-  const auto k_closest = static_cast<std::size_t>(std::llround(truth_value(out, "stationary_magnet_closest_time_s") * 286.0));
+  const auto k_closest =
+      static_cast<std::size_t>(std::llround(truth_value(out, "stationary_magnet_closest_time_s") * 286.0));
   const Vec3 at_closest = rotate_body_to_earth(trial.truth[k_closest], trial.samples[k_closest].mag) - earth;
   CHECK(at_closest.x() == Approx(0.0).margin(1e-9));
   CHECK(at_closest.y() == Approx(0.0).margin(1e-9));
@@ -292,8 +298,7 @@ TEST_CASE("handheld: an attached magnet adds its constant body-frame field", "[s
   CHECK(worst < 1e-9);
 }
 
-TEST_CASE("handheld: a consumer filter tracks the default motion; trial specs sim:handheld work",
-          "[sim][handheld]") {
+TEST_CASE("handheld: a consumer filter tracks the default motion; trial specs sim:handheld work", "[sim][handheld]") {
   // The evaluation path (run_filter + compute_metrics) on the default scenario, calibrated
   // sensors. VQF's inclination error measured 0.8-1.3 deg (seeds 1-3): the bound of 3 deg
   // says the accelerometer's specific force and the gyro agree with the truth under 3 m/s²
@@ -316,9 +321,9 @@ TEST_CASE("handheld: a consumer filter tracks the default motion; trial specs si
 TEST_CASE("handheld: turned about a pivot, the IMU feels the centripetal acceleration of the rotation",
           "[sim][handheld]") {
   const double r = 0.25;
-  const auto out = simulate("handheld", 6,
-                            {{"sensor_preset", "ideal"}, {"duration_s", "30"}, {"handheld_pivot_m", "0.25"},
-                             {"handheld_acc_rms_m_s2", "0"}});
+  const auto out = simulate(
+      "handheld", 6,
+      {{"sensor_preset", "ideal"}, {"duration_s", "30"}, {"handheld_pivot_m", "0.25"}, {"handheld_acc_rms_m_s2", "0"}});
   const Trial& trial = out.trial;
   const double dt = 1.0 / 286.0, g = trial.sensor.gravity_m_s2;
   // The pivot is still (no translation), so the IMU's acceleration is R (ω̇ × r + ω × (ω × r))
@@ -345,6 +350,7 @@ TEST_CASE("handheld: turned about a pivot, the IMU feels the centripetal acceler
   }
   CHECK(acc_error < 5e-3);
   // The IMU stays at r from the still pivot (the centre).
-  for (std::size_t k = 0; k < trial.size(); k += 53) CHECK((out.position_m[k] - Vec3(0.0, 0.0, 1.0)).norm() == Approx(r));
+  for (std::size_t k = 0; k < trial.size(); k += 53)
+    CHECK((out.position_m[k] - Vec3(0.0, 0.0, 1.0)).norm() == Approx(r));
   CHECK_THROWS_WITH(make_config("handheld", {{"handheld_pivot_m", "2"}}), Catch::Contains("handheld_pivot_m"));
 }

@@ -172,8 +172,8 @@ HandheldState HandheldMotion::at(double t) const {
   const double yaw_acc = angle_dd[2] * speed * speed + angle_d[2] * tau_acc;
   h.attitude = canonical(quat_from_euler(roll, pitch, yaw));
   const double sr = std::sin(roll), cr = std::cos(roll), sp = std::sin(pitch), cp = std::cos(pitch);
-  h.rate_rad_s = Vec3(roll_rate - yaw_rate * sp, pitch_rate * cr + yaw_rate * sr * cp,
-                      -pitch_rate * sr + yaw_rate * cr * cp);
+  h.rate_rad_s =
+      Vec3(roll_rate - yaw_rate * sp, pitch_rate * cr + yaw_rate * sr * cp, -pitch_rate * sr + yaw_rate * cr * cp);
   // Its time derivative (product rule on each term), for the pivot's lever arm.
   const Vec3 rate_dot(roll_acc - yaw_acc * sp - yaw_rate * pitch_rate * cp,
                       pitch_acc * cr - pitch_rate * roll_rate * sr + yaw_acc * sr * cp +
@@ -277,8 +277,8 @@ SimulationOutput simulate_handheld(const SimulationConfig& config, std::uint64_t
     while (next_mag < mag_count && static_cast<double>(next_mag) * samples_per_mag <= static_cast<double>(k) + 1e-9) {
       const HandheldState hm = motion.at(static_cast<double>(next_mag) / mag_rate);
       if (stationary)
-        stationary_field_max = std::max(
-            stationary_field_max, dipole_field_uT(stationary_moment, hm.position_m - stationary_position).norm());
+        stationary_field_max = std::max(stationary_field_max,
+                                        dipole_field_uT(stationary_moment, hm.position_m - stationary_position).norm());
       mag_held = sensors.mag(field_at(hm), no_current);
       mag_pending = true;
       ++next_mag;

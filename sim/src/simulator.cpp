@@ -114,10 +114,11 @@ const std::vector<KeyEntry>& key_table() {
                          plan(&FlightPlan::ftc_delay_s)));
     k.push_back(real_key("settle_time_s", "s", "time after the failure at which the 'spinning phase' statistics start",
                          plan(&FlightPlan::settle_time_s)));
-    k.push_back(real_key("hover_altitude_m", "m",
-                         "start position (0, 0, h) in ENU (calibration-sweep: the IMU's fixed point; handheld: the centre of "
-                         "the motion)",
-                         plan(&FlightPlan::hover_altitude_m)));
+    k.push_back(
+        real_key("hover_altitude_m", "m",
+                 "start position (0, 0, h) in ENU (calibration-sweep: the IMU's fixed point; handheld: the centre of "
+                 "the motion)",
+                 plan(&FlightPlan::hover_altitude_m)));
     k.push_back(real_key("initial_yaw_deg", "deg",
                          "initial heading (ENU yaw, from east; calibration-sweep: heading of the first, level pose; "
                          "handheld: heading at the start, level)",
@@ -151,18 +152,20 @@ const std::vector<KeyEntry>& key_table() {
         "calibration-sweep: rest poses held (in order 6 faces, 8 corners, 12 edges of a cube down, varied headings)",
         plan(&FlightPlan::sweep_orientations), 1, kMaxSweepOrientations));
     // handheld (HandheldMotion in simulator.hpp).
-    k.push_back(real_key("handheld_rate_rms_rad_s", "rad/s",
-                         "handheld: RMS of the body rate |w| while moving (rests excluded; the realised value is in the "
-                         "truth file)",
-                         plan(&FlightPlan::handheld_rate_rms_rad_s)));
+    k.push_back(
+        real_key("handheld_rate_rms_rad_s", "rad/s",
+                 "handheld: RMS of the body rate |w| while moving (rests excluded; the realised value is in the "
+                 "truth file)",
+                 plan(&FlightPlan::handheld_rate_rms_rad_s)));
     k.push_back(real_key("handheld_acc_rms_m_s2", "m/s^2",
-                         "handheld: RMS of the IMU's linear acceleration while moving (less on an axis the position "
-                         "bound scales down)",
+                         "handheld: RMS of the translation's acceleration while moving, the IMU's (the pivot's when "
+                         "handheld_pivot_m > 0); less on an axis the position bound scales down",
                          plan(&FlightPlan::handheld_acc_rms_m_s2)));
     k.push_back(real_key("handheld_freq_min_hz", "Hz",
                          "handheld: lowest frequency of the rotation's sinusoids (log-uniform up to the highest)",
                          plan(&FlightPlan::handheld_freq_min_hz)));
-    k.push_back(real_key("handheld_freq_max_hz", "Hz", "handheld: highest frequency of the rotation's and translation's sinusoids",
+    k.push_back(real_key("handheld_freq_max_hz", "Hz",
+                         "handheld: highest frequency of the rotation's and translation's sinusoids",
                          plan(&FlightPlan::handheld_freq_max_hz)));
     k.push_back(real_key("handheld_translation_freq_min_hz", "Hz",
                          "handheld: lowest frequency of the translation's sinusoids",
@@ -176,12 +179,13 @@ const std::vector<KeyEntry>& key_table() {
                          "handheld: a still period starts at t = 0 and then every this many seconds, with 1 s speed "
                          "ramps out of and into each (0: no rests)",
                          plan(&FlightPlan::handheld_rest_every_s)));
-    k.push_back(real_key("handheld_rest_s", "s", "handheld: length of each still period",
-                         plan(&FlightPlan::handheld_rest_s)));
-    k.push_back(real_key("handheld_pivot_m", "m",
-                         "handheld: the IMU turns about a pivot (wrist, elbow) this far behind it on body x, whose path "
-                         "the translation gives: a centripetal acceleration w^2 r (0: rotation about the IMU)",
-                         plan(&FlightPlan::handheld_pivot_m)));
+    k.push_back(
+        real_key("handheld_rest_s", "s", "handheld: length of each still period", plan(&FlightPlan::handheld_rest_s)));
+    k.push_back(
+        real_key("handheld_pivot_m", "m",
+                 "handheld: the IMU turns about a pivot (wrist, elbow) this far behind it on body x, whose path "
+                 "the translation gives: a centripetal acceleration w^2 r (0: rotation about the IMU)",
+                 plan(&FlightPlan::handheld_pivot_m)));
     k.push_back(real_key("magnet_moment_a_m2", "A m^2",
                          "handheld: dipole moment of the magnet of both disturbances (0.01: a ~3 mm neodymium magnet, "
                          "field 0.1 m/d^3 uT beside it: 8 uT at 5 cm; assumption)",

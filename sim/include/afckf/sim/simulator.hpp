@@ -64,15 +64,15 @@ struct FlightPlan {
   int sweep_orientations = 24;
 
   // handheld (HandheldMotion below): an IMU moved by hand, BROAD-like.
-  double handheld_rate_rms_rad_s = 3.0;   ///< RMS of |ω| while moving (rests excluded), rad/s
-  double handheld_acc_rms_m_s2 = 3.0;     ///< RMS of the IMU's linear acceleration while moving, m/s²
-  double handheld_freq_min_hz = 0.2;      ///< lowest frequency of the rotation's sinusoids, Hz
-  double handheld_freq_max_hz = 3.0;      ///< highest frequency of the rotation's and translation's sinusoids, Hz
+  double handheld_rate_rms_rad_s = 3.0;  ///< RMS of |ω| while moving (rests excluded), rad/s
+  double handheld_acc_rms_m_s2 = 3.0;    ///< RMS of the translation's acceleration while moving, m/s²
+  double handheld_freq_min_hz = 0.2;     ///< lowest frequency of the rotation's sinusoids, Hz
+  double handheld_freq_max_hz = 3.0;     ///< highest frequency of the rotation's and translation's sinusoids, Hz
   double handheld_translation_freq_min_hz = 0.8;  ///< lowest frequency of the translation's sinusoids, Hz
-  int handheld_components = 5;            ///< sinusoids per Euler angle and per position axis
-  double handheld_position_max_m = 0.25;  ///< bound of the IMU's excursion from the centre per axis, m
-  double handheld_rest_every_s = 30.0;    ///< a still period starts at 0 and then every this many s (0: none)
-  double handheld_rest_s = 3.0;           ///< length of each still period, s
+  int handheld_components = 5;                    ///< sinusoids per Euler angle and per position axis
+  double handheld_position_max_m = 0.25;          ///< bound of the IMU's excursion from the centre per axis, m
+  double handheld_rest_every_s = 30.0;            ///< a still period starts at 0 and then every this many s (0: none)
+  double handheld_rest_s = 3.0;                   ///< length of each still period, s
   /// The hand turns the IMU about a pivot (wrist, elbow) this far behind it, m: the IMU sits
   /// at (pivot, 0, 0) in body axes from the pivot, whose path the translation sinusoids
   /// give. 0: the rotation is about the IMU itself (no centripetal term).
@@ -221,12 +221,12 @@ inline constexpr double kHandheldRampS = 1.0;
 
 /// State of the hand-held motion at one instant.
 struct HandheldState {
-  Quat attitude = Quat::Identity();            ///< body → ENU
-  Vec3 rate_rad_s = Vec3::Zero();              ///< body rate, exact
-  Vec3 position_m = Vec3::Zero();              ///< IMU position, ENU
-  Vec3 velocity_m_s = Vec3::Zero();            ///< IMU velocity, ENU
-  Vec3 acceleration_m_s2 = Vec3::Zero();       ///< IMU acceleration, ENU (gravity not included)
-  double speed = 1.0;                          ///< dτ/dt: 1 moving, 0 still, in between on a ramp
+  Quat attitude = Quat::Identity();       ///< body → ENU
+  Vec3 rate_rad_s = Vec3::Zero();         ///< body rate, exact
+  Vec3 position_m = Vec3::Zero();         ///< IMU position, ENU
+  Vec3 velocity_m_s = Vec3::Zero();       ///< IMU velocity, ENU
+  Vec3 acceleration_m_s2 = Vec3::Zero();  ///< IMU acceleration, ENU (gravity not included)
+  double speed = 1.0;                     ///< dτ/dt: 1 moving, 0 still, in between on a ramp
 };
 
 /// The hand-held motion, fixed by a FlightPlan and a seed (its own random streams
