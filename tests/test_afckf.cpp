@@ -77,11 +77,11 @@ TEST_CASE("afckf: BROAD regression with default parameters", "[afckf][broad]") {
   // update), a fast translation (the low-passed accelerometer), a stationary magnet under
   // vigorous motion (the gate on the low-pass: 5.87 / 4.37 / 3.92 with the raw gate) and a
   // magnet attached 2 cm from the sensor.
-  test::check_broad_regression("afckf", {{"02_undisturbed_slow_rotation_B", 1.39, 1.34, 0.36},
-                                         {"07_undisturbed_fast_rotation_B", 2.58, 2.34, 1.09},
-                                         {"15_undisturbed_fast_translation_A", 2.93, 2.83, 0.75},
-                                         {"30_disturbed_stationary_magnet_C", 2.95, 2.19, 1.98},
-                                         {"33_disturbed_attached_magnet_2cm", 6.81, 6.75, 0.93}});
+  test::check_broad_regression("afckf", {{"02_undisturbed_slow_rotation_B", 1.40, 1.35, 0.37},
+                                         {"07_undisturbed_fast_rotation_B", 2.60, 2.34, 1.13},
+                                         {"15_undisturbed_fast_translation_A", 2.64, 2.56, 0.64},
+                                         {"30_disturbed_stationary_magnet_C", 2.94, 2.14, 2.01},
+                                         {"33_disturbed_attached_magnet_2cm", 6.81, 6.74, 0.99}});
 }
 
 TEST_CASE("afckf: the defaults meet their targets on all BROAD trials and the simulated flights",
@@ -169,11 +169,11 @@ TEST_CASE("afckf_paper: the registered filter is presets/afckf_paper.ini over th
   CHECK(d.acc_lowpass_tau_s > 0.0);
   CHECK(d.alignment_s > 0.0);
   CHECK(d.tilt_only_update == 1.0);
-  // The paper's own constants are mostly shared; alpha_mag (5) and omega_d (0.01) are ours
+  // The paper's own constants are mostly shared; alpha_mag (5) and omega_d (0.002) are ours
   // (docs/afckf.md).
   CHECK(p.beta == d.beta);
   CHECK(p.kappa_4 == d.kappa_4);
   CHECK(p.omega_d == 0.05);
-  CHECK(d.omega_d == 0.01);
+  CHECK(d.omega_d == 0.002);
   CHECK(p.alpha_mag == 3.0);
 }

@@ -72,13 +72,15 @@ struct AfckfParams {
 
   // ---- D: bias drift (eq. 40–42) ----
   /// ω_d (rad/s²), eq. 41–42 estimated rate of change of the gyro bias; ρ = √(3/4) ω_d is
-  /// the integral gain (rad/s² per unit gravity error). Default 0.01: with the gate testing
+  /// the integral gain (rad/s² per unit gravity error). Default 0.002: with the gate testing
   /// the low-pass (acc_lowpass_tau_s) the integral runs through motion too, where the
   /// low-pass's acceleration residual (≈ 0.03 rad for seconds) is indistinguishable from a
-  /// tilt error caused by a bias; at 0.01 such a residual held for 10 s winds up 0.15 °/s of
+  /// tilt error caused by a bias; at 0.002 such a residual held for 10 s winds up 0.03 °/s of
   /// false bias (0.75 °/s at the previous 0.05). A bias at rest is learnt by the rest detector
-  /// (rest_bias_tau_s) within seconds, so the integral only has to follow slow drift in motion.
-  double omega_d = 0.01;
+  /// (rest_bias_tau_s) within seconds, so the integral only has to follow slow drift in
+  /// motion. Of 0.05, 0.01 and 0.002, BROAD's motion classes held out one at a time chose
+  /// 0.002 on the other seven every time (docs/afckf.md).
+  double omega_d = 0.002;
 
   // ---- A: centrifugal model (eq. 13) ----
   /// ω₁ (m), eq. 13 x constant: a_C = ω_z² [ω₁, ω₂, 0]. For an IMU at lever arm r from the
