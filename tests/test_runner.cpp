@@ -1,6 +1,10 @@
 // Initialisation shared by every filter.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+#include <limits>
+
+#include "afckf/core/estimator.hpp"
 #include "afckf/core/metrics.hpp"
 #include "afckf/core/runner.hpp"
 #include "afckf/core/synthetic.hpp"
@@ -65,4 +69,39 @@ TEST_CASE("a reading whose squared norm overflows is not a direction: init first
   filter->reset(t.truth[0]);
   filter->update(t.samples[0]);
   CHECK(filter->attitude().angularDistance(t.truth[0]) < 1e-6);
+}
+
+TEST_CASE("step_seconds: 0 first, the stamp difference when usable, else the nominal step", "[runner][time]") {
+  const double nan = std::numeric_limits<double>::quiet_NaN(), nominal = 1.0 / 512.0;
+  CHECK(step_seconds(3.0, nan, nominal) == 0.0);                         // first after reset
+  CHECK(step_seconds(3.0, 2.99, nominal) == Approx(0.01).epsilon(1e-12));  // usable
+  CHECK(step_seconds(3.0, 3.0, nominal) == nominal);                     // repeated
+  CHECK(step_seconds(2.0, 3.0, nominal) == nominal);                     // backwards
+  CHECK(step_seconds(nan, 3.0, nominal) == nominal);                     // missing
+  CHECK(step_seconds(3.0 + 1.5 * kLongestStepSeconds, 3.0, nominal) == nominal);  // a gap
+  CHECK(step_seconds(3.0 + kLongestStepSeconds, 3.0, nominal) == Approx(kLongestStepSeconds));
+}
+
+TEST_CASE("a missing time stamp costs no gyro step: the sample after it gets its own step", "[runner][time]") {
+  // Gyro integration alone (the `gyro` filter) of a 15.5 rad/s spin at 512 Hz, the rate the
+  // damaged Bebop turns at: with exact stamps it follows the truth to rounding. Before the fix,
+  // a NaN stamp made the next sample the "first after reset" (dt = 0) and the estimate fell a
+  // whole step behind for good: 15.5 rad/s / 512 Hz = 1.73°.
+  SyntheticOptions o;
+  o.duration_s = 2.0;
+  o.rate_hz = 512.0;
+  o.with_mag = false;
+  o.body_rate_rad_s = [](double) { return Vec3(0.0, 0.0, 15.5); };
+  Trial t = make_synthetic_trial(o);
+  const FilterInfo& info = builtin_registry().get("gyro");
+  for (const std::size_t missing : {std::size_t{0}, std::size_t{1}, std::size_t{300}}) {
+    INFO("NaN stamp at sample " << missing);
+    Trial holed = t;
+    holed.samples[missing].t = std::numeric_limits<double>::quiet_NaN();
+    const auto est = run_filter(info, info.defaults(), holed, InitMode::kTruth);
+    // The last estimate: one step lost would be 1.73°; the nominal step equals the true one.
+    const double err_deg = rotation_angle(quat_multiply(quat_conjugate(est.back()), t.truth.back())) * kDegPerRad;
+    CHECK(err_deg < 1e-6);
+    CHECK(std::isfinite(err_deg));
+  }
 }

@@ -122,11 +122,19 @@ class FilterBase : public Estimator {
   void reset(const Quat& q0) final {
     state_ = State{};
     t_prev_s_ = std::numeric_limits<double>::quiet_NaN();
+    started_ = false;
     static_cast<Derived*>(this)->start(safe_normalized(q0, Quat::Identity()));
   }
   void update(const MargSample& sample) final {
-    const double dt = step_seconds(sample.t, t_prev_s_, nominal_dt_s_);
-    t_prev_s_ = sample.t;
+    // The first sample after reset gets 0 (the attitude given to reset is the attitude at that
+    // sample); every later one a step (step_seconds, the nominal one when there is no usable
+    // previous stamp). A missing stamp (NaN) moves the previous one on by the step taken, so
+    // the sample after it gets its own step rather than being taken for the first after reset:
+    // that lost a whole gyro step (1.8° at 15.5 rad/s and 512 Hz).
+    const double dt = started_ ? (std::isnan(t_prev_s_) ? nominal_dt_s_ : step_seconds(sample.t, t_prev_s_, nominal_dt_s_))
+                               : 0.0;
+    started_ = true;
+    t_prev_s_ = std::isfinite(sample.t) ? sample.t : t_prev_s_ + dt;
     static_cast<Derived*>(this)->step(sample, dt);
   }
   const Params& params() const { return params_; }
@@ -143,7 +151,8 @@ class FilterBase : public Estimator {
 
  private:
   double nominal_dt_s_;
-  double t_prev_s_ = std::numeric_limits<double>::quiet_NaN();
+  double t_prev_s_ = std::numeric_limits<double>::quiet_NaN();  ///< last usable stamp, or NaN
+  bool started_ = false;                                        ///< a sample since reset
 };
 
 }  // namespace afckf
