@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "afckf/core/metrics.hpp"
+#include "afckf/core/synthetic.hpp"
 
 using namespace afckf;
 
@@ -181,4 +182,28 @@ TEST_CASE("a zero or non-unit estimate fails; round-off within the tolerance is 
   const ErrorMetrics m = compute_metrics(trial_with_truth(truth), est);
   CHECK_FALSE(m.failed());
   CHECK(m.total_rmse_deg == Approx(0.0).margin(1e-9));
+}
+
+TEST_CASE("compute_metrics refuses a trial whose truth or eval flags do not match its samples", "[metrics]") {
+  // A hand-built trial: before the check, compute_metrics read truth[i] and eval[i] past the
+  // end of the shorter array (undefined behaviour, found by review); now it names both sizes.
+  SyntheticOptions o;
+  o.duration_s = 1.0;
+  o.rate_hz = 100.0;
+  const Trial good = make_synthetic_trial(o);
+  const std::vector<Quat> estimates(good.truth.begin(), good.truth.end());
+  CHECK(compute_metrics(good, estimates).total_rmse_deg == Approx(0.0).margin(1e-9));
+  Trial short_truth = good;
+  short_truth.truth.resize(good.size() / 2);
+  CHECK_THROWS_WITH(compute_metrics(short_truth, estimates),
+                    Catch::Contains(std::to_string(good.size() / 2) + " truth attitudes for " +
+                                    std::to_string(good.size()) + " samples"));
+  Trial short_eval = good;
+  short_eval.eval.assign(good.size() - 1, 1);
+  CHECK_THROWS_WITH(compute_metrics(short_eval, estimates),
+                    Catch::Contains(std::to_string(good.size() - 1) + " eval flags for " +
+                                    std::to_string(good.size()) + " samples"));
+  Trial full_eval = good;
+  full_eval.eval.assign(good.size(), 1);
+  CHECK_NOTHROW(compute_metrics(full_eval, estimates));
 }

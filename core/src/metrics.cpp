@@ -97,6 +97,7 @@ ErrorMetrics MetricsAccumulator::result() const {
 
 ErrorMetrics compute_metrics(const Trial& trial, const std::vector<Quat>& estimates) {
   if (!trial.has_truth()) throw std::invalid_argument(trial.name + ": no ground truth, cannot compute errors");
+  if (const std::string why = trial.size_problem(); !why.empty()) throw std::invalid_argument(why);
   if (estimates.size() != trial.size())
     throw std::invalid_argument(trial.name + ": " + std::to_string(estimates.size()) + " estimates for " +
                                 std::to_string(trial.size()) + " samples");

@@ -11,8 +11,8 @@ namespace afckf::tuning {
 
 double evaluate_trial(const FilterInfo& filter, const ParamSet& params, const Trial& trial, InitMode init,
                       Metric metric, const std::vector<double>& weights) {
-  if (!trial.has_truth() || trial.truth.size() != trial.samples.size())
-    throw Error(trial.name + ": no ground truth for every sample, cannot compute errors");
+  if (!trial.has_truth()) throw Error(trial.name + ": no ground truth, cannot compute errors");
+  if (const std::string why = trial.size_problem(); !why.empty()) throw Error(why);
   // The steps of run_filter + compute_metrics, streamed: no estimate vector.
   const auto estimator = filter.make(params, trial.sensor);
   estimator->reset(initial_attitude(trial, init));

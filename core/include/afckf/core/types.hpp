@@ -57,6 +57,18 @@ struct Trial {
   std::vector<std::pair<std::string, std::string>> metadata;
 
   bool has_truth() const { return !truth.empty(); }
+  /// Empty when the per-sample arrays agree: truth empty or one per sample, eval empty or one
+  /// per sample. Else what disagrees, naming the trial (what reads truth[i] or eval[i] checks
+  /// this first, so a hand-built trial cannot be read past its end).
+  std::string size_problem() const {
+    if (!truth.empty() && truth.size() != samples.size())
+      return name + ": " + std::to_string(truth.size()) + " truth attitudes for " + std::to_string(samples.size()) +
+             " samples";
+    if (!eval.empty() && eval.size() != samples.size())
+      return name + ": " + std::to_string(eval.size()) + " eval flags for " + std::to_string(samples.size()) +
+             " samples";
+    return {};
+  }
   std::size_t size() const { return samples.size(); }
   bool evaluated(std::size_t i) const { return eval.empty() || eval[i] != 0; }
 };
