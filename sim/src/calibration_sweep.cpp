@@ -149,7 +149,7 @@ SimulationOutput simulate_calibration_sweep(const SimulationConfig& config, std:
   Vec3 mag_held = Vec3::Zero();
   bool mag_pending = false;
   long next_mag = 0;  // index j of the next magnetometer instant j / mag_rate
-  double rate_z_sum = 0.0, tilt_sum = 0.0, tilt_max = 0.0, rate_max = 0.0;
+  KinematicStats stats;
   Vec3 walk_sum = Vec3::Zero();  // gyro bias random walk in the readings
 
   for (std::size_t k = 0; k < sample_count; ++k) {
@@ -179,11 +179,7 @@ SimulationOutput simulate_calibration_sweep(const SimulationConfig& config, std:
     out.position_m.push_back(imu_position - rotate_body_to_earth(m.attitude, truth.lever_arm_m));
     out.angular_rate_rad_s.push_back(m.rate_rad_s);
 
-    rate_z_sum += m.rate_rad_s.z();
-    rate_max = std::max(rate_max, m.rate_rad_s.norm());
-    const double tilt = std::acos(std::clamp(rotate_body_to_earth(m.attitude, Vec3::UnitZ()).z(), -1.0, 1.0));
-    tilt_sum += tilt;
-    tilt_max = std::max(tilt_max, tilt);
+    stats.add(m.attitude, m.rate_rad_s);
   }
 
   describe_sensors(config, truth, trial.sensor);
@@ -193,22 +189,11 @@ SimulationOutput simulate_calibration_sweep(const SimulationConfig& config, std:
   // with the motor field zero, and the sweep's statistics.
   const double samples = static_cast<double>(std::max<std::size_t>(sample_count, 1));
   auto& c = out.truth_constants;
-  c.emplace_back("seed", static_cast<double>(seed));
-  c.emplace_back("duration_s", static_cast<double>(sample_count) * imu_dt);
-  c.emplace_back("rotor_failure", 0.0);
-  append_sensor_constants(sensors, config, c);
-  add_vector(c, "mag_motor_field", Vec3::Zero(), "_uT");
-  add_vector(c, "mag_motor_coeff", Vec3::Zero(), "_uT_per_A");
-  c.emplace_back("motor_current_a", 0.0);
-  append_field_and_noise(truth, c);
-  c.emplace_back("mean_yaw_rate_rad_s", rate_z_sum / samples);       // body z rate, whole recording
-  c.emplace_back("mean_tilt_deg", tilt_sum / samples * kDegPerRad);  // body z from vertical
-  c.emplace_back("max_tilt_deg", tilt_max * kDegPerRad);
-  c.emplace_back("max_position_error_m", 0.0);  // the IMU is held exactly at its point
+  append_kinematic_truth(sensors, config, truth, seed, sample_count, imu_dt, stats, c);
   c.emplace_back("sweep_orientations", static_cast<double>(sweep.poses().size()));
   c.emplace_back("sweep_length_s", sweep.duration_s());
   c.emplace_back("sweep_max_turn_deg", sweep.max_turn_rad() * kDegPerRad);
-  c.emplace_back("sweep_max_rate_rad_s", rate_max);
+  c.emplace_back("sweep_max_rate_rad_s", stats.rate_max);
   // Mean of the gyro bias random walk over the readings: with gyro_offset (+ g-sensitivity at
   // the mean specific force) the constant bias a fit over the whole recording should find.
   add_vector(c, "gyro_bias_walk_mean", walk_sum / samples, "_rad_s");

@@ -267,7 +267,8 @@ SimulationOutput simulate_handheld(const SimulationConfig& config, std::uint64_t
   Vec3 mag_held = Vec3::Zero();
   bool mag_pending = false;
   long next_mag = 0;
-  double rate_z_sum = 0.0, tilt_sum = 0.0, tilt_max = 0.0, rate_max = 0.0, acc_max = 0.0, excursion_max = 0.0;
+  KinematicStats stats;
+  double acc_max = 0.0, excursion_max = 0.0;
   double rate_square_sum = 0.0, acc_square_sum = 0.0, stationary_field_max = 0.0;
   std::size_t moving = 0;
   Vec3 walk_sum = Vec3::Zero();
@@ -299,8 +300,7 @@ SimulationOutput simulate_handheld(const SimulationConfig& config, std::uint64_t
     out.position_m.push_back(h.position_m - rotate_body_to_earth(h.attitude, truth.lever_arm_m));
     out.angular_rate_rad_s.push_back(h.rate_rad_s);
 
-    rate_z_sum += h.rate_rad_s.z();
-    rate_max = std::max(rate_max, h.rate_rad_s.norm());
+    stats.add(h.attitude, h.rate_rad_s);
     acc_max = std::max(acc_max, h.acceleration_m_s2.norm());
     excursion_max = std::max(excursion_max, (h.position_m - motion.centre_m()).norm());
     if (h.speed > 0.0) {
@@ -308,9 +308,6 @@ SimulationOutput simulate_handheld(const SimulationConfig& config, std::uint64_t
       rate_square_sum += h.rate_rad_s.squaredNorm();
       acc_square_sum += h.acceleration_m_s2.squaredNorm();
     }
-    const double tilt = std::acos(std::clamp(rotate_body_to_earth(h.attitude, Vec3::UnitZ()).z(), -1.0, 1.0));
-    tilt_sum += tilt;
-    tilt_max = std::max(tilt_max, tilt);
   }
 
   describe_sensors(config, truth, trial.sensor);
@@ -319,21 +316,10 @@ SimulationOutput simulate_handheld(const SimulationConfig& config, std::uint64_t
   const double samples = static_cast<double>(std::max<std::size_t>(sample_count, 1));
   const double moving_samples = static_cast<double>(std::max<std::size_t>(moving, 1));
   auto& c = out.truth_constants;
-  c.emplace_back("seed", static_cast<double>(seed));
-  c.emplace_back("duration_s", static_cast<double>(sample_count) * imu_dt);
-  c.emplace_back("rotor_failure", 0.0);
-  append_sensor_constants(sensors, config, c);
-  add_vector(c, "mag_motor_field", Vec3::Zero(), "_uT");
-  add_vector(c, "mag_motor_coeff", Vec3::Zero(), "_uT_per_A");
-  c.emplace_back("motor_current_a", 0.0);
-  append_field_and_noise(truth, c);
-  c.emplace_back("mean_yaw_rate_rad_s", rate_z_sum / samples);  // body z rate, whole recording
-  c.emplace_back("mean_tilt_deg", tilt_sum / samples * kDegPerRad);
-  c.emplace_back("max_tilt_deg", tilt_max * kDegPerRad);
-  c.emplace_back("max_position_error_m", 0.0);  // the IMU follows its path exactly
+  append_kinematic_truth(sensors, config, truth, seed, sample_count, imu_dt, stats, c);
   c.emplace_back("handheld_rate_rms_rad_s", std::sqrt(rate_square_sum / moving_samples));
   c.emplace_back("handheld_acc_rms_m_s2", std::sqrt(acc_square_sum / moving_samples));
-  c.emplace_back("handheld_max_rate_rad_s", rate_max);
+  c.emplace_back("handheld_max_rate_rad_s", stats.rate_max);
   c.emplace_back("handheld_max_acc_m_s2", acc_max);
   c.emplace_back("handheld_max_excursion_m", excursion_max);
   add_vector(c, "handheld_translation_scale", motion.translation_scale(), "");

@@ -32,6 +32,24 @@ void append_sensor_constants(const SensorSuite& sensors, const SimulationConfig&
 /// Truth keys earth_field_{e,n,u}_uT, field_norm_uT and the per-sample noise sigmas.
 void append_field_and_noise(const SensorTruth& truth, TruthConstants& c);
 
+/// The motion statistics every kinematic scenario reports, one sample at a time.
+struct KinematicStats {
+  double rate_z_sum = 0.0;  ///< Σ body z rate, rad/s
+  double rate_max = 0.0;    ///< largest |ω|, rad/s
+  double tilt_sum = 0.0;    ///< Σ angle of body z from the vertical, rad
+  double tilt_max = 0.0;    ///< its largest value, rad
+  void add(const Quat& attitude, const Vec3& rate_rad_s);
+};
+
+/// The truth keys a kinematic scenario shares with the flights, so that FILE.truth.ini is a
+/// calibration file for the same sensor, in the flights' order: seed, duration_s,
+/// rotor_failure (0), the sensor constants, a zero motor field, the field and noise, then the
+/// statistics mean_yaw_rate_rad_s, mean_tilt_deg, max_tilt_deg over `sample_count` samples and
+/// max_position_error_m (0: the IMU follows its path exactly).
+void append_kinematic_truth(const SensorSuite& sensors, const SimulationConfig& config, const SensorTruth& truth,
+                            std::uint64_t seed, std::size_t sample_count, double imu_dt, const KinematicStats& stats,
+                            TruthConstants& c);
+
 /// Quintic rest-to-rest profile s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ and its derivatives in τ
 /// (τ clamped to [0, 1]).
 inline void quintic(double tau, double* s, double* ds, double* dds) {

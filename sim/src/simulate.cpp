@@ -96,6 +96,32 @@ void append_field_and_noise(const SensorTruth& truth, TruthConstants& c) {
   c.emplace_back("mag_noise_uT", truth.mag_noise_uT);
 }
 
+void KinematicStats::add(const Quat& attitude, const Vec3& rate_rad_s) {
+  rate_z_sum += rate_rad_s.z();
+  rate_max = std::max(rate_max, rate_rad_s.norm());
+  const double tilt = std::acos(std::clamp(rotate_body_to_earth(attitude, Vec3::UnitZ()).z(), -1.0, 1.0));
+  tilt_sum += tilt;
+  tilt_max = std::max(tilt_max, tilt);
+}
+
+void append_kinematic_truth(const SensorSuite& sensors, const SimulationConfig& config, const SensorTruth& truth,
+                            std::uint64_t seed, std::size_t sample_count, double imu_dt, const KinematicStats& stats,
+                            TruthConstants& c) {
+  const double samples = static_cast<double>(std::max<std::size_t>(sample_count, 1));
+  c.emplace_back("seed", static_cast<double>(seed));
+  c.emplace_back("duration_s", static_cast<double>(sample_count) * imu_dt);
+  c.emplace_back("rotor_failure", 0.0);
+  append_sensor_constants(sensors, config, c);
+  add_vector(c, "mag_motor_field", Vec3::Zero(), "_uT");
+  add_vector(c, "mag_motor_coeff", Vec3::Zero(), "_uT_per_A");
+  c.emplace_back("motor_current_a", 0.0);
+  append_field_and_noise(truth, c);
+  c.emplace_back("mean_yaw_rate_rad_s", stats.rate_z_sum / samples);       // body z rate, whole recording
+  c.emplace_back("mean_tilt_deg", stats.tilt_sum / samples * kDegPerRad);  // body z from vertical
+  c.emplace_back("max_tilt_deg", stats.tilt_max * kDegPerRad);
+  c.emplace_back("max_position_error_m", 0.0);  // the IMU follows its path exactly
+}
+
 }  // namespace detail
 
 SimulationOutput simulate(const SimulationConfig& config, std::uint64_t seed) {
