@@ -12,6 +12,7 @@
 #include "afckf/filters/builtin.hpp"
 #include "afckf/sim/simulator.hpp"
 #include "trial_source.hpp"
+#include "test_support.hpp"
 
 using namespace afckf;
 using namespace afckf::sim;
@@ -112,14 +113,7 @@ TEST_CASE("handheld: same seed bitwise the same; another seed, or intensity, mov
   const auto a = simulate("handheld", 4, keys);
   const auto b = simulate("handheld", 4, keys);
   REQUIRE(a.trial.size() == b.trial.size());
-  bool same = true;
-  for (std::size_t i = 0; i < a.trial.size(); ++i) {
-    const auto& x = a.trial.samples[i];
-    const auto& y = b.trial.samples[i];
-    same = same && x.t == y.t && x.gyr == y.gyr && x.acc == y.acc && x.mag == y.mag && x.mag_fresh == y.mag_fresh &&
-           a.trial.truth[i].coeffs() == b.trial.truth[i].coeffs();
-  }
-  CHECK(same);
+  CHECK(test::same_recording(a.trial, b.trial));
   CHECK(format_truth_ini(a, "x") == format_truth_ini(b, "x"));
   const auto c = simulate("handheld", 5, keys);
   CHECK(c.trial.samples[1000].gyr != a.trial.samples[1000].gyr);

@@ -9,6 +9,7 @@
 #include "afckf/sim/sensors.hpp"
 #include "afckf/sim/simulator.hpp"
 #include "afckf/sim/vehicle.hpp"
+#include "test_support.hpp"
 
 using namespace afckf;
 using namespace afckf::sim;
@@ -265,15 +266,7 @@ TEST_CASE("sensors: a simulated flight read back through the CSV reader equals t
   const Trial back = parse_csv_trial(format_csv_trial(t), "sim.csv");
   REQUIRE(back.size() == t.size());
   REQUIRE(back.truth.size() == t.truth.size());
-  for (std::size_t i = 0; i < t.size(); ++i) {
-    const auto &x = t.samples[i], &y = back.samples[i];
-    REQUIRE(x.t == y.t);
-    REQUIRE(x.gyr == y.gyr);
-    REQUIRE(x.acc == y.acc);
-    REQUIRE(x.mag == y.mag);
-    REQUIRE(x.mag_fresh == y.mag_fresh);
-    REQUIRE(t.truth[i].coeffs() == back.truth[i].coeffs());
-  }
+  CHECK(test::same_recording(t, back));
   CHECK(back.eval == t.eval);
   CHECK(std::count(t.eval.begin(), t.eval.end(), 0) == 512);
   const SensorDescription &d = t.sensor, &e = back.sensor;

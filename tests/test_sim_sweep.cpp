@@ -12,6 +12,7 @@
 #include "afckf/core/calibration.hpp"
 #include "afckf/identification/identification.hpp"
 #include "afckf/sim/simulator.hpp"
+#include "test_support.hpp"
 
 using namespace afckf;
 using namespace afckf::sim;
@@ -118,14 +119,7 @@ TEST_CASE("sweep: same seed, bitwise the same recording", "[sim][sweep]") {
   const auto a = simulate("calibration-sweep", 7, {{"sensor_preset", "uncalibrated"}, {"duration_s", "30"}});
   const auto b = simulate("calibration-sweep", 7, {{"sensor_preset", "uncalibrated"}, {"duration_s", "30"}});
   REQUIRE(a.trial.size() == b.trial.size());
-  bool same = true;
-  for (std::size_t i = 0; i < a.trial.size(); ++i) {
-    const auto& x = a.trial.samples[i];
-    const auto& y = b.trial.samples[i];
-    same = same && x.t == y.t && x.gyr == y.gyr && x.acc == y.acc && x.mag == y.mag && x.mag_fresh == y.mag_fresh &&
-           a.trial.truth[i].coeffs() == b.trial.truth[i].coeffs();
-  }
-  CHECK(same);
+  CHECK(test::same_recording(a.trial, b.trial));
   CHECK(format_truth_ini(a, "x") == format_truth_ini(b, "x"));
 }
 

@@ -11,6 +11,8 @@
 #include <sstream>
 #include <string>
 
+#include "afckf/core/types.hpp"
+
 namespace afckf::test {
 
 /// The `shared` folder beside the repository's folder, or $AFCKF_SHARED_DIR.
@@ -113,5 +115,18 @@ inline CliRun run_shell(const std::string& command) {
 
 /// Runs the built `afckf` binary (AFCKF_CLI_PATH) with `args` through the shell.
 inline CliRun run_cli(const std::string& args) { return run_shell(std::string(AFCKF_CLI_PATH) + " " + args); }
+
+/// True when two recordings hold bitwise the same samples (t, gyr, acc, mag, mag_fresh) and
+/// truth attitudes: what "same seed, same file" and a lossless round trip promise.
+inline bool same_recording(const Trial& a, const Trial& b) {
+  if (a.size() != b.size() || a.truth.size() != b.truth.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const MargSample &x = a.samples[i], &y = b.samples[i];
+    if (!(x.t == y.t && x.gyr == y.gyr && x.acc == y.acc && x.mag == y.mag && x.mag_fresh == y.mag_fresh)) return false;
+  }
+  for (std::size_t i = 0; i < a.truth.size(); ++i)
+    if (a.truth[i].coeffs() != b.truth[i].coeffs()) return false;
+  return true;
+}
 
 }  // namespace afckf::test
