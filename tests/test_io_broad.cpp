@@ -68,6 +68,16 @@ void put(hid_t loc, const char* name, const std::vector<double>& data, hsize_t r
   H5Sclose(space);
 }
 
+/// Dataset imu_gyr of doubles over `space` with creation list `create` (a layout under test),
+/// created and never written; closes all three handles.
+void create_unwritten_gyr(hid_t f, hid_t space, hid_t create) {
+  const hid_t ds = H5Dcreate2(f, "imu_gyr", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, create, H5P_DEFAULT);
+  REQUIRE(ds >= 0);
+  H5Dclose(ds);
+  H5Pclose(create);
+  H5Sclose(space);
+}
+
 constexpr hsize_t kRows = 10;
 /// The values of a valid 10-row trial: IMU rows (0, 0, 9.81), identity quaternions, moving.
 std::vector<double> imu_rows() {
@@ -322,12 +332,7 @@ TEST_CASE("BROAD reader reads only the given file: external links and storage, v
                          REQUIRE(H5Pset_external(create, secret.c_str(), 0, 8 * 3 * kRows) >= 0);
                          const hsize_t dims[2] = {kRows, 3};
                          const hid_t space = H5Screate_simple(2, dims, nullptr);
-                         const hid_t ds = H5Dcreate2(f, "imu_gyr", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, create,
-                                                     H5P_DEFAULT);
-                         REQUIRE(ds >= 0);
-                         H5Dclose(ds);
-                         H5Sclose(space);
-                         H5Pclose(create);
+                         create_unwritten_gyr(f, space, create);
                        }),
           "stores its values in external file '" + secret + "'");
   refused(crafted_file(dir, "vds", {"imu_gyr"},
@@ -336,12 +341,7 @@ TEST_CASE("BROAD reader reads only the given file: external links and storage, v
                          const hid_t space = H5Screate_simple(2, dims, nullptr);
                          const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
                          REQUIRE(H5Pset_virtual(create, space, donor.c_str(), "/imu_gyr", space) >= 0);
-                         const hid_t ds = H5Dcreate2(f, "imu_gyr", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, create,
-                                                     H5P_DEFAULT);
-                         REQUIRE(ds >= 0);
-                         H5Dclose(ds);
-                         H5Pclose(create);
-                         H5Sclose(space);
+                         create_unwritten_gyr(f, space, create);
                        }),
           "is a virtual dataset");
   refused(crafted_file(dir, "soft_out", {"imu_gyr"},
@@ -390,11 +390,7 @@ TEST_CASE("BROAD reader reads only regular files: a FIFO, a directory and a devi
     REQUIRE(H5Sselect_hyperslab(space, H5S_SELECT_SET, start, stride, count, block) >= 0);
     const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
     REQUIRE(H5Pset_virtual(create, space, fifo.c_str(), "/imu_gyr", space) >= 0);
-    const hid_t ds = H5Dcreate2(f, "imu_gyr", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, create, H5P_DEFAULT);
-    REQUIRE(ds >= 0);
-    H5Dclose(ds);
-    H5Pclose(create);
-    H5Sclose(space);
+    create_unwritten_gyr(f, space, create);
   });
   CHECK_THROWS_WITH(read_trial(unlimited), Catch::Contains(unlimited + ": dataset 'imu_gyr' is a virtual dataset"));
   done = true;
@@ -430,11 +426,7 @@ TEST_CASE("BROAD reader refuses a dataset created but never (fully) written inst
     const hid_t space = H5Screate_simple(2, dims, max);
     const hid_t create = H5Pcreate(H5P_DATASET_CREATE);
     REQUIRE(H5Pset_chunk(create, 2, chunk) >= 0);
-    const hid_t ds = H5Dcreate2(f, "imu_gyr", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, create, H5P_DEFAULT);
-    REQUIRE(ds >= 0);
-    H5Dclose(ds);
-    H5Pclose(create);
-    H5Sclose(space);
+    create_unwritten_gyr(f, space, create);
   });
   CHECK_THROWS_WITH(read_trial(huge_chunks), Catch::Contains(huge_chunks + ": dataset 'imu_gyr' has chunks of "
                                                                            "4194304x3 values, over 67108864 bytes"));
