@@ -177,3 +177,27 @@ TEST_CASE("afckf_paper: the registered filter is presets/afckf_paper.ini over th
   CHECK(d.omega_d == 0.002);
   CHECK(p.alpha_mag == 3.0);
 }
+
+TEST_CASE("afckf: the norm_error diagnostic is |a_cor| - 1 of the sample just filtered", "[afckf]") {
+  // A closed-form case: at rest with ω₁ = ω₂ = 0, â_cor = a/|g|, so a specific force of
+  // 1.05 g reads ξ = 0.05 (eq. 36). (A change of the gate once dropped the line that keeps
+  // â_cor for the diagnostics, and the trace read 0 on every sample.)
+  SensorDescription sensor;
+  sensor.imu_rate_hz = 100.0;
+  Afckf filter(AfckfParams{}, sensor);
+  filter.reset(Quat::Identity());
+  const auto signals = filter.diagnostic_signals();
+  std::size_t index = signals.size();
+  for (std::size_t i = 0; i < signals.size(); ++i)
+    if (std::string(signals[i].name) == "norm_error") index = i;
+  REQUIRE(index < signals.size());
+  std::vector<double> values(signals.size());
+  for (int k = 0; k < 3; ++k) {
+    MargSample s;
+    s.t = 0.01 * k;
+    s.acc = Vec3(0.0, 0.0, 1.05 * sensor.gravity_m_s2);
+    filter.update(s);
+  }
+  filter.read_diagnostics(values);
+  CHECK(values[index] == Approx(0.05).epsilon(1e-9));
+}

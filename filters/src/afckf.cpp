@@ -82,6 +82,7 @@ void Afckf::step(const MargSample& sample, double dt) {
   if (acc_usable) {
     a_cor =
         parts::corrected_accelerometer(sample.acc, rate.z(), params_.omega_1_m, params_.omega_2_m, inv_gravity_m_s2_);
+    last.acc_corrected = a_cor;  // ξ is derived from it when read
     // Extension: B and D use the low-pass, which sees every sample. While aligning its gain
     // is at least 1/n (n the samples since reset): the low-pass starts as the running mean of
     // the samples so far, not as the first sample with a weight that decays over τ.
@@ -109,8 +110,7 @@ void Afckf::step(const MargSample& sample, double dt) {
   // raw norm does not measure: under sustained hand-held motion the raw norm is off by more
   // than λ_a almost always (the tilt then ran on the gyro alone for tens of seconds), while
   // accelerations of a bounded motion average out of the low-pass (docs/afckf.md).
-  const bool gate_passed = acc_usable && acc_measured.allFinite() && gate_.open(acc_measured);
-  use_acc = gate_passed;
+  use_acc = acc_usable && acc_measured.allFinite() && gate_.open(acc_measured);
   last.acc_measured = use_acc ? acc_measured : Vec3::Zero();
   last.norm_test_passed = use_acc;
   // Hold time (gate_hold_s): the gate opens once the norm test has held that long.
@@ -406,8 +406,8 @@ std::vector<ParamField<AfckfParams>> afckf_fields() {
       real_param(&P::kappa_reference_rate_hz, "kappa_reference_rate_hz", 0.0, 1000.0, S::kLinear, "Hz",
                  "extension E: magnetometer rate the kappa_i are per sample of (0: paper, any rate)", false),
       real_param(&P::alignment_s, "alignment_s", 0.0, 30.0, S::kLinear, "s",
-                 "extension: start-up time in which P is held at P0, the low-pass and yaw start as running means "
-                 "and no bias is integrated (0: paper)"),
+                 "extension: start-up time in which P is held at P0, the low-pass starts as a running mean, tilt "
+                 "corrections turn the heading with them and no bias is integrated (0: paper)"),
       switch_param(&P::use_magnetometer, "use_magnetometer",
                    "false: yaw from the gyro alone, as without a magnetometer"),
   };
