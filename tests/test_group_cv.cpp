@@ -213,8 +213,8 @@ TEST_CASE("group cv: aggregate_errors on hand-computed numbers", "[group_cv][tun
   // trials falls, the mean over groups does not move.
   CHECK(aggregate_errors({1, 1, 1, 3}, {0, 0, 0, 1}, 2, Aggregate::kTrials) == 1.5);
   CHECK(aggregate_errors({1, 1, 1, 3}, {0, 0, 0, 1}, 2, Aggregate::kGroups) == 2.0);
-  CHECK_THROWS_WITH(aggregate_errors(errors, {0, 0, 1}, 3, Aggregate::kGroups), Catch::Contains("4 errors but 3"));
-  CHECK_THROWS_WITH(aggregate_errors(errors, group_of, 4, Aggregate::kGroups), Catch::Contains("group 3 has no trial"));
+  CHECK_THROWS_WITH(aggregate_errors(errors, {0, 0, 1}, 3, Aggregate::kGroups), Catch::Contains("4 values but 3"));
+  CHECK_THROWS_WITH(aggregate_errors(errors, group_of, 4, Aggregate::kGroups), Catch::Contains("group 3 has no value"));
   CHECK_THROWS_WITH(aggregate_errors(errors, {0, 0, 1, 5}, 3, Aggregate::kGroups), Catch::Contains("out of range"));
 
   CHECK(parse_aggregate("worst-group") == Aggregate::kWorstGroup);

@@ -11,6 +11,7 @@
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/text.hpp"
+#include "afckf/tuning/objective.hpp"
 #include "broad.hpp"
 
 namespace fs = std::filesystem;
@@ -143,46 +144,46 @@ GroupView group_view(const std::string& caption, const std::vector<std::string>&
   for (const auto& row : values)
     if (row.size() != columns.size()) throw Error("group_view: a row has not one value per column");
   std::vector<std::string> names;  // in the order of their first trial
-  for (const auto& g : groups)
+  std::vector<std::size_t> group_of;
+  for (const auto& g : groups) {
     if (!contains(names, g)) names.push_back(g);
+    group_of.push_back(static_cast<std::size_t>(std::find(names.begin(), names.end(), g) - names.begin()));
+  }
   const std::size_t n_cols = columns.size();
+  std::vector<tuning::GroupMeans> by_column;  // one summary per column
+  for (std::size_t c = 0; c < n_cols; ++c) {
+    std::vector<double> column;
+    for (const auto& row : values) column.push_back(row[c]);
+    by_column.push_back(tuning::group_means(column, group_of, names.size()));
+  }
 
   GroupView view;
   view.table.caption = caption;
   view.table.columns = {"group (trials)"};
   view.table.columns.insert(view.table.columns.end(), columns.begin(), columns.end());
-  std::vector<double> over_groups(n_cols, 0.0), worst(n_cols, 0.0), over_trials(n_cols, 0.0);
+  std::vector<double> over_groups(n_cols), worst(n_cols), over_trials(n_cols);
   view.worst_group.assign(n_cols, {});
+  for (std::size_t c = 0; c < n_cols; ++c) {
+    over_groups[c] = by_column[c].over_groups;
+    over_trials[c] = by_column[c].over_values;
+    worst[c] = by_column[c].of_group[by_column[c].worst];
+    view.worst_group[c] = names[by_column[c].worst];
+  }
   nlohmann::json doc;
   doc["columns"] = columns;
   doc["groups"] = nlohmann::json::array();
   for (std::size_t g = 0; g < names.size(); ++g) {
-    std::vector<double> mean(n_cols, 0.0);
+    std::vector<double> mean(n_cols);
     std::vector<std::string> members;
-    for (std::size_t t = 0; t < trial_names.size(); ++t) {
-      if (groups[t] != names[g]) continue;
-      members.push_back(trial_names[t]);
-      for (std::size_t c = 0; c < n_cols; ++c) mean[c] += values[t][c];
-    }
+    for (std::size_t t = 0; t < trial_names.size(); ++t)
+      if (group_of[t] == g) members.push_back(trial_names[t]);
     nlohmann::json entry{{"name", names[g]}, {"trials", members}, {"mean", nlohmann::json::object()}};
     for (std::size_t c = 0; c < n_cols; ++c) {
-      mean[c] /= static_cast<double>(members.size());
-      over_groups[c] += mean[c];
-      // Strictly larger: ties keep the earlier group. A NaN mean (a failed run) makes the
-      // worst group that group, so a failure is never hidden behind a finite maximum.
-      if (g == 0 || (!std::isnan(worst[c]) && (std::isnan(mean[c]) || mean[c] > worst[c]))) {
-        worst[c] = mean[c];
-        view.worst_group[c] = names[g];
-      }
+      mean[c] = by_column[c].of_group[g];
       entry["mean"][columns[c]] = std::isnan(mean[c]) ? nlohmann::json() : nlohmann::json(mean[c]);
     }
     doc["groups"].push_back(entry);
     view.table.rows.emplace_back(names[g] + " (" + std::to_string(members.size()) + ")", mean);
-  }
-  for (std::size_t c = 0; c < n_cols; ++c) {
-    over_groups[c] /= static_cast<double>(names.size());
-    for (std::size_t t = 0; t < trial_names.size(); ++t) over_trials[c] += values[t][c];
-    over_trials[c] /= static_cast<double>(trial_names.size());
   }
   view.table.rows.emplace_back("mean over " + std::to_string(names.size()) + " groups", over_groups);
   view.table.rows.emplace_back("worst group", worst);

@@ -43,6 +43,34 @@ Aggregate parse_aggregate(const std::string& text) {
   throw Error("--aggregate '" + text + "': expected trials, groups or worst-group");
 }
 
+GroupMeans group_means(const std::vector<double>& values, const std::vector<std::size_t>& group_of,
+                       std::size_t groups) {
+  if (values.empty()) throw Error("group_means: no values");
+  if (group_of.size() != values.size())
+    throw Error("group_means: " + std::to_string(values.size()) + " values but " + std::to_string(group_of.size()) +
+                " group indices");
+  GroupMeans m;
+  m.of_group.assign(groups, 0.0);
+  std::vector<std::size_t> count(groups, 0);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (group_of[i] >= groups) throw Error("group_means: group index out of range");
+    m.of_group[group_of[i]] += values[i];
+    ++count[group_of[i]];
+    m.over_values += values[i];
+  }
+  m.over_values /= static_cast<double>(values.size());
+  for (std::size_t g = 0; g < groups; ++g) {
+    if (count[g] == 0) throw Error("group_means: group " + std::to_string(g) + " has no value");
+    double& mean = m.of_group[g];
+    mean /= static_cast<double>(count[g]);
+    m.over_groups += mean;
+    const double worst = m.of_group[m.worst];
+    if (g > 0 && !std::isnan(worst) && (std::isnan(mean) || mean > worst)) m.worst = g;
+  }
+  m.over_groups /= static_cast<double>(groups);
+  return m;
+}
+
 double aggregate_errors(const std::vector<double>& errors, const std::vector<std::size_t>& group_of, std::size_t groups,
                         Aggregate aggregate) {
   if (errors.empty()) throw Error("aggregate_errors: no errors");
@@ -51,24 +79,8 @@ double aggregate_errors(const std::vector<double>& errors, const std::vector<std
     for (double e : errors) sum += e;
     return sum / static_cast<double>(errors.size());
   }
-  if (group_of.size() != errors.size())
-    throw Error("aggregate_errors: " + std::to_string(errors.size()) + " errors but " +
-                std::to_string(group_of.size()) + " group indices");
-  std::vector<double> sum(groups, 0.0);
-  std::vector<std::size_t> count(groups, 0);
-  for (std::size_t i = 0; i < errors.size(); ++i) {
-    if (group_of[i] >= groups) throw Error("aggregate_errors: group index out of range");
-    sum[group_of[i]] += errors[i];
-    ++count[group_of[i]];
-  }
-  double total = 0.0, worst = 0.0;
-  for (std::size_t g = 0; g < groups; ++g) {
-    if (count[g] == 0) throw Error("aggregate_errors: group " + std::to_string(g) + " has no trial");
-    const double mean = sum[g] / static_cast<double>(count[g]);
-    total += mean;
-    worst = g == 0 ? mean : std::max(worst, mean);
-  }
-  return aggregate == Aggregate::kGroups ? total / static_cast<double>(groups) : worst;
+  const GroupMeans m = group_means(errors, group_of, groups);
+  return aggregate == Aggregate::kGroups ? m.over_groups : m.of_group[m.worst];
 }
 
 std::vector<double> ObjectiveOptions::effective_weights() const {

@@ -331,21 +331,10 @@ GroupCrossValidation cross_validate_groups(const FilterInfo& filter, const std::
       if (on_fold_done) on_fold_done(g + 1, cv.groups.size(), cv.groups[g], cv.runs.back());
     }
   }
+  const std::vector<std::size_t> index = cv.group_indices();
   auto means = [&](const std::vector<double>& col) {
-    GroupCrossValidation::Means m;
-    for (double v : col) m.trials += v;
-    m.trials /= static_cast<double>(col.size());
-    for (std::size_t g = 0; g < cv.groups.size(); ++g) {
-      const double mean = cv.group_mean(col, g);
-      m.groups += mean;
-      // A failed group (NaN) makes the worst no number, and stays it.
-      if (g == 0 || (!std::isnan(m.worst) && (std::isnan(mean) || mean > m.worst))) {
-        m.worst = mean;
-        m.worst_group = cv.groups[g];
-      }
-    }
-    m.groups /= static_cast<double>(cv.groups.size());
-    return m;
+    const GroupMeans g = group_means(col, index, cv.groups.size());
+    return GroupCrossValidation::Means{g.over_values, g.over_groups, g.of_group[g.worst], cv.groups[g.worst]};
   };
   cv.defaults_means = means(cv.defaults);
   cv.in_sample_means = means(cv.in_sample);
@@ -353,15 +342,15 @@ GroupCrossValidation cross_validate_groups(const FilterInfo& filter, const std::
   return cv;
 }
 
+std::vector<std::size_t> GroupCrossValidation::group_indices() const {
+  std::vector<std::size_t> index;
+  for (const auto& name : trial_group)
+    index.push_back(static_cast<std::size_t>(std::find(groups.begin(), groups.end(), name) - groups.begin()));
+  return index;
+}
+
 double GroupCrossValidation::group_mean(const std::vector<double>& column, std::size_t g) const {
-  double sum = 0.0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < trials.size(); ++i)
-    if (trial_group[i] == groups.at(g)) {
-      sum += column.at(i);
-      ++n;
-    }
-  return sum / static_cast<double>(n);
+  return group_means(column, group_indices(), groups.size()).of_group.at(g);
 }
 
 double GroupCrossValidation::ratio() const { return out_of_group_means.trials / in_sample_means.trials; }

@@ -86,6 +86,22 @@ struct Evaluation {
   std::vector<double> per_trial;  ///< weighted error per trial (empty when invalid)
 };
 
+/// Values summarised by group: each group's mean, the mean of those (each group weighs the
+/// same), the mean over all values, and the group with the largest mean. A NaN value (a
+/// failed run) makes its group's mean NaN and that group the worst, so a failure is never
+/// hidden behind a finite maximum; ties keep the earlier group.
+struct GroupMeans {
+  std::vector<double> of_group;  ///< mean of each group, by index
+  double over_groups = 0.0;      ///< mean of of_group
+  double over_values = 0.0;      ///< mean of all values
+  std::size_t worst = 0;         ///< index of the largest group mean
+};
+/// The GroupMeans of `values` (value i in group `group_of[i]`, groups numbered 0..G-1),
+/// summed in index order (bitwise reproducible). Throws afckf::Error when there is no value,
+/// the sizes differ, a group index is out of range or a group is empty.
+GroupMeans group_means(const std::vector<double>& values, const std::vector<std::size_t>& group_of,
+                       std::size_t groups);
+
 /// The aggregate of per-trial errors `errors` (trial i in group `group_of[i]`, groups
 /// numbered 0..G-1): the mean over trials, over group means, or the largest group mean.
 /// Groups and trials are summed in index order (bitwise reproducible). The errors are

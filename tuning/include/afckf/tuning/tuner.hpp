@@ -177,6 +177,8 @@ struct GroupCrossValidation {
   double group_ratio() const;
   /// Mean of `column` (defaults, in_sample or out_of_group) over group g's trials.
   double group_mean(const std::vector<double>& column, std::size_t g) const;
+  /// The index in `groups` of each trial's group.
+  std::vector<std::size_t> group_indices() const;
   /// Markdown: the means and their ratio, one row per group, and the free parameters each
   /// held-out run chose next to the in-sample ones.
   std::string report() const;
