@@ -15,6 +15,7 @@ add_executable(afckf_tests
   test_metrics.cpp
   test_runner.cpp
   test_conformance.cpp
+  test_contract.cpp
   test_reference_filters.cpp
   test_valenti.cpp
   test_roetenberg.cpp

@@ -19,8 +19,8 @@ namespace afckf::test {
 class NanFrom final : public Estimator {
  public:
   NanFrom(std::unique_ptr<Estimator> inner, std::size_t nan_from) : inner_(std::move(inner)), nan_from_(nan_from) {}
-  void reset(const Quat& q0) override {
-    inner_->reset(q0);
+  void reset(const Quat& q0, Start start) override {
+    inner_->reset(q0, start);
     updates_ = 0;
   }
   void update(const MargSample& sample) override {

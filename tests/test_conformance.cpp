@@ -237,7 +237,7 @@ TEST_CASE("conformance: tracing changes no estimate", "[conformance]") {
   const auto plain = run_filter(info, info.defaults(), trial, InitMode::kTruth);
   auto est = info.make(info.defaults(), trial.sensor);
   DiagnosticTrace trace;
-  const auto traced = run_estimator(*est, trial, trial.truth.front(), trace);
+  const auto traced = run_estimator(*est, trial, trial.truth.front(), Start::kGiven, trace);
   CHECK(bitwise_equal(plain, traced));
   CHECK(trace.values.size() == trace.signals.size() * trial.size());
 }
@@ -379,7 +379,7 @@ TEST_CASE("conformance: one 1e300 rad/s gyro sample leaves every diagnostic fini
   spiked.samples[500].gyr = Vec3(1e300, 0.0, 0.0);
   auto est = info.make(info.defaults(), spiked.sensor);
   DiagnosticTrace trace;
-  const auto estimates = run_estimator(*est, spiked, spiked.truth.front(), trace);
+  const auto estimates = run_estimator(*est, spiked, spiked.truth.front(), Start::kGiven, trace);
   const auto bad = std::find_if(trace.values.begin(), trace.values.end(), [](double v) { return !std::isfinite(v); });
   if (bad != trace.values.end()) {
     const auto at = static_cast<std::size_t>(bad - trace.values.begin());

@@ -347,7 +347,8 @@ AllocationCounts count_update_allocations(Estimator& estimator, const Trial& tri
 /// per step, its pointer published so the allocation cannot be optimised away).
 class GrowingHistoryEstimator final : public Estimator {
  public:
-  void reset(const Quat& q0) override {
+  using Estimator::reset;
+  void reset(const Quat& q0, Start) override {
     attitude_ = q0;
     history_ = {};
   }
@@ -361,7 +362,8 @@ class GrowingHistoryEstimator final : public Estimator {
 
 class DynamicVectorEstimator final : public Estimator {
  public:
-  void reset(const Quat& q0) override { attitude_ = q0; }
+  using Estimator::reset;
+  void reset(const Quat& q0, Start) override { attitude_ = q0; }
   void update(const MargSample& sample) override {
     const Eigen::VectorXd readings = Eigen::VectorXd::Constant(3, sample.t);
     g_escape = const_cast<double*>(readings.data());

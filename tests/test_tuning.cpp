@@ -194,7 +194,7 @@ TEST_CASE("tuning: an invalid parameter combination gets the finite penalty", "[
 
   // A non-finite metric is penalised too: an estimator that outputs NaN.
   struct NanEstimator final : Estimator {
-    void reset(const Quat&) override {}
+    void reset(const Quat&, Start) override {}
     void update(const MargSample&) override {}
     Quat attitude() const override { return Quat(std::nan(""), 0, 0, 0); }
   };
@@ -382,7 +382,7 @@ TEST_CASE("tuning: discrete parameters stay fixed unless freed, and are then rou
   // optimum is known, so the search can be checked against it.
   struct Fixed final : Estimator {
     explicit Fixed(double angle) : q(quat_from_euler(angle, 0, 0)) {}
-    void reset(const Quat&) override {}
+    void reset(const Quat&, Start) override {}
     void update(const MargSample&) override {}
     Quat attitude() const override { return q; }
     Quat q;

@@ -210,7 +210,7 @@ TEST_CASE("vqf: the 6D output never sees the magnetometer, and use_magnetometer 
   CHECK(heading_error_deg(a.attitude_6d(), with_mag.truth.back()) > 35.0);
 }
 
-TEST_CASE("vqf: the paper's start takes the first samples; start_settled keeps q0 through a bad first sample",
+TEST_CASE("vqf: an estimated start takes the first samples (the paper); a given one keeps q0 through a bad first sample",
           "[vqf]") {
   SyntheticOptions o = base_options(2.0);
   o.gyro_noise_rad_s = o.acc_noise_m_s2 = o.mag_noise_uT = 0.0;
@@ -223,12 +223,10 @@ TEST_CASE("vqf: the paper's start takes the first samples; start_settled keeps q
   const Vec3 field_body = trial.samples[0].mag;
   trial.samples[0].mag = rotate_earth_to_body(q0, quat_exp(Vec3(0, 0, 30.0 * kRadPerDeg)) * (q0 * field_body));
 
-  VqfParams settled_params;
-  settled_params.start_settled = true;
-  Vqf settled(settled_params, trial.sensor);
+  Vqf settled(VqfParams{}, trial.sensor);
   Vqf unsettled(VqfParams{}, trial.sensor);
-  settled.reset(q0);
-  unsettled.reset(q0);
+  settled.reset(q0, Start::kGiven);
+  unsettled.reset(q0, Start::kEstimated);
   settled.update(trial.samples[0]);
   unsettled.update(trial.samples[0]);
   const BroadErrors e_settled = broad_errors(settled.attitude(), trial.truth[0]);
@@ -272,15 +270,16 @@ TEST_CASE("vqf: on BROAD every trial is within 0.3 deg of the reference implemen
   };
   if (!require_broad_data()) return;
   const FilterInfo& info = builtin_registry().get("vqf");
-  ParamSet settled = info.defaults();
-  settled.set("start_settled", 1.0);
   double sum_default = 0.0, sum_settled = 0.0, sum_reference = 0.0;
   for (const auto& [stem, reference_deg] : reference) {
     INFO(stem);
     const Trial t = read_trial(broad_trial(stem));
     const double by_default =
         compute_metrics(t, run_filter(info, info.defaults(), t, InitMode::kFirstSample)).total_rmse_deg;
-    const double by_settled = compute_metrics(t, run_filter(info, settled, t, InitMode::kFirstSample)).total_rmse_deg;
+    const auto estimator = info.make(info.defaults(), t.sensor);
+    const double by_settled =
+        compute_metrics(t, run_estimator(*estimator, t, initial_attitude(t, InitMode::kFirstSample), Start::kGiven))
+            .total_rmse_deg;
     // Started as the reference starts (the default), the figures agree to their rounding.
     CHECK(std::abs(by_default - reference_deg) < 0.02);
     // Started settled at the first samples' attitude, within the 0.3 deg asked of the port.

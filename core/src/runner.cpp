@@ -42,12 +42,12 @@ Quat initial_attitude(const Trial& trial, InitMode mode) {
     if (!trial.has_truth()) throw std::invalid_argument(trial.name + ": --init truth needs ground truth in the trial");
     return trial.truth.front();
   }
-  // The first sample with a usable accelerometer reading (and the first fresh
-  // magnetometer sample up to then).
+  // The first sample with a usable accelerometer reading (and the last fresh magnetometer
+  // sample up to then: a magnetometer reading is used whenever one is given).
   Vec3 mag = Vec3::Zero();
   bool have_mag = false;
   for (const auto& s : trial.samples) {
-    if (trial.sensor.has_mag && s.mag_fresh && usable_vector(s.mag)) {
+    if (s.mag_fresh && usable_vector(s.mag)) {
       mag = s.mag;
       have_mag = true;
     }
@@ -57,11 +57,11 @@ Quat initial_attitude(const Trial& trial, InitMode mode) {
 }
 
 std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, InitMode mode) {
-  return run_estimator(estimator, trial, initial_attitude(trial, mode));
+  return run_estimator(estimator, trial, initial_attitude(trial, mode), start_of(mode));
 }
 
-std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const Quat& q0) {
-  estimator.reset(q0);
+std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const Quat& q0, Start start) {
+  estimator.reset(q0, start);
   std::vector<Quat> out;
   out.reserve(trial.size());
   for (const auto& s : trial.samples) {
@@ -71,11 +71,12 @@ std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const 
   return out;
 }
 
-std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const Quat& q0, DiagnosticTrace& trace) {
+std::vector<Quat> run_estimator(Estimator& estimator, const Trial& trial, const Quat& q0, Start start,
+                                DiagnosticTrace& trace) {
   const auto signals = estimator.diagnostic_signals();
   trace.signals.assign(signals.begin(), signals.end());
   trace.values.assign(trial.size() * signals.size(), 0.0);
-  estimator.reset(q0);
+  estimator.reset(q0, start);
   std::vector<Quat> out;
   out.reserve(trial.size());
   for (std::size_t i = 0; i < trial.size(); ++i) {

@@ -23,7 +23,7 @@ constexpr DiagnosticSignal kTiltComplementarySignals[] = {
 
 TiltComplementary::TiltComplementary(const TiltComplementaryParams& params, const SensorDescription& sensor)
     : FilterBase(params, sensor) {
-  reset(Quat::Identity());
+  reset(Quat::Identity(), Start::kEstimated);
 }
 
 void TiltComplementary::step(const MargSample& sample, double dt) {

@@ -45,7 +45,7 @@ std::vector<Quat> run_traced(const FilterInfo& info, const ParamSet& params, con
                              const std::string& trace_dir, bool plot) {
   const auto estimator = info.make(params, trial.sensor);
   DiagnosticTrace trace;
-  std::vector<Quat> est = run_estimator(*estimator, trial, initial_attitude(trial, mode), trace);
+  std::vector<Quat> est = run_estimator(*estimator, trial, initial_attitude(trial, mode), start_of(mode), trace);
   const std::string path = (std::filesystem::path(trace_dir) / (trial.name + "." + info.name + ".trace.csv")).string();
   write_file_atomic(path, format_trace_csv(trial, est, trace));
   if (plot) {

@@ -5,7 +5,7 @@
 namespace afckf {
 
 AccMag::AccMag(const AccMagParams& params, const SensorDescription& sensor) : FilterBase(params, sensor) {
-  reset(Quat::Identity());
+  reset(Quat::Identity(), Start::kEstimated);
 }
 
 void AccMag::step(const MargSample& sample, double /*dt: each sample stands alone*/) {

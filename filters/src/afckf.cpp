@@ -11,12 +11,6 @@ namespace afckf {
 
 namespace parts = afckf_parts;
 
-namespace {
-/// Longest magnetometer interval (s) the heading bias integral takes as one step: a longer
-/// gap (dropped samples, a jump in time) counts as this.
-constexpr double kMaxMagnetometerGap = 0.1;
-}  // namespace
-
 Afckf::Afckf(const AfckfParams& params, const SensorDescription& sensor)
     : FilterBase(params, sensor),
       gravity_m_s2_(sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2) ? sensor.gravity_m_s2
@@ -35,7 +29,7 @@ Afckf::Afckf(const AfckfParams& params, const SensorDescription& sensor)
       // ω_ψ,sat is the gyro's range when the sensor description knows it (eq. 48).
       inv_gyro_saturation_(1.0 / params.gyro_saturation_rad_s),
       sensor_field_norm_(sensor.field_norm > 0.0 && std::isfinite(sensor.field_norm) ? sensor.field_norm : 0.0),
-      use_magnetometer_(params.use_magnetometer && sensor.has_mag),
+      use_magnetometer_(params.use_magnetometer),
       window_(params.window_scale_s / nominal_dt()),
       field_membership_(params.vartheta_mag),
       rate_membership_(params.vartheta_rate),
@@ -47,16 +41,29 @@ Afckf::Afckf(const AfckfParams& params, const SensorDescription& sensor)
   };
   rule_gains_ = {per_sample(params.kappa_1), per_sample(params.kappa_2), per_sample(params.kappa_3),
                  per_sample(params.kappa_4)};
-  reset(Quat::Identity());
+  reset(Quat::Identity(), Start::kEstimated);
 }
 
 void Afckf::start(const Quat& q0) {
   const Quat q = q0;
   state_.q = to_wxyz(q);
-  state_.covariance = params_.p0 * (Mat4::Identity() - state_.q * state_.q.transpose());  // AEKF: P₀ "large"
+  // AEKF: P₀ "large" for an estimated start. A given attitude is known, P₀ = 0 as in every
+  // Kalman filter of the registry: with P₀ large the first update lands on q_∇, a whole
+  // gradient step μ away from the given attitude whatever its error.
+  const double p0 = start_kind() == Start::kGiven ? 0.0 : params_.p0;
+  state_.covariance = p0 * (Mat4::Identity() - state_.q * state_.q.transpose());
   state_.field_norm = sensor_field_norm_;
   state_.attitude = q;
-  state_.alignment_left_s = params_.alignment_s;
+  // A given attitude needs no alignment: the start-up is for a start estimated from one
+  // sample. Its low-pass starts settled on the given vertical (1 g up, body frame), as after
+  // a rest there, not on the first sample with its noise.
+  if (start_kind() == Start::kGiven) {
+    state_.alignment_left_s = 0.0;
+    state_.acc_lowpass = rotate_earth_to_body(q, Vec3::UnitZ());
+    state_.acc_lowpass_valid = true;
+  } else {
+    state_.alignment_left_s = params_.alignment_s;
+  }
 }
 
 void Afckf::step(const MargSample& sample, double dt) {
@@ -239,15 +246,14 @@ void Afckf::step(const MargSample& sample, double dt) {
       last.yaw_innovation_rad = parts::wrap_angle(mag_offset - state_.yaw_offset_rad);
       // Extension (heading_bias_gain): the innovation, trusted as the field is, into the
       // bias along the body's up direction.
-      // The time since the last fresh sample; an unusable time stamp (NaN, repeated,
-      // backwards) gives no step.
-      const double gap = sample.t - state_.t_mag_prev;
+      // Integrated over the time since the previous fresh sample (FilterBase's one
+      // magnetometer-step policy: 0 for the first, at most 1 s).
+      const double gap = magnetometer_gap_seconds();
       if (params_.heading_bias_gain > 0.0 && gap > 0.0 && !aligning) {
-        state_.gyro_bias_rad_s = parts::heading_bias_step(
-            state_.gyro_bias_rad_s, last.yaw_innovation_rad, 1.0 - y_field, params_.heading_bias_gain,
-            std::min(gap, kMaxMagnetometerGap), parts::gravity_direction_body(q_c));
+        state_.gyro_bias_rad_s =
+            parts::heading_bias_step(state_.gyro_bias_rad_s, last.yaw_innovation_rad, 1.0 - y_field,
+                                     params_.heading_bias_gain, gap, parts::gravity_direction_body(q_c));
       }
-      if (std::isfinite(sample.t)) state_.t_mag_prev = sample.t;
       // Eq. 46 on the circle, ψ = ψ_ω + κ wrap(ψ_m − ψ_ω), minus ψ_C on both sides.
       state_.yaw_offset_rad = parts::blend_yaw(state_.yaw_offset_rad, mag_offset, kappa);
       state_.yaw_offset_dir = parts::Vec2(std::cos(state_.yaw_offset_rad), std::sin(state_.yaw_offset_rad));
@@ -363,7 +369,7 @@ std::vector<ParamField<AfckfParams>> afckf_fields() {
                  "accelerometer noise sigma per axis (eq. 12, 33, 38)"),
       real_param(&P::gyro_sigma_rad_s, "gyro_sigma_rad_s", 1e-5, 0.5, S::kLog, "rad/s",
                  "gyro noise sigma per axis (eq. 27, 31)"),
-      real_param(&P::p0, "p0", 1e-8, 10.0, S::kLog, "1", "initial EKF covariance P0 = p0 (I - q0 q0^T) (AEKF: large)"),
+      real_param(&P::p0, "p0", 1e-8, 10.0, S::kLog, "1", "initial EKF covariance P0 = p0 (I - q0 q0^T) of an estimated start (AEKF: large; a given start: 0)"),
       real_param(&P::omega_d, "omega_d", 1e-5, 1.0, S::kLog, "rad/s^2",
                  "eq. 41-42 bias drift rate; integral gain rho = sqrt(3/4) omega_d"),
       real_param(&P::omega_1_m, "omega_1_m", -0.1, 0.1, S::kLinear, "m",

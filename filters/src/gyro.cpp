@@ -5,7 +5,7 @@ namespace afckf {
 GyroIntegration::GyroIntegration(const GyroIntegrationParams& params, const SensorDescription& sensor)
     : FilterBase(params, sensor),
       bias_rad_s_(params.gyro_bias_x_rad_s, params.gyro_bias_y_rad_s, params.gyro_bias_z_rad_s) {
-  reset(Quat::Identity());
+  reset(Quat::Identity(), Start::kEstimated);
 }
 
 void GyroIntegration::step(const MargSample& sample, double dt) {

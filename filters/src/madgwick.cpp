@@ -7,7 +7,7 @@
 namespace afckf {
 
 Madgwick::Madgwick(const MadgwickParams& params, const SensorDescription& sensor) : FilterBase(params, sensor) {
-  reset(Quat::Identity());
+  reset(Quat::Identity(), Start::kEstimated);
 }
 
 void Madgwick::start(const Quat& q0) {

@@ -30,7 +30,7 @@ Vec3 mahony_innovation(const Quat& q, const Vec3& acc_unit, const Vec3& mag, boo
 }
 
 Mahony::Mahony(const MahonyParams& params, const SensorDescription& sensor) : FilterBase(params, sensor) {
-  reset(Quat::Identity());
+  reset(Quat::Identity(), Start::kEstimated);
 }
 
 void Mahony::start(const Quat& q0) { state_.attitude = q0; }

@@ -152,12 +152,15 @@ Mekf::Mekf(const MekfParams& params, const SensorDescription& sensor)
       sensor_field_enu_(sensor.earth_field_enu.allFinite() ? sensor.earth_field_enu : Vec3::Zero()) {
   if (params.acc_prefilter_tau_s > 0.0)
     acc_prefilter_ = butterworth_coefficients(params.acc_prefilter_tau_s, nominal_dt());
-  reset(Quat::Identity());
+  reset(Quat::Identity(), Start::kEstimated);
 }
 
 void Mekf::start(const Quat& q0) {
   state_.attitude = q0;
-  const double sa = params_.initial_attitude_sigma_rad, sb = params_.initial_bias_sigma_rad_s;
+  // A given attitude is known (zero variance; the gyro noise grows it from there), an
+  // estimated one has initial_attitude_sigma_rad.
+  const double sa = start_kind() == Start::kGiven ? 0.0 : params_.initial_attitude_sigma_rad;
+  const double sb = params_.initial_bias_sigma_rad_s;
   state_.covariance.setZero();
   state_.covariance.diagonal() << sa * sa, sa * sa, sa * sa, sb * sb, sb * sb, sb * sb;
   if (sensor_field_enu_.norm() > 1e-9) {
@@ -370,7 +373,7 @@ FilterInfo mekf_info() {
        real_param(&P::mag_field_gain, "mag_field_gain", 0.0, 100.0, ParamScale::kLinear, "1",
                   "growth of the magnetometer sigma with the field's deviation from the reference (eq. 5); 0: off"),
        real_param(&P::initial_attitude_sigma_rad, "initial_attitude_sigma_rad", 1e-4, 3.2, ParamScale::kLog, "rad",
-                  "initial attitude error std per axis"),
+                  "initial attitude error std per axis of an estimated start (--init first; a given one: 0)"),
        real_param(&P::initial_bias_sigma_rad_s, "initial_bias_sigma_rad_s", 1e-6, 1.0, ParamScale::kLog, "rad/s",
                   "initial gyro bias std per axis"),
        param(&P::use_magnetometer, {.name = "use_magnetometer",

@@ -70,7 +70,7 @@ Roetenberg::Roetenberg(const RoetenbergParams& params, const SensorDescription& 
                                                                                     : kStandardGravity),
       field_norm_(sensor.field_norm > 0.0 && std::isfinite(sensor.field_norm) ? sensor.field_norm : 0.0),
       sensor_field_enu_(sensor.earth_field_enu.allFinite() ? sensor.earth_field_enu : Vec3::Zero()) {
-  reset(Quat::Identity());
+  reset(Quat::Identity(), Start::kEstimated);
 }
 
 void Roetenberg::start(const Quat& q0) {
@@ -84,7 +84,10 @@ void Roetenberg::start(const Quat& q0) {
   const double field = state_.have_reference ? state_.reference_field_enu.norm() : field_norm_;
   const double sigma_d = params_.initial_disturbance_sigma * field;
   Vec9 diag;
-  diag.segment<3>(0).setConstant(params_.initial_attitude_sigma_rad * params_.initial_attitude_sigma_rad);
+  // A given attitude is known (zero variance; the gyro noise grows it from there), an
+  // estimated one has initial_attitude_sigma_rad.
+  const double sigma_a = start_kind() == Start::kGiven ? 0.0 : params_.initial_attitude_sigma_rad;
+  diag.segment<3>(0).setConstant(sigma_a * sigma_a);
   diag.segment<3>(3).setConstant(params_.initial_bias_sigma_rad_s * params_.initial_bias_sigma_rad_s);
   diag.segment<3>(6).setConstant(sigma_d * sigma_d);
   state_.covariance = diag.asDiagonal();
@@ -275,7 +278,7 @@ FilterInfo roetenberg_info() {
        real_param(&P::acc_magnitude_noise_gain, "acc_magnitude_noise_gain", 0.0, 100.0, ParamScale::kLinear, "1",
                   "gravity-direction noise per relative |a|-g error"),
        real_param(&P::initial_attitude_sigma_rad, "initial_attitude_sigma_rad", 1e-3, 3.2, ParamScale::kLog, "rad",
-                  "initial orientation error std"),
+                  "initial orientation error std of an estimated start (--init first; a given one: 0)"),
        real_param(&P::initial_bias_sigma_rad_s, "initial_bias_sigma_rad_s", 1e-5, 1.0, ParamScale::kLog, "rad/s",
                   "initial gyro offset std"),
        real_param(&P::initial_disturbance_sigma, "initial_disturbance_sigma", 0.0, 10.0, ParamScale::kLinear, "1",

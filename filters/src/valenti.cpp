@@ -132,7 +132,7 @@ Valenti::Valenti(const ValentiParams& params, const SensorDescription& sensor)
     const double declination = std::atan2(field_nwu.y(), field_nwu.x());
     nwu_from_global_ = Quat(std::cos(0.5 * declination), 0.0, 0.0, std::sin(0.5 * declination));
   }
-  reset(Quat::Identity());
+  reset(Quat::Identity(), Start::kEstimated);
 }
 
 void Valenti::start(const Quat& q0) {

@@ -42,10 +42,10 @@ Vqf::Vqf(const VqfParams& params, const SensorDescription& sensor) : FilterBase(
   const double rest = square(params.bias_sigma_rest_rad_s);
   c.bias_rest_variance = rest * rest / c.bias_process_variance + rest;
 
-  magnetometer_ = params.use_magnetometer && sensor.has_mag;
+  magnetometer_ = params.use_magnetometer;
   gravity_m_s2_ =
       sensor.gravity_m_s2 > 0.0 && std::isfinite(sensor.gravity_m_s2) ? sensor.gravity_m_s2 : kStandardGravity;
-  reset(Quat::Identity());
+  reset(Quat::Identity(), Start::kEstimated);
 }
 
 void Vqf::start(const Quat& q0) {
@@ -57,7 +57,7 @@ void Vqf::start(const Quat& q0) {
   // Starts used up, so a field disturbed from the start is not rejected for a whole
   // mag_max_rejection_time_s before any reference exists: the correction runs slowed.
   s.mag_reject_time_s = params_.mag_max_rejection_time_s;
-  if (params_.start_settled) {
+  if (start_kind() == Start::kGiven) {
     // Settled at q0, as after a long rest there: q_gyr = q0 makes I_i the earth frame, so
     // the specific-force low-pass starts in its steady state on gravity, +z; the heading of
     // q0 is kept and corrected at the normal gain (no 1/N start).
@@ -419,8 +419,6 @@ FilterInfo vqf_info() {
                   "longest full rejection of a disturbance (paper 60 s)"),
        real_param(&P::mag_rejection_factor, "mag_rejection_factor", 1.0, 100.0, log, "1",
                   "slow-down of the heading correction after that (paper 2)"),
-       switch_param(&P::start_settled, "start_settled",
-                    "true: reset(q0) starts settled at q0; false: the first samples set inclination and heading"),
        switch_param(&P::use_magnetometer, "use_magnetometer",
                     "true: 9D output with the magnetometer; false: 6D output")});
 }

@@ -103,9 +103,11 @@ class Filter {
   const ParamSet& params() const { return params_; }
 
   void reset(const py::object& q0) {
-    const Quat q = quat_argument(q0, "q0");
+    // A q0 given is the attitude at the next sample; none is nothing known (an estimated
+    // identity start, as a fresh filter's).
+    const Quat q = q0.is_none() ? Quat::Identity() : quat_argument(q0, "q0");
     std::lock_guard lock(mutex_);
-    estimator_->reset(q);
+    estimator_->reset(q, q0.is_none() ? Start::kEstimated : Start::kGiven);
     steps_ = 0;
   }
 
@@ -217,7 +219,10 @@ class Filter {
   /// against 83 ns, measured), as the loads wait on the stores just made.
   void run_locked(const Arrays& in, const std::optional<Quat>& q0, double* q_out) {
     if (in.n == 0) return;
-    estimator_->reset(q0 ? *q0 : first_sample_attitude(in));
+    if (q0)
+      estimator_->reset(*q0, Start::kGiven);
+    else
+      estimator_->reset(first_sample_attitude(in), Start::kEstimated);
     constexpr std::size_t kBlock = 256;
     std::vector<MargSample> block(std::min(kBlock, in.n));
     for (std::size_t start = 0; start < in.n; start += kBlock) {
@@ -615,13 +620,15 @@ params_file: an INI parameter file (what `afckf tune` writes), like --params.
 sensor: SensorDescription fields ({name: value}): imu_rate_hz, mag_rate_hz, has_mag,
   gyro_noise_rad_s, acc_noise_m_s2, mag_noise, gyro_range_rad_s, gravity_m_s2,
   earth_field_enu (3 values), field_norm, mag_unit; unknown keys raise afckf.Error.
-  Defaults are SensorDescription's: imu_rate_hz 100 and has_mag False, with which 9D
-  filters ignore the magnetometer: pass a trial's sensor dict (read_trial(...)["sensor"]).
-  Parameters the filter takes from the sensor description (noise sigmas) follow it
-  unless params give them.
+  Defaults are SensorDescription's (imu_rate_hz 100; a magnetometer at the IMU rate when
+  mag_rate_hz is 0; no field norm). A magnetometer reading given to update() or run() is
+  used by every 9D filter whatever has_mag says; the parameter use_magnetometer=False is
+  the one way to switch it off. A trial's sensor dict (read_trial(...)["sensor"]) gives
+  the rates, noise and field norm the filters can use. Parameters the filter takes from
+  the sensor description (noise sigmas) follow it unless params give them.
 imu_rate_hz: shorthand for sensor["imu_rate_hz"].
 
-The filter starts at identity; run() and reset() set the initial attitude.)doc")
+The filter starts at identity, as reset() does; run() and reset(q0) set the initial attitude.)doc")
       .def(py::init<const std::string&, std::optional<double>, const py::dict&, const py::dict&, const py::object&>(),
            py::arg("name"), py::arg("imu_rate_hz") = py::none(), py::arg("params") = py::dict(),
            py::arg("sensor") = py::dict(), py::arg("params_file") = py::none())
@@ -637,8 +644,13 @@ The filter starts at identity; run() and reset() set the initial attitude.)doc")
       .def_property_readonly(
           "sensor", [](const Filter& f) { return sensor_to_dict(f.sensor()); }, "The sensor description, as a dict.")
       .def_property_readonly("attitude", &Filter::attitude, "The current attitude, [w, x, y, z] (shape (4,)).")
-      .def("reset", &Filter::reset, py::arg("q0") = py::make_tuple(1.0, 0.0, 0.0, 0.0),
+      .def("reset", &Filter::reset, py::arg("q0") = py::none(),
            R"doc(Restarts the filter at attitude q0 = [w, x, y, z] (normalised; identity when unusable).
+
+A q0 given is the attitude at the next sample, as `--init truth` gives it: every filter
+holds it from that sample on (a Kalman filter's attitude covariance starts at zero, vqf
+starts settled). None (the default) is nothing known: identity, started as each filter's
+paper starts from an estimate, free to move quickly to what the first samples say.
 
 The next update() is the first sample: its time step is 0 and its default time stamp 0.)doc")
       .def("update", &Filter::update, py::arg("gyr"), py::arg("acc"), py::arg("mag") = py::none(),
@@ -655,8 +667,10 @@ s (default: number of updates since reset / imu_rate_hz).)doc")
 gyr, acc, mag: (N, 3) arrays (anything convertible to float64: lists, integer or float32
 arrays); mag None: no magnetometer. mag_fresh: (N,) flags, bool or 0/1 (default: every
 sample fresh when mag is given; another number raises afckf.Error naming the index). t: (N,) time stamps, s (default: i / imu_rate_hz).
-q0: the initial attitude [w, x, y, z]; None starts as `afckf eval --init first` does,
-from the first usable accelerometer sample and the magnetometer (when the sensor has one).
+q0: the initial attitude [w, x, y, z], given as `afckf eval --init truth` gives it (every
+filter holds it from the first sample on); None starts as `afckf eval --init first` does,
+from the first usable accelerometer sample and the last fresh magnetometer sample up to it,
+an estimate each filter may revise quickly.
 
 The filter is reset first and keeps its state after the last sample. The GIL is released
 while it runs. The result equals `afckf eval --estimates` on the same trial bit for bit.)doc");

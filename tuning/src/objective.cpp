@@ -15,7 +15,7 @@ double evaluate_trial(const FilterInfo& filter, const ParamSet& params, const Tr
   if (const std::string why = trial.size_problem(); !why.empty()) throw Error(why);
   // The steps of run_filter + compute_metrics, streamed: no estimate vector.
   const auto estimator = filter.make(params, trial.sensor);
-  estimator->reset(initial_attitude(trial, init));
+  estimator->reset(initial_attitude(trial, init), start_of(init));
   MetricsAccumulator accumulator(metric_selection(metric));
   for (std::size_t i = 0; i < trial.size(); ++i) {
     estimator->update(trial.samples[i]);

@@ -7,6 +7,7 @@
 // produce a non-finite or non-unit attitude (invalid input is skipped: a sensor with NaN
 // or zero-norm readings is ignored for that step; see step_seconds for time steps).
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -27,11 +28,26 @@ struct DiagnosticSignal {
   const char* meaning;  ///< one line
 };
 
+/// What the attitude given to reset is, and so how a filter starts from it.
+enum class Start {
+  /// The attitude at the first sample, known (`--init truth`, Python `q0=`): every filter
+  /// holds it from the first sample on, as if it had been running there (a Kalman filter's
+  /// attitude covariance starts at zero, vqf starts settled, no start-up alignment).
+  kGiven,
+  /// A first estimate from the sensors (`--init first`) or nothing (identity, before any
+  /// reset): each filter starts as its paper starts, free to revise it quickly (a Kalman
+  /// filter's initial attitude sigma, vqf's 1/N start, the AFCKF's alignment).
+  kEstimated,
+};
+
 class Estimator {
  public:
   virtual ~Estimator() = default;
-  /// Restarts at attitude q0 (body → ENU); a fresh instance and a reset one behave alike.
-  virtual void reset(const Quat& q0) = 0;
+  /// Restarts at attitude q0 (body → ENU), started as `start` says; a fresh instance and a
+  /// reset one behave alike (a fresh instance is reset(identity, Start::kEstimated)).
+  virtual void reset(const Quat& q0, Start start) = 0;
+  /// reset(q0, Start::kGiven): q0 is the attitude at the first sample.
+  void reset(const Quat& q0) { reset(q0, Start::kGiven); }
   /// Consumes one sample. No heap allocation, no exceptions.
   virtual void update(const MargSample& sample) = 0;
   /// Current estimate, body → ENU, unit norm.
@@ -110,19 +126,29 @@ inline bool unit_direction(const Vec3& v, Vec3& unit) {
   return unit_direction(v, unit, norm);
 }
 
+/// The longest magnetometer gap a filter integrates at once (magnetometer_gap_seconds): a
+/// magnetometer slower than 1 Hz, or one that drops out, counts 1 s per fresh sample.
+inline constexpr double kLongestMagnetometerGapSeconds = 1.0;
+
 /// The bookkeeping every filter shares, so a filter writes only its equations: Params and
 /// State kept apart (reset() restores State{} and then calls the filter's `start(q0)` with
-/// q0 normalised, identity when unusable), and the time step of each sample (step_seconds:
-/// 0 for the first sample after reset, the nominal step for an unusable stamp) passed to the
-/// filter's `step(sample, dt)`. CRTP, so the calls are inlined into the one virtual update.
-/// A filter's constructor ends with `reset(Quat::Identity())`.
+/// q0 normalised, identity when unusable; start_kind() says what q0 is), the time step of
+/// each sample (step_seconds: 0 for the first sample after reset, the nominal step for an
+/// unusable stamp) passed to the filter's `step(sample, dt)`, and the magnetometer's own
+/// step (magnetometer_gap_seconds). CRTP, so the calls are inlined into the one virtual
+/// update. A filter's constructor ends with `reset(Quat::Identity(), Start::kEstimated)`.
 template <class Derived, class Params, class State>
 class FilterBase : public Estimator {
  public:
-  void reset(const Quat& q0) final {
+  using Estimator::reset;
+  void reset(const Quat& q0, Start start) final {
     state_ = State{};
     t_prev_s_ = std::numeric_limits<double>::quiet_NaN();
     started_ = false;
+    start_ = start;
+    since_mag_s_ = 0.0;
+    mag_seen_ = false;
+    mag_gap_s_ = 0.0;
     static_cast<Derived*>(this)->start(safe_normalized(q0, Quat::Identity()));
   }
   void update(const MargSample& sample) final {
@@ -135,6 +161,14 @@ class FilterBase : public Estimator {
                                : 0.0;
     started_ = true;
     t_prev_s_ = std::isfinite(sample.t) ? sample.t : t_prev_s_ + dt;
+    // The magnetometer's step: the IMU steps since the last usable fresh magnetometer sample
+    // (so it follows the time-step policy above), 0 for the first one after reset.
+    since_mag_s_ += dt;
+    if (sample.mag_fresh && usable_vector(sample.mag)) {
+      mag_gap_s_ = mag_seen_ ? std::min(since_mag_s_, kLongestMagnetometerGapSeconds) : 0.0;
+      mag_seen_ = true;
+      since_mag_s_ = 0.0;
+    }
     static_cast<Derived*>(this)->step(sample, dt);
   }
   const Params& params() const { return params_; }
@@ -145,6 +179,13 @@ class FilterBase : public Estimator {
       : params_(params), nominal_dt_s_(nominal_step_seconds(sensor)) {}
   /// The step assumed for unusable time stamps (nominal_step_seconds), s.
   double nominal_dt() const { return nominal_dt_s_; }
+  /// What the attitude of the last reset is (Start), for the filters that start differently.
+  Start start_kind() const { return start_; }
+  /// In step(), for a sample with a usable fresh magnetometer reading: the time since the
+  /// previous one, s, the sum of the IMU steps between them (0 for the first one after reset),
+  /// at most kLongestMagnetometerGapSeconds. The one magnetometer-step policy: a filter that
+  /// integrates over the magnetometer's interval takes it from here.
+  double magnetometer_gap_seconds() const { return mag_gap_s_; }
 
   Params params_;
   State state_;
@@ -153,6 +194,10 @@ class FilterBase : public Estimator {
   double nominal_dt_s_;
   double t_prev_s_ = std::numeric_limits<double>::quiet_NaN();  ///< last usable stamp, or NaN
   bool started_ = false;                                        ///< a sample since reset
+  Start start_ = Start::kEstimated;                             ///< what the reset's q0 is
+  double since_mag_s_ = 0.0;  ///< IMU time since the last usable fresh magnetometer sample, s
+  bool mag_seen_ = false;     ///< a usable fresh magnetometer sample since reset
+  double mag_gap_s_ = 0.0;    ///< magnetometer_gap_seconds() of the last such sample, s
 };
 
 }  // namespace afckf

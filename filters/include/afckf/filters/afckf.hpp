@@ -67,7 +67,8 @@ struct AfckfParams {
   /// tangent space of the initial q₀, like Q_t of eq. 31: a radial variance carries no
   /// attitude and would leak into the tilt once q turns; docs/afckf.md, "Two fixes to our
   /// reading"). The paper says "large" (P₀ = ∞); default 1, as large as a unit quaternion's
-  /// components can be wrong.
+  /// components can be wrong. For an estimated start (`--init first`); a given start
+  /// (`--init truth`) is known: P₀ = 0.
   double p0 = 1.0;
 
   // ---- D: bias drift (eq. 40–42) ----
@@ -245,7 +246,6 @@ struct AfckfState {
   Vec3 acc_lowpass = Vec3::Zero();  ///< acc_lowpass_tau_s: the low-passed â_cor, body frame
   bool acc_lowpass_valid = false;   ///< false until the first usable accelerometer sample
   afckf_parts::RestDetector rest;   ///< rest_bias_tau_s
-  double t_mag_prev = std::numeric_limits<double>::quiet_NaN();      ///< last fresh magnetometer sample, s
   double field_norm = 0.0;                                           ///< ‖b_e‖ in use (eq. 50); 0 until known
   Quat attitude = Quat::Identity();                                  ///< output, body → ENU
   afckf_parts::Vec2 output_turn = afckf_parts::Vec2(1.0, 0.0);       ///< (cos δ̄, sin δ̄) of the output

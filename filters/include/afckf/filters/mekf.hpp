@@ -160,7 +160,8 @@ struct MekfParams {
   /// Initial standard deviation of the attitude error (each axis), rad. Default 0.2
   /// (11°): the start attitude of `--init first` comes from one accelerometer and
   /// magnetometer sample, good to a few degrees at rest but not better than the field's
-  /// disturbance; the filter's first updates then weigh it like a measurement.
+  /// disturbance; the filter's first updates then weigh it like a measurement. Used for an
+  /// estimated start (Start::kEstimated); a given start (`--init truth`) is known: zero.
   double initial_attitude_sigma_rad = 0.2;
   /// Initial standard deviation of the gyro bias (each axis), rad/s. Default 0.01
   /// (0.57 °/s): the turn-on bias left by a factory or ground calibration of a consumer MEMS

@@ -72,7 +72,8 @@ struct RoetenbergParams {
   /// Acceleration magnitude noise model: the gravity-direction noise is
   /// √(acc_noise² + (gain·|‖a‖ − g|/g)²). Unitless. Default 5.
   double acc_magnitude_noise_gain = 5.0;
-  /// Initial standard deviation of the orientation error, rad. Default 0.5.
+  /// Initial standard deviation of the orientation error of an estimated start (Start::kEstimated,
+  /// `--init first`), rad. Default 0.5. A given start (`--init truth`) is known: zero.
   double initial_attitude_sigma_rad = 0.5;
   /// Initial standard deviation of the gyro offset, rad/s. Default 0.01 (0.57 °/s). It also
   /// bounds how much of a disturbance at rest can be taken for a heading drift.

@@ -44,12 +44,15 @@
 // filter coefficient is computed once for those sampling times, as the paper designs them.
 // The strapdown step uses each sample's own time step (0 for the first sample after reset).
 //
-// reset(q0) puts q0 into q_gyr, with q_acc and δ at identity. By default the filter then
-// starts as the paper's does from an unknown attitude: the low-pass filter averages its
-// first τ_acc seconds of input (instead of starting from zero), whose direction sets the
-// inclination outright, and the first magnetometer samples set the heading (gain at least
-// 1/N for the N-th sample), so q0 is soon replaced by what the first samples say. With
-// start_settled it starts instead as if it had been at rest at q0.
+// reset(q0, start) puts q0 into q_gyr, with q_acc and δ at identity. An estimated start
+// (Start::kEstimated, `--init first`) is the paper's start from an unknown attitude: the
+// low-pass filter averages its first τ_acc seconds of input (instead of starting from zero),
+// whose direction sets the inclination outright, and the first magnetometer samples set the
+// heading (gain at least 1/N for the N-th sample), so q0 is soon replaced by what the first
+// samples say. A given start (Start::kGiven, `--init truth`) is not in the paper, whose
+// filter always starts from an unknown attitude: it starts settled at q0, as after a long
+// rest there: the specific-force low-pass holds q0's vertical and q0's heading is corrected
+// at the normal gain, so the given q0 is kept through noisy first samples.
 
 #include <string>
 
@@ -124,16 +127,7 @@ struct VqfParams {
   /// Factor by which the heading correction is slowed after that; the rejection time also
   /// recovers this many times slower than it runs out. Paper: 2.
   double mag_rejection_factor = 2.0;
-  /// How reset(q0) starts the filter (not a parameter of the paper, whose filter always
-  /// starts from an unknown attitude). false: the paper's start: the first τ_acc of specific
-  /// force is averaged and sets the inclination outright, and the N-th magnetometer sample of
-  /// the first τ_mag corrects the heading with gain at least 1/N, so a wrong q0 is gone after
-  /// the first samples. true: settled at q0, as after a long rest there: the specific-force
-  /// low-pass holds q0's vertical and q0's heading is corrected at the normal gain, so a
-  /// known q0 (the truth) is kept through noisy first samples, and a wrong one is corrected
-  /// only with τ_acc and τ_mag. Default false (the paper; docs/baselines.md compares both).
-  bool start_settled = false;
-  /// true: 9D output with the magnetometer (when the trial has one); false: 6D output.
+  /// true: 9D output, corrected by every fresh magnetometer sample given; false: 6D output.
   bool use_magnetometer = true;
 
   /// Relations between fields (none; the schema holds the bounds).
@@ -226,7 +220,7 @@ class Vqf final : public FilterBase<Vqf, VqfParams, VqfState> {
     double bias_rest_variance = 0.0;      ///< at rest, (rad/s)²
   };
   Coefficients coefficients_;
-  bool magnetometer_ = false;               ///< use_magnetometer and the trial has one
+  bool magnetometer_ = false;               ///< use_magnetometer
   double gravity_m_s2_ = kStandardGravity;  ///< local |g| of the sensor description, m/s²
 };
 
