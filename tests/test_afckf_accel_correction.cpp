@@ -34,11 +34,12 @@ TEST_CASE("afckf A: eq. 13 centrifugal model is w_z^2 times (w1, w2, 0)", "[afck
   CHECK(a.y() == Approx(-0.18));
   CHECK(a.z() == 0.0);
   CHECK(centrifugal_acceleration(-3.0, 0.01, -0.02) == a);  // even in the rate
-  // Eq. 14–15: subtraction, then division by |g| (not normalisation to unit length).
+  // Eq. 14–15: subtraction, then division by |g| (not normalisation to unit length), by hand:
+  // x (1 − 0.09)/9 = 0.91/9 = 0.1011111, y (2 + 0.18)/9 = 2.18/9 = 0.2422222, z 9/9 = 1.
   const Vec3 cor = corrected_accelerometer(Vec3(1.0, 2.0, 9.0), 3.0, 0.01, -0.02, 1.0 / 9.0);
-  CHECK(cor.x() == Approx((1.0 - 0.09) / 9.0));
-  CHECK(cor.y() == Approx((2.0 + 0.18) / 9.0));
-  CHECK(cor.z() == Approx(1.0));
+  CHECK(cor.x() == Approx(0.1011111).epsilon(1e-6));
+  CHECK(cor.y() == Approx(0.2422222).epsilon(1e-6));
+  CHECK(cor.z() == Approx(1.0).epsilon(1e-15));
 }
 
 TEST_CASE("afckf A: with w1 = -r_x, w2 = -r_y the corrected accelerometer is gravity in a spin", "[afckf]") {

@@ -7,7 +7,8 @@ using namespace afckf;
 using namespace afckf::afckf_parts;
 
 TEST_CASE("afckf D: eq. 42 rho = sqrt(3/4) omega_d", "[afckf]") {
-  CHECK(bias_integral_gain(0.2) == Approx(std::sqrt(0.75) * 0.2));
+  // √(3/4) · 0.2 = 0.8660254 · 0.2 = 0.1732051 rad/s².
+  CHECK(bias_integral_gain(0.2) == Approx(0.1732051).epsilon(1e-6));
   // Eq. 41 with the same drift rate on each axis: |1/2 q (x) [0, w_d, w_d, w_d]|.
   const Vec4 q = to_wxyz(quat_from_euler(0.3, 0.1, -2.0));
   CHECK(quaternion_rate(q, Vec3(0.2, 0.2, 0.2)).norm() == Approx(bias_integral_gain(0.2)));

@@ -35,7 +35,7 @@ TEST_CASE("afckf C: eq. 26/31 prediction integrates q_dot = 1/2 q (x) (0, w)", "
   CHECK((xi_v - product).norm() < 1e-14);
 }
 
-TEST_CASE("afckf C: eq. 31 Q equals (dt^2/4) Xi diag(sigma^2) Xi^T, eq. 33 R and eq. 38 gate", "[afckf]") {
+TEST_CASE("afckf C: eq. 31 Q equals (dt^2/4) Xi diag(sigma^2) Xi^T; eq. 33 R in closed form", "[afckf]") {
   NormalSource n(21);
   const Vec4 q = random_quaternion(n);
   const double dt = 0.005, sigma = 0.003;
@@ -44,22 +44,54 @@ TEST_CASE("afckf C: eq. 31 Q equals (dt^2/4) Xi diag(sigma^2) Xi^T, eq. 33 R and
   CHECK((process_noise(q, dt, sigma) - explicit_q).norm() < 1e-20);
   CHECK((process_noise(q, dt, sigma) * q).norm() < 1e-20);  // no noise along q
 
-  const Mat34 j = gravity_jacobian(q);
+  // Eq. 33, R = (μ σ/‖∇f‖)² J_gᵀ J_g, at q = identity worked out by hand: there ∂f_g/∂x =
+  // [2z, 2w, −4x] = [0, 2, 0] and ∂f_g/∂y = [−2w, 2z, −4y] = [−2, 0, 0] while ∂f_g/∂w and
+  // ∂f_g/∂z vanish, so J_gᵀ J_g = diag(0, 4, 4, 0); with μ = 0.002, ‖∇f‖ = 0.05, σ = 0.005 g
+  // the scale is (0.002 · 0.005 / 0.05)² = (2e-4)² = 4e-8, and R = diag(0, 1.6e-7, 1.6e-7, 0).
   const double mu = 0.002, gnorm = 0.05, sig_g = 0.005;
-  const Mat4 explicit_r = (mu * mu / (gnorm * gnorm)) * j.transpose() * (sig_g * sig_g * Mat3::Identity()) * j;
-  CHECK((measurement_noise(j, mu, gnorm, sig_g) - explicit_r).norm() < 1e-18);
-  // R says nothing about yaw: the direction that rotates q about earth z is in its null
-  // space (eq. 22's J_g annihilates it).
-  const Vec4 yaw_direction = to_wxyz(quat_multiply(Quat(0, 0, 0, 1), from_wxyz(q)));
-  CHECK((measurement_noise(j, mu, gnorm, sig_g) * yaw_direction).norm() < 1e-18);
+  const Mat4 r_identity = measurement_noise(gravity_jacobian(Vec4(1, 0, 0, 0)), mu, gnorm, sig_g);
+  Mat4 expected_r = Mat4::Zero();
+  expected_r(1, 1) = expected_r(2, 2) = 1.6e-7;
+  CHECK((r_identity - expected_r).cwiseAbs().maxCoeff() < 1e-21);
+  // At any unit q: a rotation by ε about a horizontal earth axis moves q by (ε/2) t along the
+  // unit tangent t = [0, e] ⊗ q and turns the body-frame up direction by ε, so |J_g t| = 2 and
+  // tᵀ R t = 4 · 4e-8 = 1.6e-7; about the vertical the up direction does not move: R says
+  // nothing about yaw (eq. 22's J_g annihilates that direction).
+  const Mat4 r = measurement_noise(gravity_jacobian(q), mu, gnorm, sig_g);
+  const Vec4 about_x = to_wxyz(quat_multiply(Quat(0, 1, 0, 0), from_wxyz(q)));
+  const Vec4 about_y = to_wxyz(quat_multiply(Quat(0, 0, 1, 0), from_wxyz(q)));
+  const Vec4 about_z = to_wxyz(quat_multiply(Quat(0, 0, 0, 1), from_wxyz(q)));
+  CHECK(about_x.dot(r * about_x) == Approx(1.6e-7).epsilon(1e-12));
+  CHECK(about_y.dot(r * about_y) == Approx(1.6e-7).epsilon(1e-12));
+  CHECK((r * about_z).norm() < 1e-18);
+}
 
-  // Eq. 38 as read: alpha * |Sigma_a [1 1 1]^T| / |g|.
+TEST_CASE("afckf C: eq. 35-38 gate: width in closed form, the squared-norm test equals |xi| <= lambda", "[afckf]") {
+  // Eq. 38 as read, λ = α ‖Σ_a [1 1 1]ᵀ‖ / |g| = α √3 σ / |g|: for α = 3, σ = 0.05 m/s², |g| =
+  // 9.81 m/s², 3 · 1.7320508 · 0.05 / 9.81 = 0.2598076 / 9.81 = 0.02648396 (2.6 % of g).
   const double lambda = accelerometer_gate_width(3.0, 0.05, 9.81);
-  CHECK(lambda == Approx(3.0 * std::sqrt(3.0) * 0.05 / 9.81));
-  CHECK(accelerometer_gate_open(Vec3(0, 0, 1.0 + 0.9 * lambda), lambda));
-  CHECK(accelerometer_gate_open(Vec3(0, 0, 1.0 - 0.9 * lambda), lambda));
-  CHECK_FALSE(accelerometer_gate_open(Vec3(0, 0, 1.0 + 1.1 * lambda), lambda));
-  CHECK_FALSE(accelerometer_gate_open(Vec3(0.5, 0, 1.0), lambda));
+  CHECK(lambda == Approx(0.02648396).epsilon(1e-6));
+  const AccelerometerGate gate(lambda);
+  CHECK(gate.open(Vec3(0, 0, 1.0)));
+  CHECK(gate.open(Vec3(0, 0, 1.0 + 0.9 * lambda)));
+  CHECK(gate.open(Vec3(0, 0, 1.0 - 0.9 * lambda)));
+  CHECK_FALSE(gate.open(Vec3(0, 0, 1.0 + 1.1 * lambda)));
+  CHECK_FALSE(gate.open(Vec3(0, 0, 1.0 - 1.1 * lambda)));
+  CHECK_FALSE(gate.open(Vec3(0.5, 0, 1.0)));  // ‖a‖ = 1.118: ξ = 0.118 > λ
+  CHECK_FALSE(gate.open(Vec3::Zero()));
+  CHECK_FALSE(gate.open(Vec3(0, std::numeric_limits<double>::quiet_NaN(), 1.0)));
+  // A gate wider than 1 g: the lower bound is 0, every vector up to 1 + λ passes.
+  CHECK(AccelerometerGate(1.5).open(Vec3(0, 0, 0.01)));
+  CHECK_FALSE(AccelerometerGate(1.5).open(Vec3(0, 0, 2.6)));
+  // Against eq. 36 as printed (with the square root) on random vectors whose norm is not
+  // within rounding of 1 ± λ, where the two may differ.
+  NormalSource n(22);
+  for (int k = 0; k < 20000; ++k) {
+    const Vec3 a = n.vec3(1.0).normalized() * (1.0 + 0.1 * (2.0 * n.uniform01() - 1.0));
+    const double xi = a.norm() - 1.0;
+    if (std::abs(std::abs(xi) - lambda) < 1e-12) continue;
+    CHECK(gate.open(a) == (std::abs(xi) <= lambda));
+  }
 }
 
 TEST_CASE("afckf C: the update is the same for q_grad and -q_grad (hemisphere)", "[afckf]") {

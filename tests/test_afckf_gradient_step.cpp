@@ -70,14 +70,16 @@ TEST_CASE("afckf B: the normalised step moves by mu and reduces the residual", "
 TEST_CASE("afckf B: eq. 24 step grows with the gyro rate, mu_min is a floor on mu/dt", "[afckf]") {
   const double dt = 0.01, beta = 1.5;
   const Vec3 w(0.3, -0.4, 1.2);  // |w| = 1.3 rad/s
-  // mu = beta |q_dot| dt with |q_dot| = |w|/2 for a unit quaternion (eq. 25).
-  CHECK(gradient_step_size(w, dt, beta, 0.0) == Approx(beta * 0.5 * 1.3 * dt));
-  CHECK(gradient_step_size(2.0 * w, dt, beta, 0.0) == Approx(2.0 * gradient_step_size(w, dt, beta, 0.0)));
+  // mu = beta |q_dot| dt with |q_dot| = |w|/2 for a unit quaternion (eq. 25), by hand:
+  // 1.5 · 0.65 rad/s · 0.01 s = 0.00975; twice the rate, 0.0195.
+  CHECK(gradient_step_size(w, dt, beta, 0.0) == Approx(0.00975).epsilon(1e-12));
+  CHECK(gradient_step_size(2.0 * w, dt, beta, 0.0) == Approx(0.0195).epsilon(1e-12));
   CHECK(gradient_step_size(Vec3::Zero(), dt, beta, 0.0) == 0.0);  // the paper at rest
-  // The floor acts only below it, and scales with dt like eq. 24 does.
-  CHECK(gradient_step_size(Vec3::Zero(), dt, beta, 0.1) == Approx(0.1 * dt));
-  CHECK(gradient_step_size(Vec3::Zero(), 2 * dt, beta, 0.1) == Approx(0.2 * dt));
-  CHECK(gradient_step_size(w, dt, beta, 0.1) == Approx(beta * 0.5 * 1.3 * dt));
+  // The floor acts only below it, and scales with dt like eq. 24 does: 0.1/s · 0.01 s =
+  // 0.001, at 0.02 s 0.002; above it (0.975/s) eq. 24 alone.
+  CHECK(gradient_step_size(Vec3::Zero(), dt, beta, 0.1) == Approx(0.001).epsilon(1e-12));
+  CHECK(gradient_step_size(Vec3::Zero(), 2 * dt, beta, 0.1) == Approx(0.002).epsilon(1e-12));
+  CHECK(gradient_step_size(w, dt, beta, 0.1) == Approx(0.00975).epsilon(1e-12));
   const Vec4 q(1, 0, 0, 0);
   CHECK(quaternion_rate(q, w).norm() == Approx(0.5 * w.norm()));
 }

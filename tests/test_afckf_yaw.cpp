@@ -19,45 +19,53 @@ Vec3 field_enu(double b_h, double b_z, double declination) {
   return {b_h * std::sin(declination), b_h * std::cos(declination), b_z};
 }
 
+/// Eq. 44–45 in the paper's Euler form (as corrected, docs/afckf.md): the second method the
+/// filter's earth-frame magnetometer_heading_offset is checked against. The reading is levelled
+/// by rotation matrices, m_h = R_y(θ) R_x(φ) m_B, and ψ_m = atan2(m_h,x, m_h,y) − ν (ENU yaw);
+/// false without a horizontal part.
+bool euler_form_magnetometer_yaw(const Vec3& mag, double roll, double pitch, double declination, double* yaw) {
+  const Vec3 m_h = (Eigen::AngleAxisd(pitch, Vec3::UnitY()) * Eigen::AngleAxisd(roll, Vec3::UnitX())) * mag;
+  if (!(std::hypot(m_h.x(), m_h.y()) > 1e-6 * mag.norm())) return false;
+  *yaw = wrap_angle(std::atan2(m_h.x(), m_h.y()) - declination);
+  return true;
+}
+
+/// Angle of the circular mean of the last `window` entries, rad.
+double mean_angle(const CircularYawAverage& average, int window) {
+  const Vec2 d = average.mean_direction(window);
+  return std::atan2(d.y(), d.x());
+}
+
+void push_angle(CircularYawAverage& average, double yaw) { average.push_direction(Vec2(std::cos(yaw), std::sin(yaw))); }
+
 }  // namespace
 
-TEST_CASE("afckf E: tilt compensation (eq. 44-45 corrected) gives the true ENU yaw", "[afckf]") {
+TEST_CASE("afckf E: the tests' Euler form of eq. 44-45 (corrected) gives the true ENU yaw", "[afckf]") {
+  // The reference of the earth-frame test below, checked against constructed readings: the
+  // earth field seen by a body at a known attitude.
   for (double declination : {0.0, 0.2, -0.35}) {
     const Vec3 m_e = field_enu(19.06, -45.13, declination);
     for (double roll : {-60.0, -20.0, 0.0, 15.0, 70.0})
       for (double pitch : {-50.0, -5.0, 0.0, 30.0, 80.0})
         for (double yaw : {-179.0, -120.0, -45.0, 0.0, 10.0, 90.0, 135.0, 180.0}) {
           const Quat q = quat_from_euler(roll * kDeg, pitch * kDeg, yaw * kDeg);
-          const Vec3 m_b = rotate_earth_to_body(q, m_e);
           double psi = 0.0;
-          REQUIRE(magnetometer_yaw(m_b, TiltTrig::from_angles(roll * kDeg, pitch * kDeg), declination, &psi));
+          REQUIRE(euler_form_magnetometer_yaw(rotate_earth_to_body(q, m_e), roll * kDeg, pitch * kDeg, declination,
+                                              &psi));
           INFO("roll " << roll << " pitch " << pitch << " yaw " << yaw << " decl " << declination);
           CHECK(std::abs(wrap_angle(psi - yaw * kDeg)) < 1e-12);
-          // The levelled field is the earth field turned by -yaw about the vertical.
-          const Vec3 m_h = tilt_compensated_field(m_b, TiltTrig::from_angles(roll * kDeg, pitch * kDeg));
-          CHECK(std::abs(m_h.z() - m_e.z()) < 1e-10);
         }
   }
-  // A field pointing north, body x pointing north: ENU yaw +90°.
-  double psi = 0.0;
+  // A field pointing north, body x pointing north: ENU yaw +90°; the filter's form agrees.
+  double psi = 0.0, offset = 0.0;
   const Quat north = quat_from_euler(0.0, 0.0, 90.0 * kDeg);
-  REQUIRE(magnetometer_yaw(rotate_earth_to_body(north, Vec3(0, 20, -40)), TiltTrig{}, 0.0, &psi));
+  const Vec3 m_north = rotate_earth_to_body(north, Vec3(0, 20, -40));
+  REQUIRE(euler_form_magnetometer_yaw(m_north, 0.0, 0.0, 0.0, &psi));
   CHECK(psi == Approx(kPi / 2));
+  REQUIRE(magnetometer_heading_offset(m_north, to_wxyz(Quat::Identity()), 0.0, &offset));
+  CHECK(offset == Approx(kPi / 2));  // ψ_m − ψ(identity) = 90° − 0
   // A purely vertical field has no heading.
-  CHECK_FALSE(magnetometer_yaw(Vec3(0, 0, -40), TiltTrig{}, 0.0, &psi));
-}
-
-TEST_CASE("afckf E: TiltTrig from the gravity direction equals the Euler angles'", "[afckf]") {
-  for (double roll : {-2.5, -0.4, 0.0, 1.0, 3.0})
-    for (double pitch : {-1.4, -0.3, 0.0, 0.6, 1.5}) {
-      const Vec4 q = to_wxyz(quat_from_euler(roll, pitch, 0.77));
-      const TiltTrig a = TiltTrig::from_gravity(gravity_direction_body(q));
-      const TiltTrig b = TiltTrig::from_angles(roll, pitch);
-      CHECK(a.sin_roll == Approx(b.sin_roll).margin(1e-12));
-      CHECK(a.cos_roll == Approx(b.cos_roll).margin(1e-12));
-      CHECK(a.sin_pitch == Approx(b.sin_pitch).margin(1e-12));
-      CHECK(a.cos_pitch == Approx(b.cos_pitch).margin(1e-12));
-    }
+  CHECK_FALSE(magnetometer_heading_offset(Vec3(0, 0, -40), to_wxyz(Quat::Identity()), 0.0, &offset));
 }
 
 TEST_CASE("afckf E: eq. 43 Euler yaw rate matches the derivative of the Z-Y-X yaw", "[afckf]") {
@@ -67,27 +75,35 @@ TEST_CASE("afckf E: eq. 43 Euler yaw rate matches the derivative of the Z-Y-X ya
   const double yaw_plus = euler_from_quat(q * quat_exp(w * h)).yaw;
   const double yaw_minus = euler_from_quat(q * quat_exp(-w * h)).yaw;
   const double numeric = wrap_angle(yaw_plus - yaw_minus) / (2 * h);
-  CHECK(euler_yaw_rate(w, TiltTrig::from_angles(0.4, -0.3)) == Approx(numeric).epsilon(1e-6));
-  // The filter's form from the gravity direction is the same.
-  CHECK(euler_yaw_rate_from_gravity(w, gravity_direction_body(to_wxyz(q))) ==
-        Approx(euler_yaw_rate(w, TiltTrig::from_angles(0.4, -0.3))).epsilon(1e-12));
+  CHECK(euler_yaw_rate_fraction(w, gravity_direction_body(to_wxyz(q))).value() == Approx(numeric).epsilon(1e-6));
+  // Level: ψ̇ = ω_z exactly (g = [0, 0, 1]).
+  CHECK(euler_yaw_rate_fraction(w, Vec3(0, 0, 1)).value() == w.z());
 }
 
 TEST_CASE("afckf E: fuzzy memberships (eq. 47-48)", "[afckf]") {
   for (double vartheta : {0.05, 1.0, 10.0, 200.0}) {
     const FuzzyMembership y(vartheta);
+    // The breakpoints: y(0) = 0, y(1) = 1, clipped beyond (eq. 50, saturation).
     CHECK(y(0.0) == Approx(0.0).margin(1e-15));
     CHECK(y(1.0) == Approx(1.0));
-    CHECK(y(2.5) == Approx(1.0));  // clipped (eq. 50, saturation)
-    CHECK(y(-1.0) == Approx(0.0).margin(1e-15));
-    // The printed formula (e^{ln(ϑ) u} − 1)/(ϑ − 1).
-    const double u = 0.3;
-    const double printed = vartheta == 1.0 ? u : (std::exp(std::log(vartheta) * u) - 1) / (vartheta - 1);
-    CHECK(y(u) == Approx(printed));
+    CHECK(y(2.5) == 1.0);
+    CHECK(y(-1.0) == 0.0);
+    CHECK(y(std::numeric_limits<double>::quiet_NaN()) == 1.0);  // NaN counts as the worst case
   }
-  CHECK(FuzzyMembership(10.0)(0.5) < 0.5);  // convex for ϑ > 1
-  CHECK(FuzzyMembership(0.1)(0.5) > 0.5);   // concave for ϑ < 1
-  CHECK(FuzzyMembership(1.0 + 1e-12)(0.5) == Approx(0.5));
+  // y(0.3) = (ϑ^0.3 − 1)/(ϑ − 1), worked out by hand:
+  //   ϑ = 10:   10^0.3 = 1.9952623,   0.9952623 / 9      = 0.1105847
+  //   ϑ = 0.05: 0.05^0.3 = 0.4070905, −0.5929095 / −0.95 = 0.6241152
+  //   ϑ = 200:  200^0.3 = 4.9012742,  3.9012742 / 199    = 0.0196044
+  //   ϑ = 1:    the linear limit, 0.3
+  CHECK(FuzzyMembership(10.0)(0.3) == Approx(0.1105847).epsilon(1e-6));
+  CHECK(FuzzyMembership(0.05)(0.3) == Approx(0.6241152).epsilon(1e-6));
+  CHECK(FuzzyMembership(200.0)(0.3) == Approx(0.0196044).epsilon(1e-5));
+  CHECK(FuzzyMembership(1.0)(0.3) == Approx(0.3).epsilon(1e-12));
+  // The midpoint at ϑ = 10: (√10 − 1)/9 = 2.1622777/9 = 0.2402531 (convex: below 0.5) ...
+  CHECK(FuzzyMembership(10.0)(0.5) == Approx(0.2402531).epsilon(1e-6));
+  CHECK(FuzzyMembership(0.1)(0.5) > 0.5);  // ... concave for ϑ < 1
+  // Next to ϑ = 1 the expm1 form reaches the linear limit (the printed quotient is 0/0 there).
+  CHECK(FuzzyMembership(1.0 + 1e-12)(0.5) == Approx(0.5).epsilon(1e-9));
 }
 
 TEST_CASE("afckf E: at the four corners of the fuzzy inputs kappa is the rule gain", "[afckf]") {
@@ -96,9 +112,11 @@ TEST_CASE("afckf E: at the four corners of the fuzzy inputs kappa is the rule ga
   CHECK(fuzzy_gain(1.0, 0.0, g) == Approx(0.22));  // field off, rate low
   CHECK(fuzzy_gain(0.0, 1.0, g) == Approx(0.33));  // field good, rate saturated
   CHECK(fuzzy_gain(0.0, 0.0, g) == Approx(0.44));  // field good, rate low
-  // In between: centre of gravity of min-inferred weights.
-  const double w1 = 0.3, w2 = 0.6, w3 = 0.3, w4 = 0.4;  // y_m = 0.6, y_w = 0.3
-  CHECK(fuzzy_gain(0.6, 0.3, g) == Approx((w1 * 0.11 + w2 * 0.22 + w3 * 0.33 + w4 * 0.44) / (w1 + w2 + w3 + w4)));
+  // In between, y_m = 0.6 and y_w = 0.3, by hand: the min-inferred weights are
+  // w1 = min(0.6, 0.3) = 0.3, w2 = min(0.6, 0.7) = 0.6, w3 = min(0.4, 0.3) = 0.3,
+  // w4 = min(0.4, 0.7) = 0.4 (sum 1.6), and the centre of gravity is
+  // (0.033 + 0.132 + 0.099 + 0.176) / 1.6 = 0.44 / 1.6 = 0.275.
+  CHECK(fuzzy_gain(0.6, 0.3, g) == Approx(0.275).epsilon(1e-12));
 }
 
 TEST_CASE(
@@ -135,11 +153,11 @@ TEST_CASE("afckf E: the blend and the average never cross the +-180 deg seam", "
   CHECK(blend_yaw(10 * kDeg, 30 * kDeg, 0.25) == Approx(15 * kDeg));  // = (1−κ)ψ_ω + κψ_m
   // Eq. 52 on the circle.
   CircularYawAverage avg;
-  for (double y : {178.0, 179.0, -179.0, -178.0}) avg.push(y * kDeg);
-  CHECK(std::abs(avg.mean(4)) == Approx(kPi));
-  CHECK(avg.mean(2) == Approx(-178.5 * kDeg));
-  CHECK(avg.mean(1) == Approx(-178 * kDeg));
-  CHECK(avg.mean(100) == Approx(avg.mean(4)));  // clamped to what is stored
+  for (double y : {178.0, 179.0, -179.0, -178.0}) push_angle(avg, y * kDeg);
+  CHECK(std::abs(mean_angle(avg, 4)) == Approx(kPi));
+  CHECK(mean_angle(avg, 2) == Approx(-178.5 * kDeg));
+  CHECK(mean_angle(avg, 1) == Approx(-178 * kDeg));
+  CHECK(mean_angle(avg, 100) == Approx(mean_angle(avg, 4)));  // clamped to what is stored
 
   // The whole filter turning through the seam at 2 rad/s: no jump, and the output
   // follows the truth.
@@ -161,45 +179,83 @@ TEST_CASE("afckf E: the blend and the average never cross the +-180 deg seam", "
   CHECK(worst_heading < 2.0);
 }
 
+namespace {
+
+/// Eq. 53 as printed, the second method the filter's threshold table is checked against:
+/// i = t e^{−|ψ̇|} rounded half up, clamped to [1, kMaxYawWindow] (NaN: 1).
+int printed_window(double yaw_rate_rad_s, double scale_samples) {
+  const double i = scale_samples * std::exp(-std::abs(yaw_rate_rad_s));
+  if (!(i >= 1.0)) return 1;
+  return static_cast<int>(std::min(std::floor(i + 0.5), static_cast<double>(kMaxYawWindow)));
+}
+
+int table_window(const MovingAverageWindow& table, double rate) { return table(YawRateFraction{rate, 1.0}); }
+
+}  // namespace
+
 TEST_CASE("afckf E: the moving-average window shrinks with the yaw rate (eq. 53)", "[afckf]") {
-  const double t = 30.0;
-  CHECK(moving_average_window(0.0, t) == 30);
-  CHECK(moving_average_window(0.5, t) == static_cast<int>(std::lround(30 * std::exp(-0.5))));
-  CHECK(moving_average_window(-0.5, t) == moving_average_window(0.5, t));
-  int previous = moving_average_window(0.0, t);
-  for (double rate = 0.1; rate < 10.0; rate += 0.1) {
-    const int i = moving_average_window(rate, t);
-    CHECK(i <= previous);
-    CHECK(i >= 1);
-    previous = i;
-  }
-  CHECK(moving_average_window(15.5, t) == 1);
-  CHECK(moving_average_window(0.0, 1000.0) == kMaxYawWindow);
-  CHECK(moving_average_window(std::numeric_limits<double>::quiet_NaN(), t) == 1);
-  // The filter's table form (no exp per sample) agrees with the formula.
+  // Worked out for t = 30 samples: at rest 30; at 0.5 rad/s 30 e^{−0.5} = 18.196 → 18; the
+  // step from 30 to 29 where 30 e^{−r} = 29.5, r = ln(30/29.5) = 0.0168071; the last step to 1
+  // where 30 e^{−r} = 1.5, r = ln 20 = 2.9957323; 15.5 rad/s gives 5.5e-6 → 1.
+  const MovingAverageWindow t30(30.0);
+  CHECK(table_window(t30, 0.0) == 30);
+  CHECK(table_window(t30, 0.5) == 18);
+  CHECK(table_window(t30, -0.5) == 18);
+  CHECK(table_window(t30, 0.0168) == 30);
+  CHECK(table_window(t30, 0.0169) == 29);
+  CHECK(table_window(t30, 2.995) == 2);
+  CHECK(table_window(t30, 2.996) == 1);
+  CHECK(table_window(t30, 15.5) == 1);
+  CHECK(table_window(t30, std::numeric_limits<double>::quiet_NaN()) == 1);
+  // Clamped at the ring buffer's size; a scale below one sample is a window of 1.
+  CHECK(table_window(MovingAverageWindow(1000.0), 0.0) == kMaxYawWindow);
+  CHECK(table_window(MovingAverageWindow(0.5), 0.0) == 1);
+  // The fraction form: 0.5 rad/s as 1.0 / 2.0 is the same window as 0.5 / 1.
+  CHECK(t30(YawRateFraction{1.0, 2.0}) == 18);
+  // Against the printed formula on random rates, for scales on both sides of the clamp, and
+  // non-increasing in the rate.
   for (double scale : {0.5, 1.4, 14.3, 30.0, 64.0, 500.0}) {
     const MovingAverageWindow table(scale);
+    int previous = table_window(table, 0.0);
+    for (double rate = 0.01; rate < 10.0; rate += 0.01) {
+      const int i = table_window(table, rate);
+      CHECK(i <= previous);
+      previous = i;
+    }
     NormalSource n(5);
     for (int k = 0; k < 5000; ++k) {
       const double rate = 8.0 * n.uniform01() * (n.uniform01() < 0.5 ? -1.0 : 1.0);
       INFO("scale " << scale << " rate " << rate);
-      CHECK(table(rate) == moving_average_window(rate, scale));
+      CHECK(table_window(table, rate) == printed_window(rate, scale));
     }
-    CHECK(table(std::numeric_limits<double>::quiet_NaN()) == 1);
   }
 }
 
 TEST_CASE("afckf E: the output has C's roll/pitch and E's yaw", "[afckf]") {
+  // apply_half_turn(q_C, half_turn(δ)) against two independent constructions of the same
+  // attitude: the Euler angles of q_C with δ added to the yaw, and the rotation matrix
+  // R_z(δ) R(q_C).
   for (double roll : {-1.0, 0.0, 0.4})
     for (double pitch : {-0.8, 0.0, 1.2})
       for (double yaw_c : {-3.0, 0.0, 2.0})
-        for (double yaw : {-3.1, -1.0, 0.5, 3.1}) {
-          const Vec4 q = to_wxyz(quat_from_euler(roll, pitch, yaw_c));
-          const Vec4 out = with_yaw(q, Vec2(std::cos(yaw), std::sin(yaw)));
-          const Quat expected = quat_from_euler(roll, pitch, yaw);
-          CHECK(rotation_angle(quat_multiply(from_wxyz(out), quat_conjugate(expected))) < 1e-12);
-          CHECK(out.dot(q) >= -1e-12);  // stays in q's hemisphere
+        for (double delta : {-3.1, -1.0, 0.0, 0.5, 3.1}) {
+          const Quat q_c = quat_from_euler(roll, pitch, yaw_c);
+          const Vec2 half = half_turn(Vec2(std::cos(delta), std::sin(delta)));
+          CHECK(half.x() >= 0.0);
+          const Quat out = apply_half_turn(to_wxyz(q_c), half, q_c);
+          INFO("roll " << roll << " pitch " << pitch << " yaw " << yaw_c << " delta " << delta);
+          CHECK(rotation_angle(quat_multiply(out, quat_conjugate(quat_from_euler(roll, pitch, yaw_c + delta)))) <
+                1e-12);
+          const Mat3 expected = Eigen::AngleAxisd(delta, Vec3::UnitZ()).toRotationMatrix() * q_c.toRotationMatrix();
+          CHECK((out.toRotationMatrix() - expected).cwiseAbs().maxCoeff() < 1e-12);
+          CHECK(std::abs(out.norm() - 1.0) < 1e-14);
+          // The sign follows the hemisphere of the previous output: q and −q are one attitude.
+          const Quat flipped(-out.w(), -out.x(), -out.y(), -out.z());
+          const Quat again = apply_half_turn(to_wxyz(q_c), half, flipped);
+          CHECK(again.coeffs() == flipped.coeffs());
         }
+  // A vector with no direction is no turn.
+  CHECK(half_turn(Vec2(0.0, 0.0)) == Vec2(1.0, 0.0));
 }
 
 TEST_CASE("afckf E: the magnetometer pulls a wrong yaw to the truth, the gyro alone holds it", "[afckf]") {
@@ -307,7 +363,7 @@ TEST_CASE("afckf E: the earth-frame form of eq. 44-45 equals tilt compensation m
         const Vec4 q_est = to_wxyz(quat_from_euler(roll * kDeg, pitch * kDeg, (yaw - 30.0) * kDeg));
         double offset = 0.0, psi_m = 0.0;
         REQUIRE(magnetometer_heading_offset(m_b, q_est, 0.1, &offset));
-        REQUIRE(magnetometer_yaw(m_b, TiltTrig::from_angles(roll * kDeg, pitch * kDeg), 0.1, &psi_m));
+        REQUIRE(euler_form_magnetometer_yaw(m_b, roll * kDeg, pitch * kDeg, 0.1, &psi_m));
         INFO("roll " << roll << " pitch " << pitch << " yaw " << yaw);
         CHECK(std::abs(wrap_angle(offset - 30.0 * kDeg)) < 1e-9);
         CHECK(std::abs(wrap_angle(psi_m - offset - (yaw - 30.0) * kDeg)) < 1e-9);

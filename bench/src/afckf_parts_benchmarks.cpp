@@ -44,40 +44,34 @@ struct RecordedStep {
   Vec4 q_post;                   ///< C's quaternion after the step (input of the yaw channel)
   double yaw_offset_prev = 0.0;  ///< ψ − ψ_C before the step, rad (output yaw − C's yaw)
   double mag_offset = 0.0;       ///< ψ_m − ψ_C of this step's magnetometer (or yaw_offset_prev)
+  double field_norm = 0.0;       ///< ‖b_e‖ the filter used for eq. 50 at this step
+  Quat output_prev;              ///< the filter's output before the step
 };
 
-/// Constants the filter derives from its default parameters and the sensor description
-/// (the same formulas as the Afckf constructor).
+/// Constants the filter derives from its default parameters and the sensor description,
+/// read from the filter itself (its accessors) or built with the parts it builds them with.
 struct Derived {
   AfckfParams params;
   double gravity_m_s2 = kStandardGravity;
   double acc_sigma_g = 0.0;
   double gate_width = 0.0;
   double rho = 0.0;
-  double field_error_limit = 0.0;
-  double field_norm = 0.0;
-  double window_scale_samples = 0.0;
+  double inv_field_error_limit = 0.0;
+  parts::MovingAverageWindow window;
   parts::FuzzyRuleGains gains;
 };
 
 Derived derive(const Trial& trial) {
   Derived d;
   const AfckfParams& p = d.params;
-  const double rate_hz = trial.sensor.imu_rate_hz > 0.0 ? trial.sensor.imu_rate_hz : 100.0;
+  const Afckf filter(p, trial.sensor);
   d.gravity_m_s2 = trial.sensor.gravity_m_s2 > 0.0 ? trial.sensor.gravity_m_s2 : kStandardGravity;
   d.acc_sigma_g = p.acc_sigma_m_s2 / d.gravity_m_s2;
-  d.gate_width = parts::accelerometer_gate_width(p.alpha_acc, p.acc_sigma_m_s2, d.gravity_m_s2);
+  d.gate_width = filter.accelerometer_gate_width();
   d.rho = parts::bias_integral_gain(p.omega_d);
-  d.field_error_limit = p.alpha_mag * std::sqrt(3.0) * p.mag_sigma_uT;  // eq. 49
-  d.field_norm = trial.sensor.field_norm;
-  if (!(d.field_norm > 0.0))
-    for (const MargSample& s : trial.samples)
-      if (s.mag_fresh && usable_vector(s.mag)) {
-        d.field_norm = s.mag.norm();
-        break;
-      }
-  d.window_scale_samples = p.window_scale_s * rate_hz;
-  d.gains = {p.kappa_1, p.kappa_2, p.kappa_3, p.kappa_4};
+  d.inv_field_error_limit = 1.0 / filter.field_error_limit();
+  d.window = parts::MovingAverageWindow(p.window_scale_s / nominal_step_seconds(trial.sensor));
+  d.gains = filter.rule_gains();
   return d;
 }
 
@@ -96,6 +90,7 @@ std::vector<RecordedStep> record(const Trial& trial, const Derived& d) {
     RecordedStep r;
     if (keep) {
       r.q_prev = to_wxyz(filter.roll_pitch_quaternion());
+      r.output_prev = filter.attitude();
       r.covariance_prev = filter.covariance();
       r.gyro = s.gyr;
       r.acc = s.acc;
@@ -122,6 +117,7 @@ std::vector<RecordedStep> record(const Trial& trial, const Derived& d) {
       r.mag_offset = r.yaw_offset_prev;
       if (usable_vector(r.mag))
         parts::magnetometer_heading_offset(r.mag, r.q_post, d.params.declination_rad, &r.mag_offset);
+      r.field_norm = filter.state().field_norm;
       steps.push_back(r);
     }
   }
@@ -155,10 +151,10 @@ void register_afckf_part_benchmarks(const Trial& trial, const std::string& label
   const AfckfParams& p = d.params;
 
   // A. eq. 13–15 and the gate of eq. 35–36.
-  add("A_accelerometer_correction", label, steps, [d](const RecordedStep& s) {
+  add("A_accelerometer_correction", label, steps, [d, gate = parts::AccelerometerGate(d.gate_width)](const RecordedStep& s) {
     Vec3 a_cor =
         parts::corrected_accelerometer(s.acc, s.rate.z(), d.params.omega_1_m, d.params.omega_2_m, 1.0 / d.gravity_m_s2);
-    bool open = parts::accelerometer_gate_open(a_cor, d.gate_width);
+    bool open = gate.open(a_cor);
     benchmark::DoNotOptimize(a_cor);
     benchmark::DoNotOptimize(open);
   });
@@ -246,8 +242,8 @@ void register_afckf_part_benchmarks(const Trial& trial, const std::string& label
   const parts::FuzzyMembership field_membership(p.vartheta_mag), rate_membership(p.vartheta_rate);
   // Eq. 47–51 and eq. 46, with the cos/sin of the blended offset the filter keeps.
   add("E_fuzzy_gain_and_blend", label, steps, [d, field_membership, rate_membership](const RecordedStep& s) {
-    const double field_error = std::abs(s.mag.norm() - d.field_norm);                              // eq. 50
-    const double y_field = field_membership(field_error / d.field_error_limit);                    // eq. 47
+    const double field_error = std::abs(s.mag.norm() - s.field_norm);                              // eq. 50
+    const double y_field = field_membership(field_error * d.inv_field_error_limit);                // eq. 47
     const double y_rate = rate_membership(std::abs(s.gyro.z()) / d.params.gyro_saturation_rad_s);  // eq. 48
     const double kappa = parts::fuzzy_gain(y_field, y_rate, d.gains);                              // eq. 51
     const double offset = parts::blend_yaw(s.yaw_offset_prev, s.mag_offset, kappa);                // eq. 46
@@ -255,57 +251,28 @@ void register_afckf_part_benchmarks(const Trial& trial, const std::string& label
     benchmark::DoNotOptimize(direction);
   });
 
-  // Eq. 52–53 with a ring buffer that persists across iterations, as in the filter.
+  // Eq. 52–53 on δ = ψ − ψ_C, with a ring buffer that persists across iterations, as in the
+  // filter: push δ's unit vector (kept by the filter, not recomputed per step), the window of
+  // eq. 53 from eq. 43's rate, the circular mean.
   add("E_moving_average", label, steps, [d, window = parts::CircularYawAverage{}](const RecordedStep& s) mutable {
-    const parts::Vec2 c_dir = parts::yaw_direction(s.q_post);
-    const parts::Vec2 d_dir(std::cos(s.yaw_offset_prev), std::sin(s.yaw_offset_prev));
-    benchmark::DoNotOptimize(d_dir);  // kept by the filter, not recomputed per step
-    window.push_direction(
-        parts::Vec2(c_dir.x() * d_dir.x() - c_dir.y() * d_dir.y(), c_dir.y() * d_dir.x() + c_dir.x() * d_dir.y()));
-    const parts::TiltTrig tilt = parts::TiltTrig::from_gravity(parts::gravity_direction_body(s.q_post));
-    const double yaw_rate = parts::euler_yaw_rate(s.rate, tilt);  // eq. 43's rate
-    const int size = parts::moving_average_window(yaw_rate, d.window_scale_samples);
-    parts::Vec2 direction = window.mean_direction(size);
+    const parts::Vec2 offset_dir(std::cos(s.yaw_offset_prev), std::sin(s.yaw_offset_prev));
+    benchmark::DoNotOptimize(offset_dir);
+    window.push_direction(offset_dir);
+    const parts::YawRateFraction yaw_rate =
+        parts::euler_yaw_rate_fraction(s.rate, parts::gravity_direction_body(s.q_post));
+    parts::Vec2 direction = window.mean_direction(d.window(yaw_rate));
     benchmark::DoNotOptimize(direction);
   });
 
-  add("E_with_yaw", label, steps, [](const RecordedStep& s) {
+  // The output R_z(δ̄) ⊗ q_C: the half angle of δ̄ (the filter computes it only when δ̄
+  // changes) and the turn, in the previous output's hemisphere.
+  add("E_output", label, steps, [](const RecordedStep& s) {
     const parts::Vec2 direction(std::cos(s.yaw_offset_prev), std::sin(s.yaw_offset_prev));
     benchmark::DoNotOptimize(direction);  // the trigonometry is not part of the piece
-    Vec4 q = parts::with_yaw(s.q_post, direction);
+    const parts::Vec2 half = parts::half_turn(direction);
+    Quat q = parts::apply_half_turn(s.q_post, half, s.output_prev);
     benchmark::DoNotOptimize(q);
   });
-
-  // The whole yaw channel E as afckf.cpp runs it (eq. 43–53), for comparison with the sum
-  // of its pieces. It mirrors afckf.cpp's code: keep the two in step.
-  struct YawChannel {
-    double offset_rad = 0.0;
-    parts::Vec2 offset_dir = parts::Vec2(1.0, 0.0);
-    parts::CircularYawAverage window;
-  };
-  add("E_yaw_channel", label, steps,
-      [d, field_membership, rate_membership, e = YawChannel{}](const RecordedStep& s) mutable {
-        const Vec4& q_c = s.q_post;
-        if (s.mag_fresh && usable_vector(s.mag)) {
-          const double mag_norm = s.mag.norm();
-          double mag_offset = 0.0;
-          if (parts::magnetometer_heading_offset(s.mag, q_c, d.params.declination_rad, &mag_offset)) {
-            const double y_field = field_membership(std::abs(mag_norm - d.field_norm) / d.field_error_limit);
-            const double y_rate = rate_membership(std::abs(s.gyro.z()) / d.params.gyro_saturation_rad_s);
-            e.offset_rad = parts::blend_yaw(e.offset_rad, mag_offset, parts::fuzzy_gain(y_field, y_rate, d.gains));
-            e.offset_dir = parts::Vec2(std::cos(e.offset_rad), std::sin(e.offset_rad));
-          }
-        }
-        const parts::Vec2 c_dir = parts::yaw_direction(q_c);
-        const parts::Vec2& d_dir = e.offset_dir;
-        e.window.push_direction(
-            parts::Vec2(c_dir.x() * d_dir.x() - c_dir.y() * d_dir.y(), c_dir.y() * d_dir.x() + c_dir.x() * d_dir.y()));
-        const parts::TiltTrig tilt = parts::TiltTrig::from_gravity(parts::gravity_direction_body(q_c));
-        const double yaw_rate = parts::euler_yaw_rate(s.rate, tilt);
-        const int size = parts::moving_average_window(yaw_rate, d.window_scale_samples);
-        Vec4 q = parts::with_yaw(q_c, e.window.mean_direction(size));
-        benchmark::DoNotOptimize(q);
-      });
 }
 
 }  // namespace afckf::bench

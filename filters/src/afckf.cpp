@@ -273,27 +273,20 @@ void Afckf::step(const MargSample& sample, double dt) {
   }
   state_.yaw_window.push_direction(state_.yaw_offset_dir);
   const parts::YawRateFraction yaw_rate = parts::euler_yaw_rate_fraction(rate, parts::gravity_direction_body(q_c));
-  const int window = window_(yaw_rate.numerator, yaw_rate.denominator);
+  const int window = window_(yaw_rate);
   last.yaw_rate = yaw_rate;
   last.window = window;
   const parts::Vec2 mean_offset_dir = state_.yaw_window.mean_direction(window);
 
   // Output: roll/pitch from C with the yaw of E, quat_from_euler(φ_C, θ_C, ψ_C + δ̄) =
-  // R_z(δ̄) ⊗ q_C (turn_about_vertical), kept in the previous output's hemisphere so it is
+  // R_z(δ̄) ⊗ q_C (apply_half_turn), kept in the previous output's hemisphere so it is
   // continuous. δ̄ changes only with a magnetometer update or a changing window, so its half
   // angle is kept for the next step.
   if (mean_offset_dir != state_.output_turn) {
     state_.output_turn = mean_offset_dir;
     state_.output_half_turn = parts::half_turn(mean_offset_dir);
   }
-  // apply_half_turn written out in scalars: built as a vector, its components went through
-  // separate stores that the dot product's wide loads could not forward from.
-  const double hc = state_.output_half_turn.x(), hs = state_.output_half_turn.y();
-  const double w = q_c[0], x = q_c[1], y = q_c[2], z = q_c[3];
-  const double ow = hc * w - hs * z, ox = hc * x - hs * y, oy = hc * y + hs * x, oz = hc * z + hs * w;
-  const Quat& prev = state_.attitude;
-  const double sign = ow * prev.w() + ox * prev.x() + oy * prev.y() + oz * prev.z() < 0.0 ? -1.0 : 1.0;
-  state_.attitude = Quat(sign * ow, sign * ox, sign * oy, sign * oz);
+  state_.attitude = parts::apply_half_turn(q_c, state_.output_half_turn, state_.attitude);
 }
 
 namespace {

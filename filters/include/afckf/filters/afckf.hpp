@@ -279,6 +279,8 @@ class Afckf final : public FilterBase<Afckf, AfckfParams, AfckfState> {
   /// Gate width λ_a (units of g) and field-error limit λ_m (magnetometer unit) in use.
   double accelerometer_gate_width() const { return gate_width_; }
   double field_error_limit() const { return field_error_limit_; }
+  /// κ₁..κ₄ per sample at this trial's magnetometer rate (kappa_reference_rate_hz).
+  const afckf_parts::FuzzyRuleGains& rule_gains() const { return rule_gains_; }
 
  private:
   friend FilterBase;

@@ -229,14 +229,9 @@ inline double accelerometer_gate_width(double alpha, double acc_sigma_m_s2, doub
 }
 
 /// Eq. 35–36: the update is used (R_t finite) when |ξ| = |‖â_cor‖ − 1| ≤ λ_a, skipped
-/// (R_t = ∞) otherwise.
-inline bool accelerometer_gate_open(const Vec3& a_cor, double gate_width) {
-  const double xi = a_cor.norm() - 1.0;
-  return std::abs(xi) <= gate_width;
-}
-
-/// accelerometer_gate_open without the square root: |‖â‖ − 1| ≤ λ ⇔ (max(1 − λ, 0))² ≤ ‖â‖²
-/// ≤ (1 + λ)², bounds computed once (equal to it up to rounding at the bounds).
+/// (R_t = ∞) otherwise. Evaluated without the square root: |‖â‖ − 1| ≤ λ ⇔
+/// (max(1 − λ, 0))² ≤ ‖â‖² ≤ (1 + λ)², bounds computed once (the same test up to rounding at
+/// the bounds).
 struct AccelerometerGate {
   double lower_squared = 1.0, upper_squared = 1.0;
   explicit AccelerometerGate(double gate_width = 0.0) {
@@ -271,20 +266,6 @@ inline constexpr double kCovarianceFloor = 1e-18;
 inline void ekf_predict(Vec4& q, Mat4& covariance, const Vec3& rate_rad_s, double dt, double gyro_sigma_rad_s) {
   covariance += process_noise(q, dt, gyro_sigma_rad_s);
   q = predict_quaternion(q, rate_rad_s, dt);
-}
-
-/// P carried with the prediction to first order: P + (Δt/2)(Ω P + (Ω P)ᵀ), where q ⊗ [0, ω] =
-/// Ω(ω) q, i.e. Φ = I + (Δt/2) Ω(ω), the Jacobian of eq. 31.
-inline void transport_covariance(Mat4& covariance, const Vec3& rate_rad_s, double dt) {
-  const double a = 0.5 * dt * rate_rad_s.x(), b = 0.5 * dt * rate_rad_s.y(), c = 0.5 * dt * rate_rad_s.z();
-  // (Δt/2) Ω(ω) for right multiplication by [0, ω]: rows of q ⊗ [0, ω] in q.
-  Mat4 omega;
-  omega << 0.0, -a, -b, -c,  //
-      a, 0.0, c, -b,         //
-      b, -c, 0.0, a,         //
-      c, b, -a, 0.0;
-  const Mat4 op = omega * covariance;
-  covariance += op + op.transpose();
 }
 
 /// The measurement q_∇,t turned about the earth vertical onto the prediction's heading:
@@ -580,91 +561,38 @@ class RestDetector {
 // E. Yaw channel (eq. 43–53)
 // =========================================================================================
 
-/// Sines and cosines of the Z-Y-X roll φ and pitch θ.
-struct TiltTrig {
-  double sin_roll = 0.0, cos_roll = 1.0, sin_pitch = 0.0, cos_pitch = 1.0;
-
-  static TiltTrig from_angles(double roll, double pitch) {
-    return {std::sin(roll), std::cos(roll), std::sin(pitch), std::cos(pitch)};
-  }
-  /// From the body-frame up direction g = [−sin θ, sin φ cos θ, cos φ cos θ] (unit): no
-  /// trigonometric calls. At gimbal lock (cos θ = 0) roll is taken as 0.
-  static TiltTrig from_gravity(const Vec3& up_body) {
-    TiltTrig t;
-    const double cp = std::sqrt(up_body.y() * up_body.y() + up_body.z() * up_body.z());
-    t.sin_pitch = std::clamp(-up_body.x(), -1.0, 1.0);
-    t.cos_pitch = cp;
-    if (cp > 1e-12) {
-      const double inv = 1.0 / cp;
-      t.sin_roll = up_body.y() * inv;
-      t.cos_roll = up_body.z() * inv;
-    }
-    return t;
-  }
-};
-
 /// Smallest |cos θ| used in the Euler-rate kinematics: they are singular at θ = ±90°.
 inline constexpr double kMinCosPitch = 1e-6;
 
-/// Eq. 43's rate: ψ̇ = (ω_y sin φ + ω_z cos φ) / cos θ (Z-Y-X Euler kinematics), rad/s.
-inline double euler_yaw_rate(const Vec3& rate_rad_s, const TiltTrig& tilt) {
-  const double c = std::max(tilt.cos_pitch, kMinCosPitch);
-  return (rate_rad_s.y() * tilt.sin_roll + rate_rad_s.z() * tilt.cos_roll) / c;
-}
-
-/// Eq. 43's rate from the body-frame up direction g = [−sin θ, sin φ cos θ, cos φ cos θ]:
-/// ψ̇ = (ω_y g_y + ω_z g_z)/(g_y² + g_z²), the same as euler_yaw_rate without computing the
-/// angles (|cos θ| floored at kMinCosPitch likewise).
-inline double euler_yaw_rate_from_gravity(const Vec3& rate_rad_s, const Vec3& up_body) {
-  const double c2 = std::max(up_body.y() * up_body.y() + up_body.z() * up_body.z(), kMinCosPitch * kMinCosPitch);
-  return (rate_rad_s.y() * up_body.y() + rate_rad_s.z() * up_body.z()) / c2;
-}
-
-/// euler_yaw_rate_from_gravity as numerator / denominator (denominator > 0), for callers
-/// that only compare the rate (MovingAverageWindow) and so need not divide.
+/// Eq. 43's rate ψ̇ = (ω_y sin φ + ω_z cos φ) / cos θ (Z-Y-X Euler kinematics, rad/s) as
+/// numerator / denominator (denominator > 0), for callers that only compare the rate
+/// (MovingAverageWindow) and so need not divide.
 struct YawRateFraction {
   double numerator = 0.0, denominator = 1.0;
   double value() const { return numerator / denominator; }
 };
+/// Computed from the body-frame up direction g = [−sin θ, sin φ cos θ, cos φ cos θ] without
+/// the angles: ψ̇ = (ω_y g_y + ω_z g_z)/(g_y² + g_z²), |cos θ| floored at kMinCosPitch.
 inline YawRateFraction euler_yaw_rate_fraction(const Vec3& rate_rad_s, const Vec3& up_body) {
   return {rate_rad_s.y() * up_body.y() + rate_rad_s.z() * up_body.z(),
           std::max(up_body.y() * up_body.y() + up_body.z() * up_body.z(), kMinCosPitch * kMinCosPitch)};
 }
 
-/// Eq. 44, corrected (the printed matrix is garbled, docs/afckf.md): the magnetometer
-/// reading levelled by roll and pitch, m_h = R_y(θ) R_x(φ) m_B, i.e. the field in the
-/// frame that has the body's yaw but no tilt. (With m_E = R_z(ψ) m_h, m_h = R_z(−ψ) m_E.)
-inline Vec3 tilt_compensated_field(const Vec3& mag, const TiltTrig& t) {
-  const double my_r = t.cos_roll * mag.y() - t.sin_roll * mag.z();  // R_x(φ) m, y
-  const double mz_r = t.sin_roll * mag.y() + t.cos_roll * mag.z();  // R_x(φ) m, z
-  return {t.cos_pitch * mag.x() + t.sin_pitch * mz_r, my_r, -t.sin_pitch * mag.x() + t.cos_pitch * mz_r};
-}
-
-/// Eq. 45 for ENU: the yaw ψ_m (Z-Y-X, from east towards north) that the levelled field
-/// gives, or false when its horizontal part vanishes.
-/// Derivation: a local field whose horizontal part points at magnetic north, ν east of
-/// true north (declination ν, east positive), is m_E = [B_h sin ν, B_h cos ν, B_z] in ENU.
-/// Then m_h = R_z(−ψ) m_E has azimuth atan2(m_hy, m_hx) = π/2 − ν − ψ, so
-///     ψ_m = atan2(m_hx, m_hy) − ν.
-/// (The paper's "arctan(m_y/m_x) + ν" is the NED heading, clockwise from north; in ENU
-/// yaw, counter-clockwise from east, the declination enters with the opposite sign.)
-inline bool magnetometer_yaw(const Vec3& mag, const TiltTrig& tilt, double declination_rad, double* yaw_rad) {
-  const Vec3 m_h = tilt_compensated_field(mag, tilt);
-  const double h2 = m_h.x() * m_h.x() + m_h.y() * m_h.y();
-  if (!(h2 > 1e-12 * mag.squaredNorm()) || !std::isfinite(h2)) return false;
-  *yaw_rad = wrap_angle(std::atan2(m_h.x(), m_h.y()) - declination_rad);
-  return true;
-}
-
-/// Eq. 44–45 in the form the filter evaluates: ψ_m − ψ(q), the magnetometer's yaw minus
-/// the Z-Y-X yaw of the attitude q whose roll and pitch level the reading, computed in the
-/// earth frame without Euler angles:
-///     m_E = q ⊗ m ⊗ q*,   ψ_m − ψ(q) = atan2(m_E,x, m_E,y) − ν.
-/// Since m_h = R_z(−ψ(q)) m_E (see tilt_compensated_field), this equals
-/// magnetometer_yaw(m, φ(q), θ(q)) − ψ(q) wherever the Z-Y-X angles are defined, and it
-/// stays defined at θ = ±90°, where roll and yaw are not (gimbal lock: the printed Euler
+/// Eq. 44–45, ψ_m − ψ(q): the magnetometer's yaw minus the Z-Y-X yaw of the attitude q whose
+/// roll and pitch level the reading.
+/// Eq. 44, corrected (the printed matrix is garbled, docs/afckf.md): the levelled reading is
+/// m_h = R_y(θ) R_x(φ) m_B, the field in the frame that has the body's yaw but no tilt, i.e.
+/// m_h = R_z(−ψ) m_E. Eq. 45 for ENU: a local field whose horizontal part points at magnetic
+/// north, ν east of true north (declination ν, east positive), is m_E = [B_h sin ν, B_h cos ν,
+/// B_z]; m_h then has azimuth atan2(m_hy, m_hx) = π/2 − ν − ψ, so ψ_m = atan2(m_hx, m_hy) − ν.
+/// (The paper's "arctan(m_y/m_x) + ν" is the NED heading, clockwise from north; in ENU yaw,
+/// counter-clockwise from east, the declination enters with the opposite sign.)
+/// Evaluated in the earth frame without Euler angles: with m_E = q ⊗ m ⊗ q* = R_z(ψ(q)) m_h,
+///     ψ_m − ψ(q) = atan2(m_E,x, m_E,y) − ν,
+/// which stays defined at θ = ±90°, where roll and yaw are not (gimbal lock: the printed Euler
 /// form makes the yaw channel jump there, and BROAD's hand-held trials pass through it;
-/// docs/afckf.md has the jump measured).
+/// docs/afckf.md has the jump measured). tests/test_afckf_yaw.cpp checks it against the Euler
+/// form of eq. 44–45 written out there.
 /// False when the field has no horizontal part in the earth frame.
 inline bool magnetometer_heading_offset(const Vec3& mag, const Vec4& q, double declination_rad, double* offset_rad) {
   const double w = q[0], x = q[1], y = q[2], z = q[3];
@@ -744,19 +672,12 @@ inline double blend_yaw(double gyro_yaw_rad, double mag_yaw_rad, double kappa) {
 /// Largest moving-average window (samples): the ring buffer's fixed size.
 inline constexpr int kMaxYawWindow = 64;
 
-/// Eq. 53: window i = t e^{−|ψ̇|}, rounded and clamped to [1, max_window]; t is in
-/// samples and ψ̇ in rad/s (the window shrinks as the yaw rate grows).
-inline int moving_average_window(double yaw_rate_rad_s, double scale_samples, int max_window = kMaxYawWindow) {
-  const double i = scale_samples * std::exp(-std::abs(yaw_rate_rad_s));
-  if (!(i >= 1.0)) return 1;  // also NaN
-  if (i >= static_cast<double>(max_window)) return max_window;
-  return static_cast<int>(i + 0.5);  // rounds half up, as std::lround for i > 0
-}
-
-/// Eq. 53 evaluated without exp(): moving_average_window(rate, scale) for a fixed scale,
-/// from precomputed rates. i ≥ k exactly when t e^{−|ψ̇|} ≥ k − ½, i.e. when
-/// |ψ̇| ≤ ln(t/(k − ½)); the window is 1 plus the number of those thresholds |ψ̇| is below.
-/// (Equal to moving_average_window except within rounding of a threshold; tested.)
+/// Eq. 53: window i = t e^{−|ψ̇|} samples, rounded half up and clamped to [1, kMaxYawWindow]
+/// (t in samples, ψ̇ in rad/s: the window shrinks as the yaw rate grows), evaluated without
+/// exp() from thresholds computed once for the scale t: i ≥ k exactly when t e^{−|ψ̇|} ≥ k − ½,
+/// i.e. when |ψ̇| ≤ ln(t/(k − ½)); the window is 1 plus the number of those thresholds |ψ̇| is
+/// below (the same as rounding t e^{−|ψ̇|} except within rounding of a threshold; tested
+/// against the formula).
 class MovingAverageWindow {
  public:
   explicit MovingAverageWindow(double scale_samples = 0.0) {
@@ -765,13 +686,10 @@ class MovingAverageWindow {
       threshold_[k - 2] = ratio >= 1.0 ? std::log(ratio) : -1.0;  // −1: never reached
     }
   }
-  int operator()(double yaw_rate_rad_s) const { return window_for(std::abs(yaw_rate_rad_s), 1.0); }
   /// The window for the rate |numerator| / denominator (denominator > 0), without dividing:
-  /// r ≤ threshold ⇔ |numerator| ≤ threshold · denominator.
-  int operator()(double numerator, double denominator) const { return window_for(std::abs(numerator), denominator); }
-
- private:
-  int window_for(double n, double d) const {
+  /// r ≤ threshold ⇔ |numerator| ≤ threshold · denominator. NaN gives 1.
+  int operator()(const YawRateFraction& rate) const {
+    const double n = std::abs(rate.numerator), d = rate.denominator;
     if (!(n <= threshold_[0] * d)) return 1;  // also NaN
     // Thresholds fall with k: binary search for the last k with r ≤ threshold.
     int lo = 0, hi = kMaxYawWindow - 2;  // threshold_[lo] ≥ r
@@ -783,7 +701,6 @@ class MovingAverageWindow {
     return lo + 2;
   }
 
- public:
  private:
   std::array<double, kMaxYawWindow - 1> threshold_{};
 };
@@ -792,8 +709,6 @@ class MovingAverageWindow {
 /// vectors), from a fixed-size ring buffer.
 class CircularYawAverage {
  public:
-  void clear() { *this = CircularYawAverage{}; }
-  void push(double yaw_rad) { push_direction(Vec2(std::cos(yaw_rad), std::sin(yaw_rad))); }
   /// Pushes the yaw given by its unit vector (cos ψ, sin ψ).
   void push_direction(const Vec2& yaw_dir) {
     head_ = (head_ + 1) % kMaxYawWindow;
@@ -829,12 +744,6 @@ class CircularYawAverage {
     const double inv = 1.0 / r;
     return {c * inv, s * inv};
   }
-  /// Angle of mean_direction(window), rad.
-  double mean(int window) const {
-    const Vec2 d = mean_direction(window);
-    return std::atan2(d.y(), d.x());
-  }
-
  private:
   std::array<double, kMaxYawWindow> cos_{};
   std::array<double, kMaxYawWindow> sin_{};
@@ -842,21 +751,9 @@ class CircularYawAverage {
   int count_ = 0;
 };
 
-/// Unit vector (cos ψ, sin ψ) of the Z-Y-X yaw of q, without trigonometric calls;
-/// (1, 0) at gimbal lock, where yaw is undefined.
-inline Vec2 yaw_direction(const Vec4& q) {
-  const double w = q[0], x = q[1], y = q[2], z = q[3];
-  const double c = 1.0 - 2.0 * (y * y + z * z), s = 2.0 * (w * z + x * y);
-  const double r = std::sqrt(c * c + s * s);
-  if (!(r > 1e-12)) return {1.0, 0.0};
-  return {c / r, s / r};
-}
-
-/// R_z(δ) ⊗ q for the rotation δ about the earth vertical given by its unit vector
-/// (cos δ, sin δ): changes only the Z-Y-X yaw of q, by δ. The half angle is found without
-/// trigonometric calls, with cos(δ/2) ≥ 0 so the result stays in q's hemisphere.
-/// (cos δ/2, sin δ/2) of the turn δ given by its unit vector (cos δ, sin δ), with
-/// cos(δ/2) ≥ 0; (1, 0) when the vector has no direction.
+/// (cos δ/2, sin δ/2) of the turn δ about the earth vertical given by its unit vector
+/// (cos δ, sin δ), with cos(δ/2) ≥ 0, without trigonometric calls; (1, 0) when the vector
+/// has no direction.
 inline Vec2 half_turn(const Vec2& turn_dir) {
   const double c = turn_dir.x(), s = turn_dir.y();
   // (cos δ/2, sin δ/2) ∝ (1 + c, s), or, away from c = −1, ∝ (|s|, sgn(s)(1 − c)).
@@ -874,24 +771,20 @@ inline Vec2 half_turn(const Vec2& turn_dir) {
   return {hc * inv, hs * inv};
 }
 
-/// [cos δ/2, 0, 0, sin δ/2] ⊗ q for the half angle of half_turn: unit to rounding when q is
-/// (the filter rebuilds its output from the normalised q_C every step, so rounding cannot
-/// accumulate).
-inline Vec4 apply_half_turn(const Vec4& q, const Vec2& half) {
+/// The output of part E: R_z(δ) ⊗ q = [cos δ/2, 0, 0, sin δ/2] ⊗ q for the half angle of
+/// half_turn, which changes only the Z-Y-X yaw of q, by δ (quat_from_euler(φ, θ, ψ + δ) for
+/// q = quat_from_euler(φ, θ, ψ)), with the sign that keeps it in the hemisphere of `previous`
+/// (q and −q are one attitude; the output stays continuous). Unit to rounding when q is (the
+/// filter rebuilds its output from the normalised q_C every step, so rounding cannot
+/// accumulate). Written in scalars: built as a vector, its components went through separate
+/// stores that the dot product's wide loads could not forward from.
+inline Quat apply_half_turn(const Vec4& q, const Vec2& half, const Quat& previous) {
   const double hc = half.x(), hs = half.y();
   const double w = q[0], x = q[1], y = q[2], z = q[3];
-  return Vec4(hc * w - hs * z, hc * x - hs * y, hc * y + hs * x, hc * z + hs * w);
-}
-
-inline Vec4 turn_about_vertical(const Vec4& q, const Vec2& turn_dir) { return apply_half_turn(q, half_turn(turn_dir)); }
-
-/// q with its Z-Y-X yaw replaced: quat_from_euler(φ(q), θ(q), ψ) for the yaw whose unit
-/// vector is `yaw_dir`, computed as R_z(ψ − ψ_q) ⊗ q. No trigonometric calls.
-inline Vec4 with_yaw(const Vec4& q, const Vec2& yaw_dir) {
-  const Vec2 cur = yaw_direction(q);
-  // e^{i(ψ − ψ_q)} = e^{iψ} e^{−iψ_q}
-  return turn_about_vertical(
-      q, Vec2(yaw_dir.x() * cur.x() + yaw_dir.y() * cur.y(), yaw_dir.y() * cur.x() - yaw_dir.x() * cur.y()));
+  const double ow = hc * w - hs * z, ox = hc * x - hs * y, oy = hc * y + hs * x, oz = hc * z + hs * w;
+  const double sign =
+      ow * previous.w() + ox * previous.x() + oy * previous.y() + oz * previous.z() < 0.0 ? -1.0 : 1.0;
+  return Quat(sign * ow, sign * ox, sign * oy, sign * oz);
 }
 
 }  // namespace afckf::afckf_parts
