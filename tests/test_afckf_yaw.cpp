@@ -284,7 +284,7 @@ TEST_CASE("afckf E: the magnetometer pulls a wrong yaw to the truth, the gyro al
   CHECK(afckf::test::heading_error_deg(est6.back(), trial.truth.back()) == Approx(90.0).margin(1.0));
 }
 
-TEST_CASE("afckf E: the field-norm reference (eq. 50) is the sensor's, else the first sample's", "[afckf]") {
+TEST_CASE("afckf E: the field-norm reference (eq. 50) is the sensor's, else learnt from the readings", "[afckf]") {
   SyntheticOptions o;
   o.duration_s = 2.0;
   o.rate_hz = 100.0;
@@ -293,7 +293,7 @@ TEST_CASE("afckf E: the field-norm reference (eq. 50) is the sensor's, else the 
   const AfckfParams p;
 
   SensorDescription learn = trial.sensor;
-  learn.field_norm = 0.0;  // unknown: learnt from the first fresh sample
+  learn.field_norm = 0.0;  // unknown: learnt from the readings (FieldNormReference)
   Afckf learnt(p, learn);
   afckf::test::run_afckf(learnt, trial, trial.truth[0]);
   CHECK(learnt.yaw_gain() == Approx(p.kappa_4).epsilon(0.05));
@@ -446,4 +446,157 @@ TEST_CASE("afckf E: the yaw-rate membership saturates at the sensor's gyro range
   CHECK(unknown == bebop);
   CHECK(wide < 0.5 * bebop);
   CHECK(wide > rate_normalised_gain(AfckfParams{}.kappa_4, 100.0, 500.0) * 0.99);
+}
+
+namespace {
+
+/// Index of the diagnostic signal `name` of `filter`.
+std::size_t signal_index(const Afckf& filter, const std::string& name) {
+  const auto signals = filter.diagnostic_signals();
+  for (std::size_t i = 0; i < signals.size(); ++i)
+    if (name == signals[i].name) return i;
+  FAIL("no diagnostic signal " << name);
+  return 0;
+}
+
+}  // namespace
+
+TEST_CASE("afckf E ext: without a sensor field norm, a magnet at the start does not stay the eq. 50 reference",
+          "[afckf]") {
+  // The first 2 s at rest next to a magnet, in a field 30 % stronger than the earth's and turned
+  // 20° about the vertical (1.3 R_z(20°) b_e); then the device is carried away, turning at
+  // ≥ 0.6 rad/s (above the 20 °/s a steady field must be seen at), in the clean earth field.
+  // With the sensor description giving no field norm, the reference must not stay the first
+  // sample's 1.3 ‖b_e‖: a new steady field is accepted after kFirstAcceptanceTime of motion.
+  SyntheticOptions o;
+  o.duration_s = 40.0;
+  o.rate_hz = 100.0;
+  afckf::test::realistic_noise(o);
+  o.body_rate_rad_s = [](double t) {
+    return t < 2.0 ? Vec3::Zero() : Vec3(0.1 * std::sin(0.7 * t), 0.1 * std::cos(0.5 * t), 0.6);
+  };
+  const Vec3 earth = o.earth_field_enu_uT;
+  const Vec3 magnet_field = 1.3 * (Eigen::AngleAxisd(20.0 * kDeg, Vec3::UnitZ()) * earth);
+  o.mag_disturbance_enu = [=](double t) { return t < 2.0 ? Vec3(magnet_field - earth) : Vec3::Zero(); };
+  const Trial trial = make_synthetic_trial(o);
+  const double b_e = earth.norm();  // 49.0 µT
+
+  struct Run {
+    std::vector<double> t, field_error;  // at the samples that entered eq. 46
+    double heading_rms_deg = 0.0;        // over the last 15 s
+  };
+  auto run = [&](double sensor_field_norm) {
+    SensorDescription sensor = trial.sensor;
+    sensor.field_norm = sensor_field_norm;
+    Afckf filter(AfckfParams{}, sensor);
+    filter.reset(trial.truth[0]);
+    const std::size_t used = signal_index(filter, "magnetometer_used"), error = signal_index(filter, "field_error");
+    std::vector<double> values(filter.diagnostic_signals().size());
+    Run r;
+    double sum2 = 0.0;
+    int n = 0;
+    for (std::size_t i = 0; i < trial.size(); ++i) {
+      filter.update(trial.samples[i]);
+      filter.read_diagnostics(values);
+      if (values[used] == 1.0) {
+        r.t.push_back(trial.samples[i].t);
+        r.field_error.push_back(values[error]);
+      }
+      if (trial.samples[i].t >= 25.0) {
+        sum2 += std::pow(afckf::test::heading_error_deg(filter.attitude(), trial.truth[i]), 2);
+        ++n;
+      }
+    }
+    r.heading_rms_deg = std::sqrt(sum2 / n);
+    return r;
+  };
+  auto mean_error = [](const Run& r, double from, double to) {
+    double sum = 0.0;
+    int n = 0;
+    for (std::size_t i = 0; i < r.t.size(); ++i)
+      if (r.t[i] >= from && r.t[i] < to) sum += r.field_error[i], ++n;
+    return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
+  };
+  const Run given = run(b_e), learnt = run(0.0);
+  const double acceptance_s = 2.0 + FieldNormReference::kFirstAcceptanceTime;  // clean and in motion from 2 s
+  const double before = mean_error(learnt, 2.5, acceptance_s - 0.5);
+  const double after = mean_error(learnt, acceptance_s + 1.0, 40.0);
+  double worst_after = 0.0;
+  for (std::size_t i = 0; i < learnt.t.size(); ++i)
+    if (learnt.t[i] >= acceptance_s + 1.0) worst_after = std::max(worst_after, learnt.field_error[i]);
+  INFO("mean field error with the norm learnt: " << before << " uT before the acceptance, " << after
+                                                 << " uT after (worst " << worst_after << "); with the norm given "
+                                                 << mean_error(given, acceptance_s + 1.0, 40.0));
+  INFO("heading RMS over the last 15 s: learnt " << learnt.heading_rms_deg << " deg, given "
+                                                 << given.heading_rms_deg << " deg");
+  // Until the acceptance the first sample's 1.3 b_e is the reference: the clean field reads
+  // 0.3 b_e = 14.7 µT off it (± the reading's noise, 0.5 µT per sample).
+  CHECK(before > 0.3 * b_e - 1.0);
+  CHECK(before < 0.3 * b_e + 1.0);
+  // After it the reference is the mean of the clean stretch: what is left is the norm's noise,
+  // the per-axis σ = 0.5 µT projected on the field direction, whose mean absolute value is
+  // σ √(2/π) = 0.40 µT (the reference's own error, σ/√500, is negligible): bounds 0.3-0.5 µT.
+  // The worst sample stays within 5 σ, below λ_m = 4.3 µT: the membership of eq. 47 is ≈ 0.
+  CHECK(after > 0.3);
+  CHECK(after < 0.5);
+  CHECK(worst_after < 2.5);
+  // And the heading in the clean part is that of a run given the true norm. What the learnt
+  // run still carries is the pull towards the magnet's heading over its first 2 s (≈ 20° ·
+  // (1 − e^{−2/5}) = 6.6° at κ₄'s 5 s time constant, held while the clean field is distrusted
+  // until the acceptance) decaying with that time constant from 7 s: e^{−18/5} of it, 0.18°,
+  // at the window's start, and less than that as an RMS over it. (Measured when written:
+  // 0.368° learnt, 0.351° given; 4.35° with the first sample's norm kept.)
+  CHECK(std::abs(learnt.heading_rms_deg - given.heading_rms_deg) < 0.15);
+  CHECK(given.heading_rms_deg < 1.0);  // the reference run itself tracks the heading
+}
+
+TEST_CASE("afckf E ext: the learnt field-norm reference follows the acceptance rule", "[afckf]") {
+  // λ_m = 4 µT, a 100 Hz magnetometer (0.01 s a sample), the earth field 40 µT.
+  const double tol = 4.0, period = 0.01, moving = 1.0;  // 1 rad/s: above kMinAcceptanceRate
+  auto feed = [&](FieldNormReference& r, double norm, double rate, int n) {
+    for (int i = 0; i < n; ++i) r.update(norm, rate, tol, period);
+  };
+  // Nothing usable yet: 0, and NaN, ±∞, 0 and negative norms are ignored.
+  FieldNormReference r;
+  for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(), 0.0, -3.0})
+    CHECK(r.update(bad, moving, tol, period) == 0.0);
+  // The first reading is the reference; at rest a different steady field is never accepted.
+  CHECK(r.update(52.0, 0.0, tol, period) == 52.0);
+  feed(r, 40.0, 0.0, 5000);  // 50 s at rest
+  CHECK(r.reference() == 52.0);
+  CHECK_FALSE(r.accepted());
+  // In motion: accepted after kFirstAcceptanceTime = 5 s = 500 readings of the new field (the
+  // first starts the candidate, each later one adds 0.01 s; ± one reading for the rounding of
+  // that sum).
+  FieldNormReference m;
+  m.update(52.0, moving, tol, period);
+  feed(m, 40.0, moving, 500);
+  CHECK(m.reference() == 52.0);
+  feed(m, 40.0, moving, 2);
+  CHECK(m.accepted());
+  CHECK(m.reference() == 40.0);
+  // Once accepted, a new steady field needs kNewAcceptanceTime = 20 s; a reading outside the
+  // tolerance restarts the count.
+  feed(m, 60.0, moving, 1000);  // 10 s
+  m.update(40.0, moving, tol, period);
+  feed(m, 60.0, moving, 1999);  // 20 s − 1 reading since the restart
+  CHECK(m.reference() == Approx(40.0).margin(1e-9));
+  feed(m, 60.0, moving, 3);
+  CHECK(m.reference() == 60.0);
+  // Readings within the tolerance make one candidate, whose value is their mean: 40.5, 39.5,
+  // 40.5, … averages to 40 (within 0.5/n after n of them).
+  FieldNormReference a;
+  a.update(52.0, moving, tol, period);
+  for (int i = 0; i < 600; ++i) a.update(i % 2 == 0 ? 40.5 : 39.5, moving, tol, period);
+  REQUIRE(a.accepted());
+  CHECK(a.reference() == Approx(40.0).margin(0.5 / 600));
+  // A NaN rate counts as no motion, a NaN tolerance matches nothing: no NaN comes out.
+  FieldNormReference n;
+  n.update(52.0, moving, tol, period);
+  for (int i = 0; i < 1000; ++i) {
+    n.update(40.0, std::numeric_limits<double>::quiet_NaN(), tol, period);
+    n.update(40.0, moving, std::numeric_limits<double>::quiet_NaN(), period);
+  }
+  CHECK(n.reference() == 52.0);
+  CHECK_FALSE(n.accepted());
 }

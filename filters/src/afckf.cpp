@@ -47,6 +47,7 @@ Afckf::Afckf(const AfckfParams& params, const SensorDescription& sensor)
   };
   rule_gains_ = {per_sample(params.kappa_1), per_sample(params.kappa_2), per_sample(params.kappa_3),
                  per_sample(params.kappa_4)};
+  mag_period_s_ = mag_rate > 0.0 && std::isfinite(mag_rate) ? 1.0 / mag_rate : nominal_dt();
   reset(Quat::Identity());
 }
 
@@ -221,8 +222,11 @@ void Afckf::step(const MargSample& sample, double dt) {
       state_.alignment_mag = sample.mag;
       state_.have_alignment_mag = true;
     }
-    // ‖b_e‖ (eq. 50): the sensor description's field norm, else the first fresh sample's.
-    if (!(state_.field_norm > 0.0) && std::isfinite(mag_norm)) state_.field_norm = mag_norm;
+    // ‖b_e‖ (eq. 50): the sensor description's field norm, else learnt from the readings
+    // (FieldNormReference: the first fresh sample's norm until a field that stays steady while
+    // the body turns is accepted, so that a start next to a magnet does not stay the reference).
+    if (!(sensor_field_norm_ > 0.0))
+      state_.field_norm = state_.field_reference.update(mag_norm, rate.norm(), field_error_limit_, mag_period_s_);
     double mag_offset = 0.0;  // ψ_m − ψ_C (eq. 44–45 via magnetometer_heading_offset)
     if (std::isfinite(mag_norm) &&
         parts::magnetometer_heading_offset(sample.mag, q_c, params_.declination_rad, &mag_offset)) {

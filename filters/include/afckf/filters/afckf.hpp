@@ -247,6 +247,7 @@ struct AfckfState {
   afckf_parts::RestDetector rest;   ///< rest_bias_tau_s
   double t_mag_prev = std::numeric_limits<double>::quiet_NaN();      ///< last fresh magnetometer sample, s
   double field_norm = 0.0;                                           ///< ‖b_e‖ in use (eq. 50); 0 until known
+  afckf_parts::FieldNormReference field_reference;  ///< learns ‖b_e‖ when the sensor gives none
   Quat attitude = Quat::Identity();                                  ///< output, body → ENU
   afckf_parts::Vec2 output_turn = afckf_parts::Vec2(1.0, 0.0);       ///< (cos δ̄, sin δ̄) of the output
   afckf_parts::Vec2 output_half_turn = afckf_parts::Vec2(1.0, 0.0);  ///< its half angle
@@ -300,6 +301,7 @@ class Afckf final : public FilterBase<Afckf, AfckfParams, AfckfState> {
   double inv_field_error_limit_;               ///< 1/λ_m
   double inv_gyro_saturation_;                 ///< 1/ω_ψ,sat
   double sensor_field_norm_;                   ///< SensorDescription::field_norm (0: learn it)
+  double mag_period_s_;                        ///< the magnetometer's sampling period (FieldNormReference)
   bool use_magnetometer_;
   afckf_parts::MovingAverageWindow window_;  ///< eq. 53 with the paper's t in samples
   afckf_parts::FuzzyMembership field_membership_;
