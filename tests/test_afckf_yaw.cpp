@@ -401,6 +401,10 @@ TEST_CASE("afckf E ext: kappa per sample of a reference rate gives one time cons
   CHECK(rate_normalised_gain(0.002, 0.0, 286.0) == 0.002);
   CHECK(rate_normalised_gain(1.0, 100.0, 286.0) == 1.0);
   CHECK(rate_normalised_gain(0.0, 100.0, 286.0) == 0.0);
+  // By hand: at BROAD's 286 Hz, 1 − 0.998^(100/286) = 1 − 0.998^0.34965 = 0.000699756; at
+  // 25 Hz, 1 − 0.998^4 = 0.00797603.
+  CHECK(rate_normalised_gain(0.002, 100.0, 286.0) == Approx(0.000699756).epsilon(1e-6));
+  CHECK(rate_normalised_gain(0.002, 100.0, 25.0) == Approx(0.00797603).epsilon(1e-6));
   for (double f : {25.0, 286.0, 1000.0}) {
     const double k = rate_normalised_gain(0.002, 100.0, f);
     CHECK(std::pow(1.0 - k, f) == Approx(std::pow(1.0 - 0.002, 100.0)).epsilon(1e-12));
