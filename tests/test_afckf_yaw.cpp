@@ -50,8 +50,8 @@ TEST_CASE("afckf E: the tests' Euler form of eq. 44-45 (corrected) gives the tru
         for (double yaw : {-179.0, -120.0, -45.0, 0.0, 10.0, 90.0, 135.0, 180.0}) {
           const Quat q = quat_from_euler(roll * kDeg, pitch * kDeg, yaw * kDeg);
           double psi = 0.0;
-          REQUIRE(euler_form_magnetometer_yaw(rotate_earth_to_body(q, m_e), roll * kDeg, pitch * kDeg, declination,
-                                              &psi));
+          REQUIRE(
+              euler_form_magnetometer_yaw(rotate_earth_to_body(q, m_e), roll * kDeg, pitch * kDeg, declination, &psi));
           INFO("roll " << roll << " pitch " << pitch << " yaw " << yaw << " decl " << declination);
           CHECK(std::abs(wrap_angle(psi - yaw * kDeg)) < 1e-12);
         }
@@ -531,8 +531,8 @@ TEST_CASE("afckf E ext: without a sensor field norm, a magnet at the start does 
   INFO("mean field error with the norm learnt: " << before << " uT before the acceptance, " << after
                                                  << " uT after (worst " << worst_after << "); with the norm given "
                                                  << mean_error(given, acceptance_s + 1.0, 40.0));
-  INFO("heading RMS over the last 15 s: learnt " << learnt.heading_rms_deg << " deg, given "
-                                                 << given.heading_rms_deg << " deg");
+  INFO("heading RMS over the last 15 s: learnt " << learnt.heading_rms_deg << " deg, given " << given.heading_rms_deg
+                                                 << " deg");
   // Until the acceptance the first sample's 1.3 b_e is the reference: the clean field reads
   // 0.3 b_e = 14.7 µT off it (± the reading's noise, 0.5 µT per sample).
   CHECK(before > 0.3 * b_e - 1.0);

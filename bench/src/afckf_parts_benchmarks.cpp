@@ -151,13 +151,14 @@ void register_afckf_part_benchmarks(const Trial& trial, const std::string& label
   const AfckfParams& p = d.params;
 
   // A. eq. 13–15 and the gate of eq. 35–36.
-  add("A_accelerometer_correction", label, steps, [d, gate = parts::AccelerometerGate(d.gate_width)](const RecordedStep& s) {
-    Vec3 a_cor =
-        parts::corrected_accelerometer(s.acc, s.rate.z(), d.params.omega_1_m, d.params.omega_2_m, 1.0 / d.gravity_m_s2);
-    bool open = gate.open(a_cor);
-    benchmark::DoNotOptimize(a_cor);
-    benchmark::DoNotOptimize(open);
-  });
+  add("A_accelerometer_correction", label, steps,
+      [d, gate = parts::AccelerometerGate(d.gate_width)](const RecordedStep& s) {
+        Vec3 a_cor = parts::corrected_accelerometer(s.acc, s.rate.z(), d.params.omega_1_m, d.params.omega_2_m,
+                                                    1.0 / d.gravity_m_s2);
+        bool open = gate.open(a_cor);
+        benchmark::DoNotOptimize(a_cor);
+        benchmark::DoNotOptimize(open);
+      });
 
   // B. eq. 21–24: step size and one normalised gradient step.
   add("B_gradient_step", label, steps, [p](const RecordedStep& s) {

@@ -635,8 +635,8 @@ inline bool magnetometer_heading_offset(const Vec3& mag, const Vec4& q, double d
 /// The state is a few numbers (no allocation); non-finite or non-positive norms are ignored.
 class FieldNormReference {
  public:
-  static constexpr double kFirstAcceptanceTime = 5.0;  ///< s, VQF's magNewFirstTime
-  static constexpr double kNewAcceptanceTime = 20.0;   ///< s, VQF's magNewTime
+  static constexpr double kFirstAcceptanceTime = 5.0;              ///< s, VQF's magNewFirstTime
+  static constexpr double kNewAcceptanceTime = 20.0;               ///< s, VQF's magNewTime
   static constexpr double kMinAcceptanceRate = 20.0 * kRadPerDeg;  ///< rad/s, VQF's magNewMinGyr
 
   /// Feeds one fresh magnetometer sample: its norm, the body's rate norm |ω| (rad/s), the
@@ -818,6 +818,7 @@ class CircularYawAverage {
     const double inv = 1.0 / r;
     return {c * inv, s * inv};
   }
+
  private:
   std::array<double, kMaxYawWindow> cos_{};
   std::array<double, kMaxYawWindow> sin_{};
@@ -856,8 +857,7 @@ inline Quat apply_half_turn(const Vec4& q, const Vec2& half, const Quat& previou
   const double hc = half.x(), hs = half.y();
   const double w = q[0], x = q[1], y = q[2], z = q[3];
   const double ow = hc * w - hs * z, ox = hc * x - hs * y, oy = hc * y + hs * x, oz = hc * z + hs * w;
-  const double sign =
-      ow * previous.w() + ox * previous.x() + oy * previous.y() + oz * previous.z() < 0.0 ? -1.0 : 1.0;
+  const double sign = ow * previous.w() + ox * previous.x() + oy * previous.y() + oz * previous.z() < 0.0 ? -1.0 : 1.0;
   return Quat(sign * ow, sign * ox, sign * oy, sign * oz);
 }
 
