@@ -247,6 +247,7 @@ struct AfckfState {
   bool acc_lowpass_valid = false;   ///< false until the first usable accelerometer sample
   afckf_parts::RestDetector rest;   ///< rest_bias_tau_s
   double field_norm = 0.0;                                           ///< ‖b_e‖ in use (eq. 50); 0 until known
+  afckf_parts::FieldNormReference field_reference;  ///< learns ‖b_e‖ when the sensor gives none
   Quat attitude = Quat::Identity();                                  ///< output, body → ENU
   afckf_parts::Vec2 output_turn = afckf_parts::Vec2(1.0, 0.0);       ///< (cos δ̄, sin δ̄) of the output
   afckf_parts::Vec2 output_half_turn = afckf_parts::Vec2(1.0, 0.0);  ///< its half angle
@@ -279,6 +280,8 @@ class Afckf final : public FilterBase<Afckf, AfckfParams, AfckfState> {
   /// Gate width λ_a (units of g) and field-error limit λ_m (magnetometer unit) in use.
   double accelerometer_gate_width() const { return gate_width_; }
   double field_error_limit() const { return field_error_limit_; }
+  /// κ₁..κ₄ per sample at this trial's magnetometer rate (kappa_reference_rate_hz).
+  const afckf_parts::FuzzyRuleGains& rule_gains() const { return rule_gains_; }
 
  private:
   friend FilterBase;
@@ -298,6 +301,7 @@ class Afckf final : public FilterBase<Afckf, AfckfParams, AfckfState> {
   double inv_field_error_limit_;               ///< 1/λ_m
   double inv_gyro_saturation_;                 ///< 1/ω_ψ,sat
   double sensor_field_norm_;                   ///< SensorDescription::field_norm (0: learn it)
+  double mag_period_s_;                        ///< the magnetometer's sampling period (FieldNormReference)
   bool use_magnetometer_;
   afckf_parts::MovingAverageWindow window_;  ///< eq. 53 with the paper's t in samples
   afckf_parts::FuzzyMembership field_membership_;
