@@ -127,14 +127,46 @@ TEST_CASE("afckf_paper: the paper preset reproduces the paper-faithful numbers",
   CHECK(h.a == Approx(1.26).margin(0.005));
   CHECK(h.b == Approx(1.09).margin(0.005));
   CHECK(h.c == Approx(7.44).margin(0.005));
+  // With the simulated sensor's sigmas (the registered filter, as `afckf paper` runs it) the
+  // numbers are not pinned: they move with every change of the simulator. What has a reason
+  // is checked instead. First, the filter reads the trial's sigmas: if it ignored them the
+  // two runs would be bitwise the same; with them the roll moves by several times 0.01 deg
+  // (measured 2026-12-22: 0.258 vs 0.32 damaged rotor, 1.227 vs 1.26 healthy).
   const MeanRmse ds = sim_means("afckf_paper", "damaged-rotor");
-  CHECK(ds.a == Approx(0.258).margin(0.0005));
-  CHECK(ds.b == Approx(0.271).margin(0.0005));
-  CHECK(ds.c == Approx(1.754).margin(0.0005));
   const MeanRmse hs = sim_means("afckf_paper", "healthy");
-  CHECK(hs.a == Approx(1.227).margin(0.0005));
-  CHECK(hs.b == Approx(1.122).margin(0.0005));
-  CHECK(hs.c == Approx(7.475).margin(0.0005));
+  INFO("sensor sigmas: damaged rotor " << ds.a << " / " << ds.b << " / " << ds.c << ", healthy " << hs.a << " / "
+                                       << hs.b << " / " << hs.c);
+  CHECK(std::abs(ds.a - d.a) > 0.01);
+  CHECK(std::abs(hs.a - h.a) > 0.01);
+  // The paper's claims for the damaged rotor (its Section IV, Table I): roll and pitch RMS
+  // below 1.7 deg, and the only filter that tracks the yaw (Madgwick 143.5 deg, AFCKF 9.9:
+  // a ratio of 0.07). On the simulated flight the mainstream filter (madgwick) and the
+  // gyro-only integration lose the yaw (measured 38.8 and 52.4 deg): the AFCKF's yaw must
+  // be under a tenth of either. Its roll and pitch must also beat the gyro-only
+  // integration's drift (0.68 deg) by more than the 5 seeds' spread, so at most 0.6 of it
+  // (measured 0.38): a gravity correction that does nothing fails this.
+  const MeanRmse dg = sim_means("gyro", "damaged-rotor");
+  const MeanRmse dm = sim_means("madgwick", "damaged-rotor");
+  INFO("damaged rotor: gyro " << dg.a << " / " << dg.b << " / " << dg.c << ", madgwick " << dm.a << " / " << dm.b
+                              << " / " << dm.c);
+  CHECK(ds.a < 1.7);
+  CHECK(ds.b < 1.7);
+  CHECK(ds.a < 0.6 * dg.a);
+  CHECK(ds.b < 0.6 * dg.b);
+  CHECK(ds.c < 0.1 * dm.c);
+  CHECK(ds.c < 0.1 * dg.c);
+  // Without the damaged rotor the paper finds "roughly similar performances ... that do not
+  // point to the dominance of any individual filter" (Table III: AFCKF / Madgwick 1.50,
+  // 1.21, 1.38 on roll, pitch, yaw). Similar both ways: each axis within a factor 1.5 of
+  // madgwick's on the healthy flight (measured 0.79, 0.74, 1.04), so a filter broken on
+  // ordinary flights fails, and so does one that suddenly dominates (a sign the simulation
+  // or the metric changed, not the filter).
+  const MeanRmse hm = sim_means("madgwick", "healthy");
+  INFO("healthy: madgwick " << hm.a << " / " << hm.b << " / " << hm.c);
+  for (const auto& [ours, theirs] : {std::pair{hs.a, hm.a}, {hs.b, hm.b}, {hs.c, hm.c}}) {
+    CHECK(ours < 1.5 * theirs);
+    CHECK(ours > theirs / 1.5);
+  }
   if (!test::require_broad_data()) return;
   const MeanRmse b = broad_means("afckf_paper");
   CHECK(b.a == Approx(10.09).margin(0.005));
