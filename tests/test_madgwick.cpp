@@ -188,7 +188,8 @@ TEST_CASE("madgwick: the IMU form leaves the heading alone; a magnetometer on ev
 }
 
 TEST_CASE("madgwick: BROAD regression with default parameters", "[madgwick][broad]") {
-  test::check_broad_regression("madgwick", {{"02_undisturbed_slow_rotation_B", 1.64, 1.43, 0.82},
-                                            {"07_undisturbed_fast_rotation_B", 4.83, 4.28, 2.25},
-                                            {"30_disturbed_stationary_magnet_C", 6.56, 2.18, 6.19}});
+  // Its trials, their total / heading / inclination RMSE measured to 4 decimals with the command
+  // that gave them, and the two-sided band (0.005 deg) with the reason for it:
+  // tests/data/regression_numbers.json, "broad_regression".
+  test::check_broad_regression("madgwick");
 }

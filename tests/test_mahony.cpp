@@ -145,7 +145,8 @@ TEST_CASE("mahony: gravity-only leaves the heading alone; a magnetometer on ever
 }
 
 TEST_CASE("mahony: BROAD regression with default parameters", "[mahony][broad]") {
-  test::check_broad_regression("mahony", {{"02_undisturbed_slow_rotation_B", 1.72, 1.64, 0.52},
-                                          {"07_undisturbed_fast_rotation_B", 8.05, 7.28, 3.43},
-                                          {"30_disturbed_stationary_magnet_C", 53.80, 50.09, 21.09}});
+  // Its trials, their total / heading / inclination RMSE measured to 4 decimals with the command
+  // that gave them, and the two-sided band (0.005 deg) with the reason for it:
+  // tests/data/regression_numbers.json, "broad_regression".
+  test::check_broad_regression("mahony");
 }

@@ -304,8 +304,8 @@ TEST_CASE("mekf: BROAD regression with default parameters", "[mekf][broad]") {
   // under vigorous motion, where the raw norm's deviation had kept r_a so large that the tilt
   // ran on the gyro (16: 4.12 / 2.18 inclination; 30: 3.79 / 2.47), and a magnet attached 2 cm
   // from the sensor (10.6 before).
-  test::check_broad_regression("mekf", {{"07_undisturbed_fast_rotation_B", 1.77, 1.43, 1.04},
-                                        {"16_undisturbed_fast_translation_B", 0.93, 0.80, 0.46},
-                                        {"30_disturbed_stationary_magnet_C", 3.16, 2.66, 1.71},
-                                        {"33_disturbed_attached_magnet_2cm", 3.27, 3.15, 0.86}});
+  // Its trials, their total / heading / inclination RMSE measured to 4 decimals with the command
+  // that gave them, and the two-sided band (0.005 deg) with the reason for it:
+  // tests/data/regression_numbers.json, "broad_regression".
+  test::check_broad_regression("mekf");
 }

@@ -170,7 +170,8 @@ TEST_CASE("roetenberg: learns the reference field in ENU when the sensor descrip
 }
 
 TEST_CASE("roetenberg: BROAD regression on three trials with default parameters", "[roetenberg][broad]") {
-  test::check_broad_regression("roetenberg", {{"02_undisturbed_slow_rotation_B", 1.85, 1.74, 0.63},
-                                              {"05_undisturbed_slow_rotation_with_breaks_B", 1.23, 1.15, 0.43},
-                                              {"33_disturbed_attached_magnet_2cm", 2.69, 2.58, 0.74}});
+  // Its trials, their total / heading / inclination RMSE measured to 4 decimals with the command
+  // that gave them, and the two-sided band (0.005 deg) with the reason for it:
+  // tests/data/regression_numbers.json, "broad_regression".
+  test::check_broad_regression("roetenberg");
 }

@@ -265,7 +265,8 @@ TEST_CASE("valenti: a magnetic disturbance changes heading only, never the tilt"
 }
 
 TEST_CASE("valenti: BROAD regression on three trials with default parameters", "[valenti][broad]") {
-  test::check_broad_regression("valenti", {{"02_undisturbed_slow_rotation_B", 2.09, 1.90, 0.89},
-                                           {"05_undisturbed_slow_rotation_with_breaks_B", 2.07, 1.90, 0.83},
-                                           {"24_disturbed_tapping_A", 3.79, 3.50, 1.45}});
+  // Its trials, their total / heading / inclination RMSE measured to 4 decimals with the command
+  // that gave them, and the two-sided band (0.005 deg) with the reason for it:
+  // tests/data/regression_numbers.json, "broad_regression".
+  test::check_broad_regression("valenti");
 }
