@@ -51,6 +51,28 @@ constexpr Limit not_applicable(const char* why) {
   return {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(), why};
 }
 
+/// What a filter does with the field turned by 30° about the vertical, norm and dip kept
+/// (disturbance_heading_errors): judged by its signed heading error ψ̄ (estimate − truth,
+/// deg), mean over the last 5 s of the 20 s disturbance. Trusting the turned field means
+/// believing the body turned the other way: ψ̄ → −30°. Rejecting it keeps ψ̄ near 0. The
+/// bands are ±kResponseBandDeg around those two values; a filter that follows, then runs
+/// past the field, or one still on its way after 20 s, has its own class.
+enum class Response {
+  kIgnoresField,      ///< the magnetometer is not read: |ψ̄| within the filter's own drift (1°)
+  kFollows,           ///< |ψ̄ + 30| ≤ band: settled on the turned field
+  kRejects,           ///< |ψ̄| ≤ band: kept the true heading
+  kFollowsSlowly,     ///< between the two bands: on its way to the field after 20 s
+  kOvershoots,        ///< past the field, −30 − 16 ≤ ψ̄ < −30 − band
+  kFollowsOrRejects,  ///< either of the two bands (the default row: nothing asks a generic filter to reject)
+};
+
+/// Half-width of the follow and reject bands, deg. A filter whose heading time constant is
+/// τ is 30·exp(−15 s/τ) short of the turned field 15 s after the turn: under 5° for τ up to
+/// 8 s, so any follower of the general MARG kind (τ of a second or so) is in the band with
+/// room for its own heading error and noise; and a rejecting filter keeps more than 5/6 of
+/// the truth. The two bands are 20° apart, so no filter is in both.
+constexpr double kResponseBandDeg = 5.0;
+
 struct Row {
   const char* filter;
   Limit wrong_start;           ///< total error over the last 5 s after a 30° wrong start at rest
@@ -59,48 +81,62 @@ struct Row {
   Limit disturbance;           ///< heading error while the horizontal field is turned 30°
   Limit after_disturbance;     ///< heading error from 15 s after the disturbance ends
   Limit no_magnetometer_tilt;  ///< inclination error after 15 s from a 21° wrong start, 6D trial
+  Response response;           ///< what it does with the turned field (Response)
 };
 
 // Measured when the rows were written; limit about 1.5× the measured value (at most 5° over
 // it for errors of tens of degrees). Columns: wrong start, gyro bias, turn, during the
-// disturbance, after it, tilt without magnetometer.
+// disturbance, after it, tilt without magnetometer, and the response to the turned field.
+// The response is the design of each filter, not a measured number (what was measured,
+// ψ̄ over 25-30 s on 2026-12-22, in brackets): gyro does not read the field (−0.02); accmag
+// is memoryless and follows at once (−30.0); valenti, madgwick, mahony, afckf and
+// afckf_paper have no test that can tell this disturbance from a turn (valenti and afckf
+// gate on the field's norm or dip, which it keeps; madgwick and mahony have no gate), so
+// they follow within their heading time constant (−33.2, −30.0, −30.2, −29.7, −29.9);
+// roetenberg's Gauss-Markov disturbance state takes the field change the gyro does not
+// confirm and keeps the heading (−2.0); vqf accepts the field through its slow heading
+// correction (τ_mag) and is still on its way after 20 s (−18.5); mekf follows and then runs
+// past the field by ten degrees (−41.6), because the z gyro bias it learns while gyro and
+// field disagree turns it on: a flaw of its design, kept visible here (kOvershoots), not a
+// behaviour to preserve.
 const Row kRows[] = {
     {"gyro", not_applicable("integration alone has no reference to recover a wrong start from"),
      not_applicable("no bias estimate: the error grows by 1 deg/s"),
      at_most(6.8, 4.53),     // the 5% scale error stays: the scenario needs a reference
      at_most(0.045, 0.029),  // ignores the magnetometer: its own noise drift only
-     at_most(0.12, 0.075), not_applicable("integration alone has no reference to recover a wrong tilt from")},
+     at_most(0.12, 0.075), not_applicable("integration alone has no reference to recover a wrong tilt from"),
+     Response::kIgnoresField},
     // Memoryless: every error is that of one noisy sample, and it follows the disturbed field.
     {"accmag", at_most(8.9, 5.90), at_most(9.3, 6.20), at_most(7.2, 4.74), at_most(41, 35.7), at_most(9.3, 6.18),
-     at_most(1.9, 1.22)},
+     at_most(1.9, 1.22), Response::kFollows},
     // With this noise the bias is not learnt (its estimator runs only when the sensors look
     // steady, |a| within 0.1 m/s² of g); it follows the disturbance and, with magnetometer
     // gain 0.01, is still 26° off 15-30 s after it ends.
     {"valenti", at_most(0.46, 0.304), at_most(28, 22.1), at_most(0.36, 0.238), at_most(44, 38.9), at_most(31, 25.9),
-     at_most(0.087, 0.058)},
+     at_most(0.087, 0.058), Response::kFollows},
     // Heading through a slow, disturbance-guarded channel: the disturbance is mostly
     // rejected, and the turn's scale error mostly stays 10 s after the turn.
     {"roetenberg", at_most(1.8, 1.17), at_most(4.2, 2.75), at_most(6.7, 4.41), at_most(3.3, 2.14), at_most(2.2, 1.41),
-     at_most(0.067, 0.044)},
+     at_most(0.067, 0.044), Response::kRejects},
     // No disturbance rejection: it follows the field and comes back.
     {"madgwick", at_most(0.52, 0.344), at_most(1.1, 0.693), at_most(0.40, 0.266), at_most(36, 30.2),
-     at_most(0.51, 0.338), at_most(0.54, 0.356)},
+     at_most(0.51, 0.338), at_most(0.54, 0.356), Response::kFollows},
     {"mahony", at_most(0.28, 0.183), at_most(0.67, 0.446), at_most(0.30, 0.198), at_most(37, 32.0),
-     at_most(0.41, 0.269), at_most(0.20, 0.127)},
+     at_most(0.41, 0.269), at_most(0.20, 0.127), Response::kFollows},
     // Both follow a disturbance that keeps the field's norm and dip. The wrong start (0.134
     // before the start-up, alignment_s): the start-up turns the heading with each tilt
     // correction, as for a heading read from the magnetometer through the start tilt (what
     // `--init first` gives); this start is an arbitrary 30° rotation, and the heading it is
     // turned by is taken out by the κ₄ blend over the next seconds.
     {"afckf", at_most(0.73, 0.486), at_most(0.22, 0.148), at_most(0.48, 0.319), at_most(35, 30.0), at_most(1.6, 1.06),
-     at_most(0.17, 0.113)},
+     at_most(0.17, 0.113), Response::kFollows},
     {"afckf_paper", at_most(6.9, 4.57), at_most(3.6, 2.38), at_most(0.090, 0.060), at_most(35, 30.0),
-     at_most(0.48, 0.314), at_most(0.96, 0.638)},
+     at_most(0.48, 0.314), at_most(0.96, 0.638), Response::kFollows},
     // Heading through τ_mag = 9 s: the turn's scale error mostly stays 10 s after the turn,
     // the turned field (same norm and dip, so not a detectable disturbance) is followed
     // slowly, and slowly left. The start from the first samples removes a wrong start at once.
     {"vqf", at_most(0.065, 0.0428), at_most(0.36, 0.237), at_most(2.9, 1.93), at_most(28, 20.0), at_most(8.6, 5.73),
-     at_most(0.11, 0.0711)},
+     at_most(0.11, 0.0711), Response::kFollowsSlowly},
     // Heading through the Kalman gain of a slow, noise-weighted magnetometer channel: the
     // turn's scale error is still 1 deg off after 10 s, it follows a disturbance that keeps
     // the field's norm and dip (its field-adaptive noise cannot see one), and the z bias it
@@ -109,7 +145,7 @@ const Row kRows[] = {
     // learnt by 3 s: the 1 °/s bias, the return and the wrong 6D start are slower
     // (mekf.hpp, acc_prefilter_tau_s, says why the longer τ_f is still the default).
     {"mekf", at_most(0.21, 0.140), at_most(0.66, 0.442), at_most(1.8, 1.15), at_most(46, 44.5), at_most(20, 14.6),
-     at_most(0.59, 0.390)},
+     at_most(0.59, 0.390), Response::kOvershoots},
 };
 
 // The generic default row: the limits for a registered filter that has no row yet (a new
@@ -124,11 +160,13 @@ const Row kRows[] = {
 // rows (wrong start 0.486 afckf, turn 0.319 afckf, after 1.06 afckf, tilt without
 // magnetometer 0.356 madgwick), each still under the limit. During the disturbance
 // all three follow the turned field (about 30 deg; mahony 32.0): nothing asks a generic
-// filter to reject it, so the limit is that worst value plus 8 deg, which still fails a
-// filter that overshoots or turns the wrong way. A filter designed for less (no reference,
+// filter to reject it, so the limit is that worst value plus 8 deg, and its response may be
+// either (kFollowsOrRejects): one that overshoots, turns the wrong way or is still between
+// the two after 20 s fails. A filter designed for less (no reference,
 // no magnetometer) gets its own row with "not applicable" entries.
 constexpr Row kDefaultRow = {"(default row)",   at_most(0.75, 0.486), at_most(1.5, 0.693), at_most(0.6, 0.319),
-                             at_most(40, 32.0), at_most(2.75, 1.06),  at_most(1.25, 0.356)};
+                             at_most(40, 32.0), at_most(2.75, 1.06),  at_most(1.25, 0.356),
+                             Response::kFollowsOrRejects};
 /// The filters the default row is derived from (their worst measured value per column).
 constexpr const char* kDefaultRowFrom[] = {"madgwick", "mahony", "afckf"};
 
@@ -227,7 +265,16 @@ double turn_heading_error(const FilterInfo& info) {
 
 struct DisturbanceErrors {
   double during_deg = 0.0, after_deg = 0.0;
+  double settled_signed_deg = 0.0;  ///< ψ̄: mean signed heading error over 25-30 s (Response)
 };
+
+/// BROAD's heading error (metrics.hpp: the rotation of q_est ⊗ q_ref* about the vertical,
+/// 2·atan(|z|/|w|)) with its sign, radians: positive when the estimate is turned
+/// anticlockwise (about up) from the truth.
+double signed_heading_error(const Quat& estimate, const Quat& truth) {
+  const Quat e = canonical(quat_multiply(estimate, quat_conjugate(truth)));
+  return 2.0 * std::atan2(e.z(), e.w());
+}
 
 /// Slow wobble for 60 s; from 10 s to 30 s the horizontal field is turned by 30° about up
 /// (norm and dip unchanged: only the dynamics tell it from a heading change).
@@ -242,8 +289,15 @@ DisturbanceErrors disturbance_heading_errors(const FilterInfo& info) {
   };
   const Trial t = make_synthetic_trial(o);
   const auto est = run(info, t, t.truth.front());
+  double sum = 0.0;
+  int n = 0;
+  for (std::size_t i = 0; i < t.size(); ++i)
+    if (t.samples[i].t >= 25.0 && t.samples[i].t < 30.0) {
+      sum += signed_heading_error(est[i], t.truth[i]);
+      ++n;
+    }
   return {max_error_deg(t, est, 10.0, 30.0, &BroadErrors::heading),
-          max_error_deg(t, est, 45.0, kForever, &BroadErrors::heading)};
+          max_error_deg(t, est, 45.0, kForever, &BroadErrors::heading), sum / n * kDegPerRad};
 }
 
 /// A 6D trial (no magnetometer) with motion on every axis, started 21° off; the tilt must
@@ -310,6 +364,25 @@ void check_magnetic_disturbance(const FilterInfo& info) {
   const DisturbanceErrors e = disturbance_heading_errors(info);
   check_limit(info.name, "during the disturbance", &Row::disturbance, e.during_deg);
   check_limit(info.name, "after the disturbance", &Row::after_disturbance, e.after_deg);
+  // The response (Response): where the heading settled, 15-20 s after the field turned.
+  const double psi = e.settled_signed_deg, band = kResponseBandDeg;
+  const bool follows = std::abs(psi + 30.0) <= band, rejects = std::abs(psi) <= band;
+  INFO("mean signed heading error over 25-30 s " << psi << " deg (the field turned by 30 deg: -30 follows it, 0 "
+                                                 << "rejects it)");
+  switch (row_for(info.name).response) {
+    case Response::kIgnoresField: CHECK(std::abs(psi) <= 1.0); break;
+    case Response::kFollows: CHECK(follows); break;
+    case Response::kRejects: CHECK(rejects); break;
+    case Response::kFollowsSlowly:
+      CHECK(psi < -band);
+      CHECK(psi > -30.0 + band);
+      break;
+    case Response::kOvershoots:
+      CHECK(psi < -30.0 - band);
+      CHECK(psi >= -30.0 - 16.0);
+      break;
+    case Response::kFollowsOrRejects: CHECK((follows || rejects)); break;
+  }
 }
 
 void check_no_magnetometer_tilt(const FilterInfo& info) {
@@ -384,9 +457,10 @@ void run_filter_scenarios(const Registry& registry) {
 void print_scenario_values(const FilterInfo& info) {
   const DisturbanceErrors d = disturbance_heading_errors(info);
   std::printf(
-      "%-12s wrong_start %8.4f  gyro_bias %8.4f  turn %8.4f  disturbance %8.4f  after %8.4f  no_mag_tilt %8.4f\n",
+      "%-12s wrong_start %8.4f  gyro_bias %8.4f  turn %8.4f  disturbance %8.4f  after %8.4f  no_mag_tilt %8.4f  "
+      "settled_signed %8.3f\n",
       info.name.c_str(), wrong_start_error(info), gyro_bias_error(info), turn_heading_error(info), d.during_deg,
-      d.after_deg, no_magnetometer_tilt_error(info));
+      d.after_deg, no_magnetometer_tilt_error(info), d.settled_signed_deg);
 }
 
 }  // namespace afckf::test
