@@ -163,12 +163,23 @@ TEST_CASE("conformance: reasonable accuracy on a clean smooth trial from the tru
   o.body_rate_rad_s = [](double t) { return Vec3(0.3 * std::sin(t), 0.3 * std::cos(0.7 * t), 0.5); };
   const Trial trial = make_synthetic_trial(o);
   const auto est = run_filter(info, info.defaults(), trial, InitMode::kTruth);
-  double worst_incl = 0.0;
+  double worst_incl = 0.0, worst_heading = 0.0;
   for (std::size_t i = 0; i < trial.size(); ++i) {
-    const Quat e = quat_multiply(est[i], quat_conjugate(trial.truth[i]));
-    worst_incl = std::max(worst_incl, 2.0 * std::acos(std::min(1.0, std::sqrt(e.w() * e.w() + e.z() * e.z()))));
+    const BroadErrors e = broad_errors(est[i], trial.truth[i]);
+    worst_incl = std::max(worst_incl, e.inclination);
+    worst_heading = std::max(worst_heading, e.heading);
   }
+  INFO("worst inclination " << worst_incl * kDegPerRad << " deg, worst heading " << worst_heading * kDegPerRad << " deg");
   CHECK(worst_incl * kDegPerRad < 0.35);
+  // The heading too: a filter can keep the tilt and slip its heading frame (a field read in
+  // NED or NWU as if ENU, a declination with the wrong sign, a swapped magnetometer axis),
+  // which moves the heading by tens of degrees and leaves the inclination alone. The trial
+  // is 9D and noise-free with a constant field: the gyro (exact integration from the true
+  // start) and the filters whose corrections vanish at the truth stay within 1e-4 deg; those
+  // that lag a turning measurement (a low-pass or a gradient step) worst 0.46 deg (measured
+  // 2026-12-22: afckf_paper; afckf 0.27, mahony 0.19, madgwick 0.14). The bound is 1.5 times
+  // the worst, as for the inclination: 0.7 deg.
+  CHECK(worst_heading * kDegPerRad < 0.7);
 }
 
 TEST_CASE("conformance: every parameter outside its bounds is rejected", "[conformance]") {
