@@ -4,9 +4,12 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/core/metrics.hpp"
+#include "afckf/core/runner.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "afckf/tuning/tuner.hpp"
@@ -188,9 +191,15 @@ TEST_CASE("tuning: an invalid parameter combination gets the finite penalty", "[
   CHECK(std::isfinite(e.value));
   CHECK(e.value == Approx(1e6 + 0.25));
   CHECK_THAT(e.invalid_reason, Catch::Contains("gain_threshold_high"));
+  // A valid set's value is its error, computed a second way: the estimates kept
+  // (run_filter) and scored by compute_metrics, then weighted by trial_error; the objective
+  // streams them through the same accumulator, so the two agree to rounding. The penalty
+  // (1e6) or a value from another metric or init would not.
   const Evaluation good = objective.evaluate(valenti.defaults());
   CHECK(good.valid);
-  CHECK(good.value < 100.0);
+  const double direct = trial_error(compute_metrics(trials[0], run_filter(valenti, valenti.defaults(), trials[0], oo.init)),
+                                    oo.metric, oo.effective_weights());
+  CHECK(good.value == Approx(direct).epsilon(1e-12));
 
   // A non-finite metric is penalised too: an estimator that outputs NaN.
   struct NanEstimator final : Estimator {
@@ -219,7 +228,45 @@ TEST_CASE("tuning: an invalid parameter combination gets the finite penalty", "[
   const Summary s = tune(valenti, pointers(trials), {}, options);
   CHECK(s.invalid_evaluations > 0);
   CHECK(valenti.validate(s.best).empty());
-  CHECK(s.best_train < 1e3);
+  // Against an independent scan of the same box: a 41 x 41 grid over gain_threshold_low in
+  // [0, 1] and gain_threshold_high in [0.01, 2] (steps 0.025 and 0.05), its best valid point
+  // and the largest change of the objective from that point to a valid grid neighbour (how
+  // much lower it can go within one grid step, if it varies no faster than between grid
+  // points). The tuner's result is never worse than its start (the defaults, `good`), must
+  // be within 2 % of the grid's best or better, and no lower than the best minus that
+  // neighbour change. (Measured 2026-12-22: defaults 10.36, grid best 8.58 at 0, 0.06, its
+  // neighbour change 1.91, tuned 8.48 at 0.022, 0.049; a tuner that stopped at its start
+  // or at a point of a 9 x 9 grid (9.86 to 10.49) fails.)
+  constexpr int kGrid = 41;
+  std::vector<double> value(kGrid * kGrid, std::numeric_limits<double>::quiet_NaN());
+  auto low_at = [](int i) { return i / double(kGrid - 1); };
+  auto high_at = [](int j) { return 0.01 + j * (2.0 - 0.01) / (kGrid - 1); };
+  int best_i = -1, best_j = -1;
+  for (int i = 0; i < kGrid; ++i)
+    for (int j = 0; j < kGrid; ++j) {
+      ParamSet p = valenti.defaults();
+      p.set("gain_threshold_low", low_at(i));
+      p.set("gain_threshold_high", high_at(j));
+      const Evaluation g = objective.evaluate(p);
+      if (!g.valid) continue;
+      value[i * kGrid + j] = g.value;
+      if (best_i < 0 || g.value < value[best_i * kGrid + best_j]) best_i = i, best_j = j;
+    }
+  REQUIRE(best_i >= 0);
+  const double grid_best = value[best_i * kGrid + best_j];
+  double neighbour_change = 0.0;
+  for (int di = -1; di <= 1; ++di)
+    for (int dj = -1; dj <= 1; ++dj) {
+      const int i = best_i + di, j = best_j + dj;
+      if (i < 0 || j < 0 || i >= kGrid || j >= kGrid || std::isnan(value[i * kGrid + j])) continue;
+      neighbour_change = std::max(neighbour_change, value[i * kGrid + j] - grid_best);
+    }
+  INFO("tuned " << s.best_train << " at " << s.best.get("gain_threshold_low") << ", " << s.best.get("gain_threshold_high")
+                << "; defaults " << good.value << "; grid best " << grid_best << " at " << low_at(best_i) << ", "
+                << high_at(best_j) << ", neighbour change " << neighbour_change);
+  CHECK(s.best_train <= good.value);
+  CHECK(s.best_train <= 1.02 * grid_best);
+  CHECK(s.best_train >= grid_best - neighbour_change);
   // The reported best is what the objective gives for the returned parameters.
   CHECK(objective.evaluate(s.best).value == s.best_train);
 }
@@ -246,8 +293,13 @@ TEST_CASE("tuning: a run with NaN estimates is the worst objective, never an imp
   CHECK_THAT(e.invalid_reason, Catch::Contains("lively_4") && Catch::Contains("non-finite"));
   const Evaluation good = objective.evaluate(failing.defaults());
   REQUIRE(good.valid);
-  CHECK(good.value > 0.1);  // the tilt filter on a lively flight: some degrees, not 0
-  CHECK(good.value < 100.0);
+  // The sound run's value is its BROAD total error computed a second way (the estimates
+  // kept and scored by compute_metrics): a NaN read as 0 deg, or the penalty, would not be.
+  const ErrorMetrics direct = compute_metrics(trials[0], run_filter(failing, failing.defaults(), trials[0], oo.init));
+  CHECK(good.value == Approx(trial_error(direct, oo.metric, oo.effective_weights())).epsilon(1e-12));
+  // And it is an error of some degrees, not 0: a tilt-only filter has no heading reference,
+  // so from the first sample's heading it drifts with the gyro bias and noise.
+  CHECK(direct.heading_rmse_deg > 0.1);
 
   // Every point of the box fails: the defaults (outside it, and sound) stay the result.
   TunerOptions options;
