@@ -14,6 +14,7 @@
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "afckf/filters/vqf.hpp"
+#include "regression_numbers.hpp"
 #include "test_support.hpp"
 
 using namespace afckf;
@@ -242,34 +243,26 @@ TEST_CASE("vqf: the paper's start takes the first samples; start_settled keeps q
   CHECK(e_unsettled.heading * kDegPerRad > 20.0);
 }
 
-TEST_CASE("vqf: on BROAD every trial is within 0.3 deg of the reference implementation, the mean within 0.1",
+TEST_CASE("vqf: on BROAD the default start gives the reference implementation's total RMSE per trial within "
+          "0.02 deg (mean 0.01), the settled start within 0.3 deg (mean 0.1)",
           "[vqf][broad]") {
-  // Total RMSE (deg) of the authors' reference implementation with its default parameters,
-  // started from the first samples, on each trial.
-  const std::pair<const char*, double> reference[] = {
-      {"02_undisturbed_slow_rotation_B", 1.38},
-      {"03_undisturbed_slow_rotation_C", 1.93},
-      {"05_undisturbed_slow_rotation_with_breaks_B", 0.99},
-      {"07_undisturbed_fast_rotation_B", 1.75},
-      {"09_undisturbed_fast_rotation_with_breaks_B", 1.49},
-      {"10_undisturbed_slow_translation_A", 1.80},
-      {"11_undisturbed_slow_translation_B", 0.90},
-      {"12_undisturbed_slow_translation_C", 1.36},
-      {"14_undisturbed_slow_translation_with_breaks_B", 0.73},
-      {"15_undisturbed_fast_translation_A", 2.31},
-      {"16_undisturbed_fast_translation_B", 0.74},
-      {"18_undisturbed_fast_translation_with_breaks_B", 0.81},
-      {"24_disturbed_tapping_A", 1.55},
-      {"25_disturbed_tapping_B", 1.62},
-      {"27_disturbed_phone_vibration_B", 6.73},
-      {"30_disturbed_stationary_magnet_C", 2.57},
-      {"31_disturbed_stationary_magnet_D", 3.21},
-      {"32_disturbed_attached_magnet_1cm", 7.67},
-      {"33_disturbed_attached_magnet_2cm", 3.75},
-      {"34_disturbed_attached_magnet_3cm", 3.35},
-      {"35_disturbed_attached_magnet_4cm", 1.09},
-      {"36_disturbed_attached_magnet_5cm", 2.39},
-  };
+  // The total RMSE of the authors' reference implementation with its default parameters,
+  // started from the first samples, on each trial: tests/data/regression_numbers.json,
+  // "vqf_reference" (given to 0.01 deg, so each figure is itself within 0.005 deg of the
+  // reference's value).
+  //  - Started as the reference starts (the default), the port computes the same equations
+  //    in another order of floating-point operations: per trial within 0.02 deg, the
+  //    figure's rounding (0.005) with room for the port's rounding (measured 2026-12-15,
+  //    docs/baselines.md: at most 0.005 off on every trial), and their mean within 0.01 deg
+  //    (the roundings of 22 figures average out; measured -0.002). The bound is about the
+  //    port's agreement with the reference, not a run of ours pinned.
+  //  - Started settled at the first samples' attitude (start_settled), the first seconds
+  //    differ from the reference's own start-up and so does each RMSE, by up to 0.12 deg
+  //    (trial 07, measured 2026-12-15): per trial within 0.3 deg, the mean within 0.1.
+  std::vector<std::pair<std::string, double>> reference;
+  for (const auto& [stem, rmse] : test::regression_numbers().at("vqf_reference").at("trials").items())
+    reference.emplace_back(stem, rmse.get<double>());
+  REQUIRE(reference.size() == 22);
   if (!require_broad_data()) return;
   const FilterInfo& info = builtin_registry().get("vqf");
   ParamSet settled = info.defaults();
@@ -281,9 +274,7 @@ TEST_CASE("vqf: on BROAD every trial is within 0.3 deg of the reference implemen
     const double by_default =
         compute_metrics(t, run_filter(info, info.defaults(), t, InitMode::kFirstSample)).total_rmse_deg;
     const double by_settled = compute_metrics(t, run_filter(info, settled, t, InitMode::kFirstSample)).total_rmse_deg;
-    // Started as the reference starts (the default), the figures agree to their rounding.
     CHECK(std::abs(by_default - reference_deg) < 0.02);
-    // Started settled at the first samples' attitude, within the 0.3 deg asked of the port.
     CHECK(std::abs(by_settled - reference_deg) < 0.3);
     sum_default += by_default;
     sum_settled += by_settled;
