@@ -8,6 +8,7 @@
 #include "afckf/core/runner.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
+#include "regression_numbers.hpp"
 #include "test_support.hpp"
 
 using namespace afckf;
@@ -166,27 +167,27 @@ TEST_CASE("accmag is exact on clean data, and tilt-only without magnetometer", "
 TEST_CASE("gyro and accmag on two BROAD trials give the errors measured when the case was written",
           "[gyro][accmag][broad]") {
   // The reference estimators have no parameters to tune and change only with the code, so
-  // their errors are pinned (margin 0.1 deg): accmag from the first sample, gyro from the
-  // true start (it cannot find the attitude itself).
-  struct Case {
-    const char* stem;
-    double acc_total, acc_heading, acc_inclination, gyro_total;
-  };
-  const Case cases[] = {{"02_undisturbed_slow_rotation_B", 8.92, 8.01, 3.93, 26.10},
-                        {"10_undisturbed_slow_translation_A", 27.00, 24.02, 12.55, 18.22}};
-  if (!test::require_broad_data({cases[0].stem, cases[1].stem})) return;
+  // their errors are pinned: accmag from the first sample, gyro from the true start (it
+  // cannot find the attitude itself). The numbers, the command that measured them and the
+  // reason for the band (0.005 deg, either way): tests/data/regression_numbers.json,
+  // "reference_filters_broad".
+  const nlohmann::json& block = test::regression_numbers().at("reference_filters_broad");
+  const double band = block.at("tolerance_deg").get<double>();
+  const char* stems[] = {"02_undisturbed_slow_rotation_B", "10_undisturbed_slow_translation_A"};
+  if (!test::require_broad_data({stems[0], stems[1]})) return;
   ErrorMetrics acc_of[2];
   for (int k = 0; k < 2; ++k) {
-    const Case& c = cases[k];
-    INFO(c.stem);
-    const Trial t = read_trial(test::broad_trial(c.stem));
-    const ErrorMetrics acc = run("accmag", t, InitMode::kFirstSample);
-    const ErrorMetrics gyr = run("gyro", t, InitMode::kTruth);
-    CHECK(acc.total_rmse_deg == Approx(c.acc_total).margin(0.1));
-    CHECK(acc.heading_rmse_deg == Approx(c.acc_heading).margin(0.1));
-    CHECK(acc.inclination_rmse_deg == Approx(c.acc_inclination).margin(0.1));
-    CHECK(gyr.total_rmse_deg == Approx(c.gyro_total).margin(0.1));  // uncompensated drift
-    acc_of[k] = acc;
+    INFO(stems[k]);
+    const Trial t = read_trial(test::broad_trial(stems[k]));
+    for (const auto& [filter, mode] : {std::pair{"accmag", InitMode::kFirstSample}, {"gyro", InitMode::kTruth}}) {
+      INFO(filter);
+      const nlohmann::json& recorded = block.at(filter).at(stems[k]);
+      const ErrorMetrics m = run(filter, t, mode);
+      CHECK(std::abs(m.total_rmse_deg - recorded.at(0).get<double>()) <= band);
+      CHECK(std::abs(m.heading_rmse_deg - recorded.at(1).get<double>()) <= band);
+      CHECK(std::abs(m.inclination_rmse_deg - recorded.at(2).get<double>()) <= band);
+      if (std::string(filter) == "accmag") acc_of[k] = m;
+    }
   }
   // accmag takes every acceleration for gravity: the translation trial costs it three times
   // the inclination error of the rotation trial.
