@@ -13,6 +13,7 @@
 #include "afckf/filters/builtin.hpp"
 #include "afckf/sim/simulator.hpp"
 #include "broad_regression.hpp"
+#include "regression_numbers.hpp"
 #include "test_support.hpp"
 
 using namespace afckf;
@@ -111,22 +112,27 @@ TEST_CASE("afckf: the defaults meet their targets on all BROAD trials and the si
 
 TEST_CASE("afckf_paper: the paper preset reproduces the paper-faithful numbers", "[afckf][broad][sim]") {
   // Pinned when the extensions were introduced (2026-12): the filter before them with
-  // mu_min = gate_hold_s = 0 gave, on seeds 1-5 from the true attitude, damaged rotor
-  // 0.32 / 0.34 / 1.49 and healthy 1.26 / 1.09 / 7.44 (roll / pitch / yaw), and on the 22
+  // mu_min = gate_hold_s = 0 gave, on seeds 1-5 from the true attitude, the simulated
+  // numbers of tests/data/regression_numbers.json, "afckf_paper_sim" (with the preset's own
+  // noise sigmas; the source and the band, the figures' rounding, are there), and on the 22
   // BROAD trials 10.30 / 8.85 / 5.05 mean total / heading / inclination. The preset gives the
   // same except where our reading changed for every configuration: on BROAD the yaw-rate
   // membership of eq. 48 now saturates at the trial's gyro range (2000 deg/s) instead of the
-  // Bebop's 1000 deg/s: 10.09 / 8.60 / 5.05. Those sim numbers hold with the preset's own
-  // noise sigmas; the registered filter takes the simulated sensor's sigmas from the trial
-  // (pinned below, docs/estimator-contract.md).
+  // Bebop's 1000 deg/s: 10.09 / 8.60 / 5.05. The registered filter takes the simulated
+  // sensor's sigmas from the trial (checked below, docs/estimator-contract.md).
+  const nlohmann::json& pinned = test::regression_numbers().at("afckf_paper_sim");
+  const double band = pinned.at("tolerance_deg").get<double>();
+  auto check_pinned = [&](const MeanRmse& m, const char* scenario) {
+    INFO(scenario << ": " << m.a << " / " << m.b << " / " << m.c);
+    const nlohmann::json& r = pinned.at(scenario);
+    CHECK(std::abs(m.a - r.at(0).get<double>()) <= band);
+    CHECK(std::abs(m.b - r.at(1).get<double>()) <= band);
+    CHECK(std::abs(m.c - r.at(2).get<double>()) <= band);
+  };
   const MeanRmse d = sim_means("afckf_paper", "damaged-rotor", true);
-  CHECK(d.a == Approx(0.32).margin(0.005));
-  CHECK(d.b == Approx(0.34).margin(0.005));
-  CHECK(d.c == Approx(1.49).margin(0.005));
+  check_pinned(d, "damaged-rotor");
   const MeanRmse h = sim_means("afckf_paper", "healthy", true);
-  CHECK(h.a == Approx(1.26).margin(0.005));
-  CHECK(h.b == Approx(1.09).margin(0.005));
-  CHECK(h.c == Approx(7.44).margin(0.005));
+  check_pinned(h, "healthy");
   // With the simulated sensor's sigmas (the registered filter, as `afckf paper` runs it) the
   // numbers are not pinned: they move with every change of the simulator. What has a reason
   // is checked instead. First, the filter reads the trial's sigmas: if it ignored them the
@@ -142,7 +148,8 @@ TEST_CASE("afckf_paper: the paper preset reproduces the paper-faithful numbers",
   // below 1.7 deg, and the only filter that tracks the yaw (Madgwick 143.5 deg, AFCKF 9.9:
   // a ratio of 0.07). On the simulated flight the mainstream filter (madgwick) and the
   // gyro-only integration lose the yaw (measured 38.8 and 52.4 deg): the AFCKF's yaw must
-  // be under a tenth of either. Its roll and pitch must also beat the gyro-only
+  // be under a tenth of either. (Not "the only filter": mahony keeps the simulated yaw,
+  // 1.57 deg, but loses roll and pitch, 9.7 and 5.7.) Its roll and pitch must also beat the gyro-only
   // integration's drift (0.68 deg) by more than the 5 seeds' spread, so at most 0.6 of it
   // (measured 0.38): a gravity correction that does nothing fails this.
   const MeanRmse dg = sim_means("gyro", "damaged-rotor");
