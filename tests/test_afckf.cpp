@@ -13,6 +13,7 @@
 #include "afckf/filters/builtin.hpp"
 #include "afckf/sim/simulator.hpp"
 #include "broad_regression.hpp"
+#include "regression_numbers.hpp"
 #include "test_support.hpp"
 
 using namespace afckf;
@@ -111,30 +112,68 @@ TEST_CASE("afckf: the defaults meet their targets on all BROAD trials and the si
 
 TEST_CASE("afckf_paper: the paper preset reproduces the paper-faithful numbers", "[afckf][broad][sim]") {
   // Pinned when the extensions were introduced (2026-12): the filter before them with
-  // mu_min = gate_hold_s = 0 gave, on seeds 1-5 from the true attitude, damaged rotor
-  // 0.32 / 0.34 / 1.49 and healthy 1.26 / 1.09 / 7.44 (roll / pitch / yaw), and on the 22
+  // mu_min = gate_hold_s = 0 gave, on seeds 1-5 from the true attitude, the simulated
+  // numbers of tests/data/regression_numbers.json, "afckf_paper_sim" (with the preset's own
+  // noise sigmas; the source and the band, the figures' rounding, are there), and on the 22
   // BROAD trials 10.30 / 8.85 / 5.05 mean total / heading / inclination. The preset gives the
   // same except where our reading changed for every configuration: on BROAD the yaw-rate
   // membership of eq. 48 now saturates at the trial's gyro range (2000 deg/s) instead of the
-  // Bebop's 1000 deg/s: 10.09 / 8.60 / 5.05. Those sim numbers hold with the preset's own
-  // noise sigmas; the registered filter takes the simulated sensor's sigmas from the trial
-  // (pinned below, docs/estimator-contract.md).
+  // Bebop's 1000 deg/s: 10.09 / 8.60 / 5.05. The registered filter takes the simulated
+  // sensor's sigmas from the trial (checked below, docs/estimator-contract.md).
+  const nlohmann::json& pinned = test::regression_numbers().at("afckf_paper_sim");
+  const double band = pinned.at("tolerance_deg").get<double>();
+  auto check_pinned = [&](const MeanRmse& m, const char* scenario) {
+    INFO(scenario << ": " << m.a << " / " << m.b << " / " << m.c);
+    const nlohmann::json& r = pinned.at(scenario);
+    CHECK(std::abs(m.a - r.at(0).get<double>()) <= band);
+    CHECK(std::abs(m.b - r.at(1).get<double>()) <= band);
+    CHECK(std::abs(m.c - r.at(2).get<double>()) <= band);
+  };
   const MeanRmse d = sim_means("afckf_paper", "damaged-rotor", true);
-  CHECK(d.a == Approx(0.32).margin(0.005));
-  CHECK(d.b == Approx(0.34).margin(0.005));
-  CHECK(d.c == Approx(1.49).margin(0.005));
+  check_pinned(d, "damaged-rotor");
   const MeanRmse h = sim_means("afckf_paper", "healthy", true);
-  CHECK(h.a == Approx(1.26).margin(0.005));
-  CHECK(h.b == Approx(1.09).margin(0.005));
-  CHECK(h.c == Approx(7.44).margin(0.005));
+  check_pinned(h, "healthy");
+  // With the simulated sensor's sigmas (the registered filter, as `afckf paper` runs it) the
+  // numbers are not pinned: they move with every change of the simulator. What has a reason
+  // is checked instead. First, the filter reads the trial's sigmas: if it ignored them the
+  // two runs would be bitwise the same; with them the roll moves by several times 0.01 deg
+  // (measured 2026-12-22: 0.258 vs 0.32 damaged rotor, 1.227 vs 1.26 healthy).
   const MeanRmse ds = sim_means("afckf_paper", "damaged-rotor");
-  CHECK(ds.a == Approx(0.258).margin(0.0005));
-  CHECK(ds.b == Approx(0.271).margin(0.0005));
-  CHECK(ds.c == Approx(1.754).margin(0.0005));
   const MeanRmse hs = sim_means("afckf_paper", "healthy");
-  CHECK(hs.a == Approx(1.227).margin(0.0005));
-  CHECK(hs.b == Approx(1.122).margin(0.0005));
-  CHECK(hs.c == Approx(7.475).margin(0.0005));
+  INFO("sensor sigmas: damaged rotor " << ds.a << " / " << ds.b << " / " << ds.c << ", healthy " << hs.a << " / "
+                                       << hs.b << " / " << hs.c);
+  CHECK(std::abs(ds.a - d.a) > 0.01);
+  CHECK(std::abs(hs.a - h.a) > 0.01);
+  // The paper's claims for the damaged rotor (its Section IV, Table I): roll and pitch RMS
+  // below 1.7 deg, and the only filter that tracks the yaw (Madgwick 143.5 deg, AFCKF 9.9:
+  // a ratio of 0.07). On the simulated flight the mainstream filter (madgwick) and the
+  // gyro-only integration lose the yaw (measured 38.8 and 52.4 deg): the AFCKF's yaw must
+  // be under a tenth of either. (Not "the only filter": mahony keeps the simulated yaw,
+  // 1.57 deg, but loses roll and pitch, 9.7 and 5.7.) Its roll and pitch must also beat the gyro-only
+  // integration's drift (0.68 deg) by more than the 5 seeds' spread, so at most 0.6 of it
+  // (measured 0.38): a gravity correction that does nothing fails this.
+  const MeanRmse dg = sim_means("gyro", "damaged-rotor");
+  const MeanRmse dm = sim_means("madgwick", "damaged-rotor");
+  INFO("damaged rotor: gyro " << dg.a << " / " << dg.b << " / " << dg.c << ", madgwick " << dm.a << " / " << dm.b
+                              << " / " << dm.c);
+  CHECK(ds.a < 1.7);
+  CHECK(ds.b < 1.7);
+  CHECK(ds.a < 0.6 * dg.a);
+  CHECK(ds.b < 0.6 * dg.b);
+  CHECK(ds.c < 0.1 * dm.c);
+  CHECK(ds.c < 0.1 * dg.c);
+  // Without the damaged rotor the paper finds "roughly similar performances ... that do not
+  // point to the dominance of any individual filter" (Table III: AFCKF / Madgwick 1.50,
+  // 1.21, 1.38 on roll, pitch, yaw). Similar both ways: each axis within a factor 1.5 of
+  // madgwick's on the healthy flight (measured 0.79, 0.74, 1.04), so a filter broken on
+  // ordinary flights fails, and so does one that suddenly dominates (a sign the simulation
+  // or the metric changed, not the filter).
+  const MeanRmse hm = sim_means("madgwick", "healthy");
+  INFO("healthy: madgwick " << hm.a << " / " << hm.b << " / " << hm.c);
+  for (const auto& [ours, theirs] : {std::pair{hs.a, hm.a}, {hs.b, hm.b}, {hs.c, hm.c}}) {
+    CHECK(ours < 1.5 * theirs);
+    CHECK(ours > theirs / 1.5);
+  }
   if (!test::require_broad_data()) return;
   const MeanRmse b = broad_means("afckf_paper");
   CHECK(b.a == Approx(10.09).margin(0.005));
