@@ -23,9 +23,10 @@ inline double heading_error_deg(const Quat& estimate, const Quat& truth) {
   return 2.0 * std::atan(std::abs(e.z()) / std::abs(e.w())) * kDegPerRad;
 }
 
-/// Runs `filter` from `q0` over the trial; returns the estimate after each sample.
-inline std::vector<Quat> run_afckf(Afckf& filter, const Trial& trial, const Quat& q0) {
-  return run_estimator(filter, trial, q0);
+/// Runs `filter` from `q0` over the trial; returns the estimate after each sample. A wrong
+/// start is an estimate (Start::kEstimated, as `--init first` starts); the truth is given.
+inline std::vector<Quat> run_afckf(Afckf& filter, const Trial& trial, const Quat& q0, Start start = Start::kGiven) {
+  return run_estimator(filter, trial, q0, start);
 }
 
 /// Largest inclination error over samples [from, end), degrees.

@@ -73,19 +73,28 @@ TEST_CASE(
   corrected.omega_2_m = -r.y();
   REQUIRE(corrected.validate().empty());
   Afckf with_model(corrected, trial.sensor);
-  const auto est_corrected = afckf::test::run_afckf(with_model, trial, q0);
-
   Afckf without_model(AfckfParams{}, trial.sensor);  // ω₁ = ω₂ = 0
-  const auto est_plain = afckf::test::run_afckf(without_model, trial, q0);
-
-  const double worst_corrected = afckf::test::max_inclination_error_deg(est_corrected, trial, after_1s);
-  const double worst_plain = afckf::test::max_inclination_error_deg(est_plain, trial, after_1s);
-  INFO("max inclination error: corrected " << worst_corrected << " deg, uncorrected " << worst_plain << " deg");
+  auto worst_after_1s = [&](Afckf& filter, Start start) {
+    return afckf::test::max_inclination_error_deg(afckf::test::run_afckf(filter, trial, q0, start), trial, after_1s);
+  };
+  // Estimated at the truth (`--init first`): the start-up's running mean holds the first
+  // samples, the body-fixed centrifugal term included, which only the model removes.
+  const double estimated_corrected = worst_after_1s(with_model, Start::kEstimated);
+  const double estimated_plain = worst_after_1s(without_model, Start::kEstimated);
+  // Given: the low-pass starts on the true vertical and, turning with the body, averages the
+  // body-fixed term out; the model still removes what is left.
+  const double worst_plain = worst_after_1s(without_model, Start::kGiven);
+  const double worst_corrected = worst_after_1s(with_model, Start::kGiven);
+  INFO("max inclination error after 1 s: given start: corrected " << worst_corrected << " deg, uncorrected "
+                                                                  << worst_plain << " deg; estimated start: corrected "
+                                                                  << estimated_corrected << ", uncorrected "
+                                                                  << estimated_plain);
   CHECK(worst_corrected < 0.5);
-  // Measured when written: 0.18° corrected, 1.03° uncorrected (2.4° when extension A's
-  // low-pass had τ = 1 s and the gate tested the raw norm; at 3 s the low-pass, turning with
-  // the body, averages most of the body-fixed term out, and the model removes the rest).
-  CHECK(worst_plain > 3.0 * worst_corrected);
+  CHECK(estimated_corrected < 0.5);
+  // Measured 2026-12-22: estimated 0.18° corrected, 1.03° uncorrected; given 0.078° and
+  // 0.134°. The model's share is larger where the low-pass holds the term (the start).
+  CHECK(estimated_plain > 3.0 * estimated_corrected);
+  CHECK(worst_plain > 1.3 * worst_corrected);
   // Roll/pitch of C itself (its quaternion) agree with the output's inclination.
   CHECK(inclination_error_deg(with_model.roll_pitch_quaternion(), trial.truth.back()) < 0.5);
 }
@@ -155,21 +164,27 @@ TEST_CASE(
   };
   afckf::test::realistic_noise(o);
   const Trial trial = make_synthetic_trial(o);
-  auto inclination_rms = [&](double tau_s) {
+  auto inclination_rms = [&](double tau_s, Start start = Start::kGiven) {
     AfckfParams p;
     p.acc_lowpass_tau_s = tau_s;
     Afckf filter(p, trial.sensor);
-    const auto est = afckf::test::run_afckf(filter, trial, trial.truth[0]);
+    const auto est = afckf::test::run_afckf(filter, trial, trial.truth[0], start);
     double sum2 = 0.0;
     for (std::size_t i = 0; i < est.size(); ++i) sum2 += std::pow(inclination_error_deg(est[i], trial.truth[i]), 2);
     return std::sqrt(sum2 / static_cast<double>(est.size()));
   };
   const double raw = inclination_rms(0.0), lowpassed = inclination_rms(AfckfParams{}.acc_lowpass_tau_s);
-  INFO("inclination RMS: raw a_cor " << raw << " deg, low-passed " << lowpassed << " deg");
-  // Measured when written: raw 2.30°, low-passed 3.12° (τ = 3 s). The bound is the residual's
-  // angle: 0.05 g is 2.9°, and RMS over three axes of different amplitude stays below 4°.
+  INFO("inclination RMS: raw a_cor " << raw << " deg, low-passed " << lowpassed << " deg; estimated start: raw "
+                                     << inclination_rms(0.0, Start::kEstimated) << ", low-passed "
+                                     << inclination_rms(AfckfParams{}.acc_lowpass_tau_s, Start::kEstimated));
+  // Measured 2026-12-22 from the given true start: raw 2.06°, low-passed 0.66° (τ = 3 s); from
+  // an estimated start at the truth (the start-up alignment running while the tilt error
+  // exceeds λ_a) raw 2.31°, low-passed 1.46°. The upper bound is the residual's angle: 0.05 g
+  // is 2.9°, and RMS over three axes of different amplitude stays below 4°.
   const double worst_residual_deg = std::atan(0.6 / (2.0 * kPi * 0.7 * AfckfParams{}.acc_lowpass_tau_s)) * kDegPerRad;
   CHECK(lowpassed < 1.5 * worst_residual_deg);
-  CHECK(lowpassed > 0.3 * worst_residual_deg);  // the residual is there: the gate does not see it
+  // The residual is there (the gate does not see it): well above the 0.01-0.03° these noise
+  // levels give at rest from a given start (test_contract.cpp).
+  CHECK(lowpassed > 0.2);
   CHECK(raw > 1.0);
 }

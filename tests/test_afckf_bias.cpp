@@ -94,7 +94,7 @@ TEST_CASE("afckf D: anti-windup clips the integrated gravity error at the gate w
   afckf::test::realistic_noise(o);
   const Trial trial = make_synthetic_trial(o);
   Afckf filter(AfckfParams{}, trial.sensor);
-  const auto est = afckf::test::run_afckf(filter, trial, quat_from_euler(0.0, 30 * kRadPerDeg, 0.0));
+  const auto est = afckf::test::run_afckf(filter, trial, quat_from_euler(0.0, 30 * kRadPerDeg, 0.0), Start::kEstimated);
   // Unclipped, sin(30°)·ρ·Δt per sample integrated over the transient gives ≈ 2 °/s.
   const double false_bias_deg_s = filter.gyro_bias_rad_s().norm() * kDegPerRad;
   INFO("bias after the transient: " << (filter.gyro_bias_rad_s() * kDegPerRad).transpose());

@@ -126,7 +126,7 @@ TEST_CASE("afckf C: at rest with realistic noise roll/pitch error < 0.5 deg afte
   Afckf filter(AfckfParams{}, trial.sensor);
   // Start 10° off in roll and pitch (as from a poor first sample).
   const Quat start = quat_from_euler(0.3 + 7 * kRadPerDeg, -0.2 - 7 * kRadPerDeg, 1.0);
-  const auto est = afckf::test::run_afckf(filter, trial, start);
+  const auto est = afckf::test::run_afckf(filter, trial, start, Start::kEstimated);
   CHECK(afckf::test::inclination_error_deg(est[0], trial.truth[0]) > 9.0);
   CHECK(afckf::test::max_inclination_error_deg(est, trial, 2000) < 0.5);
 }
@@ -293,7 +293,7 @@ TEST_CASE("afckf C: the first sample after reset (dt = 0, mu = 0) keeps P0", "[a
   AfckfParams p;
   p.p0 = 0.25;
   Afckf filter(p, sensor);
-  filter.reset(quat_from_euler(0.1, 0.0, 0.0));
+  filter.reset(quat_from_euler(0.1, 0.0, 0.0), Start::kEstimated);  // a given start has P0 = 0
   // P0 = p0 (I - q0 q0^T): "large" in the three directions a unit quaternion can move,
   // none along q0 itself (as Q_t of eq. 31; a radial variance has no attitude meaning and,
   // once q has turned, leaks into the tilt directions and makes the gain meaningless).
@@ -409,7 +409,7 @@ TEST_CASE(
     AfckfParams p;
     p.tilt_only_update = tilt_only;
     Afckf filter(p, trial.sensor);
-    const auto est = afckf::test::run_afckf(filter, trial, start);
+    const auto est = afckf::test::run_afckf(filter, trial, start, Start::kEstimated);
     return afckf::test::max_inclination_error_deg(est, trial, est.size() / 2);  // the last 15 s
   };
   const double printed = late_inclination(0.0), tilt_only = late_inclination(1.0);

@@ -14,8 +14,9 @@ Vec4 random_quaternion(NormalSource& n) {
 }
 
 /// Inclination error of C's roll/pitch quaternion against the truth at the end of a run.
+/// From a wrong start `q0`, an estimate (Start::kEstimated).
 double final_inclination_error_deg(Afckf& filter, const Trial& trial, const Quat& q0) {
-  const auto est = afckf::test::run_afckf(filter, trial, q0);
+  const auto est = afckf::test::run_afckf(filter, trial, q0, Start::kEstimated);
   return afckf::test::inclination_error_deg(est.back(), trial.truth.back());
 }
 
@@ -95,7 +96,7 @@ TEST_CASE(
     AfckfParams p;
     p.mu_min = mu_min;
     Afckf filter(p, trial.sensor);
-    const auto est = afckf::test::run_afckf(filter, trial, wrong);
+    const auto est = afckf::test::run_afckf(filter, trial, wrong, Start::kEstimated);
     CHECK(afckf::test::inclination_error_deg(est[0], trial.truth[0]) > 29.0);
     // Converged within 10 s and stays there.
     CHECK(afckf::test::max_inclination_error_deg(est, trial, 2000) < 1.0);

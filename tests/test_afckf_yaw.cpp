@@ -272,15 +272,15 @@ TEST_CASE("afckf E: the magnetometer pulls a wrong yaw to the truth, the gyro al
   const Quat wrong_yaw = quat_from_euler(e0.roll, e0.pitch, e0.yaw + 90 * kDeg);
 
   Afckf filter(AfckfParams{}, trial.sensor);
-  const auto est = afckf::test::run_afckf(filter, trial, wrong_yaw);
+  const auto est = afckf::test::run_afckf(filter, trial, wrong_yaw, Start::kEstimated);
   CHECK(afckf::test::heading_error_deg(est.back(), trial.truth.back()) < 0.5);
   CHECK(filter.yaw_gain() == Approx(AfckfParams{}.kappa_4).epsilon(0.05));  // good field, at rest
 
-  // 6D: same data without a magnetometer keeps the (wrong) initial yaw.
-  SensorDescription six_d = trial.sensor;
-  six_d.has_mag = false;
-  Afckf gyro_only(AfckfParams{}, six_d);
-  const auto est6 = afckf::test::run_afckf(gyro_only, trial, wrong_yaw);
+  // 6D: the same data without its magnetometer samples keeps the (wrong) initial yaw
+  // (has_mag = false alone would not: a magnetometer reading given is used).
+  const Trial six_d = without_magnetometer(trial);
+  Afckf gyro_only(AfckfParams{}, six_d.sensor);
+  const auto est6 = afckf::test::run_afckf(gyro_only, six_d, wrong_yaw, Start::kEstimated);
   CHECK(afckf::test::heading_error_deg(est6.back(), trial.truth.back()) == Approx(90.0).margin(1.0));
 }
 
@@ -422,7 +422,8 @@ TEST_CASE("afckf E ext: kappa per sample of a reference rate gives one time cons
     p.heading_bias_gain = 0.0;
     Afckf filter(p, trial.sensor);
     // Start 20° off in heading: the magnetometer pulls it back.
-    const auto est = afckf::test::run_afckf(filter, trial, quat_from_euler(0.0, 0.0, 0.5 + 20.0 * kRadPerDeg));
+    const auto est = afckf::test::run_afckf(filter, trial, quat_from_euler(0.0, 0.0, 0.5 + 20.0 * kRadPerDeg),
+                                             Start::kEstimated);
     return afckf::test::heading_error_deg(est.back(), trial.truth.back());
   };
   CHECK(heading_after_1s_deg(300.0, 100.0) == Approx(heading_after_1s_deg(100.0, 100.0)).epsilon(0.02));

@@ -212,9 +212,12 @@ void check_conformance(const std::vector<Quat>& est, const Trial& trial) {
   CHECK(bad == 0);
 }
 
+/// Runs the filter from q0: given when it is the true first attitude (`--init truth`), else
+/// an estimate (a wrong start, as `--init first` gives one).
 std::vector<Quat> run(const FilterInfo& info, const Trial& trial, const Quat& q0) {
   auto estimator = info.make(info.defaults(), trial.sensor);
-  std::vector<Quat> est = run_estimator(*estimator, trial, q0);
+  const bool truth = trial.has_truth() && q0.coeffs() == trial.truth.front().coeffs();
+  std::vector<Quat> est = run_estimator(*estimator, trial, q0, truth ? Start::kGiven : Start::kEstimated);
   check_conformance(est, trial);
   return est;
 }
@@ -429,7 +432,7 @@ bool check_magnetometer_switch(const FilterInfo& info) {
   const Quat q0 = quat_multiply(marg.truth.front(), quat_exp(kNoMagStartError));
   ParamSet off = info.defaults();
   off.set("use_magnetometer", 0.0);
-  const auto switched_off = run_estimator(*info.make(off, marg.sensor), marg, q0);
+  const auto switched_off = run_estimator(*info.make(off, marg.sensor), marg, q0, Start::kEstimated);
   check_conformance(switched_off, marg);
   CHECK(bitwise_equal(switched_off, run(info, six, q0)));
   // And the switch does something: with it on the heading is corrected.

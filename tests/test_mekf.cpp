@@ -175,8 +175,10 @@ TEST_CASE("mekf: magnetic disturbance: the magnetometer cannot tilt the MEKF", "
   for (std::size_t i = 0; i < disturbed.size(); ++i)
     disturbed.samples[i].mag = rotate_earth_to_body(clean.truth[i], turn * o.earth_field_enu_uT);
   auto a = make_mekf(clean), b = make_mekf(disturbed);
-  a->reset(clean.truth.front());
-  b->reset(clean.truth.front());
+  // Estimated starts: given, the true heading that b's field contradicts by 30° from its first
+  // sample would be taken as known and the contradiction put into the z bias.
+  a->reset(clean.truth.front(), Start::kEstimated);
+  b->reset(clean.truth.front(), Start::kEstimated);
   double worst_inclination_gap_deg = 0.0, final_heading_gap_deg = 0.0;
   for (std::size_t i = 0; i < clean.size(); ++i) {
     a->update(clean.samples[i]);
@@ -192,7 +194,7 @@ TEST_CASE("mekf: magnetic disturbance: the magnetometer cannot tilt the MEKF", "
   // a fresh sample of any field leaves the body-frame up unchanged, and changes the bias only
   // along it.
   auto c = make_mekf(clean);
-  c->reset(quat_from_euler(0.5, -0.4, 1.0));
+  c->reset(quat_from_euler(0.5, -0.4, 1.0), Start::kEstimated);  // not the truth: an estimate
   MargSample s = clean.samples[5];
   s.acc = Vec3::Constant(std::nan(""));
   s.mag_fresh = false;

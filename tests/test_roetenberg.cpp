@@ -86,8 +86,28 @@ TEST_CASE("roetenberg: clean data from the true start stays accurate and the cov
   SyntheticOptions o = base_options(30.0);
   o.body_rate_rad_s = slow_wobble;
   const Trial t = make_synthetic_trial(o);
+  // Given (`--init truth`), the start is held, but with its attitude known (zero covariance)
+  // the first measurements' noise goes into the gyro offset (σ 0.01 rad/s at the start), whose
+  // estimate wanders before it settles: 0.55° at 30 s (with initial_bias_sigma_rad_s = 1e-4
+  // it is 0.09°, so it is the offset state's transient). Bounded at 0.75°: a filter that lost
+  // the attitude would be degrees off.
+  {
+    Roetenberg given(RoetenbergParams{}, t.sensor);
+    given.reset(o.initial_attitude, Start::kGiven);
+    double worst_given = 0.0, worst_first_second = 0.0;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      given.update(t.samples[i]);
+      const double e = broad_errors(given.attitude(), t.truth[i]).total * kDegPerRad;
+      worst_given = std::max(worst_given, e);
+      if (i < 100) worst_first_second = std::max(worst_first_second, e);
+    }
+    CHECK(worst_first_second < 0.1);
+    CHECK(worst_given < 0.75);
+  }
+  // Estimated at the true attitude (as `--init first` from an exact first sample): the start
+  // attitude's covariance takes the first measurements, and it stays within 0.5°.
   Roetenberg filter(RoetenbergParams{}, t.sensor);
-  filter.reset(o.initial_attitude);
+  filter.reset(o.initial_attitude, Start::kEstimated);
   double worst = 0.0;
   for (std::size_t i = 0; i < t.size(); ++i) {
     filter.update(t.samples[i]);

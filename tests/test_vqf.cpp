@@ -195,9 +195,9 @@ TEST_CASE("vqf: the 6D output never sees the magnetometer, and use_magnetometer 
   // Started 40° off in heading: the 9D output corrects it from the magnetometer, the 6D
   // output has nothing to correct it with.
   const Quat q0 = quat_exp(Vec3(0.0, 0.0, 40.0 * kRadPerDeg)) * with_mag.truth.front();
-  a.reset(q0);
-  b.reset(q0);
-  c.reset(q0);
+  a.reset(q0, Start::kEstimated);
+  b.reset(q0, Start::kEstimated);
+  c.reset(q0, Start::kEstimated);
   bool identical = true;
   for (std::size_t i = 0; i < with_mag.samples.size(); ++i) {
     a.update(with_mag.samples[i]);

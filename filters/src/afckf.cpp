@@ -41,7 +41,6 @@ Afckf::Afckf(const AfckfParams& params, const SensorDescription& sensor)
   };
   rule_gains_ = {per_sample(params.kappa_1), per_sample(params.kappa_2), per_sample(params.kappa_3),
                  per_sample(params.kappa_4)};
-  mag_period_s_ = mag_rate > 0.0 && std::isfinite(mag_rate) ? 1.0 / mag_rate : nominal_dt();
   reset(Quat::Identity(), Start::kEstimated);
 }
 
@@ -233,7 +232,8 @@ void Afckf::step(const MargSample& sample, double dt) {
     // (FieldNormReference: the first fresh sample's norm until a field that stays steady while
     // the body turns is accepted, so that a start next to a magnet does not stay the reference).
     if (!(sensor_field_norm_ > 0.0))
-      state_.field_norm = state_.field_reference.update(mag_norm, rate.norm(), field_error_limit_, mag_period_s_);
+      state_.field_norm =
+          state_.field_reference.update(mag_norm, rate.norm(), field_error_limit_, magnetometer_gap_seconds());
     double mag_offset = 0.0;  // ψ_m − ψ_C (eq. 44–45 via magnetometer_heading_offset)
     if (std::isfinite(mag_norm) &&
         parts::magnetometer_heading_offset(sample.mag, q_c, params_.declination_rad, &mag_offset)) {

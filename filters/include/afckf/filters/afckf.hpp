@@ -301,7 +301,6 @@ class Afckf final : public FilterBase<Afckf, AfckfParams, AfckfState> {
   double inv_field_error_limit_;               ///< 1/λ_m
   double inv_gyro_saturation_;                 ///< 1/ω_ψ,sat
   double sensor_field_norm_;                   ///< SensorDescription::field_norm (0: learn it)
-  double mag_period_s_;                        ///< the magnetometer's sampling period (FieldNormReference)
   bool use_magnetometer_;
   afckf_parts::MovingAverageWindow window_;  ///< eq. 53 with the paper's t in samples
   afckf_parts::FuzzyMembership field_membership_;

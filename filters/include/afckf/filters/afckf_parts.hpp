@@ -640,8 +640,9 @@ class FieldNormReference {
   static constexpr double kMinAcceptanceRate = 20.0 * kRadPerDeg;  ///< rad/s, VQF's magNewMinGyr
 
   /// Feeds one fresh magnetometer sample: its norm, the body's rate norm |ω| (rad/s), the
-  /// tolerance (λ_m, mag unit) and the magnetometer's sampling period (s, the time one
-  /// sample counts for). Returns the reference, 0 until a usable norm was seen.
+  /// tolerance (λ_m, mag unit) and the time since the previous fresh sample (s, the time
+  /// this one counts for; the filter's magnetometer_gap_seconds). Returns the reference, 0
+  /// until a usable norm was seen.
   double update(double norm, double rate_rad_s, double tolerance, double sample_period_s) {
     if (!(norm > 0.0) || !std::isfinite(norm)) return reference_;
     if (!(reference_ > 0.0)) {
