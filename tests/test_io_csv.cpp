@@ -1,6 +1,7 @@
 // The project's CSV reader and writer: round trip and every rejection.
 #include <catch2/catch.hpp>
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <filesystem>
 #include <thread>
@@ -10,6 +11,8 @@
 #include <unistd.h>
 
 #include "afckf/core/io.hpp"
+#include "afckf/core/runner.hpp"
+#include "afckf/filters/builtin.hpp"
 #include "afckf/io/trial.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "afckf/core/text.hpp"
@@ -291,4 +294,202 @@ TEST_CASE("Text readers read regular files only: a FIFO, a device and a director
   write_file_atomic((dir / "x.ini").string(), "beta = 1\n");
   CHECK(read_file((dir / "x.ini").string()) == "beta = 1\n");
   fs::remove_all(dir);
+}
+
+TEST_CASE("CSV time stamps: every row's t, the first too, is finite and after the previous one", "[io][csv][time]") {
+  // What is checked (time_stamp_problem, io.hpp, and the gap rule): each row's t is a finite
+  // number (parse_real refuses NaN, infinities and 1e400 in any field, the first row's too),
+  // strictly after the previous row's, and at most 1 s after it.
+  expect_error(kHeader + "nan,0,0,0,0,0,9.8\n", "trial.csv:2:1: column 't'", "'nan' is not finite");
+  expect_error(kHeader + "inf,0,0,0,0,0,9.8\n0,0,0,0,0,0,9.8\n", "trial.csv:2:1: column 't'", "not finite");
+  expect_error(kHeader + "-inf,0,0,0,0,0,9.8\n", "trial.csv:2:1: column 't'", "not finite");
+  expect_error(kHeader + "0,0,0,0,0,0,9.8\nnan,0,0,0,0,0,9.8\n", "trial.csv:3:1: column 't'", "not finite");
+  // Repeated and backwards, in the middle of a recording: the message names both stamps.
+  const std::string rows = "0,0,0,0,0,0,9.8\n0.01,0,0,0,0,0,9.8\n";
+  expect_error(kHeader + rows + "0.01,0,0,0,0,0,9.8\n", "trial.csv:4:1: column 't'",
+               "time 0.01 is not after the previous 0.01 (must strictly increase)");
+  expect_error(kHeader + rows + "0.005,0,0,0,0,0,9.8\n", "trial.csv:4:1: column 't'",
+               "time 0.005 is not after the previous 0.01");
+  // Columns in another order: the column number is t's own.
+  expect_error("gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,t\n0,0,0,0,0,9.8,1\n0,0,0,0,0,9.8,0.5\n", "trial.csv:3:7: column 't'",
+               "not after the previous 1");
+  // A negative start is a time like any other.
+  CHECK(parse_csv_trial(kHeader + "-0.02,0,0,0,0,0,9.8\n-0.01,0,0,0,0,0,9.8\n", "trial.csv").samples[0].t == -0.02);
+}
+
+namespace {
+/// `uT` as a recording in a magnetometer unit of `factor` µT (readings, mag_noise, the earth
+/// field and its norm divided by it): the CSV text with its `mag_unit` line replaced by
+/// `unit_lines`, and the µT twin, the same recording with each of those values multiplied
+/// back by `factor`, as a reader must (a double product, so the twin is what the reader gets
+/// to the bit, while v / factor · factor need not be v).
+struct UnitTwins {
+  std::string in_unit;
+  std::string in_uT;
+};
+UnitTwins unit_twins(const Trial& uT, double factor, const std::string& unit_lines) {
+  Trial in_unit = uT;
+  for (auto& s : in_unit.samples) s.mag /= factor;
+  in_unit.sensor.mag_noise /= factor;
+  in_unit.sensor.earth_field_enu /= factor;
+  in_unit.sensor.field_norm /= factor;
+  Trial twin = in_unit;
+  for (auto& s : twin.samples) s.mag *= factor;
+  twin.sensor.mag_noise *= factor;
+  twin.sensor.earth_field_enu *= factor;
+  twin.sensor.field_norm *= factor;
+  std::string text = format_csv_trial(in_unit);
+  const std::string label = "# mag_unit = uT\n";
+  const auto at = text.find(label);
+  REQUIRE(at != std::string::npos);
+  text.replace(at, label.size(), unit_lines);
+  return {text, format_csv_trial(twin)};
+}
+
+void require_same_trial(const Trial& a, const Trial& b) {
+  REQUIRE(a.size() == b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    INFO("sample " << i);
+    REQUIRE(a.samples[i].t == b.samples[i].t);
+    REQUIRE(a.samples[i].gyr == b.samples[i].gyr);
+    REQUIRE(a.samples[i].acc == b.samples[i].acc);
+    REQUIRE(a.samples[i].mag == b.samples[i].mag);
+    REQUIRE(a.samples[i].mag_fresh == b.samples[i].mag_fresh);
+    REQUIRE(a.truth[i].coeffs() == b.truth[i].coeffs());
+  }
+  CHECK(a.eval == b.eval);
+  CHECK(a.sensor.mag_unit == "uT");
+  CHECK(b.sensor.mag_unit == "uT");
+  CHECK(a.sensor.mag_noise == b.sensor.mag_noise);
+  CHECK(a.sensor.earth_field_enu == b.sensor.earth_field_enu);
+  CHECK(a.sensor.field_norm == b.sensor.field_norm);
+  CHECK(a.sensor.imu_rate_hz == b.sensor.imu_rate_hz);
+  CHECK(a.sensor.mag_rate_hz == b.sensor.mag_rate_hz);
+}
+}  // namespace
+
+TEST_CASE("CSV mag_unit: gauss, nT, mT and normalised recordings read as their µT twins, and every filter gives "
+          "bitwise their estimates",
+          "[io][csv][mag_unit]") {
+  // The unit was a label: a gauss file's 0.49 G field went to the filters as 0.49 µT, against
+  // the µT of mag_sigma_uT, the AFCKF's λ_m and the MEKF's field sigma.
+  SyntheticOptions o;
+  o.duration_s = 3;
+  o.rate_hz = 100;
+  o.mag_every = 2;
+  o.gyro_noise_rad_s = 0.005;
+  o.acc_noise_m_s2 = 0.05;
+  o.mag_noise_uT = 0.4;
+  o.body_rate_rad_s = [](double t) { return Vec3(0.4 * std::sin(t), 0.3, -0.2 * t); };
+  o.mag_disturbance_enu = [](double t) { return t > 1.5 ? Vec3(12.0, -5.0, 3.0) : Vec3::Zero(); };
+  const Trial uT = make_synthetic_trial(o);
+  REQUIRE(uT.sensor.mag_noise == 0.4);  // the sensor description's magnetometer quantities are
+  REQUIRE(uT.sensor.field_norm > 40.0);  // all given, so all are converted
+  // µT per unit: 1 G = 1e-4 T = 100 µT, 1 nT = 1e-3 µT, 1 mT = 1e3 µT; normalised: mag_norm_uT.
+  struct Case {
+    double factor;
+    std::string lines;
+  };
+  const Case cases[] = {{100.0, "# mag_unit = gauss\n"},
+                        {100.0, "# mag_unit = G\n"},
+                        {1e-3, "# mag_unit = nT\n"},
+                        {1000.0, "# mag_unit = mT\n"},
+                        {48.5, "# mag_unit = normalised\n# mag_norm_uT = 48.5\n"},
+                        {48.5, "# mag_norm_uT = 48.5\n# mag_unit = normalized\n"}};
+  for (const Case& c : cases) {
+    INFO(c.lines);
+    const UnitTwins twins = unit_twins(uT, c.factor, c.lines);
+    REQUIRE(twins.in_unit.find(c.lines) != std::string::npos);
+    const Trial read_unit = parse_csv_trial(twins.in_unit, "unit.csv");
+    const Trial read_uT = parse_csv_trial(twins.in_uT, "uT.csv");
+    require_same_trial(read_unit, read_uT);
+    // The conversion is no identity: the twin's field is the unit's times its factor.
+    CHECK(read_uT.sensor.field_norm == Approx(uT.sensor.field_norm).epsilon(1e-12));
+    for (const FilterInfo& info : builtin_registry().all()) {
+      INFO(info.name);
+      const ParamSet params = info.defaults();
+      const std::vector<Quat> a = run_filter(info, params, read_unit, InitMode::kFirstSample);
+      const std::vector<Quat> b = run_filter(info, params, read_uT, InitMode::kFirstSample);
+      REQUIRE(a.size() == b.size());
+      std::size_t different = 0;
+      for (std::size_t i = 0; i < a.size(); ++i) different += a[i].coeffs() != b[i].coeffs();
+      CHECK(different == 0);
+    }
+  }
+  // A µT file (the unit given or not) reads as it is: × 1 exactly.
+  const Trial plain = parse_csv_trial(format_csv_trial(uT), "uT.csv");
+  for (std::size_t i = 0; i < uT.size(); ++i) REQUIRE(plain.samples[i].mag == uT.samples[i].mag);
+  CHECK(plain.sensor.mag_noise == uT.sensor.mag_noise);
+}
+
+TEST_CASE("CSV mag_unit: an unknown unit, normalised without mag_norm_uT, and mag_norm_uT with another unit are "
+          "errors naming file and line",
+          "[io][csv][mag_unit]") {
+  const std::string header = "t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z\n";
+  const std::string row = "0,0,0,0,0,0,9.8,0,20,-45\n";
+  expect_error("# scenario = x\n# mag_unit = furlong\n" + header + row, "trial.csv:2: header key mag_unit 'furlong'",
+               "accepted: uT (the default), gauss (also G), nT, mT, normalised");
+  expect_error("# mag_unit = ut\n" + header + row, "trial.csv:1:", "is not a magnetometer unit");  // case matters
+  expect_error("# mag_unit =\n" + header + row, "trial.csv:1:", "mag_unit ''");
+  expect_error("# field_norm = 1\n# mag_unit = normalised\n" + header + row, "trial.csv:2:",
+               "needs mag_norm_uT");
+  expect_error("# mag_unit = normalised\n# mag_norm_uT = 0\n" + header + row, "trial.csv:2:",
+               "'mag_norm_uT' = 0 must be > 0");
+  expect_error("# mag_unit = normalised\n# mag_norm_uT = inf\n" + header + row, "trial.csv:2:", "not finite");
+  expect_error("# mag_norm_uT = 50\n" + header + row, "trial.csv:1:", "only for mag_unit = normalised");
+  expect_error("# mag_unit = gauss\n# mag_norm_uT = 50\n" + header + row, "trial.csv:1:",
+               "given with mag_unit 'gauss'");
+  // A 6D file's unit is checked too: the header is the same header.
+  expect_error("# mag_unit = furlong\n" + kHeader + "0,0,0,0,0,0,9.8\n", "trial.csv:1:", "furlong");
+}
+
+TEST_CASE("magnetometer_scale_to_uT: the one table of units", "[io][mag_unit]") {
+  // Closed forms: 1 G = 100 µT, 1 nT = 1e-3 µT, 1 mT = 1e3 µT.
+  CHECK(magnetometer_scale_to_uT("uT") == 1.0);
+  CHECK(magnetometer_scale_to_uT("gauss") == 100.0);
+  CHECK(magnetometer_scale_to_uT("G") == 100.0);
+  CHECK(magnetometer_scale_to_uT("nT") == 1e-3);
+  CHECK(magnetometer_scale_to_uT("mT") == 1000.0);
+  CHECK(magnetometer_scale_to_uT("normalised", 49.0) == 49.0);
+  CHECK(magnetometer_scale_to_uT("normalized", 0.25) == 0.25);
+  CHECK_THROWS_AS(magnetometer_scale_to_uT("T"), Error);
+  CHECK_THROWS_WITH(magnetometer_scale_to_uT("normalised"), Catch::Contains("needs mag_norm_uT"));
+  CHECK_THROWS_WITH(magnetometer_scale_to_uT("normalised", -1.0), Catch::Contains("positive finite"));
+  CHECK_THROWS_WITH(magnetometer_scale_to_uT("normalised", std::nan("")), Catch::Contains("positive finite"));
+  CHECK_THROWS_WITH(magnetometer_scale_to_uT("uT", 50.0), Catch::Contains("only for mag_unit = normalised"));
+  SensorDescription s;
+  s.mag_unit = "gauss";
+  s.mag_noise = 0.004;
+  s.earth_field_enu = Vec3(0.0, 0.2, -0.4);
+  s.field_norm = 0.5;
+  s.gyro_noise_rad_s = 0.01;
+  scale_magnetometer_to_uT(s, 100.0);
+  CHECK(s.mag_unit == "uT");
+  CHECK(s.mag_noise == Approx(0.4));
+  CHECK(s.earth_field_enu.isApprox(Vec3(0.0, 20.0, -40.0)));
+  CHECK(s.field_norm == Approx(50.0));
+  CHECK(s.gyro_noise_rad_s == 0.01);  // no magnetometer quantity
+}
+
+TEST_CASE("CSV and trace writers refuse a hand-built trial they would read past or mislabel", "[io][csv]") {
+  SyntheticOptions o;
+  o.duration_s = 0.5;
+  const Trial good = make_synthetic_trial(o);
+  CHECK_NOTHROW(format_csv_trial(good));
+  Trial short_truth = good;
+  short_truth.truth.resize(good.size() / 2);
+  CHECK_THROWS_WITH(format_csv_trial(short_truth),
+                    Catch::Contains(std::to_string(good.size() / 2) + " truth attitudes for " +
+                                    std::to_string(good.size()) + " samples"));
+  Trial short_eval = good;
+  short_eval.eval.assign(3, 1);
+  CHECK_THROWS_AS(format_csv_trial(short_eval), std::invalid_argument);
+  const std::vector<Quat> estimates(good.size(), Quat::Identity());
+  CHECK_NOTHROW(format_trace_csv(good, estimates, {}));
+  CHECK_THROWS_WITH(format_trace_csv(short_truth, estimates, {}), Catch::Contains("truth attitudes for"));
+  CHECK_THROWS_WITH(format_trace_csv(short_eval, estimates, {}), Catch::Contains("3 eval flags for"));
+  // A label other than uT: the file would say uT (or a reader would convert it again).
+  Trial gauss = good;
+  gauss.sensor.mag_unit = "gauss";
+  CHECK_THROWS_WITH(format_csv_trial(gauss), Catch::Contains("mag_unit is 'gauss'"));
 }

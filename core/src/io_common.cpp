@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <array>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -176,6 +177,10 @@ void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& 
 }
 
 std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estimates, const DiagnosticTrace& trace) {
+  // truth[i] and eval[i] are read for every sample: a hand-built trial with shorter arrays
+  // was read past their end.
+  if (const std::string why = trial.size_problem(); !why.empty())
+    throw std::invalid_argument("format_trace_csv: " + why);
   const std::size_t n = trial.size();
   if (estimates.size() != n || trace.rows() * trace.signals.size() != trace.values.size() ||
       (!trace.signals.empty() && trace.rows() != n))
@@ -207,6 +212,48 @@ std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estima
     out += '\n';
   }
   return out;
+}
+
+double magnetometer_scale_to_uT(std::string_view unit, std::optional<double> mag_norm_uT) {
+  struct Unit {
+    std::string_view name;
+    double uT;  // µT per 1 of the unit; 0: normalised, mag_norm_uT
+  };
+  // 1 G = 1e-4 T = 100 µT; 1 nT = 1e-3 µT; 1 mT = 1000 µT.
+  static constexpr Unit kUnits[] = {{"uT", 1.0},    {"gauss", 100.0},    {"G", 100.0},       {"nT", 1e-3},
+                                    {"mT", 1000.0}, {"normalised", 0.0}, {"normalized", 0.0}};
+  const Unit* found = nullptr;
+  for (const Unit& u : kUnits)
+    if (unit == u.name) found = &u;
+  if (found == nullptr)
+    throw Error("mag_unit '" + excerpt(unit) + "' is not a magnetometer unit; accepted: " + kMagnetometerUnits);
+  if (found->uT != 0.0) {
+    if (mag_norm_uT)
+      throw Error("mag_norm_uT = " + format_exact(*mag_norm_uT) + " is given with mag_unit '" +
+                  std::string(found->name) + "'; it is only for mag_unit = normalised (remove it, or say normalised)");
+    return found->uT;
+  }
+  if (!mag_norm_uT)
+    throw Error("mag_unit '" + std::string(found->name) +
+                "' needs mag_norm_uT = <the uT that a norm of 1 means> (e.g. the local field's norm)");
+  if (!(std::isfinite(*mag_norm_uT) && *mag_norm_uT > 0.0))
+    throw Error("mag_norm_uT = " + format_exact(*mag_norm_uT) + " must be a positive finite number of uT");
+  return *mag_norm_uT;
+}
+
+void scale_magnetometer_to_uT(SensorDescription& sensor, double scale) {
+  sensor.mag_noise *= scale;
+  sensor.earth_field_enu *= scale;
+  sensor.field_norm *= scale;
+  sensor.mag_unit = "uT";
+}
+
+std::string time_stamp_problem(double t, double previous) {
+  if (!std::isfinite(t)) return "time stamp " + format_exact(t) + " is not finite";
+  if (!std::isnan(previous) && !(t > previous))
+    return "time " + format_exact(t) + " is not after the previous " + format_exact(previous) +
+           " (must strictly increase)";
+  return {};
 }
 
 void finish_sensor_description(Trial& trial, bool rate_given) {

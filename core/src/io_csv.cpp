@@ -61,14 +61,22 @@ constexpr SensorKey kSensorKeys[] = {
     {"mag_rate_hz", "magnetometer rate, Hz (0: unknown)", 0.0, false},
     {"gyro_noise_rad_s", "gyro white-noise sigma per sample, rad/s (0: unknown)", 0.0, false},
     {"acc_noise_m_s2", "accelerometer white-noise sigma per sample, m/s^2 (0: unknown)", 0.0, false},
-    {"mag_noise", "magnetometer white-noise sigma per sample, mag unit (0: unknown)", 0.0, false},
+    {"mag_noise", "magnetometer white-noise sigma per sample, mag_unit (0: unknown)", 0.0, false},
     {"gyro_range_rad_s", "gyro full-scale range, rad/s (0: unknown)", 0.0, false},
     {"gravity_m_s2", "local gravity, m/s^2", 0.0, true},
-    {"earth_field_e", "local field, east component, mag unit", kAny, false},
-    {"earth_field_n", "local field, north component, mag unit", kAny, false},
-    {"earth_field_u", "local field, up component, mag unit", kAny, false},
-    {"field_norm", "local field norm, mag unit (0: unknown)", 0.0, false},
-    {"mag_unit", "magnetometer unit (text)", 0.0, false, false},
+    {"earth_field_e", "local field, east component, mag_unit", kAny, false},
+    {"earth_field_n", "local field, north component, mag_unit", kAny, false},
+    {"earth_field_u", "local field, up component, mag_unit", kAny, false},
+    {"field_norm", "local field norm, mag_unit (0: unknown)", 0.0, false},
+    {"mag_unit", "magnetometer unit (text: magnetometer_scale_to_uT's table)", 0.0, false, false},
+    {"mag_norm_uT", "the uT that a norm of 1 means, for mag_unit = normalised", 0.0, true},
+};
+
+/// The magnetometer unit of the file, as its header gives it: applied once the header is
+/// complete (magnetometer_scale_to_uT), since the keys may come in any order.
+struct MagUnitKeys {
+  std::string unit = "uT";
+  std::optional<double> norm_uT;
 };
 
 /// How far a stated imu_rate_hz may lie from the rate of the time stamps, relative. A real
@@ -96,11 +104,11 @@ const SensorKey* find_sensor_key(std::string_view key) {
   return nullptr;
 }
 
-void apply_sensor_key(SensorDescription& s, const SensorKey& key, const std::string& value, const std::string& where,
-                      std::size_t line, bool& rate_given) {
+void apply_sensor_key(SensorDescription& s, MagUnitKeys& unit, const SensorKey& key, const std::string& value,
+                      const std::string& where, std::size_t line, bool& rate_given) {
   const std::string name = key.name;
   if (!key.numeric) {
-    s.mag_unit = value;
+    unit.unit = value;
     return;
   }
   const std::optional<double> parsed = parse_real(value);
@@ -123,6 +131,7 @@ void apply_sensor_key(SensorDescription& s, const SensorKey& key, const std::str
   else if (name == "earth_field_n") s.earth_field_enu.y() = v;
   else if (name == "earth_field_u") s.earth_field_enu.z() = v;
   else if (name == "field_norm") s.field_norm = v;
+  else if (name == "mag_norm_uT") unit.norm_uT = v;
 }
 
 /// Builds a trial from the lines of the project's CSV, one at a time, so that a file is
@@ -187,7 +196,7 @@ class CsvTrialBuilder {
            "header key '" + excerpt(key) + "' given twice (first on line " + std::to_string(first->second) + ")");
     key_lines_.emplace(key, line_no);
     if (const SensorKey* sensor_key = find_sensor_key(key)) {
-      apply_sensor_key(trial_.sensor, *sensor_key, value, where_, line_no, rate_given_);
+      apply_sensor_key(trial_.sensor, mag_unit_, *sensor_key, value, where_, line_no, rate_given_);
       return;
     }
     if (trial_.metadata.size() >= kMaxMetadataLines)
@@ -232,6 +241,23 @@ class CsvTrialBuilder {
     if (index_[kMagFresh] >= 0 && !trial_.sensor.has_mag)
       fail(where_, line_no, "column 'mag_fresh' given without mag_x, mag_y, mag_z");
     group({kQw, kQx, kQy, kQz}, "q_w, q_x, q_y, q_z");
+    set_magnetometer_unit(line_no);
+  }
+
+  /// The header is complete: the magnetometer's unit is known, and what the header gave in
+  /// it is converted to µT, as every row will be (the Trial holds µT only).
+  void set_magnetometer_unit(std::size_t header_line) {
+    const auto line_of = [&](const char* key) {
+      const auto it = key_lines_.find(key);
+      return it != key_lines_.end() ? it->second : header_line;
+    };
+    try {
+      mag_scale_ = magnetometer_scale_to_uT(mag_unit_.unit, mag_unit_.norm_uT);
+    } catch (const Error& e) {
+      fail(where_, key_lines_.count("mag_unit") ? line_of("mag_unit") : line_of("mag_norm_uT"),
+           std::string("header key ") + e.what());
+    }
+    scale_magnetometer_to_uT(trial_.sensor, mag_scale_);
   }
 
   void add_row(std::size_t line_no) {
@@ -252,12 +278,12 @@ class CsvTrialBuilder {
     };
     MargSample s;
     s.t = v[kT];
+    // Every row's stamp, the first too (parse_real has refused NaN and infinities already;
+    // this is the rule the other edges share).
+    const double t_prev = trial_.samples.empty() ? std::numeric_limits<double>::quiet_NaN() : trial_.samples.back().t;
+    if (const std::string why = time_stamp_problem(s.t, t_prev); !why.empty())
+      fail_col(where_, line_no, index_[kT] + 1, "t", why);
     if (!trial_.samples.empty()) {
-      const double t_prev = trial_.samples.back().t;
-      if (!(s.t > t_prev))
-        fail_col(where_, line_no, index_[kT] + 1, "t",
-                 "time " + format_exact(s.t) + " is not after the previous " + format_exact(t_prev) +
-                     " (must strictly increase)");
       // A filter integrates at most kLongestStepSeconds at once (step_seconds): a longer gap
       // would be bridged by one nominal step, which no recording means.
       if (!(s.t - t_prev <= kLongestStepSeconds))
@@ -269,7 +295,7 @@ class CsvTrialBuilder {
     s.gyr = {v[kGyrX], v[kGyrY], v[kGyrZ]};
     s.acc = {v[kAccX], v[kAccY], v[kAccZ]};
     if (trial_.sensor.has_mag) {
-      s.mag = {v[kMagX], v[kMagY], v[kMagZ]};
+      s.mag = Vec3(v[kMagX], v[kMagY], v[kMagZ]) * mag_scale_;  // µT (× 1 exactly for a µT file)
       s.mag_fresh = index_[kMagFresh] >= 0 ? flag(kMagFresh) : true;
     }
     if (index_[kQw] >= 0) {
@@ -289,6 +315,8 @@ class CsvTrialBuilder {
   const std::string& where_;
   Trial trial_;
   bool rate_given_ = false;
+  MagUnitKeys mag_unit_;
+  double mag_scale_ = 1.0;  ///< µT per 1 of the file's mag_unit, once the header is read
   std::array<int, kColumnCount> index_;
   std::size_t n_columns_ = 0;
   bool have_header_ = false;
@@ -317,6 +345,14 @@ Trial parse_csv_trial(const std::string& text, const std::string& where) {
 
 std::string format_csv_trial(const Trial& trial) {
   const auto& s = trial.sensor;
+  // truth[i] and eval[i] are written for every sample: a hand-built trial with shorter arrays
+  // was read past their end.
+  if (const std::string why = trial.size_problem(); !why.empty())
+    throw std::invalid_argument("format_csv_trial: " + why);
+  // The file says uT; values in another unit would be read back as µT, off by its factor.
+  if (s.mag_unit != "uT")
+    throw std::invalid_argument("format_csv_trial: " + trial.name + ": mag_unit is '" + s.mag_unit +
+                                "'; a Trial holds uT (convert it first: scale_magnetometer_to_uT)");
   std::ostringstream os;
   os << "# afckf trial " << trial.name << "\n";
   for (const auto& [k, v] : trial.metadata) os << "# " << k << " = " << v << "\n";
@@ -332,7 +368,7 @@ std::string format_csv_trial(const Trial& trial) {
     os << "# earth_field_n = " << format_exact(s.earth_field_enu.y()) << "\n";
     os << "# earth_field_u = " << format_exact(s.earth_field_enu.z()) << "\n";
     os << "# field_norm = " << format_exact(s.field_norm) << "\n";
-    os << "# mag_unit = " << s.mag_unit << "\n";
+    os << "# mag_unit = uT\n";
   }
   os << "t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z";
   if (s.has_mag) os << ",mag_x,mag_y,mag_z,mag_fresh";

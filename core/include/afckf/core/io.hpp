@@ -10,8 +10,10 @@
 // Columns may come in any order; unknown columns are rejected.
 
 #include <cstddef>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "afckf/core/error.hpp"
@@ -31,8 +33,40 @@ Trial parse_csv_trial(const std::string& text, const std::string& where);
 /// first second of fresh magnetometer norms).
 void finish_sensor_description(Trial& trial, bool rate_given);
 
+/// The magnetometer units a recording may be given in (the CSV header key `mag_unit`, the
+/// Python module's `sensor` dict), for messages and help texts.
+inline constexpr const char* kMagnetometerUnits =
+    "uT (the default), gauss (also G), nT, mT, normalised (also normalized; needs mag_norm_uT)";
+
+/// The one table of magnetometer units: the µT that 1 of `unit` is. uT 1, gauss and G 100,
+/// nT 0.001, mT 1000; normalised (or normalized), a field scaled so that a norm of 1 means
+/// `mag_norm_uT` µT, that value, which must then be given, positive and finite. Every Trial
+/// holds µT (the filters' field sigmas, the AFCKF's λ_m and every `_uT` parameter assume it),
+/// so each edge that takes a unit multiplies the magnetometer readings and the sensor
+/// description's magnetometer quantities by this (scale_magnetometer_to_uT). Throws
+/// afckf::Error, without a location (the caller adds it), for an unknown unit (naming the
+/// accepted ones), a normalised unit without a usable mag_norm_uT, and a mag_norm_uT given
+/// with any other unit (it would be silently unused).
+double magnetometer_scale_to_uT(std::string_view unit, std::optional<double> mag_norm_uT = std::nullopt);
+
+/// Multiplies the magnetometer quantities of `sensor` (mag_noise, earth_field_enu,
+/// field_norm) by `scale` (magnetometer_scale_to_uT) and labels them µT (mag_unit "uT").
+/// The readings themselves (MargSample::mag) are the caller's to multiply.
+void scale_magnetometer_to_uT(SensorDescription& sensor, double scale);
+
+/// Why `t` cannot be a recording's time stamp after `previous` (NaN: `t` is the first), or
+/// empty when it can: a stamp must be finite and strictly after the previous one. The one
+/// rule of the edges that take stamps: the CSV reader (which adds file, line and column) and
+/// the Python module's update() and run() (which add the index). BROAD files hold no stamps
+/// (their reader sets i / sampling_rate). Filters fed stamps by hand keep step_seconds's
+/// policy (estimator.hpp).
+std::string time_stamp_problem(double t, double previous);
+
 /// Writes a trial (with truth and sensor description when present) as the project's CSV.
-/// Numbers are written so that reading them back gives the same doubles.
+/// Numbers are written so that reading them back gives the same doubles; the magnetometer in
+/// µT (`mag_unit = uT`). Throws std::invalid_argument for a trial whose per-sample arrays
+/// disagree (Trial::size_problem) or whose mag_unit is not "uT" (a hand-built trial: convert
+/// it first, scale_magnetometer_to_uT).
 void write_csv_trial(const Trial& trial, const std::string& path);
 std::string format_csv_trial(const Trial& trial);
 
@@ -44,7 +78,8 @@ void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& 
 ///   [err_roll_deg, err_pitch_deg, err_yaw_deg, err_total_deg, err_heading_deg,
 ///    err_inclination_deg when the trial has truth], then one column per signal.
 /// Errors as in metrics.hpp (Euler est − ref wrapped; BROAD angles); eval is the trial's
-/// evaluation flag (1 when absent). Throws std::invalid_argument when the sizes disagree.
+/// evaluation flag (1 when absent). Throws std::invalid_argument when the sizes disagree
+/// (the estimates, the trace, or the trial's own arrays: Trial::size_problem).
 std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estimates, const DiagnosticTrace& trace);
 
 /// Writes `text` to `path` atomically: a unique temporary beside it (O_EXCL, never through a

@@ -12,12 +12,13 @@
 namespace afckf {
 
 /// One synchronised MARG sample. SI units: gyr rad/s, acc m/s² (specific force: +g on the
-/// up axis at rest), mag in any consistent unit (µT in this project's files).
+/// up axis at rest), mag µT (the readers and the Python module convert a recording's other
+/// unit when they read it: magnetometer_scale_to_uT, io.hpp).
 struct MargSample {
-  double t = 0.0;           ///< time, s, strictly increasing within a trial
+  double t = 0.0;           ///< time, s; finite, strictly increasing (checked where read: time_stamp_problem)
   Vec3 gyr = Vec3::Zero();  ///< angular rate of the body, body frame, rad/s
   Vec3 acc = Vec3::Zero();  ///< specific force, body frame, m/s²
-  Vec3 mag = Vec3::Zero();  ///< magnetic field, body frame (held between fresh samples)
+  Vec3 mag = Vec3::Zero();  ///< magnetic field, body frame, µT (held between fresh samples)
   bool mag_fresh = false;   ///< true when `mag` is a new magnetometer sample at this step
 };
 
@@ -29,18 +30,22 @@ struct SensorDescription {
   bool has_mag = false;                    ///< false for 6D (IMU-only) trials
   double gyro_noise_rad_s = 0.0;           ///< white-noise sigma per sample, rad/s (0: unknown)
   double acc_noise_m_s2 = 0.0;             ///< white-noise sigma per sample, m/s² (0: unknown)
-  double mag_noise = 0.0;                  ///< white-noise sigma per sample, mag unit (0: unknown)
+  double mag_noise = 0.0;                  ///< white-noise sigma per sample, µT (0: unknown)
   double gyro_range_rad_s = 0.0;           ///< full-scale gyro range, rad/s (0: unknown)
   double gravity_m_s2 = kStandardGravity;  ///< local |g|, m/s²
-  /// Local earth field in ENU, magnetometer unit; zero when unknown. Its norm is the
+  /// Local earth field in ENU, µT; zero when unknown. Its norm is the
   /// reference the magnetic-disturbance detectors compare against.
   Vec3 earth_field_enu = Vec3::Zero();
-  /// Norm of the local field, magnetometer unit; 0 when unknown. When the file does not
+  /// Norm of the local field, µT; 0 when unknown. When the file does not
   /// give it and the trial has a magnetometer, the readers (finish_sensor_description in
   /// io_common.cpp) take the norm of earth_field_enu when that is given, else the median
   /// norm of the fresh samples in the first second. Applying a calibration that corrects
   /// the magnetometer or gives the field sets it again (apply_calibration).
   double field_norm = 0.0;
+  /// The magnetometer's unit: always "uT" in a Trial, since every filter assumes µT (the
+  /// `_uT` parameters, the AFCKF's λ_m, the MEKF's field sigma). A recording in another unit
+  /// is converted where it is read (CSV header key `mag_unit`, Python's sensor dict); the
+  /// CSV writer refuses any other label.
   std::string mag_unit = "uT";
 };
 
