@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -85,7 +86,7 @@ class Filter {
     ParamSet values = info_->defaults();
     if (!params_file.is_none()) values.apply_ini_file(path_text(params_file));
     apply_params(values, params);
-    sensor_ = sensor_from_dict(sensor);
+    sensor_ = sensor_from_dict(sensor, {}, &mag_scale_);
     if (imu_rate_hz) {
       if (sensor.contains("imu_rate_hz") && sensor_.imu_rate_hz != *imu_rate_hz)
         throw Error("imu_rate_hz = " + format_exact(*imu_rate_hz) +
@@ -107,6 +108,7 @@ class Filter {
     std::lock_guard lock(mutex_);
     estimator_->reset(q);
     steps_ = 0;
+    last_t_s_ = std::numeric_limits<double>::quiet_NaN();
   }
 
   py::array_t<double> attitude() const {
@@ -122,14 +124,21 @@ class Filter {
     s.acc = Vec3(a[0], a[1], a[2]);
     if (!mag.is_none()) {
       const std::vector<double> m = real_vector(mag, "mag", 3);
-      s.mag = Vec3(m[0], m[1], m[2]);
+      s.mag = Vec3(m[0], m[1], m[2]) * mag_scale_;  // µT, as the filter was built for
     }
     s.mag_fresh = mag_fresh.is_none() ? !mag.is_none() : is_true(mag_fresh);
     const std::optional<double> stamp = t.is_none() ? std::nullopt : std::optional(real_value(t, "t"));
     std::lock_guard lock(mutex_);
     s.t = stamp ? *stamp : default_time(steps_);
+    // A stamp that is not finite or not after the previous update's since reset is the
+    // caller's mistake, refused as the CSV reader refuses it (a filter would take a nominal
+    // step for it, silently).
+    if (const std::string why = time_stamp_problem(s.t, last_t_s_); !why.empty())
+      throw Error("t (update " + std::to_string(steps_) + " since reset" +
+                  (stamp ? "" : ", the default updates since reset / imu_rate_hz") + "): " + why);
     estimator_->update(s);
     ++steps_;
+    last_t_s_ = s.t;
     return wxyz(estimator_->attitude());
   }
 
@@ -142,7 +151,14 @@ class Filter {
     std::optional<BoolArray> fresh;
     if (!mag_obj.is_none()) mag = real_array(mag_obj, "mag", n, 3);
     if (!fresh_obj.is_none()) fresh = bool_array(fresh_obj, "mag_fresh", n);
-    if (!t_obj.is_none()) t = real_array(t_obj, "t", n, 0);
+    if (!t_obj.is_none()) {
+      t = real_array(t_obj, "t", n, 0);
+      // Every stamp, before the filter sees any (time_stamp_problem: finite, increasing).
+      const double* stamps = t->data();
+      for (py::ssize_t i = 0; i < n; ++i)
+        check_time_stamp(stamps[i], i > 0 ? stamps[i - 1] : std::numeric_limits<double>::quiet_NaN(), "t",
+                         static_cast<std::size_t>(i));
+    }
     const std::optional<Quat> q0 = q0_obj.is_none() ? std::nullopt : std::optional(quat_argument(q0_obj, "q0"));
 
     py::array_t<double> out({n, py::ssize_t{4}});
@@ -194,7 +210,7 @@ class Filter {
     s.t = in.t ? in.t[i] : default_time(i);
     s.gyr = Vec3(in.gyr[3 * i], in.gyr[3 * i + 1], in.gyr[3 * i + 2]);
     s.acc = Vec3(in.acc[3 * i], in.acc[3 * i + 1], in.acc[3 * i + 2]);
-    if (in.mag) s.mag = Vec3(in.mag[3 * i], in.mag[3 * i + 1], in.mag[3 * i + 2]);
+    if (in.mag) s.mag = Vec3(in.mag[3 * i], in.mag[3 * i + 1], in.mag[3 * i + 2]) * mag_scale_;  // to µT
     s.mag_fresh = in.fresh ? in.fresh[i] : in.mag != nullptr;
     return s;
   }
@@ -233,13 +249,17 @@ class Filter {
       }
     }
     steps_ = in.n;
+    last_t_s_ = in.t ? in.t[in.n - 1] : default_time(in.n - 1);
   }
 
   const FilterInfo* info_;
   SensorDescription sensor_;
   ParamSet params_;
   std::unique_ptr<Estimator> estimator_;
-  std::size_t steps_ = 0;     // updates since the last reset: the default time stamp
+  std::size_t steps_ = 0;   // updates since the last reset: the default time stamp
+  double mag_scale_ = 1.0;  // µT per 1 of the sensor's mag_unit (magnetometer_scale_to_uT)
+  // The stamp of the last update, which the next must follow; NaN after reset.
+  double last_t_s_ = std::numeric_limits<double>::quiet_NaN();
   mutable std::mutex mutex_;  // run() releases the GIL: one call at a time per filter
 };
 
@@ -620,6 +640,11 @@ sensor: SensorDescription fields ({name: value}): imu_rate_hz, mag_rate_hz, has_
   Parameters the filter takes from the sensor description (noise sigmas) follow it
   unless params give them.
 imu_rate_hz: shorthand for sensor["imu_rate_hz"].
+sensor["mag_unit"] is the CSV header key's: "uT" (the default), "gauss" (or "G"), "nT",
+  "mT", or "normalised" (or "normalized", with sensor["mag_norm_uT"], the uT that a norm of
+  1 means). The mag given to update() and run() and the sensor's mag_noise,
+  earth_field_enu and field_norm are in it, and converted to uT, which every filter
+  assumes: Filter.sensor reports uT. Another unit raises afckf.Error listing these.
 
 The filter starts at identity; run() and reset() set the initial attitude.)doc")
       .def(py::init<const std::string&, std::optional<double>, const py::dict&, const py::dict&, const py::object&>(),
@@ -645,9 +670,11 @@ The next update() is the first sample: its time step is 0 and its default time s
            py::arg("mag_fresh") = py::none(), py::arg("t") = py::none(),
            R"doc(Consumes one sample and returns the attitude after it, [w, x, y, z].
 
-gyr rad/s, acc m/s^2 (specific force), mag in the sensor's unit (None: none), each 3
+gyr rad/s, acc m/s^2 (specific force), mag in the sensor's mag_unit (None: none), each 3
 numbers; mag_fresh: whether mag is a new reading (default: mag is given); t: time stamp,
-s (default: number of updates since reset / imu_rate_hz).)doc")
+s (default: number of updates since reset / imu_rate_hz). A stamp that is not finite or
+not after the previous update's since reset (or the last of run()) raises afckf.Error, and
+the sample is not consumed.)doc")
       .def("run", &Filter::run, py::arg("gyr"), py::arg("acc"), py::arg("mag") = py::none(),
            py::arg("mag_fresh") = py::none(), py::arg("t") = py::none(), py::arg("q0") = py::none(),
            R"doc(Runs the filter over arrays and returns the attitude after each sample, (N, 4) w, x, y, z.
@@ -655,6 +682,7 @@ s (default: number of updates since reset / imu_rate_hz).)doc")
 gyr, acc, mag: (N, 3) arrays (anything convertible to float64: lists, integer or float32
 arrays); mag None: no magnetometer. mag_fresh: (N,) flags, bool or 0/1 (default: every
 sample fresh when mag is given; another number raises afckf.Error naming the index). t: (N,) time stamps, s (default: i / imu_rate_hz).
+A stamp that is not finite or not after the one before raises afckf.Error naming its index and value.
 q0: the initial attitude [w, x, y, z]; None starts as `afckf eval --init first` does,
 from the first usable accelerometer sample and the magnetometer (when the sensor has one).
 

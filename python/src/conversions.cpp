@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "afckf/core/error.hpp"
+#include "afckf/core/io.hpp"
 #include "afckf/core/text.hpp"
 
 namespace afckf::python {
@@ -73,7 +74,7 @@ constexpr SensorField kSensorFields[] = {
 std::string sensor_key_names() {
   std::vector<std::string> names;
   for (const auto& f : kSensorFields) names.emplace_back(f.name);
-  for (const char* n : {"has_mag", "earth_field_enu", "mag_unit"}) names.emplace_back(n);
+  for (const char* n : {"has_mag", "earth_field_enu", "mag_unit", "mag_norm_uT"}) names.emplace_back(n);
   return join(names, ", ");
 }
 
@@ -146,7 +147,12 @@ py::dict sensor_to_dict(const SensorDescription& s) {
   return d;
 }
 
-SensorDescription sensor_from_dict(const py::dict& d, SensorDescription s) {
+SensorDescription sensor_from_dict(const py::dict& d, SensorDescription s, double* mag_scale_to_uT) {
+  // The unit applies to the magnetometer quantities given here, whatever the keys' order.
+  std::optional<std::string> unit;
+  std::optional<double> norm_uT;
+  SensorDescription given;  // the magnetometer quantities of `d`, in its unit
+  bool given_noise = false, given_field = false, given_norm = false;
   for (const auto& [key_obj, value] : d) {
     if (!py::isinstance<py::str>(key_obj)) throw Error("sensor: keys must be strings, got " + type_name(key_obj));
     const std::string key = py::cast<std::string>(key_obj);
@@ -158,14 +164,20 @@ SensorDescription sensor_from_dict(const py::dict& d, SensorDescription s) {
     }
     if (key == "mag_unit") {
       if (!py::isinstance<py::str>(value)) throw Error(what + " must be a str, got " + type_name(value));
-      s.mag_unit = py::cast<std::string>(value);
+      unit = py::cast<std::string>(value);
+      continue;
+    }
+    if (key == "mag_norm_uT") {
+      // Its range is magnetometer_scale_to_uT's, checked with the unit below.
+      norm_uT = real_value(value, what);
       continue;
     }
     if (key == "earth_field_enu") {
       const std::vector<double> v = real_vector(value, what, 3);
       for (double c : v)
         if (!std::isfinite(c)) throw Error(what + " = " + format_exact(c) + " is not finite");
-      s.earth_field_enu = Vec3(v[0], v[1], v[2]);
+      given.earth_field_enu = Vec3(v[0], v[1], v[2]);
+      given_field = true;
       continue;
     }
     const SensorField* field = nullptr;
@@ -177,9 +189,34 @@ SensorDescription sensor_from_dict(const py::dict& d, SensorDescription s) {
     if (field->exclusive ? !(v > field->minimum) : !(v >= field->minimum))
       throw Error(what + " = " + format_exact(v) + " must be " + (field->exclusive ? "> " : ">= ") +
                   format_exact(field->minimum) + " (" + field->meaning + ")");
-    s.*(field->member) = v;
+    if (field->member == &SensorDescription::mag_noise) {
+      given.mag_noise = v;
+      given_noise = true;
+    } else if (field->member == &SensorDescription::field_norm) {
+      given.field_norm = v;
+      given_norm = true;
+    } else {
+      s.*(field->member) = v;
+    }
   }
+  double scale = 1.0;
+  try {
+    scale = magnetometer_scale_to_uT(unit.value_or(s.mag_unit), norm_uT);
+  } catch (const Error& e) {
+    throw Error(std::string("sensor key ") + e.what());
+  }
+  scale_magnetometer_to_uT(given, scale);
+  if (given_noise) s.mag_noise = given.mag_noise;
+  if (given_field) s.earth_field_enu = given.earth_field_enu;
+  if (given_norm) s.field_norm = given.field_norm;
+  s.mag_unit = "uT";
+  if (mag_scale_to_uT != nullptr) *mag_scale_to_uT = scale;
   return s;
+}
+
+void check_time_stamp(double t, double previous, const std::string& name, std::size_t i) {
+  if (const std::string why = time_stamp_problem(t, previous); !why.empty())
+    throw Error(name + "[" + std::to_string(i) + "]: " + why);
 }
 
 std::string param_text(py::handle value, const std::string& name) {
@@ -273,11 +310,12 @@ Trial trial_from_dict(const py::dict& d, const std::string& name) {
   };
   Trial trial;
   trial.name = name;
+  double mag_scale = 1.0;  // µT per 1 of the sensor's mag_unit
   if (const py::object v = get("name"); !v.is_none()) trial.name = py::cast<std::string>(py::str(v));
   const std::string where = trial.name + ": ";
   if (const py::object v = get("sensor"); !v.is_none()) {
     if (!py::isinstance<py::dict>(v)) throw py::type_error(where + "sensor must be a dict");
-    trial.sensor = sensor_from_dict(v.cast<py::dict>());
+    trial.sensor = sensor_from_dict(v.cast<py::dict>(), {}, &mag_scale);
   }
   if (get("gyr").is_none() || get("acc").is_none()) throw py::value_error(where + "a trial needs 'gyr' and 'acc'");
   const RealArray gyr = real_array(get("gyr"), where + "gyr", -1, 3);
@@ -296,7 +334,10 @@ Trial trial_from_dict(const py::dict& d, const std::string& name) {
     s.t = t ? t->at(i) : static_cast<double>(i) / trial.sensor.imu_rate_hz;
     s.gyr = Vec3(gyr.at(i, 0), gyr.at(i, 1), gyr.at(i, 2));
     s.acc = Vec3(acc.at(i, 0), acc.at(i, 1), acc.at(i, 2));
-    if (mag) s.mag = Vec3(mag->at(i, 0), mag->at(i, 1), mag->at(i, 2));
+    if (t)
+      check_time_stamp(s.t, i > 0 ? trial.samples[static_cast<std::size_t>(i - 1)].t : std::nan(""), where + "t",
+                       static_cast<std::size_t>(i));
+    if (mag) s.mag = Vec3(mag->at(i, 0), mag->at(i, 1), mag->at(i, 2)) * mag_scale;
     s.mag_fresh = fresh ? fresh->at(i) : mag.has_value();
   }
   if (const py::object v = get("truth"); !v.is_none()) {

@@ -42,8 +42,17 @@ double real_value(py::handle obj, const std::string& name);
 /// The SensorDescription fields as a dict (earth_field_enu a 3-tuple), and back: `base` with the
 /// keys of `d` set. An unknown key, a value of the wrong type or one the CSV reader would refuse
 /// (a rate that is not positive, a negative noise) raises afckf.Error naming the key.
+/// `mag_unit` (and `mag_norm_uT`) mean what the CSV header keys mean
+/// (magnetometer_scale_to_uT): the magnetometer quantities `d` gives (mag_noise,
+/// earth_field_enu, field_norm) are converted to µT, the result says mag_unit "uT", and
+/// `*mag_scale_to_uT` (when given) is set to the factor the caller multiplies the readings by
+/// (1 when `d` gives no unit: `base` is µT).
 py::dict sensor_to_dict(const SensorDescription& s);
-SensorDescription sensor_from_dict(const py::dict& d, SensorDescription base = {});
+SensorDescription sensor_from_dict(const py::dict& d, SensorDescription base = {}, double* mag_scale_to_uT = nullptr);
+
+/// afckf.Error "<name>[<i>]: <why>" (the why quotes the stamp) unless `t` may follow `previous` as a time stamp
+/// (time_stamp_problem, io.hpp: finite, strictly after; NaN `previous`: the first).
+void check_time_stamp(double t, double previous, const std::string& name, std::size_t i);
 
 /// The text a parameter value gives to ParamSet::apply_assignment, so that a value from Python
 /// is read exactly like `--set`: bool → true/false, str as it is, a number → its shortest exact
@@ -62,7 +71,8 @@ py::dict params_to_dict(const ParamSet& values);
 py::dict trial_to_dict(const Trial& trial);
 /// A trial from such a dict (or any dict with at least gyr and acc); keys the dict may hold
 /// besides those read here (simulate's truth constants, positions) are ignored. `name`
-/// names it in messages when the dict has no "name".
+/// names it in messages when the dict has no "name". Its time stamps are checked as the CSV
+/// reader checks them, and its magnetometer converted to µT from the sensor's mag_unit.
 Trial trial_from_dict(const py::dict& d, const std::string& name);
 
 }  // namespace afckf::python
