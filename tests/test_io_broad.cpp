@@ -603,7 +603,15 @@ TEST_CASE("BROAD reader refuses a sampling_rate whose steps no filter integrates
   // The bounds themselves are rates a recording may have.
   for (const double rate : {1.0, 286.0, 1e6}) {
     INFO(rate);
-    CHECK(read_trial(with_rate("rate", rate)).sensor.imu_rate_hz == rate);
+    const Trial t = read_trial(with_rate("rate", rate));
+    CHECK(t.sensor.imu_rate_hz == rate);
+    // The file holds no stamps: i / rate, which the edges' one rule (finite, increasing)
+    // accepts at every rate the reader takes.
+    REQUIRE(t.size() >= 2);
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      CHECK(t.samples[i].t == static_cast<double>(i) / rate);
+      CHECK(time_stamp_problem(t.samples[i].t, i > 0 ? t.samples[i - 1].t : std::nan("")).empty());
+    }
   }
   std::filesystem::remove_all(dir);
 }
