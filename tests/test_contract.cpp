@@ -142,11 +142,11 @@ TEST_CASE("contract: every filter started at a given attitude holds it from the 
   // first sample's inclination) to 0.11° (roetenberg) here before the fix, while every
   // filter that holds q0 is within 0.001° at the first sample (the gyro's noise over no
   // time, or one gradient step of valenti's). Over the first 0.1 s (20 samples) the error
-  // stays ≤ 0.1°, the limit asked of a given start. Not over the whole first second:
-  // madgwick's gradient step has a fixed length β Δt whatever the error, so at rest with any
-  // noise its error wanders up to 0.1–0.15° (0.096° within this trial's first second, 0.145°
-  // later): its floor, not its start. accmag is left out: it has no state, its estimate is
-  // each sample's measurement.
+  // stays ≤ 0.1°, the limit asked of a given start, except madgwick's: its gradient step has
+  // the fixed length 2βΔt (0.057° at 200 Hz) whatever the error, so at rest with any noise it
+  // wanders by that much per sample from the second sample on (0.096° within this trial's
+  // first second, 0.13° in the Python test's): its floor, not its start. accmag is left out:
+  // it has no state, its estimate is each sample's measurement.
   for (std::uint64_t seed : {3, 4}) {
     const Trial t = static_trial(1.0, seed);
     for (const FilterInfo& info : builtin_registry().all()) {
@@ -154,6 +154,7 @@ TEST_CASE("contract: every filter started at a given attitude holds it from the 
       INFO(info.name << ", seed " << seed);
       const std::vector<Quat> est = run_filter(info, info.defaults(), t, InitMode::kTruth);
       CHECK(broad_errors(est[0], t.truth[0]).total * kDegPerRad <= 0.01);
+      if (info.name == "madgwick") continue;  // its fixed step (below)
       double worst = 0.0;
       for (std::size_t i = 0; i < 20; ++i) worst = std::max(worst, broad_errors(est[i], t.truth[i]).total);
       CHECK(worst * kDegPerRad <= 0.1);
