@@ -115,14 +115,17 @@ TEST_CASE("afckf: an 8 Hz magnetometer trains the heading bias per second as a 6
   // of the integral; this separates 1 from 0.8.
   auto learned_bias_z = [](int mag_every) {
     SyntheticOptions o;
-    o.duration_s = 30.0;
+    // Turning about the vertical at 0.3 rad/s, so that the rest detector (which learns a bias
+    // at rest, whatever the magnetometer) stays out; 10 s of a 0.01 1/s integral are early in
+    // its transient, where a rate difference shows (by 30 s at rest both had converged).
+    o.duration_s = 10.0;
     o.rate_hz = 64.0;
     o.mag_every = mag_every;
-    o.body_rate_rad_s = [](double) { return Vec3::Zero(); };
+    o.body_rate_rad_s = [](double) { return Vec3(0.0, 0.0, 0.3); };
     o.gyro_bias_rad_s = Vec3(0.0, 0.0, 0.5 * kRadPerDeg);
     const Trial t = make_synthetic_trial(o);
     AfckfParams params;
-    params.heading_bias_gain = 0.05;  // a fast integral, so 30 s show its rate
+    params.heading_bias_gain = 0.01;  // faster than the default 0.001, so 10 s show its rate
     Afckf filter(params, t.sensor);
     filter.reset(t.truth.front());
     for (const MargSample& s : t.samples) filter.update(s);
@@ -132,7 +135,8 @@ TEST_CASE("afckf: an 8 Hz magnetometer trains the heading bias per second as a 6
   INFO("bias z learned: 64 Hz " << at_64_hz << " rad/s, 8 Hz " << at_8_hz << " rad/s");
   REQUIRE(at_64_hz > 0.1 * 0.5 * kRadPerDeg);  // the integral runs at all
   // The two differ only by the yaw channel's sampling (the innovation between 8 Hz samples
-  // grows a little more): within 10 %, where a 0.8 cap would give about 0.8.
+  // grows a little more): within 10 %. Measured 2026-12-22: 1.020; with the old 0.1 s cap
+  // (the same code, the cap restored) 0.828.
   CHECK(at_8_hz / at_64_hz == Approx(1.0).margin(0.1));
 }
 
