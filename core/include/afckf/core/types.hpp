@@ -27,7 +27,10 @@ struct MargSample {
 struct SensorDescription {
   double imu_rate_hz = 100.0;              ///< nominal IMU sampling rate, Hz
   double mag_rate_hz = 0.0;                ///< magnetometer rate, Hz; 0 when the trial has none
-  bool has_mag = false;                    ///< false for 6D (IMU-only) trials
+  /// false for 6D (IMU-only) trials. It describes the recording (the readers set it and
+  /// write it back); it switches nothing: a filter uses every fresh magnetometer sample it is
+  /// given, unless its use_magnetometer is false.
+  bool has_mag = false;
   double gyro_noise_rad_s = 0.0;           ///< white-noise sigma per sample, rad/s (0: unknown)
   double acc_noise_m_s2 = 0.0;             ///< white-noise sigma per sample, m/s² (0: unknown)
   double mag_noise = 0.0;                  ///< white-noise sigma per sample, µT (0: unknown)
