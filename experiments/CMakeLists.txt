@@ -32,12 +32,9 @@ target_link_libraries(afckf_experiments
   PUBLIC afckf_core afckf_io afckf_filters Boost::program_options Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE afckf_options)
 target_compile_definitions(afckf_experiments PRIVATE AFCKF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# afckf tune; sim: trial specs simulate in memory when the simulator is built.
-target_link_libraries(afckf_experiments PUBLIC afckf_tuning)
-if(TARGET afckf_sim)
-  target_link_libraries(afckf_experiments PUBLIC afckf_sim)
-  target_compile_definitions(afckf_experiments PRIVATE AFCKF_HAVE_SIM=1)
-endif()
+# afckf tune; sim: trial specs simulate in memory (the tools need every part, the simulator
+# included, so there is no build without it to switch to).
+target_link_libraries(afckf_experiments PUBLIC afckf_tuning afckf_sim)
 
 # afckf identify.
 target_link_libraries(afckf_experiments PUBLIC afckf_identification)

@@ -10,9 +10,7 @@
 #include "afckf/core/text.hpp"
 #include "cli_common.hpp"
 
-#if AFCKF_HAVE_SIM
 #include "afckf/sim/simulator.hpp"
-#endif
 
 namespace afckf::cli {
 
@@ -88,21 +86,11 @@ std::vector<SimSpec> parse_sim_spec(const std::string& spec) {
   return out;
 }
 
-bool simulator_available() {
-#if AFCKF_HAVE_SIM
-  return true;
-#else
-  return false;
-#endif
-}
-
 std::uint64_t simulated_samples(const std::vector<std::string>& specs) {
   std::uint64_t total = 0;
   for (const auto& spec : specs) {
     if (!is_sim_spec(spec)) continue;
-    if (!simulator_available()) throw Error("trial spec '" + spec + "': this afckf was built without the simulator");
     const std::vector<SimSpec> flights = parse_sim_spec(spec);
-#if AFCKF_HAVE_SIM
     // Every seed of a spec has the same scenario and duration, so the same length: the
     // configuration (which also checks the duration) is made once, nothing is simulated.
     std::vector<std::pair<std::string, std::string>> overrides;
@@ -118,7 +106,6 @@ std::uint64_t simulated_samples(const std::vector<std::string>& specs) {
     const std::uint64_t samples =
         per_flight < 1.8e19 ? static_cast<std::uint64_t>(per_flight) : std::numeric_limits<std::uint64_t>::max();
     total = saturating_add(total, saturating_mul(samples, flights.size()));
-#endif
   }
   return total;
 }
@@ -146,7 +133,6 @@ std::vector<Trial> load_trial_specs(const std::vector<std::string>& specs, unsig
   std::vector<Job> jobs;
   for (const auto& spec : specs) {
     if (is_sim_spec(spec)) {
-      if (!simulator_available()) throw Error("trial spec '" + spec + "': this afckf was built without the simulator");
       for (const auto& s : parse_sim_spec(spec)) jobs.push_back(Job{spec, true, s});
     } else {
       jobs.push_back(Job{spec, false, {}});
@@ -159,7 +145,6 @@ std::vector<Trial> load_trial_specs(const std::vector<std::string>& specs, unsig
       trials[i] = read_trial(job.spec);
       return;
     }
-#if AFCKF_HAVE_SIM
     std::vector<std::pair<std::string, std::string>> overrides;
     if (!job.sim.duration_s.empty()) overrides.emplace_back("duration_s", job.sim.duration_s);
     try {
@@ -168,7 +153,6 @@ std::vector<Trial> load_trial_specs(const std::vector<std::string>& specs, unsig
       throw Error("trial spec '" + job.spec + "': " + e.what());
     }
     if (trials[i].source.empty()) trials[i].source = job.spec;
-#endif
   });
   return trials;
 }

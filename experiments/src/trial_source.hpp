@@ -43,9 +43,6 @@ std::uint64_t simulated_samples(const std::vector<std::string>& specs);
 /// Throws afckf::Error when simulated_samples(specs) is over kMaxSimulatedSamples.
 void check_simulated_samples(const std::vector<std::string>& specs);
 
-/// True when the executable was built with the simulator.
-bool simulator_available();
-
 /// Loads (files) and simulates (sim: specs) every trial, in spec order, on `threads`
 /// workers (0: all cores). Throws naming the spec on any error, and before simulating
 /// anything when the sim: specs are over kMaxSimulatedSamples.
