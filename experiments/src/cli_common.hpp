@@ -21,6 +21,11 @@
 
 namespace afckf::cli {
 
+/// The --init option's help, the same for every command that takes it.
+inline constexpr const char* kInitHelp =
+    "initial attitude: 'first' (from the first acc/mag sample: an estimate each filter may revise at once, as "
+    "its paper starts) or 'truth' (the true first attitude, given: every filter holds it from the first sample)";
+
 /// Parses a subcommand's arguments into `vm` (store and notify). With --help (which `opts`
 /// must declare) prints `opts` to stdout and returns false: the command then exits with 0.
 /// Throws boost's errors on unknown or malformed options (main reports them).

@@ -78,7 +78,7 @@ int cmd_broad(int argc, char** argv) {
                                                  "folder of BROAD .hdf5 trials (and trials.json)")(
       "trials", po::value(&s.only)->multitoken(), "only these trials (file stems), NAME[,NAME...]");
   s.filter_options.add_to(opts, "The same files apply to every trial (BROAD's trials share one IMU).");
-  opts.add_options()("init", po::value(&s.init)->default_value("first"), "initial attitude: 'first' or 'truth'")(
+  opts.add_options()("init", po::value(&s.init)->default_value("first"), kInitHelp)(
       "out", po::value(&s.out)->default_value("results/broad"), "output folder")(
       "threads", po::value(&s.threads)->default_value(0), "worker threads (0: all cores)");
   po::variables_map vm;

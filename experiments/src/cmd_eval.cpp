@@ -118,8 +118,7 @@ int cmd_eval(int argc, char** argv, const Registry& registry) {
       "trial files (.csv project format, .hdf5 BROAD) or sim:SCENARIO:SEEDS[:DURATION_S] specs; without it a built-in "
       "synthetic trial is used");
   filter_options.add_to(opts, "The same files apply to every trial.");
-  opts.add_options()("init", po::value(&init)->default_value("first"),
-                     "initial attitude: 'first' (from the first acc/mag sample) or 'truth'")(
+  opts.add_options()("init", po::value(&init)->default_value("first"), kInitHelp)(
       "format", po::value(&format)->default_value("md"), "output format: md, csv or json")(
       "out", po::value(&out), "write the table to this file instead of stdout")(
       "estimates", po::value(&estimates), "write each filter's estimates as DIR/<trial>.<filter>.csv")(

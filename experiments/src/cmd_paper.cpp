@@ -76,8 +76,7 @@ int cmd_paper(int argc, char** argv) {
       "duration", real_value(&s.duration, 0.0), "flight length, s (0: the scenario's default, 60 s)")(
       "sim", po::value(&s.sim_sets)->multitoken(),
       "simulator overrides key=value for both scenarios (see afckf simulate --list)")(
-      "init", po::value(&s.init)->default_value("truth"),
-      "initial attitude: 'truth' (the paper's set-up, default) or 'first' (from the first acc/mag sample)")(
+      "init", po::value(&s.init)->default_value("truth"), kInitHelp)(
       "timing-min-time", real_value(&s.timing_min_s, 0.2), "Table V: minimum seconds per timed pass")(
       "timing-repetitions", po::value(&s.timing_reps)->default_value(5),
       "Table V: timed passes per filter (median reported)")(

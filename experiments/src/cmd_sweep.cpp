@@ -151,8 +151,7 @@ int cmd_sweep(int argc, char** argv) {
                      "readings stay uncorrected")(
       "lost-flight-m", real_value(&d.lost_position_error_m, d.lost_position_error_m),
       "a flight more than this off its planned path, m, is lost (the vehicle lost control): no filter runs on it")(
-      "init", po::value(&init)->default_value("first"),
-      "initial attitude: 'first' (from the first acc/mag sample) or 'truth'")(
+      "init", po::value(&init)->default_value("first"), kInitHelp)(
       "metric", po::value(&report.metric)->default_value(report.metric),
       "metric of the maps and break points: roll_rms_deg, pitch_rms_deg, yaw_rms_deg, total_rmse_deg, "
       "heading_rmse_deg or inclination_rmse_deg")("stat", po::value(&report.stat)->default_value(report.stat),
