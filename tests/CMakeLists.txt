@@ -37,6 +37,7 @@ add_executable(afckf_tests
   test_calibration.cpp
   test_identification.cpp
   test_tuning.cpp
+  test_tune_options.cpp
   test_group_cv.cpp
   test_no_allocation.cpp
   test_step_timing.cpp

@@ -120,10 +120,11 @@ std::map<std::string, ParamSet> load_parameters(const Registry& registry, const 
 }
 
 void FilterOptions::add_to(boost::program_options::options_description& opts, const std::string& calibration_note,
-                           const std::string& set_note) {
+                           const std::string& set_note, const std::string& filter_help) {
   namespace po = boost::program_options;
   opts.add_options()("filter", po::value(&filters)->multitoken(),
-                     "filters, NAME[,NAME...] (default: every registered filter)")(
+                     filter_help.empty() ? "filters, NAME[,NAME...] (default: every registered filter)"
+                                         : filter_help.c_str())(
       "params", po::value(&params)->multitoken(), "NAME=FILE.ini parameters for filter NAME (repeatable)")(
       "params-dir", po::value(&params_dir), "directory of NAME.ini files (what `afckf tune` writes)")(
       "set", po::value(&sets)->multitoken(), ("FILTER.param=value overrides (repeatable)." + set_note).c_str())(
@@ -221,10 +222,20 @@ Calibration load_calibration_option(const std::vector<std::string>& paths, const
 
 void apply_calibration_option(const FilterOptions& given, const Registry& registry, std::vector<Trial>& trials,
                               std::map<std::string, ParamSet>& params, std::ostream& log) {
+  apply_calibration_option(given, registry, std::vector<std::vector<Trial>*>{&trials}, params, log);
+}
+
+void apply_calibration_option(const FilterOptions& given, const Registry& registry,
+                              const std::vector<std::vector<Trial>*>& trial_lists,
+                              std::map<std::string, ParamSet>& params, std::ostream& log) {
   if (given.calibration.empty()) return;
   const Calibration calibration = load_calibration_option(given.calibration, registry, params, log);
-  for (auto& t : trials) apply_calibration(t, calibration);
-  log << "  applied to " << trials.size() << " trial(s)\n";
+  std::size_t count = 0;
+  for (std::vector<Trial>* trials : trial_lists) {
+    for (auto& t : *trials) apply_calibration(t, calibration);
+    count += trials->size();
+  }
+  log << "  applied to " << count << " trial(s)\n";
 }
 
 std::string expand_placeholder(const std::string& pattern, const std::string& placeholder, const std::string& value) {

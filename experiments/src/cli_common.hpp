@@ -55,9 +55,10 @@ struct FilterOptions {
 
   /// Adds --filter, --params, --params-dir, --set and --calibration to `opts`;
   /// `calibration_note` ends the --calibration help with what it applies to in this command,
-  /// `set_note` the --set help.
+  /// `set_note` the --set help; `filter_help`, when given, replaces the --filter help (a
+  /// command whose --filter means something else than "default: every filter").
   void add_to(boost::program_options::options_description& opts, const std::string& calibration_note,
-              const std::string& set_note = "");
+              const std::string& set_note = "", const std::string& filter_help = "");
   /// The filter names (resolve_filters).
   std::vector<std::string> names(const Registry& registry) const;
   /// Their parameters (load_parameters).
@@ -91,6 +92,11 @@ Calibration load_calibration_option(const std::vector<std::string>& paths, const
 /// load_calibration_option on `given.calibration`, then the calibration applied to every
 /// trial. Nothing when no files are given.
 void apply_calibration_option(const FilterOptions& given, const Registry& registry, std::vector<Trial>& trials,
+                              std::map<std::string, ParamSet>& params, std::ostream& log);
+/// The same for trials in several lists (tune's training and test trials): the files are
+/// read once and the calibration applied to every trial of every list.
+void apply_calibration_option(const FilterOptions& given, const Registry& registry,
+                              const std::vector<std::vector<Trial>*>& trial_lists,
                               std::map<std::string, ParamSet>& params, std::ostream& log);
 
 /// `pattern` with every `placeholder` (e.g. "{seed}") replaced by `value`.

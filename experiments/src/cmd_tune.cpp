@@ -29,7 +29,9 @@ namespace {
 
 /// The command line of `afckf tune`, as given.
 struct TuneArgs {
-  std::vector<std::string> filters, train_specs, test_specs, fixes, free_lists, bounds;
+  /// --filter, --params, --params-dir, --set, --calibration: parsed and applied as by eval.
+  FilterOptions filter_options;
+  std::vector<std::string> train_specs, test_specs, fixes, free_lists, bounds;
   std::string metric = "paper", weights, algorithm = "direct+bobyqa", init = "first", out;
   std::string folds_text = "0", aggregate = "trials";
   int max_evals = 800, folds = 0;  ///< folds: K of --folds K (0: off or group)
@@ -49,14 +51,25 @@ po::options_description describe_options(TuneArgs& a) {
       "broad-heading-inclination: w_h heading + w_i inclination RMSE; inclination).\n"
       "Free parameters: every tunable one of the registry schema, searched in normalised [0,1]\n"
       "coordinates (log-scale ones through log).\n"
-      "Budget: the defaults are evaluated first; the global phase gets --global-fraction of the\n"
+      "Budget: the start point is evaluated first; the global phase gets --global-fraction of the\n"
       "remaining evaluations and time, the local polish (from the best point so far) the rest.\n"
       "Trial SPECs: FILE.csv, FILE.hdf5, sim:SCENARIO:SEED[:DURATION_S], sim:SCENARIO:A-B[:DURATION_S].\n"
+      "Start point: the defaults, over them --params-dir and --params files, --set, and\n"
+      "--calibration's omega1_m, omega2_m where none of those gave them (read as `afckf eval` reads\n"
+      "them). A parameter given by --set (or --fix) is held at that value and not searched; a file\n"
+      "only sets where the search of a free parameter starts (docs/tuning.md). The reports'\n"
+      "\"defaults\" are the start point.\n"
       "Writes DIR/NAME.ini (read by `afckf eval --params NAME=FILE` / `--params-dir DIR`),\n"
       "DIR/NAME.trace.csv, DIR/NAME.report.md, and DIR/summary.md with --all.\n\nOptions");
-  opts.add_options()("help,h", "show this help")("filter", po::value(&a.filters)->multitoken(),
-                                                 "filter(s) to tune, NAME[,NAME...]")(
-      "all", "tune every registered filter on the same trials, one after the other")(
+  opts.add_options()("help,h", "show this help");
+  a.filter_options.add_to(
+      opts,
+      "In tune: applied to the training and test trials before tuning; omega1_m/omega2_m are then start "
+      "values, not searched unless named in --free (they are not tunable).",
+      " In tune: the parameter is held at the value (not searched) in every run; to only start the search "
+      "there, give it in a --params file.",
+      "filter(s) to tune, NAME[,NAME...]");
+  opts.add_options()("all", "tune every registered filter on the same trials, one after the other")(
       "train", po::value(&a.train_specs)->multitoken(), "training trial SPECs (required)")(
       "test", po::value(&a.test_specs)->multitoken(), "held-out test trial SPECs (reported, never tuned on)")(
       "metric", po::value(&a.metric)->default_value("paper"),
@@ -76,7 +89,9 @@ po::options_description describe_options(TuneArgs& a) {
       "threads", po::value(&a.threads)->default_value(0),
       "worker threads over trials (0: all cores); the result does not depend on it")(
       "init", po::value(&a.init)->default_value("first"), "initial attitude: 'first' (acc/mag) or 'truth'")(
-      "fix", po::value(&a.fixes)->multitoken(), "name=value: hold a parameter at a value (repeatable)")(
+      "fix", po::value(&a.fixes)->multitoken(),
+      "name=value: the same as --set FILTER.name=value for every tuned filter: held at the value "
+      "(repeatable; kept as the command-line form of the Python afckf.tune(fix=...))")(
       "free", po::value(&a.free_lists)->multitoken(),
       "name[,name...]: free exactly these parameters (may include non-tunable ones)")(
       "bounds", po::value(&a.bounds)->multitoken(), "name=LO:HI: narrow a free parameter's range (repeatable)")(
@@ -90,15 +105,15 @@ po::options_description describe_options(TuneArgs& a) {
       "objective over the trials: 'trials' (mean over trials), 'groups' (mean of the group means: every "
       "motion group weighs the same) or 'worst-group' (the largest group mean)")(
       "evaluate-only",
-      "tune nothing: score the defaults (with --fix) on the trials; with --folds group, "
+      "tune nothing: score the start point (--params, --set, --fix, --calibration) on the trials; with --folds group, "
       "per group")("out", po::value(&a.out), "output directory (required)");
   return opts;
 }
 
 /// Throws afckf::Error on a missing or contradictory option.
 void check_args(const TuneArgs& a) {
-  if (a.all && !a.filters.empty()) throw Error("give either --all or --filter, not both");
-  if (!a.all && a.filters.empty()) throw Error("--filter NAME or --all is required");
+  if (a.all && !a.filter_options.filters.empty()) throw Error("give either --all or --filter, not both");
+  if (!a.all && a.filter_options.filters.empty()) throw Error("--filter NAME or --all is required");
   if (a.train_specs.empty()) throw Error("--train SPEC... is required");
   if (a.out.empty()) throw Error("--out DIR is required");
   if (a.folds == 1 || a.folds < 0) throw Error("--folds must be 0 (off), >= 2 or 'group'");
@@ -146,7 +161,8 @@ struct FilterResult {
 /// and NAME.report.md to `out` (the staging folder of --out) and prints the one-line report.
 FilterResult tune_filter(const FilterInfo& info, const TuneArgs& a, tuning::TunerOptions run_options,
                          const std::vector<Trial>& train, const std::vector<Trial>& test,
-                         const std::vector<std::string>& train_groups, const OutputDirectory& out) {
+                         const std::vector<std::string>& train_groups, const std::string& start,
+                         const OutputDirectory& out) {
   run_options.progress_label = info.name;
   std::string cv_report;
   if (a.folds > 0) {
@@ -157,6 +173,7 @@ FilterResult tune_filter(const FilterInfo& info, const TuneArgs& a, tuning::Tune
               << (cv.best_heldout_valid ? fixed(cv.mean_best_heldout, 4) : std::string("failed")) << "\n";
   }
   FilterResult result{tuning::tune(info, pointers(train), pointers(test), run_options), std::nullopt};
+  result.summary.start = start;
   const tuning::Summary& summary = result.summary;
   if (a.group_folds) {
     std::cerr << "afckf tune: " << info.name << ": tuned on all " << train.size() << " trials (in-sample) in "
@@ -299,6 +316,15 @@ void write_summary(const TuneArgs& a, const std::vector<FilterResult>& filter_re
   if (a.group_folds) std::cout << "\n" << group_summary_table(filter_results);
 }
 
+/// The parameters of `values` that --set gave (load_parameters applies --set, and only it, as
+/// ParamSource::kCommandLine): tune holds them at their values.
+std::vector<std::string> set_parameters(const ParamSet& values) {
+  std::vector<std::string> names;
+  for (const ParamSpec& spec : values.schema())
+    if (values.origin(spec.name).source == ParamSource::kCommandLine) names.push_back(spec.name);
+  return names;
+}
+
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -321,7 +347,9 @@ int cmd_tune(int argc, char** argv) {
   }
   check_args(a);
   const Registry& registry = builtin_registry();
-  const auto names = a.all ? registry.names() : resolve_filters(registry, a.filters);
+  const auto names = a.all ? registry.names() : a.filter_options.names(registry);
+  // The start point of each filter, as eval reads its parameters (calibration below).
+  std::map<std::string, ParamSet> starts = a.filter_options.parameters(registry, names);
   const tuning::TunerOptions options = tuner_options(a);
   // Every file goes into a staging folder that replaces --out as a whole at the end.
   OutputDirectory out(a.out);
@@ -333,10 +361,11 @@ int cmd_tune(int argc, char** argv) {
     all.insert(all.end(), a.test_specs.begin(), a.test_specs.end());
     check_simulated_samples(all);
   }
-  const std::vector<Trial> train = load_trial_specs(a.train_specs, a.threads);
-  const std::vector<Trial> test = load_trial_specs(a.test_specs, a.threads);
+  std::vector<Trial> train = load_trial_specs(a.train_specs, a.threads);
+  std::vector<Trial> test = load_trial_specs(a.test_specs, a.threads);
   std::cerr << "afckf tune: " << train.size() << " training and " << test.size() << " test trials loaded in "
             << fixed(seconds_since(load_start), 1) << " s\n";
+  apply_calibration_option(a.filter_options, registry, {&train, &test}, starts, std::cerr);
   // The motion groups, of the training and test trials together (the objective of either
   // may average over groups). One name, one group: the objective keys groups by trial name.
   tuning::TunerOptions grouped = options;
@@ -386,7 +415,10 @@ int cmd_tune(int argc, char** argv) {
     tuning::TunerOptions run_options = grouped;
     const std::size_t runs = a.folds > 0 ? static_cast<std::size_t>(a.folds) + 1 : a.group_folds ? group_count + 1 : 1;
     run_options.max_time_s = share / static_cast<double>(runs);
-    results.push_back(tune_filter(registry.get(names[f]), a, run_options, train, test, train_groups, out));
+    run_options.start = starts.at(names[f]);
+    run_options.held = set_parameters(*run_options.start);
+    const std::string start = describe_parameter_origins(starts, {names[f]});
+    results.push_back(tune_filter(registry.get(names[f]), a, run_options, train, test, train_groups, start, out));
   }
   if (a.group_folds) write_group_results(a, results, out);
   if (names.size() > 1) write_summary(a, results, train.size(), test.size(), seconds_since(command_start), out);

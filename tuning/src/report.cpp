@@ -57,6 +57,8 @@ void settings_table(const Summary& s, std::ostream& os) {
   os << "| elapsed | " << fixed(s.elapsed_s, 2) << " s |\n";
   if (!s.global_termination.empty()) os << "| global phase ended | " << s.global_termination << " |\n";
   if (!s.local_termination.empty()) os << "| local phase ended | " << s.local_termination << " |\n";
+  // The "defaults" of the tables below are the start point's values.
+  if (!s.start.empty()) os << "| start point (the tables' defaults) | " << s.start << " |\n";
   os << "| train trials | " << join(s.train_trials, ", ") << " |\n";
   if (!s.test_trials.empty()) os << "| test trials | " << join(s.test_trials, ", ") << " |\n";
 }
@@ -124,6 +126,7 @@ std::string Summary::best_ini() const {
      << (aggregate == "trials" ? std::string() : ", aggregate " + aggregate) << ", init " << init << "\n";
   os << "algorithm " << algorithm << ", max evals " << max_evals << ", max time " << fixed(max_time_s, 1) << " s, seed "
      << seed << "\n";
+  if (!start.empty()) os << "start point (the defaults below): " << start << "\n";
   os << "train objective: defaults " << (initial_train_valid ? format_exact(initial_train) : "failed") << ", tuned "
      << format_exact(best_train) << " ("
      << train_trials.size() << " trials: " << join(train_trials, " ") << ")\n";

@@ -33,19 +33,24 @@ bool contains(const std::vector<std::string>& names, const std::string& name) {
 }  // namespace
 
 SearchSpace::SearchSpace(const ParamSet& base, const std::vector<std::string>& free_names,
-                         const std::vector<std::string>& fixes, const std::vector<std::string>& bounds)
+                         const std::vector<std::string>& fixes, const std::vector<std::string>& bounds,
+                         const std::vector<std::string>& held)
     : base_(base) {
-  const std::vector<std::string> fixed_names = apply_fixes(fixes);
-  choose_free(free_names, fixed_names);
+  for (const auto& name : held) require_known(base_, name, "--set");
+  const std::vector<std::string> fixed_names = apply_fixes(fixes, held);
+  choose_free(free_names, fixed_names, held);
   apply_bounds(bounds);
   check_dimensions();
 }
 
-std::vector<std::string> SearchSpace::apply_fixes(const std::vector<std::string>& fixes) {
+std::vector<std::string> SearchSpace::apply_fixes(const std::vector<std::string>& fixes,
+                                                  const std::vector<std::string>& held) {
   std::vector<std::string> fixed_names;
   for (const auto& entry : fixes) {
     const auto [name, value_text] = split_assignment(entry, "--fix", "name=value");
     const ParamSpec& spec = require_known(base_, name, "--fix");
+    // Two values for one held parameter: whichever won, the other was silently dropped.
+    if (contains(held, name)) throw Error("parameter '" + name + "' is given by both --set and --fix (give one)");
     const auto value = spec.parse(value_text);
     if (!value) throw Error("--fix " + name + ": " + number_error(value_text));
     base_.set(name, *value, ParamOrigin{ParamSource::kCommandLine, "--fix " + entry});  // checks the bounds
@@ -54,16 +59,21 @@ std::vector<std::string> SearchSpace::apply_fixes(const std::vector<std::string>
   return fixed_names;
 }
 
-void SearchSpace::choose_free(const std::vector<std::string>& free_names, const std::vector<std::string>& fixed_names) {
+void SearchSpace::choose_free(const std::vector<std::string>& free_names, const std::vector<std::string>& fixed_names,
+                              const std::vector<std::string>& held) {
   std::vector<std::string> wanted;
   for (const auto& name : free_names) {
     require_known(base_, name, "--free");
     if (contains(fixed_names, name)) throw Error("parameter '" + name + "' is both in --fix and --free");
+    if (contains(held, name))
+      throw Error("parameter '" + name + "' is both in --set (held at its value) and --free; to start a free "
+                  "parameter at a value, give it in a --params file");
     if (!contains(wanted, name)) wanted.push_back(name);
   }
   for (const auto& spec : base_.schema()) {
     // Discrete parameters are switches and counts, not gains: searched only when asked for.
-    const bool is_free = wanted.empty() ? spec.tunable && !spec.discrete() && !contains(fixed_names, spec.name)
+    const bool is_free = wanted.empty() ? spec.tunable && !spec.discrete() && !contains(fixed_names, spec.name) &&
+                                              !contains(held, spec.name)
                                         : contains(wanted, spec.name);
     if (is_free) dims_.push_back(SearchDimension{spec.name, spec.lower, spec.upper, spec.scale, spec.discrete()});
   }

@@ -151,6 +151,17 @@ std::string run_phase(Run& run, nlopt::opt& opt) {
   }
 }
 
+/// The search space of `options` for `filter`: from options.start (the defaults when none).
+/// Throws afckf::Error when the start point is not of the filter's schema or is invalid.
+SearchSpace search_space(const FilterInfo& filter, const TunerOptions& options) {
+  if (options.start) {
+    if (const std::string why = filter.validate(*options.start); !why.empty())
+      throw Error("tuning " + filter.name + ": the start point: " + why);
+  }
+  return SearchSpace(options.start ? *options.start : filter.defaults(), options.free_names, options.fixes,
+                     options.bounds, options.held);
+}
+
 /// The settings part of a Summary, before any evaluation.
 Summary start_summary(const FilterInfo& filter, const std::vector<const Trial*>& train,
                       const std::vector<const Trial*>& test, const TunerOptions& options, const SearchSpace& space) {
@@ -226,13 +237,13 @@ Summary tune(const FilterInfo& filter, const std::vector<const Trial*>& train, c
              const TunerOptions& options) {
   if (const std::string why = options.validate(); !why.empty()) throw Error("tuning options: " + why);
   const detail::AlgorithmChoice algorithm = detail::parse_algorithm(options.algorithm);
-  const SearchSpace space(filter.defaults(), options.free_names, options.fixes, options.bounds);
+  const SearchSpace space = search_space(filter, options);
   const Objective objective(filter, train, options.objective);
   Summary s = start_summary(filter, train, test, options, space);
 
   nlopt::srand(static_cast<unsigned long>(options.seed));
   Run run(space, objective, options, s);
-  run.evaluate_params(s.initial);  // evaluation 0: the defaults (with the fixes)
+  run.evaluate_params(s.initial);  // evaluation 0: the start point (the defaults, with the fixes)
   const unsigned n = options.evaluate_only ? 0u : static_cast<unsigned>(space.size());
   if (n > 0 && algorithm.global) s.global_termination = global_phase(run, algorithm, options, n);
   if (n > 0 && algorithm.local) s.local_termination = local_phase(run, algorithm, n);
@@ -303,7 +314,7 @@ GroupCrossValidation cross_validate_groups(const FilterInfo& filter, const std::
   };
   cv.defaults = column(in_sample.initial_train_per_trial);
   cv.in_sample = column(in_sample.best_train_per_trial);
-  const SearchSpace space(filter.defaults(), options.free_names, options.fixes, options.bounds);
+  const SearchSpace space = search_space(filter, options);
   cv.evaluate_only = options.evaluate_only || space.size() == 0;
   if (cv.evaluate_only) {
     cv.out_of_group = cv.in_sample;

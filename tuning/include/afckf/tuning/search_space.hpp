@@ -34,13 +34,15 @@ class SearchSpace {
   ///  - free: every `tunable`, non-discrete parameter, or exactly the names in
   ///    `free_names` when given (which may include non-tunable and discrete ones);
   ///  - `fixes` ("name=value") set a value and remove the name from the free set;
-  ///  - `bounds` ("name=LO:HI") narrow a free parameter's range within its schema bounds.
+  ///  - `bounds` ("name=LO:HI") narrow a free parameter's range within its schema bounds;
+  ///  - `held` (names) keep base's value and leave the free set, as a fix does: the command
+  ///    line's --set, whose values `base` already holds.
   /// Throws afckf::Error with a clear message on an unknown name (listing the valid ones),
-  /// a name both fixed and freed, a malformed entry, a fixed value outside the schema
-  /// bounds, or invalid bounds (non-finite, lo ≥ hi, log scale with lo ≤ 0, outside the
-  /// schema's, a discrete range with no whole number).
+  /// a name both fixed (or held) and freed, a name both held and fixed, a malformed entry, a
+  /// fixed value outside the schema bounds, or invalid bounds (non-finite, lo ≥ hi, log scale
+  /// with lo ≤ 0, outside the schema's, a discrete range with no whole number).
   SearchSpace(const ParamSet& base, const std::vector<std::string>& free_names, const std::vector<std::string>& fixes,
-              const std::vector<std::string>& bounds);
+              const std::vector<std::string>& bounds, const std::vector<std::string>& held = {});
 
   std::size_t size() const { return dims_.size(); }
   const std::vector<SearchDimension>& dimensions() const { return dims_; }
@@ -60,8 +62,9 @@ class SearchSpace {
 
  private:
   // The steps of the constructor, in order.
-  std::vector<std::string> apply_fixes(const std::vector<std::string>& fixes);
-  void choose_free(const std::vector<std::string>& free_names, const std::vector<std::string>& fixed_names);
+  std::vector<std::string> apply_fixes(const std::vector<std::string>& fixes, const std::vector<std::string>& held);
+  void choose_free(const std::vector<std::string>& free_names, const std::vector<std::string>& fixed_names,
+                   const std::vector<std::string>& held);
   void apply_bounds(const std::vector<std::string>& bounds);
   void check_dimensions() const;
 

@@ -52,12 +52,19 @@ struct TunerOptions {
   std::vector<std::string> free_names;
   std::vector<std::string> fixes;
   std::vector<std::string> bounds;
+  /// The start point: the values of the parameters that are not free and where the search of
+  /// the free ones starts (evaluation 0). Nullopt (the default): the filter's defaults. Must be
+  /// of the tuned filter's schema (FilterInfo::validate); `fixes` apply on top of it.
+  std::optional<ParamSet> start;
+  /// Parameters held at the start point's value, never searched (SearchSpace's `held`): the
+  /// command line's `--set FILTER.param=value`. Default none.
+  std::vector<std::string> held;
   /// Show a progress line (afckf::Progress, on stderr; the command line passes
   /// stderr_is_terminal(), so logs stay clean).
   bool show_progress = false;
   /// Prefix of the progress line, e.g. the filter name.
   std::string progress_label;
-  /// No search: only the start point (defaults with the fixes) is evaluated, on the
+  /// No search: only the start point (`start` with the fixes) is evaluated, on the
   /// training and test trials; `best` is the start point. Default false.
   bool evaluate_only = false;
 
@@ -88,7 +95,11 @@ struct Summary {
   std::vector<std::string> train_trials, test_trials;
   std::vector<SearchDimension> free_parameters;
 
-  ParamSet initial;  ///< the start point (defaults with the fixes)
+  ParamSet initial;  ///< the start point (TunerOptions::start, or the defaults, with the fixes)
+  /// What the start point takes from outside the defaults (the command line's --params, --set,
+  /// --calibration; describe_parameter_origins' form), "" when nothing: the reports' "defaults"
+  /// are then the start point's values, and they say so. Set by the caller, not by tune().
+  std::string start;
   ParamSet best;     ///< best parameters found (== initial when nothing better was seen)
   double initial_train = 0.0, best_train = 0.0;
   std::optional<double> initial_test, best_test;  ///< when test trials were given
