@@ -173,8 +173,8 @@ TEST_CASE("tuning: tune --calibration corrects the trials before tuning, as eval
   const auto dir = test::scratch_dir("tune_options_calibration");
   // Seed 1's uncalibrated sensors (gyro offsets near 0.3 rad/s, a lever arm of 1 cm) and
   // their true constants, as `afckf simulate` writes them.
-  const Run sim = cli("simulate --seed 1 --duration 8 --set sensor_preset=uncalibrated --out " +
-                      (dir / "flight1.csv").string());
+  const Run sim =
+      cli("simulate --seed 1 --duration 8 --set sensor_preset=uncalibrated --out " + (dir / "flight1.csv").string());
   INFO(sim.out);
   REQUIRE(sim.code == 0);
   const std::string trial = (dir / "flight1.csv").string(), truth = (dir / "flight1.truth.ini").string();
@@ -206,7 +206,8 @@ TEST_CASE("tuning: tune --calibration corrects the trials before tuning, as eval
   CHECK(tuned.get("omega_1_m") == -0.01);
   CHECK(tuned.get("omega_2_m") == 0.006);
   // --set wins over the calibration, as in eval.
-  const Run given = cli(common + "--calibration " + truth + " --set afckf.omega_1_m=0 --out " + (dir / "given").string());
+  const Run given =
+      cli(common + "--calibration " + truth + " --set afckf.omega_1_m=0 --out " + (dir / "given").string());
   INFO(given.out);
   REQUIRE(given.code == 0);
   CHECK(read_ini("afckf", dir / "given" / "afckf.ini").get("omega_1_m") == 0.0);

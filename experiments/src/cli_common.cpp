@@ -122,9 +122,9 @@ std::map<std::string, ParamSet> load_parameters(const Registry& registry, const 
 void FilterOptions::add_to(boost::program_options::options_description& opts, const std::string& calibration_note,
                            const std::string& set_note, const std::string& filter_help) {
   namespace po = boost::program_options;
-  opts.add_options()("filter", po::value(&filters)->multitoken(),
-                     filter_help.empty() ? "filters, NAME[,NAME...] (default: every registered filter)"
-                                         : filter_help.c_str())(
+  opts.add_options()(
+      "filter", po::value(&filters)->multitoken(),
+      filter_help.empty() ? "filters, NAME[,NAME...] (default: every registered filter)" : filter_help.c_str())(
       "params", po::value(&params)->multitoken(), "NAME=FILE.ini parameters for filter NAME (repeatable)")(
       "params-dir", po::value(&params_dir), "directory of NAME.ini files (what `afckf tune` writes)")(
       "set", po::value(&sets)->multitoken(), ("FILTER.param=value overrides (repeatable)." + set_note).c_str())(

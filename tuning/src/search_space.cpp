@@ -66,8 +66,9 @@ void SearchSpace::choose_free(const std::vector<std::string>& free_names, const 
     require_known(base_, name, "--free");
     if (contains(fixed_names, name)) throw Error("parameter '" + name + "' is both in --fix and --free");
     if (contains(held, name))
-      throw Error("parameter '" + name + "' is both in --set (held at its value) and --free; to start a free "
-                  "parameter at a value, give it in a --params file");
+      throw Error("parameter '" + name +
+                  "' is both in --set (held at its value) and --free; to start a free parameter at a value, give "
+                  "it in a --params file");
     if (!contains(wanted, name)) wanted.push_back(name);
   }
   for (const auto& spec : base_.schema()) {
