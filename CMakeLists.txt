@@ -97,6 +97,7 @@ function(afckf_export_part target name)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(core/output)
 add_subdirectory(filters)
 foreach(_part IN ITEMS io sim identification tuning bench)
   string(TOUPPER ${_part} _option)
@@ -124,7 +125,7 @@ if(AFCKF_BUILD_FUZZERS OR (AFCKF_BUILD_TESTS AND AFCKF_BUILD_TOOLS AND AFCKF_BUI
   add_subdirectory(tests/fuzz)
 endif()
 
-# The CMake package: find_package(afckf) gives afckf::core, afckf::filters and whichever
+# The CMake package: find_package(afckf) gives afckf::core, afckf::output, afckf::filters and whichever
 # of afckf::io, afckf::sim, afckf::identification, afckf::tuning were built.
 include(CMakePackageConfigHelpers)
 set(AFCKF_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/afckf)

@@ -1,5 +1,7 @@
 # afckf::core: types, rotations, the estimator contract and registry, parameters, metrics,
-# the runner, calibration, the project's CSV and the writers. Needs Eigen alone.
+# the runner, calibration, the project's CSV (read, and formatted as text) and the record of
+# the run's inputs. Needs Eigen alone; writes no file (the writers are afckf::output's,
+# core/output/, which scripts/test.sh checks core does not reference).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
@@ -7,7 +9,7 @@ add_library(afckf_core
   src/params.cpp
   src/registry.cpp
   src/io_common.cpp
-  src/output.cpp
+  src/inputs.cpp
   src/io_csv.cpp
   src/metrics.cpp
   src/runner.cpp

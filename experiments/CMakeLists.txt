@@ -29,7 +29,7 @@ add_library(afckf_experiments STATIC
 )
 target_include_directories(afckf_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(afckf_experiments
-  PUBLIC afckf_core afckf_io afckf_filters Boost::program_options Threads::Threads nlohmann_json::nlohmann_json
+  PUBLIC afckf_core afckf_output afckf_io afckf_filters Boost::program_options Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE afckf_options)
 target_compile_definitions(afckf_experiments PRIVATE AFCKF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # afckf tune; sim: trial specs simulate in memory (the tools need every part, the simulator

@@ -55,7 +55,7 @@ add_executable(afckf_tests
 target_sources(afckf_tests PRIVATE ${PROJECT_SOURCE_DIR}/docs/examples/tilt_complementary.cpp)
 target_include_directories(afckf_tests PRIVATE ${PROJECT_SOURCE_DIR}/docs/examples)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
-target_link_libraries(afckf_tests PRIVATE afckf_core afckf_io afckf_filters Catch2::Catch2 hdf5::hdf5_cpp hdf5::hdf5 afckf_options)
+target_link_libraries(afckf_tests PRIVATE afckf_core afckf_output afckf_io afckf_filters Catch2::Catch2 hdf5::hdf5_cpp hdf5::hdf5 afckf_options)
 # Per-step timing code of bench/ (test_step_timing.cpp).
 target_link_libraries(afckf_tests PRIVATE afckf_bench_timing)
 # Tuning (test_tuning.cpp).

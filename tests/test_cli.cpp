@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "afckf/core/text.hpp"
 #include "afckf/filters/builtin.hpp"

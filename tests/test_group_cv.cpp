@@ -11,6 +11,7 @@
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "afckf/core/text.hpp"
 #include "afckf/filters/builtin.hpp"

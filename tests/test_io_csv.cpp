@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/core/runner.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "afckf/io/trial.hpp"

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "gnuplot_script_check.hpp"
 #include "plot.hpp"

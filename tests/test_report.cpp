@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/core/text.hpp"
 #include "cli_common.hpp"
 #include "report.hpp"

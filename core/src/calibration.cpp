@@ -317,10 +317,6 @@ std::string describe_ignored_keys(const std::vector<std::string>& keys) {
 
 Calibration read_calibration_ini(const std::string& path) { return parse_calibration_ini(read_file(path), path); }
 
-void write_calibration_ini(const Calibration& calibration, const std::string& path, const std::string& header_comment) {
-  write_file_atomic(path, format_calibration_ini(calibration, header_comment));
-}
-
 void apply_calibration(Trial& trial, const Calibration& c) {
   for (auto& s : trial.samples) {
     if (c.gyro) s.gyr = c.gyro->correct(s.gyr);

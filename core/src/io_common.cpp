@@ -12,7 +12,7 @@
 
 #include "afckf/core/io.hpp"
 #include "afckf/core/metrics.hpp"
-#include "afckf/core/output.hpp"
+#include "afckf/core/inputs.hpp"
 #include "afckf/core/params.hpp"
 #include "afckf/core/text.hpp"
 #include "io_internal.hpp"
@@ -155,25 +155,6 @@ std::string read_file(const std::string& path, std::size_t max_bytes, ReadAs as)
   }
   if (file.stream().bad()) throw InputError(path + ": read error");
   return text;
-}
-
-void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& estimates, const std::string& path) {
-  if (t.size() != estimates.size())
-    throw std::invalid_argument("write_estimates_csv: " + std::to_string(t.size()) + " times but " +
-                                std::to_string(estimates.size()) + " estimates");
-  std::string out = "t,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg\n";
-  out.reserve(out.size() + 160 * t.size());
-  for (std::size_t i = 0; i < t.size(); ++i) {
-    const Quat& q = estimates[i];
-    const EulerZYX e = euler_from_quat(q);
-    out += format_exact(t[i]);
-    for (double v : {q.w(), q.x(), q.y(), q.z(), e.roll * kDegPerRad, e.pitch * kDegPerRad, e.yaw * kDegPerRad}) {
-      out += ',';
-      out += format_exact(v);
-    }
-    out += '\n';
-  }
-  write_file_atomic(path, out);
 }
 
 std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estimates, const DiagnosticTrace& trace) {

@@ -399,6 +399,4 @@ std::string format_csv_trial(const Trial& trial) {
   return os.str();
 }
 
-void write_csv_trial(const Trial& trial, const std::string& path) { write_file_atomic(path, format_csv_trial(trial)); }
-
 }  // namespace afckf

@@ -9,6 +9,7 @@
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/io/trial.hpp"
 #include "afckf/core/text.hpp"
 #include "plot.hpp"

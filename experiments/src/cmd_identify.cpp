@@ -10,6 +10,7 @@
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/core/params.hpp"
 #include "afckf/core/text.hpp"
 #include "afckf/identification/identification.hpp"

@@ -9,6 +9,7 @@
 #include "afckf/bench/step_timing.hpp"
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/core/rotation.hpp"
 #include "afckf/core/text.hpp"
 #include "plot.hpp"

@@ -9,6 +9,7 @@
 
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/core/text.hpp"
 
 namespace afckf::cli {

@@ -24,8 +24,8 @@
 #include <filesystem>
 #include <string_view>
 
-#include "afckf/core/output.hpp"
 #include "afckf/core/estimator.hpp"
+#include "afckf/core/inputs.hpp"
 #include "afckf/core/params.hpp"
 #include "afckf/core/text.hpp"
 #include "afckf/io/trial.hpp"

@@ -2,7 +2,7 @@
 #include <cctype>
 #include <filesystem>
 
-#include "afckf/core/output.hpp"
+#include "afckf/core/inputs.hpp"
 #include "afckf/io/trial.hpp"
 
 namespace afckf {

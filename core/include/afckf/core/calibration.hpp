@@ -111,8 +111,6 @@ std::string format_calibration_ini(const Calibration& calibration, const std::st
 /// non-finite values, duplicate keys, incomplete triads or a singular matrix.
 Calibration parse_calibration_ini(const std::string& text, const std::string& where);
 Calibration read_calibration_ini(const std::string& path);
-void write_calibration_ini(const Calibration& calibration, const std::string& path,
-                           const std::string& header_comment = "");
 
 /// Every key of a constant that parse_calibration_ini reads (triads, lever arm, earth field,
 /// field norm, ω₁, ω₂, noise sigmas).

@@ -62,16 +62,13 @@ void scale_magnetometer_to_uT(SensorDescription& sensor, double scale);
 /// policy (estimator.hpp).
 std::string time_stamp_problem(double t, double previous);
 
-/// Writes a trial (with truth and sensor description when present) as the project's CSV.
+/// A trial (with truth and sensor description when present) as the project's CSV text.
 /// Numbers are written so that reading them back gives the same doubles; the magnetometer in
 /// µT (`mag_unit = uT`). Throws std::invalid_argument for a trial whose per-sample arrays
 /// disagree (Trial::size_problem) or whose mag_unit is not "uT" (a hand-built trial: convert
-/// it first, scale_magnetometer_to_uT).
-void write_csv_trial(const Trial& trial, const std::string& path);
+/// it first, scale_magnetometer_to_uT). The file writers (write_csv_trial, write_file_atomic,
+/// write_estimates_csv) are afckf::output's (afckf/core/output.hpp): core writes no file.
 std::string format_csv_trial(const Trial& trial);
-
-/// Writes estimates: t, q_w, q_x, q_y, q_z, roll_deg, pitch_deg, yaw_deg.
-void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& estimates, const std::string& path);
 
 /// A trace: the estimates and a filter's diagnostic signals per sample, as CSV:
 ///   t, eval, q_w, q_x, q_y, q_z, roll_deg, pitch_deg, yaw_deg,
@@ -82,13 +79,6 @@ void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& 
 /// (the estimates, the trace, or the trial's own arrays: Trial::size_problem).
 std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estimates, const DiagnosticTrace& trace);
 
-/// Writes `text` to `path` atomically: a unique temporary beside it (O_EXCL, never through a
-/// link), written, synced and renamed into place, then the folder synced, so that readers
-/// never see a half-written file. Creates missing parent folders. Refuses a `path` that is
-/// not a regular file or is an input of this run (output.hpp). Throws std::runtime_error
-/// naming the path and the system's reason on failure, after removing the temporary.
-void write_file_atomic(const std::string& path, const std::string& text);
-
 /// Largest file read_file reads by default: parameter, calibration and trials.json files are
 /// kilobytes, and a bound keeps a wrong path (a 2 GB recording) from filling memory.
 inline constexpr std::size_t kMaxTextFileBytes = std::size_t{16} << 20;
@@ -98,7 +88,7 @@ inline constexpr std::size_t kMaxTextFileBytes = std::size_t{16} << 20;
 enum class ReadAs { kInput, kOwnState };
 
 /// The whole of a (small) text file. As an input (the default) it is noted as one
-/// (note_input in output.hpp). Throws afckf::InputError naming the path when it is missing,
+/// (note_input in inputs.hpp). Throws afckf::InputError naming the path when it is missing,
 /// unreadable, a directory, or longer than `max_bytes`.
 std::string read_file(const std::string& path, std::size_t max_bytes = kMaxTextFileBytes, ReadAs as = ReadAs::kInput);
 

@@ -1,43 +1,50 @@
 #pragma once
 // Output files that never clobber, never half-write and never succeed silently (README,
-// "Output files"). Every file goes through write_file_atomic (io.hpp) or move_file_into_place;
+// "Output files"). Every file goes through write_file_atomic or move_file_into_place;
 // a command that writes several files stages them in an OutputDirectory and commits them as
 // a whole. Failures throw std::runtime_error naming the path and the system's reason.
 //
 // - A target that exists and is not a regular file (symbolic link, directory, device, fifo,
 //   socket) is refused, never replaced; a symbolic link in the last component is not followed.
-// - A target that is an input of this run (note_input; hard links included) is refused, once
+// - A target that is an input of this run (note_input, inputs.hpp; hard links included) is refused, once
 //   the program has called track_inputs() (the CLI's main does; a library user may well
 //   rewrite a file it has read).
 // - Temporaries are unique names beside the target, removed on failure and, once the CLI has
 //   called install_output_cleanup_handlers(), on SIGINT, SIGTERM and SIGHUP.
+//
+// This is afckf::output (core/output/, the library afckf_output), not afckf::core: the
+// command line's machinery (renameat2, signal handlers, folder listings with getdents64)
+// stays out of every program that only links a filter. The record of inputs that it checks
+// is core's (inputs.hpp), since core's readers fill it.
 
 #include <sys/types.h>
 
 #include <cstddef>
 #include <string>
+#include <vector>
+
+#include "afckf/core/calibration.hpp"
+#include "afckf/core/inputs.hpp"
+#include "afckf/core/types.hpp"
 
 namespace afckf {
 
-/// From now on note_input records inputs and no output may replace one: what makes a
-/// program's process one "run". Called once by the CLI's main, never implicitly.
-void track_inputs();
-/// Stops recording and forgets every noted input (tests).
-void stop_tracking_inputs();
+/// Writes `text` to `path` atomically: a unique temporary beside it (O_EXCL, never through a
+/// link), written, synced and renamed into place, then the folder synced, so that readers
+/// never see a half-written file. Creates missing parent folders. Refuses a `path` that is
+/// not a regular file or is an input of this run (above). Throws std::runtime_error
+/// naming the path and the system's reason on failure, after removing the temporary.
+void write_file_atomic(const std::string& path, const std::string& text);
 
-/// Records that this run reads `path` (by device and inode: hard links are the same file),
-/// so that no output replaces it; nothing without track_inputs(). The readers call it
-/// (read_file, read_trial); a file that cannot be stat'ed is ignored (reading it fails
-/// anyway). Thread-safe.
-void note_input(const std::string& path);
-/// The input noted under the file `path` now is, or "" when it is none. A noted input whose
-/// path no longer leads to the same inode (deleted or replaced since) no longer counts: its
-/// inode number may have been reused by another file.
-std::string noted_input_at(const std::string& path);
-
-/// What a stat mode is, as messages say it: "a directory", "a fifo", "a character device",
-/// "a regular file"... For readers that refuse anything but a regular file.
-const char* file_kind(mode_t mode);
+/// Writes a trial as the project's CSV (format_csv_trial, io.hpp, which says what it
+/// throws) through write_file_atomic.
+void write_csv_trial(const Trial& trial, const std::string& path);
+/// Writes estimates: t, q_w, q_x, q_y, q_z, roll_deg, pitch_deg, yaw_deg. Throws
+/// std::invalid_argument when there are not as many times as estimates.
+void write_estimates_csv(const std::vector<double>& t, const std::vector<Quat>& estimates, const std::string& path);
+/// Writes a calibration as format_calibration_ini (calibration.hpp) gives it.
+void write_calibration_ini(const Calibration& calibration, const std::string& path,
+                           const std::string& header_comment = "");
 
 /// Throws std::runtime_error when a file may not be written at `path`: it exists and is not a
 /// regular file, or it is an input of this run. Lets a command refuse before a long job.

@@ -25,6 +25,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "afckf/core/inputs.hpp"
 #include "afckf/core/io.hpp"
 #include "afckf/core/text.hpp"
 
@@ -179,48 +180,6 @@ class Registration {
   SlotState kind_;
 };
 
-// ---- Inputs of this run ------------------------------------------------------------------
-
-struct InputFile {
-  dev_t dev;
-  ino_t ino;
-  std::string path;
-};
-
-std::atomic<bool> g_tracking_inputs{false};
-
-std::mutex& inputs_mutex() {
-  static std::mutex m;
-  return m;
-}
-std::vector<InputFile>& inputs() {
-  static std::vector<InputFile> v;
-  return v;
-}
-
-/// The noted input `st` describes, or "". An input whose path no longer leads to its inode
-/// was deleted or replaced: its inode number may now be another file's, so it is skipped.
-std::string input_matching(const struct stat& st) {
-  const std::lock_guard<std::mutex> lock(inputs_mutex());
-  for (const InputFile& f : inputs()) {
-    if (f.dev != st.st_dev || f.ino != st.st_ino) continue;
-    struct stat now;
-    if (::stat(f.path.c_str(), &now) == 0 && now.st_dev == f.dev && now.st_ino == f.ino) return f.path;
-  }
-  return {};
-}
-
-const char* kind_of(mode_t mode) {
-  if (S_ISLNK(mode)) return "a symbolic link";
-  if (S_ISDIR(mode)) return "a directory";
-  if (S_ISCHR(mode)) return "a character device";
-  if (S_ISBLK(mode)) return "a block device";
-  if (S_ISFIFO(mode)) return "a fifo";
-  if (S_ISSOCK(mode)) return "a socket";
-  if (S_ISREG(mode)) return "a regular file";
-  return "not a regular file";
-}
-
 // ---- Names and folders ----------------------------------------------------------------------
 
 /// Six random letters or digits: unique names of temporaries (O_EXCL settles collisions).
@@ -300,34 +259,6 @@ void rename_checked(const std::string& staged, const std::string& target) {
 
 }  // namespace
 
-const char* file_kind(mode_t mode) { return kind_of(mode); }
-
-// ---- Inputs ------------------------------------------------------------------------------------
-
-void track_inputs() { g_tracking_inputs = true; }
-
-void stop_tracking_inputs() {
-  g_tracking_inputs = false;
-  const std::lock_guard<std::mutex> lock(inputs_mutex());
-  inputs().clear();
-}
-
-void note_input(const std::string& path) {
-  if (!g_tracking_inputs) return;
-  struct stat st;
-  if (::stat(path.c_str(), &st) != 0) return;
-  const std::lock_guard<std::mutex> lock(inputs_mutex());
-  for (const InputFile& f : inputs())
-    if (f.dev == st.st_dev && f.ino == st.st_ino && f.path == path) return;
-  inputs().push_back({st.st_dev, st.st_ino, path});
-}
-
-std::string noted_input_at(const std::string& path) {
-  struct stat st;
-  if (::stat(path.c_str(), &st) != 0) return {};
-  return input_matching(st);
-}
-
 // ---- Files ---------------------------------------------------------------------------------------
 
 namespace {
@@ -345,8 +276,8 @@ void check_output_file(const std::string& path) {
   struct stat st;
   if (!entry_at(path, st)) return;
   if (!S_ISREG(st.st_mode))
-    throw std::runtime_error("refusing to write " + path + ": it is " + kind_of(st.st_mode) + ", not a regular file");
-  const std::string input = input_matching(st);
+    throw std::runtime_error("refusing to write " + path + ": it is " + file_kind(st.st_mode) + ", not a regular file");
+  const std::string input = noted_input_matching(st);
   if (!input.empty())
     throw std::runtime_error("refusing to write over " + path + ": it is an input of this run" +
                              (input == path ? std::string() : " (read as " + input + ")"));
@@ -655,7 +586,7 @@ void make_output_folder(const std::string& dir) {
   struct stat st;
   if (entry_at(dir, st)) {
     if (!S_ISDIR(st.st_mode))
-      throw std::runtime_error("refusing to write into " + dir + ": it is " + kind_of(st.st_mode) +
+      throw std::runtime_error("refusing to write into " + dir + ": it is " + file_kind(st.st_mode) +
                                ", not a directory");
     return;
   }
@@ -668,7 +599,7 @@ void check_output_directory(const std::string& dir) {
   struct stat st;
   if (!entry_at(dir, st)) return;
   if (!S_ISDIR(st.st_mode))
-    throw std::runtime_error("refusing to replace " + dir + ": it is " + kind_of(st.st_mode) + ", not a directory");
+    throw std::runtime_error("refusing to replace " + dir + ": it is " + file_kind(st.st_mode) + ", not a directory");
   std::error_code ec;
   if (fs::directory_iterator(dir, ec) == fs::directory_iterator()) {
     if (ec) throw std::runtime_error(dir + ": cannot list it: " + ec.message());
@@ -683,7 +614,7 @@ void check_output_directory(const std::string& dir) {
   for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
     struct stat entry;
     if (::lstat(it->path().c_str(), &entry) != 0 || !S_ISREG(entry.st_mode)) continue;
-    if (const std::string input = input_matching(entry); !input.empty())
+    if (const std::string input = noted_input_matching(entry); !input.empty())
       throw std::runtime_error("refusing to replace " + dir + ": it holds " + it->path().string() +
                                ", an input of this run" +
                                (input == it->path().string() ? std::string() : " (read as " + input + ")"));
