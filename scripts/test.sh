@@ -62,3 +62,26 @@ cmake -S "$here" -B "$scratch/minimal" --no-warn-unused-cli -DCMAKE_BUILD_TYPE=R
       -DAFCKF_BUILD_BENCH=OFF -DAFCKF_BUILD_TOOLS=OFF -DAFCKF_BUILD_TESTS=OFF -DAFCKF_BUILD_PYTHON=OFF >/dev/null
 cmake --build "$scratch/minimal" -j "$jobs" >/dev/null
 echo "minimal configure + build: $(( $(date +%s) - start )) s"
+
+echo "== the minimal core and filters link none of the command line's output machinery"
+# afckf::output (core/output/) holds the atomic replace (renameat2), the folder listing of the
+# signal-safe cleanup (the getdents64 system call, through syscall), the signal handlers and
+# the checked writers. A program that links only core and filters must not pull any of it in:
+# neither a reference to those system calls nor a symbol of that code may be in their archives.
+forbidden_libc='renameat2|syscall|getdents64|sigaction|signal|sigprocmask|sigemptyset|sigaddset|raise|pause|flock|fdopendir|readdir|readdir64'
+forbidden_afckf='write_file_atomic|write_csv_trial|write_estimates_csv|write_calibration_ini|check_output_file|check_output_directory|move_file_into_place|make_output_folder|install_output_cleanup_handlers|registered_temporaries|StagingDirectory|OutputDirectory'
+found=0
+for lib in "$scratch/minimal/core/libafckf_core.a" "$scratch/minimal/filters/libafckf_filters.a"; do
+  [[ -f $lib ]] || { echo "missing $lib" >&2; exit 1; }
+  # The symbol names, defined and undefined, without nm's address and type columns.
+  names=$(nm -C "$lib" | sed -E 's/^[0-9a-fA-F]* *[A-Za-z] //')
+  hits=$(grep -E "^($forbidden_libc)(@.*)?\$|^afckf::($forbidden_afckf)(\(|::)" <<<"$names" | sort -u || true)
+  echo "$(basename "$lib"): $(wc -l <<<"$names") symbol lines checked"
+  if [[ -n $hits ]]; then
+    echo "$(basename "$lib") references the output machinery:" >&2
+    sed 's/^/  /' <<<"$hits" >&2
+    found=1
+  fi
+done
+echo "checked for: $forbidden_libc (the system), afckf::{$forbidden_afckf} (afckf::output)"
+(( found == 0 )) || { echo "core or filters link afckf::output's code (move it to core/output/)" >&2; exit 1; }
