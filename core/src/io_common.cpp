@@ -10,9 +10,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "afckf/core/inputs.hpp"
 #include "afckf/core/io.hpp"
 #include "afckf/core/metrics.hpp"
-#include "afckf/core/inputs.hpp"
 #include "afckf/core/params.hpp"
 #include "afckf/core/text.hpp"
 #include "io_internal.hpp"
