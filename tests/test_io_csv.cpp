@@ -484,7 +484,7 @@ TEST_CASE("CSV and trace writers refuse a hand-built trial they would read past 
                                     std::to_string(good.size()) + " samples"));
   Trial short_eval = good;
   short_eval.eval.assign(3, 1);
-  CHECK_THROWS_AS(format_csv_trial(short_eval), std::invalid_argument);
+  CHECK_THROWS_AS(format_csv_trial(short_eval), Error);
   const std::vector<Quat> estimates(good.size(), Quat::Identity());
   CHECK_NOTHROW(format_trace_csv(good, estimates, {}));
   CHECK_THROWS_WITH(format_trace_csv(short_truth, estimates, {}), Catch::Contains("truth attitudes for"));

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "afckf/core/inputs.hpp"
+#include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
 #include "afckf/core/metrics.hpp"
 #include "afckf/core/params.hpp"
@@ -161,11 +162,11 @@ std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estima
   // truth[i] and eval[i] are read for every sample: a hand-built trial with shorter arrays
   // was read past their end.
   if (const std::string why = trial.size_problem(); !why.empty())
-    throw std::invalid_argument("format_trace_csv: " + why);
+    throw Error("format_trace_csv: " + why);
   const std::size_t n = trial.size();
   if (estimates.size() != n || trace.rows() * trace.signals.size() != trace.values.size() ||
       (!trace.signals.empty() && trace.rows() != n))
-    throw std::invalid_argument("format_trace_csv: " + trial.name + ": " + std::to_string(n) + " samples, " +
+    throw Error("format_trace_csv: " + trial.name + ": " + std::to_string(n) + " samples, " +
                                 std::to_string(estimates.size()) + " estimates, " + std::to_string(trace.rows()) +
                                 " trace rows");
   std::string out = "t,eval,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg";

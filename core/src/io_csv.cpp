@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "afckf/core/estimator.hpp"
+#include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
 #include "afckf/core/params.hpp"
 #include "afckf/core/text.hpp"
@@ -348,10 +349,10 @@ std::string format_csv_trial(const Trial& trial) {
   // truth[i] and eval[i] are written for every sample: a hand-built trial with shorter arrays
   // was read past their end.
   if (const std::string why = trial.size_problem(); !why.empty())
-    throw std::invalid_argument("format_csv_trial: " + why);
+    throw Error("format_csv_trial: " + why);
   // The file says uT; values in another unit would be read back as µT, off by its factor.
   if (s.mag_unit != "uT")
-    throw std::invalid_argument("format_csv_trial: " + trial.name + ": mag_unit is '" + s.mag_unit +
+    throw Error("format_csv_trial: " + trial.name + ": mag_unit is '" + s.mag_unit +
                                 "'; a Trial holds uT (convert it first: scale_magnetometer_to_uT)");
   std::ostringstream os;
   os << "# afckf trial " << trial.name << "\n";

@@ -1,4 +1,5 @@
 #include "afckf/core/metrics.hpp"
+#include "afckf/core/error.hpp"
 
 #include <cmath>
 #include <limits>
@@ -65,7 +66,7 @@ void MetricsAccumulator::add(const Quat& estimate, const Quat& truth) {
 }
 
 ErrorMetrics MetricsAccumulator::result() const {
-  if (n_ == 0) throw std::invalid_argument("no samples marked for evaluation");
+  if (n_ == 0) throw Error("no samples marked for evaluation");
   ErrorMetrics m;
   m.samples = n_;
   if (failed_ > 0) {
@@ -96,14 +97,14 @@ ErrorMetrics MetricsAccumulator::result() const {
 }
 
 ErrorMetrics compute_metrics(const Trial& trial, const std::vector<Quat>& estimates) {
-  if (!trial.has_truth()) throw std::invalid_argument(trial.name + ": no ground truth, cannot compute errors");
-  if (const std::string why = trial.size_problem(); !why.empty()) throw std::invalid_argument(why);
+  if (!trial.has_truth()) throw Error(trial.name + ": no ground truth, cannot compute errors");
+  if (const std::string why = trial.size_problem(); !why.empty()) throw Error(why);
   if (estimates.size() != trial.size())
-    throw std::invalid_argument(trial.name + ": " + std::to_string(estimates.size()) + " estimates for " +
+    throw Error(trial.name + ": " + std::to_string(estimates.size()) + " estimates for " +
                                 std::to_string(trial.size()) + " samples");
   MetricsAccumulator accumulator;
   for (std::size_t i = 0; i < trial.size(); ++i) accumulator.add(trial, i, estimates[i]);
-  if (accumulator.samples() == 0) throw std::invalid_argument(trial.name + ": no samples marked for evaluation");
+  if (accumulator.samples() == 0) throw Error(trial.name + ": no samples marked for evaluation");
   return accumulator.result();
 }
 

@@ -1,4 +1,5 @@
 #include "afckf/core/runner.hpp"
+#include "afckf/core/error.hpp"
 
 #include <stdexcept>
 
@@ -7,7 +8,7 @@ namespace afckf {
 InitMode parse_init_mode(const std::string& text) {
   if (text == "first") return InitMode::kFirstSample;
   if (text == "truth") return InitMode::kTruth;
-  throw std::invalid_argument("--init must be 'first' or 'truth', got '" + text + "'");
+  throw Error("the initial attitude (init) must be 'first' or 'truth', got '" + text + "'");
 }
 
 Quat attitude_from_acc_mag(const Vec3& acc, const Vec3& mag, bool use_mag) {
@@ -37,9 +38,10 @@ Quat attitude_from_acc_mag(const Vec3& acc, const Vec3& mag, bool use_mag) {
 }
 
 Quat initial_attitude(const Trial& trial, InitMode mode) {
-  if (trial.samples.empty()) throw std::invalid_argument(trial.name + ": trial has no samples");
+  if (trial.samples.empty()) throw Error(trial.name + ": trial has no samples");
   if (mode == InitMode::kTruth) {
-    if (!trial.has_truth()) throw std::invalid_argument(trial.name + ": --init truth needs ground truth in the trial");
+    if (!trial.has_truth())
+      throw Error(trial.name + ": starting at the truth (init truth) needs ground truth in the trial");
     return trial.truth.front();
   }
   // The first sample with a usable accelerometer reading (and the last fresh magnetometer
@@ -109,7 +111,7 @@ std::size_t DiagnosticTrace::index(const std::string& name) const {
     if (name == signals[i].name) return i;
     known += (i ? ", " : "") + std::string(signals[i].name);
   }
-  throw std::invalid_argument("no diagnostic signal '" + name +
+  throw Error("no diagnostic signal '" + name +
                               "'; published: " + (known.empty() ? std::string("none") : known));
 }
 

@@ -319,7 +319,7 @@ py::dict metrics_py(const py::object& est_obj, const py::object& ref_obj, const 
       if (m == nullptr || m[i])
         accumulator.add(Quat(e[4 * i], e[4 * i + 1], e[4 * i + 2], e[4 * i + 3]),
                         Quat(r[4 * i], r[4 * i + 1], r[4 * i + 2], r[4 * i + 3]));
-    if (accumulator.samples() == 0) throw std::invalid_argument("no samples marked for evaluation");
+    if (accumulator.samples() == 0) throw Error("no samples marked for evaluation");
     result = accumulator.result();
   }
   // metrics_json (experiments/src/cli_common.cpp): the same keys in the same order.

@@ -64,7 +64,7 @@ std::string time_stamp_problem(double t, double previous);
 
 /// A trial (with truth and sensor description when present) as the project's CSV text.
 /// Numbers are written so that reading them back gives the same doubles; the magnetometer in
-/// µT (`mag_unit = uT`). Throws std::invalid_argument for a trial whose per-sample arrays
+/// µT (`mag_unit = uT`). Throws afckf::Error for a trial whose per-sample arrays
 /// disagree (Trial::size_problem) or whose mag_unit is not "uT" (a hand-built trial: convert
 /// it first, scale_magnetometer_to_uT). The file writers (write_csv_trial, write_file_atomic,
 /// write_estimates_csv) are afckf::output's (afckf/core/output.hpp): core writes no file.
@@ -75,7 +75,7 @@ std::string format_csv_trial(const Trial& trial);
 ///   [err_roll_deg, err_pitch_deg, err_yaw_deg, err_total_deg, err_heading_deg,
 ///    err_inclination_deg when the trial has truth], then one column per signal.
 /// Errors as in metrics.hpp (Euler est − ref wrapped; BROAD angles); eval is the trial's
-/// evaluation flag (1 when absent). Throws std::invalid_argument when the sizes disagree
+/// evaluation flag (1 when absent). Throws afckf::Error when the sizes disagree
 /// (the estimates, the trace, or the trial's own arrays: Trial::size_problem).
 std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estimates, const DiagnosticTrace& trace);
 

@@ -94,7 +94,7 @@ class MetricsAccumulator {
   /// Samples added so far whose estimate failed.
   std::size_t failed_samples() const { return failed_; }
   /// The metrics of the samples added so far (all NaN when one failed). Throws
-  /// std::invalid_argument when none was added.
+  /// afckf::Error when none was added.
   ErrorMetrics result() const;
 
  private:
@@ -108,7 +108,7 @@ class MetricsAccumulator {
 
 /// Metrics of `estimates` against the trial's truth over its evaluation mask (failed when an
 /// evaluated estimate is not finite or not unit, see the top of this header). Throws
-/// std::invalid_argument when the trial has no truth or the sizes differ.
+/// afckf::Error when the trial has no truth or the sizes differ.
 ErrorMetrics compute_metrics(const Trial& trial, const std::vector<Quat>& estimates);
 
 }  // namespace afckf

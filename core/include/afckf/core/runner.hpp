@@ -49,7 +49,7 @@ struct DiagnosticTrace {
 
   std::size_t rows() const { return signals.empty() ? 0 : values.size() / signals.size(); }
   double at(std::size_t row, std::size_t signal) const { return values[row * signals.size() + signal]; }
-  /// Index of the signal called `name`; throws std::invalid_argument listing the names.
+  /// Index of the signal called `name`; throws afckf::Error listing the names.
   std::size_t index(const std::string& name) const;
 };
 
