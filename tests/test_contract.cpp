@@ -47,12 +47,11 @@ MargSample sample_at(double t, bool fresh, Vec3 mag = Vec3(0, 20, -44)) {
   return s;
 }
 
-/// Heading (rotation about the vertical, rad, wrapped) that takes `truth` to `estimate`.
+/// BROAD's heading error (broad_errors().heading, 2 atan(|z|/|w|) of the earth-frame error
+/// rotation) with its sign: positive when `estimate` is turned anticlockwise about up.
 double heading_difference_rad(const Quat& estimate, const Quat& truth) {
-  const Quat d = estimate * truth.conjugate();  // earth-frame error rotation
-  const Vec3 x = d * Vec3::UnitX();
-  // The error's yaw: its rotation of a horizontal axis about the vertical.
-  return std::atan2(x.y(), x.x());
+  const Quat d = estimate * truth.conjugate();
+  return 2.0 * std::atan(d.z() / d.w());
 }
 
 /// A static, tilted and headed body with low sensor noise: what every filter started at the

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <filesystem>
+#include <utility>
 #include <fstream>
 #include <sstream>
 
@@ -149,18 +150,18 @@ TEST_CASE("tuning: tune --set holds a parameter at its value, as --fix does, and
 
   SECTION("bad filter options are errors naming what is wrong") {
     const std::string out = " --out " + (dir / "bad").string();
-    const Run unknown_filter = cli(common + "--set foo.beta=1" + out);
-    CHECK(unknown_filter.code == 1);
-    CHECK_THAT(unknown_filter.out, Catch::Contains("filter 'foo'"));
-    const Run unknown_param = cli(common + "--set madgwick.gamma=1" + out);
-    CHECK(unknown_param.code == 1);
-    CHECK_THAT(unknown_param.out, Catch::Contains("gamma"));
-    const Run both = cli(common + "--set madgwick.beta=0.05 --fix beta=0.1" + out);
-    CHECK(both.code == 1);
-    CHECK_THAT(both.out, Catch::Contains("both --set and --fix"));
-    const Run freed = cli(common + "--set madgwick.beta=0.05 --free beta" + out);
-    CHECK(freed.code == 1);
-    CHECK_THAT(freed.out, Catch::Contains("both in --set"));
+    const std::pair<const char*, const char*> cases[] = {
+        {"--set foo.beta=1", "filter 'foo'"},
+        {"--set madgwick.gamma=1", "gamma"},
+        {"--set madgwick.beta=0.05 --fix beta=0.1", "both --set and --fix"},
+        {"--set madgwick.beta=0.05 --free beta", "both in --set"},
+    };
+    for (const auto& [options, message] : cases) {
+      INFO(options);
+      const Run r = cli(common + options + out);
+      CHECK(r.code == 1);
+      CHECK_THAT(r.out, Catch::Contains(message));
+    }
     const Run missing = cli(common + "--params madgwick=" + (dir / "none.ini").string() + out);
     CHECK(missing.code == 1);
     CHECK_THAT(missing.out, Catch::Contains("none.ini"));
