@@ -59,17 +59,38 @@ pybind11_add_module(afckf_python MODULE NO_EXTRAS
   src/filter.cpp
   src/metrics.cpp
   src/trials.cpp
-  src/tune.cpp)
-# `import afckf`: the file is afckf.<abi>.so (the executable already has the target name afckf).
-set_target_properties(afckf_python PROPERTIES OUTPUT_NAME afckf)
+  src/tune.cpp
+  src/version.cpp)
+# `import afckf`: a package folder afckf/ whose __init__ is the extension (afckf/__init__.<abi>.so,
+# initialised as PyInit_afckf), beside its type stubs __init__.pyi and the PEP 561 marker
+# py.typed, which type checkers honour in a package only, not beside a single-file module.
+# build/python holds that folder as site-packages will (pip install, cmake --install).
+set(AFCKF_PYTHON_PACKAGE_DIR "${CMAKE_CURRENT_BINARY_DIR}/afckf")
+set_target_properties(afckf_python PROPERTIES OUTPUT_NAME __init__ LIBRARY_OUTPUT_DIRECTORY "${AFCKF_PYTHON_PACKAGE_DIR}")
+configure_file(afckf.pyi "${AFCKF_PYTHON_PACKAGE_DIR}/__init__.pyi" COPYONLY)
+configure_file(py.typed "${AFCKF_PYTHON_PACKAGE_DIR}/py.typed" COPYONLY)
 target_link_libraries(afckf_python PRIVATE ${AFCKF_PYTHON_LIBRARIES} afckf_options)
+
+# afckf.__version__: the project's version (as `afckf --version`); afckf.__commit__: the source's
+# commit, from a header the target below rewrites at every build when the commit changes (a
+# value fixed at configure time would go stale with the next commit).
+target_compile_definitions(afckf_python PRIVATE AFCKF_VERSION="${PROJECT_VERSION}")
+add_custom_target(afckf_python_commit
+  COMMAND "${CMAKE_COMMAND}" -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/generated/afckf_commit.hpp
+          -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake/write_commit.cmake"
+  BYPRODUCTS "${CMAKE_CURRENT_BINARY_DIR}/generated/afckf_commit.hpp"
+  COMMENT "afckf Python module: source commit")
+add_dependencies(afckf_python afckf_python_commit)
+target_include_directories(afckf_python PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
 
 # `cmake --install`: Debian's layout, where python3-* packages put modules, relative to the
 # prefix (on sys.path for the prefix /usr). Not below CMAKE_INSTALL_LIBDIR: for /usr that is
 # lib/x86_64-linux-gnu, which no interpreter searches.
 set(AFCKF_PYTHON_INSTALL_DIR "lib/python3/dist-packages"
     CACHE STRING "Where `cmake --install` puts the afckf Python module (relative: below CMAKE_INSTALL_PREFIX)")
-install(TARGETS afckf_python LIBRARY DESTINATION "${AFCKF_PYTHON_INSTALL_DIR}" COMPONENT python)
+install(TARGETS afckf_python LIBRARY DESTINATION "${AFCKF_PYTHON_INSTALL_DIR}/afckf" COMPONENT python)
+install(FILES "${AFCKF_PYTHON_PACKAGE_DIR}/__init__.pyi" "${AFCKF_PYTHON_PACKAGE_DIR}/py.typed"
+        DESTINATION "${AFCKF_PYTHON_INSTALL_DIR}/afckf" COMPONENT python)
 
 if(AFCKF_BUILD_TESTS)
   execute_process(COMMAND "${Python_EXECUTABLE}" -c "import pytest" RESULT_VARIABLE no_pytest OUTPUT_QUIET ERROR_QUIET)
@@ -83,7 +104,7 @@ if(AFCKF_BUILD_TESTS)
   # from the source folder (AFCKF_SOURCE_DIR); no cache or bytecode lands in the source tree.
   set(pytest_command "${Python_EXECUTABLE}" -m pytest -q -p no:cacheprovider -rs "${CMAKE_CURRENT_SOURCE_DIR}/tests")
   set(pytest_environment
-      "PYTHONPATH=$<TARGET_FILE_DIR:afckf_python>;AFCKF_CLI=$<TARGET_FILE:afckf>;AFCKF_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+      "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};AFCKF_CLI=$<TARGET_FILE:afckf>;AFCKF_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
       "PYTHONDONTWRITEBYTECODE=1;AFCKF_SKIP_EXIT_CODE=77")
   add_test(NAME python_pytest COMMAND ${pytest_command} -m "not broad")
   add_test(NAME python_pytest_broad COMMAND ${pytest_command} -m broad)

@@ -33,6 +33,7 @@ ValueError, wrong dtypes TypeError.)doc";
 
   // InputError registered last: pybind11 tries the translators last registered first, so
   // an InputError is raised as such and every other afckf::Error as Error.
+  add_version(m);
   py::register_exception<afckf::Error>(m, "Error", PyExc_ValueError);
   py::register_exception<afckf::InputError>(m, "InputError", m.attr("Error"));
   m.attr("Error").attr("__doc__") = "What was given cannot be used (afckf::Error); the message names what and where.";
@@ -107,8 +108,13 @@ numbers; mag_fresh: whether mag is a new reading (default: mag is given); t: tim
 s (default: number of updates since reset / imu_rate_hz). A stamp that is not finite or
 not after the previous update's since reset (or the last of run()) raises afckf.Error, and
 the sample is not consumed.)doc")
+      .def_property_readonly("diagnostic_signals", &Filter::diagnostic_signals,
+                             R"doc(The filter's diagnostic signals: a list of dicts name, unit (SI; "1" when none),
+meaning, in the order run(..., diagnostics=True) gives them (the columns `afckf eval
+--trace` writes after the errors). Empty for a filter that publishes none.)doc")
       .def("run", &Filter::run, py::arg("gyr"), py::arg("acc"), py::arg("mag") = py::none(),
            py::arg("mag_fresh") = py::none(), py::arg("t") = py::none(), py::arg("q0") = py::none(),
+           py::kw_only(), py::arg("diagnostics") = false,
            R"doc(Runs the filter over arrays and returns the attitude after each sample, (N, 4) w, x, y, z.
 
 gyr, acc, mag: (N, 3) arrays (anything convertible to float64: lists, integer or float32
@@ -119,6 +125,10 @@ q0: the initial attitude [w, x, y, z], given as `afckf eval --init truth` gives 
 filter holds it from the first sample on); None starts as `afckf eval --init first` does,
 from the first usable accelerometer sample and the last fresh magnetometer sample up to it,
 an estimate each filter may revise quickly.
+
+diagnostics=True returns (q, {signal: (N,) values}) instead: the filter's diagnostic
+signals (Filter.diagnostic_signals) after each sample, as `afckf eval --trace` writes them
+({} for a filter that publishes none); the estimates are the same.
 
 The filter is reset first and keeps its state after the last sample. The GIL is released
 while it runs. The result equals `afckf eval --estimates` on the same trial bit for bit.)doc");
@@ -146,6 +156,17 @@ score: status is then "filter_failed", failed_samples counts them and every metr
 (status "ok" and failed_samples 0 otherwise). A marked reference or a finite marked
 estimate that is no unit quaternion (norm 1 within 1e-3; zero included) raises afckf.Error
 naming the array and row. Raises ValueError when no sample is marked.)doc");
+
+  m.def("errors", &errors_py, py::arg("q_est"), py::arg("q_ref"),
+        R"doc(Per-sample errors of estimates against a reference, deg, as `afckf eval --trace` writes them.
+
+q_est, q_ref: (N, 4) w, x, y, z. Returns a dict of (N,) arrays: total, heading,
+inclination (BROAD: q_err = q_est * conj(q_ref), total 2 acos|w|, heading 2 atan(|z|/|w|),
+inclination 2 acos(sqrt(w^2 + z^2))) and roll, pitch, yaw (Z-Y-X Euler est - ref, wrapped
+to (-180, 180]). metrics() is their RMS over the samples that count. A row where either
+quaternion has a non-finite component (a failed estimate, a gap in the truth) gives NaN; a
+finite row that is no unit quaternion (norm 1 within 1e-3) raises afckf.Error naming the
+array and row.)doc");
 
   m.def("simulate", &simulate_py, py::arg("scenario") = "damaged-rotor", py::arg("seed") = 1,
         py::arg("duration") = py::none(), R"doc(A simulated flight, as `afckf simulate` makes it.

@@ -18,6 +18,10 @@ py::list scenarios_py();
 
 // metrics.cpp
 py::dict metrics_py(const py::object& est_obj, const py::object& ref_obj, const py::object& mask_obj);
+py::dict errors_py(const py::object& est_obj, const py::object& ref_obj);
+
+// version.cpp: __version__, __commit__
+void add_version(py::module_& m);
 
 // tune.cpp
 py::dict tune_py(const std::string& filter, const py::object& train_obj, const py::object& test_obj,

@@ -3,6 +3,7 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <span>
 #include <vector>
 
 #include "afckf/core/error.hpp"
@@ -127,8 +128,21 @@ py::array_t<double> Filter::update(const py::object& gyr, const py::object& acc,
   return wxyz(estimator_->attitude());
 }
 
-py::array_t<double> Filter::run(const py::object& gyr_obj, const py::object& acc_obj, const py::object& mag_obj,
-                                const py::object& fresh_obj, const py::object& t_obj, const py::object& q0_obj) {
+py::list Filter::diagnostic_signals() const {
+  py::list out;
+  for (const DiagnosticSignal& s : estimator_->diagnostic_signals()) {
+    py::dict d;
+    d["name"] = s.name;
+    d["unit"] = s.unit;
+    d["meaning"] = s.meaning;
+    out.append(d);
+  }
+  return out;
+}
+
+py::object Filter::run(const py::object& gyr_obj, const py::object& acc_obj, const py::object& mag_obj,
+                       const py::object& fresh_obj, const py::object& t_obj, const py::object& q0_obj,
+                       bool diagnostics) {
   const RealArray gyr = real_array(gyr_obj, "gyr", -1, 3);
   const py::ssize_t n = gyr.shape(0);
   const RealArray acc = real_array(acc_obj, "acc", n, 3);
@@ -154,13 +168,27 @@ py::array_t<double> Filter::run(const py::object& gyr_obj, const py::object& acc
                   t ? t->data() : nullptr,
                   static_cast<std::size_t>(n)};
   double* q_out = out.mutable_data();
+  // The diagnostics: one (N,) array per signal, in the estimator's order, each value read after
+  // the sample's update as core's DiagnosticTrace records them (runner.hpp).
+  const std::span<const DiagnosticSignal> signals = estimator_->diagnostic_signals();
+  std::vector<py::array_t<double>> columns;
+  std::vector<double*> trace;
+  columns.reserve(diagnostics ? signals.size() : 0);
+  if (diagnostics)
+    for (std::size_t k = 0; k < signals.size(); ++k) {
+      columns.emplace_back(n);
+      trace.push_back(columns.back().mutable_data());
+    }
   {
     // The arrays stay referenced by this frame, so their buffers outlive the loop.
     py::gil_scoped_release release;
     std::lock_guard lock(mutex_);  // taken without the GIL: a second thread waits here
-    run_locked(in, q0, q_out);
+    run_locked(in, q0, q_out, trace);
   }
-  return out;
+  if (!diagnostics) return out;
+  py::dict by_name;
+  for (std::size_t k = 0; k < signals.size(); ++k) by_name[signals[k].name] = columns[k];
+  return py::make_tuple(out, by_name);
 }
 
 MargSample Filter::sample(const Arrays& in, std::size_t i) const {
@@ -189,10 +217,12 @@ Quat Filter::first_sample_attitude(const Arrays& in) const {
 /// samples are gathered a block at a time before the block is filtered: a sample built
 /// just before the update that reads it costs up to 25 ns more per sample (madgwick 105
 /// against 83 ns, measured), as the loads wait on the stores just made.
-void Filter::run_locked(const Arrays& in, const std::optional<Quat>& q0, double* q_out) {
+void Filter::run_locked(const Arrays& in, const std::optional<Quat>& q0, double* q_out,
+                        const std::vector<double*>& trace) {
   if (in.n == 0) return;
   if (q0) estimator_->reset(*q0, Start::kGiven);
   else estimator_->reset(first_sample_attitude(in), Start::kEstimated);
+  std::vector<double> row(trace.size());  // one sample's diagnostics
   constexpr std::size_t kBlock = 256;
   std::vector<MargSample> block(std::min(kBlock, in.n));
   for (std::size_t start = 0; start < in.n; start += kBlock) {
@@ -205,6 +235,10 @@ void Filter::run_locked(const Arrays& in, const std::optional<Quat>& q0, double*
       q_out[4 * i + 1] = q.x();
       q_out[4 * i + 2] = q.y();
       q_out[4 * i + 3] = q.z();
+      if (!trace.empty()) {
+        estimator_->read_diagnostics(row);
+        for (std::size_t k = 0; k < row.size(); ++k) trace[k][i] = row[k];
+      }
     }
   }
   steps_ = in.n;

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "afckf/core/registry.hpp"
 #include "afckf/core/types.hpp"
@@ -36,8 +37,11 @@ class Filter {
   py::array_t<double> attitude() const;
   py::array_t<double> update(const py::object& gyr, const py::object& acc, const py::object& mag,
                              const py::object& mag_fresh, const py::object& t);
-  py::array_t<double> run(const py::object& gyr_obj, const py::object& acc_obj, const py::object& mag_obj,
-                          const py::object& fresh_obj, const py::object& t_obj, const py::object& q0_obj);
+  /// The (N, 4) estimates; with `diagnostics`, the tuple (estimates, {signal: (N,) values}).
+  py::object run(const py::object& gyr_obj, const py::object& acc_obj, const py::object& mag_obj,
+                 const py::object& fresh_obj, const py::object& t_obj, const py::object& q0_obj, bool diagnostics);
+  /// The estimator's diagnostic signals: [{name, unit, meaning}], in the order run() gives them.
+  py::list diagnostic_signals() const;
 
  private:
   struct Arrays {
@@ -52,7 +56,8 @@ class Filter {
   double default_time(std::size_t i) const { return static_cast<double>(i) / sensor_.imu_rate_hz; }
   MargSample sample(const Arrays& in, std::size_t i) const;
   Quat first_sample_attitude(const Arrays& in) const;
-  void run_locked(const Arrays& in, const std::optional<Quat>& q0, double* q_out);
+  // trace: empty, or one (N,) column per diagnostic signal to fill.
+  void run_locked(const Arrays& in, const std::optional<Quat>& q0, double* q_out, const std::vector<double*>& trace);
 
   const FilterInfo* info_;
   SensorDescription sensor_;

@@ -1,9 +1,13 @@
 // metrics(): core's scoring of estimates (score_estimates) over NumPy arrays, as
-// `afckf eval --format json` reports it.
+// `afckf eval --format json` reports it; errors(): core's per-sample error angles, as
+// `afckf eval --trace` writes them.
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <iterator>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -11,6 +15,7 @@
 #include "afckf/core/error.hpp"
 #include "afckf/core/io.hpp"
 #include "afckf/core/metrics.hpp"
+#include "afckf/core/rotation.hpp"
 #include "afckf/core/text.hpp"
 #include "bindings.hpp"
 #include "conversions.hpp"
@@ -88,6 +93,49 @@ py::dict metrics_py(const py::object& est_obj, const py::object& ref_obj, const 
   d["euler_rms_deg"] = triple(result.euler_rms_deg);
   d["euler_var_deg2"] = triple(result.euler_var_deg2);
   d["broad_rmse_deg"] = broad;
+  return d;
+}
+
+py::dict errors_py(const py::object& est_obj, const py::object& ref_obj) {
+  const RealArray est = real_array(est_obj, "q_est", -1, 4);
+  const py::ssize_t n = est.shape(0);
+  const RealArray ref = real_array(ref_obj, "q_ref", n, 4);
+  const double *e = est.data(), *r = ref.data();
+  // A row with a non-finite component (a failed estimate, a truth gap) has no error: NaN,
+  // set here since the arithmetic would not give it (acos(min(1, NaN)) is 0). Any other row
+  // must be a unit quaternion.
+  for (py::ssize_t i = 0; i < n; ++i) {
+    check_quaternion_row(r + 4 * i, i, "q_ref", true);
+    check_quaternion_row(e + 4 * i, i, "q_est", true);
+  }
+  static constexpr const char* kNames[] = {"total", "heading", "inclination", "roll", "pitch", "yaw"};
+  std::vector<py::array_t<double>> columns;
+  std::vector<double*> out;
+  columns.reserve(std::size(kNames));
+  for (std::size_t k = 0; k < std::size(kNames); ++k) {
+    columns.emplace_back(n);
+    out.push_back(columns.back().mutable_data());
+  }
+  {
+    py::gil_scoped_release release;
+    for (py::ssize_t i = 0; i < n; ++i) {
+      const Quat q(e[4 * i], e[4 * i + 1], e[4 * i + 2], e[4 * i + 3]);
+      const Quat q_ref(r[4 * i], r[4 * i + 1], r[4 * i + 2], r[4 * i + 3]);
+      double v[6];
+      if (q.coeffs().allFinite() && q_ref.coeffs().allFinite()) {
+        // core's per-sample errors, in degrees as format_trace_csv writes them.
+        const BroadErrors b = broad_errors(q, q_ref);
+        const AxisTriple eu = euler_errors(q, q_ref);
+        const double rad[6] = {b.total, b.heading, b.inclination, eu.roll, eu.pitch, eu.yaw};
+        for (std::size_t k = 0; k < 6; ++k) v[k] = rad[k] * kDegPerRad;
+      } else {
+        std::fill(v, v + 6, std::numeric_limits<double>::quiet_NaN());
+      }
+      for (std::size_t k = 0; k < 6; ++k) out[k][i] = v[k];
+    }
+  }
+  py::dict d;
+  for (std::size_t k = 0; k < std::size(kNames); ++k) d[kNames[k]] = columns[k];
   return d;
 }
 
