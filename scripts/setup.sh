@@ -5,9 +5,12 @@
 #                             sanitizer and libFuzzer runtimes (not needed by CI)
 set -euo pipefail
 
+# python3-venv and python3-wheel: scripts/test_pip_install.sh's `pip install` of the module into
+# a fresh environment (python3-venv brings each environment its pip and setuptools; setuptools'
+# wheel build needs the wheel package, which the environment sees from the system's).
 packages=(cmake g++ make libeigen3-dev libceres-dev libnlopt-cxx-dev libbenchmark-dev catch2
           libboost-program-options-dev libhdf5-dev gnuplot-nox nlohmann-json3-dev
-          pybind11-dev python3-dev python3-numpy python3-pytest)
+          pybind11-dev python3-dev python3-numpy python3-pytest python3-venv python3-wheel)
 if [[ ${1:-} == --fuzz ]]; then
   packages+=(clang-14 libclang-rt-14-dev libfuzzer-14-dev)
 elif [[ $# -gt 0 ]]; then

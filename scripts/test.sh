@@ -55,6 +55,10 @@ if [[ -n "$python" && -d "$scratch/prefix/lib/python3/dist-packages" ]]; then
   echo "== the installed Python module"
   PYTHONPATH="$scratch/prefix/lib/python3/dist-packages" "$python" "$here/python/examples/quickstart.py" "$scratch/flight.csv"
 fi
+if [[ -n "$python" ]]; then
+  echo "== pip install of the Python module into a fresh environment, offline"
+  AFCKF_PYTHON="$python" AFCKF_JOBS="$jobs" "$here/scripts/test_pip_install.sh"
+fi
 
 echo "== core and filters with every optional part off (Eigen alone)"
 disabled=()
