@@ -105,12 +105,10 @@ TEST_CASE("cli: eval prints the documented JSON shape", "[cli]") {
   CHECK(results[1].at("filter") == "accmag");
   for (const auto& row : results) {
     CHECK(row.at("samples").is_number_unsigned());
-    for (const std::string axis : {"roll", "pitch", "yaw"}) {
-      CHECK(row.at("euler_rms_deg").at(axis).is_number_float());
-      CHECK(row.at("euler_var_deg2").at(axis).is_number_float());
-    }
-    for (const std::string metric : {"total", "heading", "inclination"})
-      CHECK(row.at("broad_rmse_deg").at(metric).is_number_float());
+    // The keys are the CSV's columns, written out here so that a renamed one fails.
+    for (const std::string key : {"roll_rms_deg", "pitch_rms_deg", "yaw_rms_deg", "roll_var_deg2", "pitch_var_deg2",
+                                  "yaw_var_deg2", "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg"})
+      CHECK(row.at(key).is_number_float());
   }
   // Same result whatever the thread count.
   CHECK(cli("eval --data " + path + " " + path + " --filter gyro,accmag --format csv --threads 1").out ==
@@ -374,7 +372,7 @@ TEST_CASE("cli: eval --trace writes the estimates, the errors and each filter's 
   for (const auto& row : a.rows) sum2 += std::pow(std::stod(row[column("err_total_deg")]), 2);
   const Run json = cli("eval --data " + path + " --filter afckf --format json --threads 1");
   REQUIRE(json.code == 0);
-  const double total = nlohmann::json::parse(json.out).at("results").at(0).at("broad_rmse_deg").at("total");
+  const double total = nlohmann::json::parse(json.out).at("results").at(0).at("total_rmse_deg");
   CHECK(std::sqrt(sum2 / a.rows.size()) == Approx(total).epsilon(1e-9));
   // --plot without --trace is an error that says so.
   const Run bad = cli("eval --data " + path + " --filter afckf --plot");
@@ -941,7 +939,8 @@ TEST_CASE("cli: simulate --scenario handheld writes a 286 Hz recording that eval
   const auto b = nlohmann::json::parse(from_spec.out).at("results").at(0);
   CHECK(a.at("samples") == 5 * 286);
   // The CSV round trip is exact (sim/README.md), so the file and the spec give the same errors.
-  CHECK(a.at("broad_rmse_deg") == b.at("broad_rmse_deg"));
-  CHECK(a.at("broad_rmse_deg").at("total").get<double>() > 0.0);
+  for (const std::string key : {"total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg"})
+    CHECK(a.at(key) == b.at(key));
+  CHECK(a.at("total_rmse_deg").get<double>() > 0.0);
   std::filesystem::remove_all(dir);
 }

@@ -254,11 +254,11 @@ TEST_CASE("paper steps: the tables hold yaw, pitch, roll of every seed in filter
   const auto& filters = json.at("runs").at(0).at("filters");
   CHECK(json.at("runs").at(0).at("seed") == 7);
   CHECK(filters.begin().key() == odd[0]);
-  CHECK(filters.at(odd[0]).at("euler_rms_deg").at("yaw").get<double>() == 0.1 + 0.2);
-  CHECK(filters.at(odd[0]).at("euler_rms_deg").at("pitch").get<double>() == 1e-300);
-  CHECK(filters.at(odd[0]).at("euler_rms_deg").at("roll").get<double>() == 123456789.123456789);
-  CHECK(filters.at(odd[1]).at("euler_rms_deg").at("yaw").get<double>() == std::numeric_limits<double>::denorm_min());
-  CHECK(filters.at(odd[1]).at("euler_rms_deg").at("pitch").get<double>() == 2.0 / 3.0);
+  CHECK(filters.at(odd[0]).at("yaw_rms_deg").get<double>() == 0.1 + 0.2);
+  CHECK(filters.at(odd[0]).at("pitch_rms_deg").get<double>() == 1e-300);
+  CHECK(filters.at(odd[0]).at("roll_rms_deg").get<double>() == 123456789.123456789);
+  CHECK(filters.at(odd[1]).at("yaw_rms_deg").get<double>() == std::numeric_limits<double>::denorm_min());
+  CHECK(filters.at(odd[1]).at("pitch_rms_deg").get<double>() == 2.0 / 3.0);
   CHECK(json.at("tables").at("I").at(odd[1]).at("roll").at("mean").get<double>() == 1e300);
 }
 
@@ -345,12 +345,12 @@ TEST_CASE("failed runs: eval and broad mark a filter whose estimates are NaN, in
   const auto json = nlohmann::json::parse(cli::format_eval_json(results.rows)).at("results");
   CHECK(json[0].at("status") == "ok");
   CHECK(json[0].at("failed_samples") == 0);
-  CHECK(json[0].at("broad_rmse_deg").at("total").is_number_float());
+  CHECK(json[0].at("total_rmse_deg").is_number_float());
   for (int r : {1, 2}) {
     CHECK(json[r].at("status") == "filter_failed");
     CHECK(json[r].at("samples") == n);
-    CHECK(json[r].at("broad_rmse_deg").at("total").is_null());
-    CHECK(json[r].at("euler_rms_deg").at("yaw").is_null());
+    CHECK(json[r].at("total_rmse_deg").is_null());
+    CHECK(json[r].at("yaw_rms_deg").is_null());
   }
   CHECK(json[2].at("failed_samples") == n - n / 2);
 
@@ -410,8 +410,8 @@ TEST_CASE("failed runs: afckf eval marks a NaN-emitting filter's row and exits 0
   REQUIRE(json.size() == 2);
   CHECK(json[1].at("status") == "filter_failed");
   CHECK(json[1].at("failed_samples") == trial.size() - trial.size() / 2);
-  CHECK(json[1].at("broad_rmse_deg").at("inclination").is_null());
-  CHECK(json[0].at("broad_rmse_deg").at("inclination").get<double>() > 0.0);
+  CHECK(json[1].at("inclination_rmse_deg").is_null());
+  CHECK(json[0].at("inclination_rmse_deg").get<double>() > 0.0);
   fs::remove_all(dir);
 }
 

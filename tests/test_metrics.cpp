@@ -207,3 +207,30 @@ TEST_CASE("compute_metrics refuses a trial whose truth or eval flags do not matc
   full_eval.eval.assign(good.size(), 1);
   CHECK_NOTHROW(compute_metrics(full_eval, estimates));
 }
+
+TEST_CASE("metric_fields: each name reads its own member, in the CSV's order", "[metrics]") {
+  // Distinct values per member, so a field that reads another member (or a swapped pair of
+  // names) fails; the names are the CSV columns, written out as outputs have them.
+  ErrorMetrics m;
+  m.euler_rms_deg = {1, 2, 3};
+  m.euler_var_deg2 = {4, 5, 6};
+  m.total_rmse_deg = 7;
+  m.heading_rmse_deg = 8;
+  m.inclination_rmse_deg = 9;
+  const std::vector<std::string> names = {"roll_rms_deg",   "pitch_rms_deg",    "yaw_rms_deg",
+                                          "roll_var_deg2",  "pitch_var_deg2",   "yaw_var_deg2",
+                                          "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg"};
+  REQUIRE(metric_fields().size() == names.size());
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const MetricField& f = metric_fields()[i];
+    CHECK(std::string(f.name) == names[i]);
+    CHECK(f.value(m) == static_cast<double>(i + 1));
+    // The unit is the name's last word.
+    const std::string name = f.name;
+    CHECK(name.substr(name.rfind('_') + 1) == f.unit);
+    CHECK(std::string(f.meaning).size() > 10);
+    CHECK(find_metric_field(names[i]) == &f);
+  }
+  CHECK(find_metric_field("total") == nullptr);
+  CHECK(find_metric_field("") == nullptr);
+}

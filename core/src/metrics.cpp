@@ -43,6 +43,36 @@ void set_not_a_number(ErrorMetrics& m) {
 
 }  // namespace
 
+const std::array<MetricField, 9>& metric_fields() {
+  static const std::array<MetricField, 9> fields = {{
+      {"roll_rms_deg", "deg", "RMS of the roll error (Z-Y-X Euler angles; the paper's Tables I-IV)",
+       [](const ErrorMetrics& m) { return m.euler_rms_deg.roll; }},
+      {"pitch_rms_deg", "deg", "RMS of the pitch error (Z-Y-X Euler angles; the paper's Tables I-IV)",
+       [](const ErrorMetrics& m) { return m.euler_rms_deg.pitch; }},
+      {"yaw_rms_deg", "deg", "RMS of the yaw error (Z-Y-X Euler angles; the paper's Tables I-IV)",
+       [](const ErrorMetrics& m) { return m.euler_rms_deg.yaw; }},
+      {"roll_var_deg2", "deg2", "population variance of the roll error (the paper's Tables I-IV)",
+       [](const ErrorMetrics& m) { return m.euler_var_deg2.roll; }},
+      {"pitch_var_deg2", "deg2", "population variance of the pitch error (the paper's Tables I-IV)",
+       [](const ErrorMetrics& m) { return m.euler_var_deg2.pitch; }},
+      {"yaw_var_deg2", "deg2", "population variance of the yaw error (the paper's Tables I-IV)",
+       [](const ErrorMetrics& m) { return m.euler_var_deg2.yaw; }},
+      {"total_rmse_deg", "deg", "RMSE of the total attitude error angle (BROAD)",
+       [](const ErrorMetrics& m) { return m.total_rmse_deg; }},
+      {"heading_rmse_deg", "deg", "RMSE of the heading error, about the vertical (BROAD)",
+       [](const ErrorMetrics& m) { return m.heading_rmse_deg; }},
+      {"inclination_rmse_deg", "deg", "RMSE of the inclination error, of the vertical (BROAD)",
+       [](const ErrorMetrics& m) { return m.inclination_rmse_deg; }},
+  }};
+  return fields;
+}
+
+const MetricField* find_metric_field(const std::string& name) {
+  for (const MetricField& f : metric_fields())
+    if (name == f.name) return &f;
+  return nullptr;
+}
+
 ErrorMetrics refused_metrics(std::string reason) {
   ErrorMetrics m;
   set_not_a_number(m);

@@ -9,6 +9,5 @@ for name in ("madgwick", "afckf"):
     f = afckf.Filter(name, sensor=trial["sensor"])  # default parameters; params={...} sets some
     q = f.run(trial["gyr"], trial["acc"], trial["mag"], trial["mag_fresh"], trial["t"])  # (N, 4) w, x, y, z
     m = afckf.metrics(q, trial["truth"], trial["eval"])
-    rms, broad = m["euler_rms_deg"], m["broad_rmse_deg"]
-    print(f"{trial['name']} {name}: Euler RMS roll {rms['roll']:.2f} pitch {rms['pitch']:.2f} yaw {rms['yaw']:.2f} "
-          f"deg; BROAD total {broad['total']:.2f} deg")
+    print(f"{trial['name']} {name}: Euler RMS roll {m['roll_rms_deg']:.2f} pitch {m['pitch_rms_deg']:.2f} "
+          f"yaw {m['yaw_rms_deg']:.2f} deg; BROAD total {m['total_rmse_deg']:.2f} deg")

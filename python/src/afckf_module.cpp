@@ -137,9 +137,10 @@ when the file cannot be read.)doc");
 
 q_est, q_ref: (N, 4) w, x, y, z; eval_mask: (N,) flags of the samples that count (None:
 all; numbers other than 0 and 1 raise afckf.Error). Returns {"status", "samples",
-"failed_samples", "euler_rms_deg": {roll, pitch, yaw}, "euler_var_deg2": {...},
-"broad_rmse_deg": {total, heading, inclination}} with the same numbers as one entry of the
-command's "results" (a value that is not finite is None, as JSON null). Paper: RMS and
+"failed_samples", "roll_rms_deg", "pitch_rms_deg", "yaw_rms_deg", "roll_var_deg2",
+"pitch_var_deg2", "yaw_var_deg2", "total_rmse_deg", "heading_rmse_deg",
+"inclination_rmse_deg"}: the keys and numbers of one entry of the command's "results" and
+the columns of its CSV (a value that is not finite is None, as JSON null). Paper: RMS and
 population variance of the Z-Y-X Euler errors, deg; BROAD: total, heading and inclination
 RMSE, deg. A marked estimate with a non-finite component is a failed estimate, never a
 score: status is then "filter_failed", failed_samples counts them and every metric is None

@@ -69,25 +69,13 @@ py::dict metrics_py(const py::object& est_obj, const py::object& ref_obj, const 
     }
     result = score_estimates(estimates, references, evaluated);
   }
-  // metrics_json (experiments/src/common/cli_common.cpp): the same keys in the same order.
-  auto triple = [](const AxisTriple& t) {
-    py::dict d;
-    d["roll"] = json_number(t.roll);
-    d["pitch"] = json_number(t.pitch);
-    d["yaw"] = json_number(t.yaw);
-    return d;
-  };
-  py::dict broad;
-  broad["total"] = json_number(result.total_rmse_deg);
-  broad["heading"] = json_number(result.heading_rmse_deg);
-  broad["inclination"] = json_number(result.inclination_rmse_deg);
+  // The keys of metrics_json (experiments/src/common/cli_common.cpp) and the CSV's columns:
+  // metric_fields() names every metric once.
   py::dict d;
   d["status"] = metrics_status(result);
   d["samples"] = result.samples;
   d["failed_samples"] = result.failed_samples;
-  d["euler_rms_deg"] = triple(result.euler_rms_deg);
-  d["euler_var_deg2"] = triple(result.euler_var_deg2);
-  d["broad_rmse_deg"] = broad;
+  for (const MetricField& f : metric_fields()) d[f.name] = json_number(f.value(result));
   return d;
 }
 

@@ -12,9 +12,9 @@ N = 8
 IDENTITY = np.tile([1.0, 0.0, 0.0, 0.0], (N, 1))
 # A 10 degree rotation about z: a score that is plainly not 0.
 TEN_DEG = np.tile([math.cos(math.radians(5)), 0.0, 0.0, math.sin(math.radians(5))], (N, 1))
-METRIC_PATHS = [("euler_rms_deg", a) for a in ("roll", "pitch", "yaw")] + \
-               [("euler_var_deg2", a) for a in ("roll", "pitch", "yaw")] + \
-               [("broad_rmse_deg", a) for a in ("total", "heading", "inclination")]
+# The CSV's metric columns, written out here (not read from the module) so a renamed key fails.
+METRICS = ["roll_rms_deg", "pitch_rms_deg", "yaw_rms_deg", "roll_var_deg2", "pitch_var_deg2", "yaw_var_deg2",
+           "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg"]
 
 
 def test_all_nan_estimates_fail_instead_of_scoring_zero():
@@ -23,8 +23,8 @@ def test_all_nan_estimates_fail_instead_of_scoring_zero():
     assert m["status"] == "filter_failed"
     assert m["samples"] == N
     assert m["failed_samples"] == N
-    for group, key in METRIC_PATHS:
-        assert m[group][key] is None, (group, key)
+    for key in METRICS:
+        assert m[key] is None, key
 
 
 def test_partly_nan_estimates_count_the_marked_nan_rows():
@@ -38,15 +38,15 @@ def test_partly_nan_estimates_count_the_marked_nan_rows():
     assert m["status"] == "filter_failed"
     assert m["samples"] == N - 1
     assert m["failed_samples"] == 2
-    assert m["broad_rmse_deg"]["total"] is None
+    assert m["total_rmse_deg"] is None
 
 
 def test_finite_estimates_keep_their_numbers_and_status_ok():
     m = afckf.metrics(TEN_DEG, IDENTITY)
     assert m["status"] == "ok"
     assert m["failed_samples"] == 0
-    assert m["broad_rmse_deg"]["total"] == pytest.approx(10.0, abs=1e-9)
-    assert m["broad_rmse_deg"]["inclination"] == pytest.approx(0.0, abs=1e-6)
+    assert m["total_rmse_deg"] == pytest.approx(10.0, abs=1e-9)
+    assert m["inclination_rmse_deg"] == pytest.approx(0.0, abs=1e-6)
 
 
 @pytest.mark.parametrize("value", [0.5, 2.0, -1.0, np.nan])

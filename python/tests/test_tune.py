@@ -30,8 +30,8 @@ def test_tune_finds_the_parameters_and_objective_of_afckf_tune(tmp_path):
     # the sum of the three Euler RMS errors).
     f = afckf.Filter("madgwick", params=result["best"], sensor=trial["sensor"])
     q = f.run(trial["gyr"], trial["acc"], trial["mag"], trial["mag_fresh"], trial["t"])
-    rms = afckf.metrics(q, trial["truth"], trial["eval"])["euler_rms_deg"]
-    assert rms["roll"] + rms["pitch"] + rms["yaw"] == result["best_train"]
+    m = afckf.metrics(q, trial["truth"], trial["eval"])
+    assert m["roll_rms_deg"] + m["pitch_rms_deg"] + m["yaw_rms_deg"] == result["best_train"]
 
 
 def test_tune_reads_trial_paths_fixes_bounds_test_trials_and_folds(tmp_path):

@@ -301,16 +301,14 @@ std::string format_eval_markdown(const std::vector<EvalRow>& rows) {
 
 std::string format_eval_csv(const std::vector<EvalRow>& rows) {
   std::ostringstream os;
-  os << "trial,filter,status,samples,failed_samples,roll_rms_deg,pitch_rms_deg,yaw_rms_deg,roll_var_deg2,"
-        "pitch_var_deg2,yaw_var_deg2,total_rmse_deg,heading_rmse_deg,inclination_rmse_deg\n";
+  os << "trial,filter,status,samples,failed_samples";
+  for (const MetricField& f : metric_fields()) os << "," << f.name;
+  os << "\n";
   for (const auto& r : rows) {
     const auto& m = r.metrics;
     os << r.trial << "," << r.filter << "," << metrics_status(m) << "," << m.samples << "," << m.failed_samples;
     // A failed run's metric cells are empty, as in the sweep's filter_failed rows.
-    for (double v :
-         {m.euler_rms_deg.roll, m.euler_rms_deg.pitch, m.euler_rms_deg.yaw, m.euler_var_deg2.roll,
-          m.euler_var_deg2.pitch, m.euler_var_deg2.yaw, m.total_rmse_deg, m.heading_rmse_deg, m.inclination_rmse_deg})
-      os << "," << (m.failed() ? std::string() : format_exact(v));
+    for (const MetricField& f : metric_fields()) os << "," << (m.failed() ? std::string() : format_exact(f.value(m)));
     os << "\n";
   }
   return os.str();
@@ -318,16 +316,11 @@ std::string format_eval_csv(const std::vector<EvalRow>& rows) {
 
 nlohmann::ordered_json metrics_json(const ErrorMetrics& m) {
   using Json = nlohmann::ordered_json;
-  auto triple = [](const AxisTriple& t) { return Json{{"roll", t.roll}, {"pitch", t.pitch}, {"yaw", t.yaw}}; };
-  // A failed run's metrics are NaN, which nlohmann writes as null.
-  return Json{
-      {"status", metrics_status(m)},
-      {"samples", m.samples},
-      {"failed_samples", m.failed_samples},
-      {"euler_rms_deg", triple(m.euler_rms_deg)},
-      {"euler_var_deg2", triple(m.euler_var_deg2)},
-      {"broad_rmse_deg",
-       Json{{"total", m.total_rmse_deg}, {"heading", m.heading_rmse_deg}, {"inclination", m.inclination_rmse_deg}}}};
+  // The keys are the CSV's columns (metric_fields); a failed run's metrics are NaN, which
+  // nlohmann writes as null.
+  Json out{{"status", metrics_status(m)}, {"samples", m.samples}, {"failed_samples", m.failed_samples}};
+  for (const MetricField& f : metric_fields()) out[f.name] = f.value(m);
+  return out;
 }
 
 std::string format_eval_json(const std::vector<EvalRow>& rows) {

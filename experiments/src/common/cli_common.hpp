@@ -123,7 +123,7 @@ std::string format_eval_csv(const std::vector<EvalRow>& rows);
 std::string format_eval_json(const std::vector<EvalRow>& rows);
 
 /// One run's metrics as results.json holds them: status ("ok" or "filter_failed"), samples,
-/// failed_samples, euler_rms_deg, euler_var_deg2 and broad_rmse_deg (a value that is not
+/// failed_samples, then each metric of metric_fields() under its CSV name (a value that is not
 /// finite, every one of a failed run, is null). Keys in that order.
 nlohmann::ordered_json metrics_json(const ErrorMetrics& m);
 

@@ -55,6 +55,23 @@ struct ErrorMetrics {
   bool failed() const { return failed_samples > 0 || !refused.empty(); }
 };
 
+/// One metric as every output names it: the CSV column, the JSON key, the key of
+/// afckf.metrics in Python and the `metric` cell of a long-format row are all `name`.
+struct MetricField {
+  const char* name;     ///< e.g. "total_rmse_deg"; the unit is its last word
+  const char* unit;     ///< "deg" or "deg2"
+  const char* meaning;  ///< one line: what is measured, and whose metric it is
+  double (*value)(const ErrorMetrics&);
+};
+
+/// The nine metrics of ErrorMetrics, in the order of every output: roll, pitch and yaw RMS,
+/// their variances (the paper's Tables I–IV), then BROAD's total, heading and inclination
+/// RMSE. The one list of metric names; a writer that names metrics iterates over it.
+const std::array<MetricField, 9>& metric_fields();
+
+/// The field called `name`, or nullptr when no metric has that name.
+const MetricField* find_metric_field(const std::string& name);
+
 /// The metrics of a run that failed because the filter refused the trial: `reason` in
 /// `refused`, every metric NaN, no sample counted (what evaluate() gives, evaluation.hpp).
 ErrorMetrics refused_metrics(std::string reason);
