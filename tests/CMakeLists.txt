@@ -94,3 +94,14 @@ add_test(NAME params_doc_check_reports_an_edited_file
   COMMAND ${CMAKE_COMMAND} -DAFCKF=$<TARGET_FILE:afckf> -DDOC=${PROJECT_SOURCE_DIR}/docs/parameters.md
           -DACTUAL=${CMAKE_CURRENT_BINARY_DIR}/parameters.generated.edited-check.md -DEXPECT_MISMATCH=ON
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_parameters_doc.cmake)
+
+# scripts/get-broad.sh offline against the shared BROAD copy (skipped, exit 77, without it).
+set(AFCKF_TEST_BROAD_DIR "${PROJECT_SOURCE_DIR}/../shared/data/broad")
+if(DEFINED ENV{AFCKF_BROAD_DIR})
+  set(AFCKF_TEST_BROAD_DIR "$ENV{AFCKF_BROAD_DIR}")
+elseif(DEFINED ENV{AFCKF_SHARED_DIR})
+  set(AFCKF_TEST_BROAD_DIR "$ENV{AFCKF_SHARED_DIR}/data/broad")
+endif()
+add_test(NAME get_broad_checks_checksums_offline
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_get_broad.sh ${PROJECT_SOURCE_DIR} ${AFCKF_TEST_BROAD_DIR})
+set_tests_properties(get_broad_checks_checksums_offline PROPERTIES SKIP_RETURN_CODE 77)
