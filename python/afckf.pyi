@@ -88,28 +88,26 @@ class _SimulatedTrial(_Trial):
     position_m: _FloatArray  # (N, 3)
     angular_rate_rad_s: _FloatArray  # (N, 3)
 
-class _AxisTriple(TypedDict):
-    roll: float | None
-    pitch: float | None
-    yaw: float | None
+# metrics(): the keys of metric_fields(), the CSV columns and JSON keys of `afckf eval`. A
+# metric that is not finite (a failed run) is None, as JSON null.
+class _Metrics(TypedDict):
+    status: Literal["ok", "filter_failed"]
+    samples: int
+    failed_samples: int
+    roll_rms_deg: float | None
+    pitch_rms_deg: float | None
+    yaw_rms_deg: float | None
+    roll_var_deg2: float | None
+    pitch_var_deg2: float | None
+    yaw_var_deg2: float | None
+    total_rmse_deg: float | None
+    heading_rmse_deg: float | None
+    inclination_rmse_deg: float | None
 
-class _BroadTriple(TypedDict):
-    total: float | None
-    heading: float | None
-    inclination: float | None
-
-# A metric that is not finite (a failed run) is None, as JSON null.
-_Metrics = TypedDict(
-    "_Metrics",
-    {
-        "status": Literal["ok", "filter_failed"],
-        "samples": int,
-        "failed_samples": int,
-        "euler_rms_deg": _AxisTriple,
-        "euler_var_deg2": _AxisTriple,
-        "broad_rmse_deg": _BroadTriple,
-    },
-)
+class _MetricField(TypedDict):
+    name: str
+    unit: Literal["deg", "deg2"]
+    meaning: str
 
 class _Errors(TypedDict):
     """Per-sample errors, deg, each (N,); NaN where a quaternion is not finite."""
@@ -245,6 +243,7 @@ class Filter:
 
 def read_trial(path: _PathLike) -> _Trial: ...
 def metrics(q_est: _ArrayIn, q_ref: _ArrayIn, eval_mask: _ArrayIn | None = None) -> _Metrics: ...
+def metric_fields() -> list[_MetricField]: ...
 def errors(q_est: _ArrayIn, q_ref: _ArrayIn) -> _Errors: ...
 def simulate(
     scenario: str = "damaged-rotor", seed: int = 1, duration: float | None = None, **keys: _ParamValue

@@ -158,6 +158,12 @@ score: status is then "filter_failed", failed_samples counts them and every metr
 estimate that is no unit quaternion (norm 1 within 1e-3; zero included) raises afckf.Error
 naming the array and row. Raises ValueError when no sample is marked.)doc");
 
+  m.def("metric_fields", &metric_fields_py, R"doc(The metrics metrics() reports, in the order of every output.
+
+A list of dicts: name (the key of metrics(), the JSON key and CSV column of `afckf eval`),
+unit ("deg", or "deg2" for a variance) and meaning (one line). Roll, pitch and yaw RMS,
+their variances (the paper's), then BROAD's total, heading and inclination RMSE.)doc");
+
   m.def("errors", &errors_py, py::arg("q_est"), py::arg("q_ref"),
         R"doc(Per-sample errors of estimates against a reference, deg, as `afckf eval --trace` writes them.
 

@@ -18,6 +18,7 @@ py::list scenarios_py();
 
 // metrics.cpp
 py::dict metrics_py(const py::object& est_obj, const py::object& ref_obj, const py::object& mask_obj);
+py::list metric_fields_py();
 py::dict errors_py(const py::object& est_obj, const py::object& ref_obj);
 
 // version.cpp: __version__, __commit__

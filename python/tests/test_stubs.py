@@ -115,3 +115,17 @@ def test_stub_exception_classes_have_the_module_bases():
         (node,) = names[name]
         bases = [b.id for b in node.bases]
         assert [c.__name__ for c in getattr(afckf, name).__bases__] == bases, name
+
+
+def typed_dict_keys(name):
+    """The keys of the stub's TypedDict class NAME, in order."""
+    (node,) = defined_names(stub_tree().body)[name]
+    return [n.target.id for n in node.body if isinstance(n, ast.AnnAssign)]
+
+
+def test_the_stub_dicts_of_metrics_errors_and_metric_fields_have_the_module_keys():
+    q = [[1.0, 0.0, 0.0, 0.0]] * 3
+    assert typed_dict_keys("_Metrics") == list(afckf.metrics(q, q))
+    assert typed_dict_keys("_Errors") == list(afckf.errors(q, q))
+    assert all(typed_dict_keys("_MetricField") == list(f) for f in afckf.metric_fields())
+    assert typed_dict_keys("_DiagnosticSignal") == list(afckf.Filter("afckf").diagnostic_signals[0])
