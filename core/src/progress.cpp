@@ -39,6 +39,12 @@ void Progress::update(const std::string& message) {
 }
 
 void Progress::update(std::size_t done, std::size_t total, const std::string& message) {
+  if (!enabled_ && !log_tenths_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  show_count(done, total, message);
+}
+
+void Progress::show_count(std::size_t done, std::size_t total, const std::string& message) {
   const bool log_line = log_tenths_ && done > 0 && total > 0 && done <= total &&
                         (done * 10 / total != (done - 1) * 10 / total || done == total);
   if (!enabled_ && !log_line) return;
@@ -48,9 +54,23 @@ void Progress::update(std::size_t done, std::size_t total, const std::string& me
   line += " (" + minutes_seconds(elapsed);
   if (done > 0 && total >= done) line += ", ETA " + minutes_seconds(elapsed / double(done) * double(total - done));
   line += ")";
-  std::lock_guard<std::mutex> lock(mutex_);
   if (enabled_) show(line);
   else std::cerr << line << "\n";
+}
+
+void Progress::complete(std::size_t index, std::size_t total, const std::string& message) {
+  if (!enabled_ && !log_tenths_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (finished_.size() != total || next_ == total) {  // a new loop: the first, or the last one is reported
+    finished_.assign(total, std::nullopt);
+    next_ = 0;
+  }
+  if (index >= total || index < next_ || finished_[index]) return;
+  finished_[index] = message;
+  for (; next_ < total && finished_[next_]; ++next_) {
+    show_count(next_ + 1, total, *finished_[next_]);
+    finished_[next_] = std::string();  // reported: drop the text
+  }
 }
 
 void Progress::done() {

@@ -3,7 +3,6 @@
 // healthy flights; one table of what each part buys where.
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <boost/program_options.hpp>
 #include <cmath>
 #include <filesystem>
@@ -118,7 +117,6 @@ std::vector<ErrorMetrics> run_jobs(const FilterInfo& info, const std::vector<Abl
                                    const std::map<std::string, std::pair<double, double>>& omega_of, unsigned threads,
                                    Progress& progress) {
   std::vector<ErrorMetrics> results(jobs.size());
-  std::atomic<std::size_t> finished{0};
   const bool has_omega = info.defaults().contains("omega_1_m") && info.defaults().contains("omega_2_m");
   parallel_for(jobs.size(), threads, [&](std::size_t j) {
     const Job& job = jobs[j];
@@ -136,9 +134,7 @@ std::vector<ErrorMetrics> run_jobs(const FilterInfo& info, const std::vector<Abl
     }
     const Trial trial = variant.without_magnetometer ? without_magnetometer(source) : source;
     results[j] = evaluate({.filter = info, .params = params, .trial = trial, .init = group.init}).metrics;
-    const std::size_t done = ++finished;
-    if (done % 16 == 0 || done == jobs.size())
-      progress.update(std::to_string(done) + "/" + std::to_string(jobs.size()) + " runs");
+    progress.complete(j, jobs.size(), "runs");
   });
   return results;
 }

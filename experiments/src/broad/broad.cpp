@@ -1,7 +1,6 @@
 #include "broad/broad.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <ostream>
 #include <sstream>
 
@@ -55,15 +54,13 @@ std::vector<EvalRow> run_filters(const std::vector<Trial>& trials, const Registr
                                  const std::vector<std::string>& names, const std::map<std::string, ParamSet>& params,
                                  InitMode mode, unsigned threads, Progress& progress) {
   std::vector<EvalRow> rows(trials.size() * names.size());
-  std::atomic<std::size_t> finished{0};
   parallel_for(rows.size(), threads, [&](std::size_t job) {
     const Trial& trial = trials[job / names.size()];
     const std::string& name = names[job % names.size()];
     const EvalResult run =
         evaluate({.filter = registry.get(name), .params = params.at(name), .trial = trial, .init = mode});
     rows[job] = EvalRow{trial.name, name, run.metrics};
-    progress.update(std::to_string(++finished) + "/" + std::to_string(rows.size()) + " runs (" + trial.name + ", " +
-                    name + ")");
+    progress.complete(job, rows.size(), "runs (" + trial.name + ", " + name + ")");
   });
   return rows;
 }

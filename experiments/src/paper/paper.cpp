@@ -1,7 +1,6 @@
 #include "paper/paper.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <filesystem>
 #include <ostream>
 #include <sstream>
@@ -84,12 +83,11 @@ std::vector<sim::SimulationOutput> simulate_flights(const ScenarioSpec& spec, co
                                                     unsigned threads, Progress& progress) {
   const std::size_t seeds = setup.params.size();
   std::vector<sim::SimulationOutput> flights(seeds);
-  std::atomic<unsigned> simulated{0};
   progress.update("simulating " + spec.name + " (" + std::to_string(seeds) + " seeds)");
   parallel_for(seeds, threads, [&](std::size_t i) {
     flights[i] = sim::simulate(spec.name, i + 1, overrides);
     if (setup.calibration[i]) apply_calibration(flights[i].trial, *setup.calibration[i]);
-    progress.update("simulated " + spec.name + " seed " + std::to_string(++simulated) + "/" + std::to_string(seeds));
+    progress.complete(i, seeds, spec.name + " seeds simulated");
   });
   return flights;
 }
@@ -100,7 +98,6 @@ ScenarioRuns run_filters(const ScenarioSpec& spec, const std::vector<sim::Simula
   const std::size_t seeds = flights.size();
   ScenarioRuns out{std::vector<Run>(seeds), std::vector<std::vector<Quat>>(names.size())};
   for (std::size_t i = 0; i < seeds; ++i) out.runs[i] = {i + 1, std::vector<ErrorMetrics>(names.size())};
-  std::atomic<std::size_t> done{0};
   parallel_for(seeds * names.size(), threads, [&](std::size_t job) {
     const std::size_t s = job / names.size(), f = job % names.size();
     const Trial& trial = flights[s].trial;
@@ -112,8 +109,8 @@ ScenarioRuns run_filters(const ScenarioSpec& spec, const std::vector<sim::Simula
                                .keep_estimates = s == 0});
     out.runs[s].per_filter[f] = run.metrics;
     if (s == 0) out.first_seed_estimates[f] = std::move(run.estimates);
-    progress.update(spec.name + ": " + std::to_string(++done) + "/" + std::to_string(seeds * names.size()) +
-                    " runs (seed " + std::to_string(s + 1) + ", " + names[f] + ")");
+    progress.complete(job, seeds * names.size(),
+                      spec.name + " runs (seed " + std::to_string(s + 1) + ", " + names[f] + ")");
   });
   return out;
 }

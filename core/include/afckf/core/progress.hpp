@@ -6,7 +6,9 @@
 #include <chrono>
 #include <cstddef>
 #include <mutex>
+#include <optional>
 #include <string>
+#include <vector>
 
 namespace afckf {
 
@@ -35,11 +37,22 @@ class Progress {
   /// Shows "done/total message" with the elapsed time and, once something is done, the
   /// estimated time left (from the mean time per item since construction).
   void update(std::size_t done, std::size_t total, const std::string& message);
+  /// Item `index` (0-based) of `total` is done: what parallel loops call as each job ends.
+  /// Items are reported in index order, each once: item k's "k+1/total message" (as
+  /// update(done, total, message) shows it) appears as soon as items 0..k are all done, so
+  /// the count only grows, and which item a count names is the same for every thread count
+  /// and schedule. (A counter taken outside the lock, `update(++done, ...)`, let a later
+  /// count overtake an earlier one.) A loop's items share `total`; a call after every item
+  /// was reported, or with another total, starts a new loop. An index already given, or not
+  /// below `total`, is ignored.
+  void complete(std::size_t index, std::size_t total, const std::string& message);
   /// Clears the line.
   void done();
 
  private:
   void show(const std::string& line);  // under mutex_
+  /// update(done, total, message)'s output; `locked`: mutex_ is held.
+  void show_count(std::size_t done, std::size_t total, const std::string& message);
 
   std::string prefix_;
   bool enabled_;
@@ -47,6 +60,9 @@ class Progress {
   std::chrono::steady_clock::time_point start_;
   std::mutex mutex_;
   std::size_t last_length_ = 0;
+  // complete(): the messages of items done out of order, and the next item to report.
+  std::vector<std::optional<std::string>> finished_;
+  std::size_t next_ = 0;
 };
 
 }  // namespace afckf
