@@ -4,6 +4,7 @@ find_package(HDF5 REQUIRED COMPONENTS C CXX)
 add_library(afckf_io
   src/trial.cpp
   src/broad.cpp
+  src/trace_hdf5.cpp   # diagnostic traces as HDF5 (afckf eval --trace-format hdf5)
 )
 target_link_libraries(afckf_io
   PUBLIC afckf_core

@@ -158,7 +158,7 @@ std::string read_file(const std::string& path, std::size_t max_bytes, ReadAs as)
   return text;
 }
 
-std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estimates, const DiagnosticTrace& trace) {
+TraceTable trace_table(const Trial& trial, const std::vector<Quat>& estimates, const DiagnosticTrace& trace) {
   // truth[i] and eval[i] are read for every sample: a hand-built trial with shorter arrays
   // was read past their end.
   if (const std::string why = trial.size_problem(); !why.empty())
@@ -169,28 +169,46 @@ std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estima
     throw Error("format_trace_csv: " + trial.name + ": " + std::to_string(n) + " samples, " +
                                 std::to_string(estimates.size()) + " estimates, " + std::to_string(trace.rows()) +
                                 " trace rows");
-  std::string out = "t,eval,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg";
+  TraceTable table;
+  table.names = {"t", "eval", "q_w", "q_x", "q_y", "q_z", "roll_deg", "pitch_deg", "yaw_deg"};
   if (trial.has_truth())
-    out += ",err_roll_deg,err_pitch_deg,err_yaw_deg,err_total_deg,err_heading_deg,err_inclination_deg";
-  for (const DiagnosticSignal& s : trace.signals) (out += ',') += s.name;
-  out += '\n';
-  out.reserve(out.size() + n * (200 + 20 * trace.signals.size()));
-  auto put = [&out](double v) {
-    out += ',';
-    out += format_exact(v);
-  };
+    for (const char* name :
+         {"err_roll_deg", "err_pitch_deg", "err_yaw_deg", "err_total_deg", "err_heading_deg", "err_inclination_deg"})
+      table.names.emplace_back(name);
+  for (const DiagnosticSignal& s : trace.signals) table.names.push_back(s.name);
+  table.values.reserve(n * table.names.size());
   for (std::size_t i = 0; i < n; ++i) {
     const Quat& q = estimates[i];
     const EulerZYX e = euler_from_quat(q);
-    out += format_exact(trial.samples[i].t);
-    out += trial.evaluated(i) ? ",1" : ",0";
-    for (double v : {q.w(), q.x(), q.y(), q.z(), e.roll * kDegPerRad, e.pitch * kDegPerRad, e.yaw * kDegPerRad}) put(v);
+    for (double v : {trial.samples[i].t, trial.evaluated(i) ? 1.0 : 0.0, q.w(), q.x(), q.y(), q.z(),
+                     e.roll * kDegPerRad, e.pitch * kDegPerRad, e.yaw * kDegPerRad})
+      table.values.push_back(v);
     if (trial.has_truth()) {
       const AxisTriple eu = euler_errors(q, trial.truth[i]);
       const BroadErrors b = broad_errors(q, trial.truth[i]);
-      for (double v : {eu.roll, eu.pitch, eu.yaw, b.total, b.heading, b.inclination}) put(v * kDegPerRad);
+      for (double v : {eu.roll, eu.pitch, eu.yaw, b.total, b.heading, b.inclination})
+        table.values.push_back(v * kDegPerRad);
     }
-    for (std::size_t k = 0; k < trace.signals.size(); ++k) put(trace.at(i, k));
+    for (std::size_t k = 0; k < trace.signals.size(); ++k) table.values.push_back(trace.at(i, k));
+  }
+  return table;
+}
+
+std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estimates, const DiagnosticTrace& trace) {
+  const TraceTable table = trace_table(trial, estimates, trace);
+  const std::size_t columns = table.names.size(), n = table.rows();
+  std::string out;
+  for (std::size_t c = 0; c < columns; ++c) (out += c ? "," : "") += table.names[c];
+  out += '\n';
+  out.reserve(out.size() + n * (200 + 20 * trace.signals.size()));
+  for (std::size_t i = 0; i < n; ++i) {
+    const double* row = table.values.data() + i * columns;
+    out += format_exact(row[0]);
+    out += row[1] != 0.0 ? ",1" : ",0";  // the flag as a digit, as it is read
+    for (std::size_t c = 2; c < columns; ++c) {
+      out += ',';
+      out += format_exact(row[c]);
+    }
     out += '\n';
   }
   return out;

@@ -79,6 +79,16 @@ std::string format_csv_trial(const Trial& trial);
 /// (the estimates, the trace, or the trial's own arrays: Trial::size_problem).
 std::string format_trace_csv(const Trial& trial, const std::vector<Quat>& estimates, const DiagnosticTrace& trace);
 
+/// A trace's numbers: the columns format_trace_csv writes, `names` in its order and
+/// `values` row-major (row i, column c at i · names.size() + c), what each trace format
+/// (CSV; HDF5, afckf/io/trace.hpp) writes. Throws as format_trace_csv.
+struct TraceTable {
+  std::vector<std::string> names;
+  std::vector<double> values;
+  std::size_t rows() const { return names.empty() ? 0 : values.size() / names.size(); }
+};
+TraceTable trace_table(const Trial& trial, const std::vector<Quat>& estimates, const DiagnosticTrace& trace);
+
 /// Largest file read_file reads by default: parameter, calibration and trials.json files are
 /// kilobytes, and a bound keeps a wrong path (a 2 GB recording) from filling memory.
 inline constexpr std::size_t kMaxTextFileBytes = std::size_t{16} << 20;
