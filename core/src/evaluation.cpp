@@ -12,7 +12,8 @@ std::string EvalResult::failure() const {
 
 EvalResult evaluate(const EvalJob& job) {
   const Trial& trial = job.trial;
-  if (!trial.has_truth()) throw Error(trial.name + ": no ground truth, cannot compute errors");
+  const bool score = trial.has_truth();
+  if (!score && job.require_truth) throw Error(trial.name + ": no ground truth, cannot compute errors");
   if (const std::string why = trial.size_problem(); !why.empty()) throw Error(why);
   if (trial.samples.empty()) throw Error(trial.name + ": trial has no samples");
   bool any_evaluated = false;
@@ -20,6 +21,7 @@ EvalResult evaluate(const EvalJob& job) {
   if (!any_evaluated) throw Error(trial.name + ": no samples marked for evaluation");
 
   EvalResult result;
+  result.scored = score;
   std::unique_ptr<Estimator> estimator;
   try {
     estimator = job.filter.make(job.params, trial.sensor);
@@ -44,15 +46,31 @@ EvalResult evaluate(const EvalJob& job) {
     job.trace->values.assign(trial.size() * signals.size(), 0.0);
     signal_count = signals.size();
   }
+  std::size_t unscored = 0, unscored_failed = 0;  // without truth: what the accumulator would count
   for (std::size_t i = 0; i < trial.size(); ++i) {
     estimator->update(trial.samples[i]);
     const Quat q = estimator->attitude();
-    if (trial.evaluated(i)) accumulator.add(q, trial.truth[i]);
+    if (trial.evaluated(i)) {
+      if (score) {
+        accumulator.add(q, trial.truth[i]);
+      } else {
+        ++unscored;
+        unscored_failed += usable_estimate(q) ? 0 : 1;
+      }
+    }
     if (keep) result.estimates.push_back(q);
     if (signal_count != 0)
       estimator->read_diagnostics(std::span<double>(job.trace->values.data() + i * signal_count, signal_count));
   }
-  result.metrics = accumulator.result();
+  if (score) {
+    result.metrics = accumulator.result();
+  } else {
+    // Nothing to score against: every metric NaN (metrics.cpp's one fill, with no refusal),
+    // the counts as a scored run has them.
+    result.metrics = refused_metrics("");
+    result.metrics.samples = unscored;
+    result.metrics.failed_samples = unscored_failed;
+  }
   return result;
 }
 

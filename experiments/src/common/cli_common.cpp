@@ -264,6 +264,10 @@ std::string format_eval_markdown(const std::vector<EvalRow>& rows) {
       os << failure_text(m) << " | – | – | – | – | – |\n";
       continue;
     }
+    if (!r.scored) {
+      os << "no ground truth: not scored | – | – | – | – | – |\n";
+      continue;
+    }
     os << fixed(m.euler_rms_deg.roll, 3) << " | " << fixed(m.euler_rms_deg.pitch, 3) << " | "
        << fixed(m.euler_rms_deg.yaw, 3) << " | " << fixed(m.total_rmse_deg, 3) << " | " << fixed(m.heading_rmse_deg, 3)
        << " | " << fixed(m.inclination_rmse_deg, 3) << " |\n";
@@ -280,7 +284,7 @@ std::string format_eval_markdown(const std::vector<EvalRow>& rows) {
       double s[6] = {0, 0, 0, 0, 0, 0};
       int n = 0, failed = 0;
       for (const auto& r : rows) {
-        if (r.filter != f) continue;
+        if (r.filter != f || (!r.scored && !r.metrics.failed())) continue;  // no_truth: no numbers to average
         const auto& m = r.metrics;
         const double v[6] = {m.euler_rms_deg.roll, m.euler_rms_deg.pitch, m.euler_rms_deg.yaw,
                              m.total_rmse_deg,     m.heading_rmse_deg,    m.inclination_rmse_deg};
@@ -290,7 +294,8 @@ std::string format_eval_markdown(const std::vector<EvalRow>& rows) {
       }
       os << "| mean | " << f << " | " << n;
       // A mean over a failed run is no mean: it would hide the failure (or be NaN).
-      if (failed > 0) os << " | failed (" << failed << " of " << n << " trials) | – | – | – | – | –";
+      if (n == 0) os << " | no trial with ground truth | – | – | – | – | –";
+      else if (failed > 0) os << " | failed (" << failed << " of " << n << " trials) | – | – | – | – | –";
       else
         for (int k = 0; k < 6; ++k) os << " | " << fixed(s[k] / n, 3);
       os << " |\n";
@@ -305,15 +310,19 @@ std::string format_eval_csv(const std::vector<EvalRow>& rows) {
         "pitch_var_deg2,yaw_var_deg2,total_rmse_deg,heading_rmse_deg,inclination_rmse_deg\n";
   for (const auto& r : rows) {
     const auto& m = r.metrics;
-    os << r.trial << "," << r.filter << "," << metrics_status(m) << "," << m.samples << "," << m.failed_samples;
-    // A failed run's metric cells are empty, as in the sweep's filter_failed rows.
+    os << r.trial << "," << r.filter << "," << eval_row_status(r) << "," << m.samples << "," << m.failed_samples;
+    // A failed or unscored run's metric cells are empty, as in the sweep's filter_failed rows.
     for (double v :
          {m.euler_rms_deg.roll, m.euler_rms_deg.pitch, m.euler_rms_deg.yaw, m.euler_var_deg2.roll,
           m.euler_var_deg2.pitch, m.euler_var_deg2.yaw, m.total_rmse_deg, m.heading_rmse_deg, m.inclination_rmse_deg})
-      os << "," << (m.failed() ? std::string() : format_exact(v));
+      os << "," << (m.failed() || !r.scored ? std::string() : format_exact(v));
     os << "\n";
   }
   return os.str();
+}
+
+std::string eval_row_status(const EvalRow& row) {
+  return !row.scored && !row.metrics.failed() ? "no_truth" : metrics_status(row.metrics);
 }
 
 nlohmann::ordered_json metrics_json(const ErrorMetrics& m) {
@@ -337,6 +346,7 @@ std::string format_eval_json(const std::vector<EvalRow>& rows) {
     Json row{{"trial", r.trial}, {"filter", r.filter}};
     const Json metrics = metrics_json(r.metrics);
     for (const auto& [key, value] : metrics.items()) row[key] = value;
+    row["status"] = eval_row_status(r);  // no_truth is the row's, not the metrics'.
     results.push_back(std::move(row));
   }
   return json_text(Json{{"results", std::move(results)}});

@@ -111,12 +111,21 @@ struct EvalRow {
   std::string trial;
   std::string filter;
   ErrorMetrics metrics;
+  /// False for a run of a trial without ground truth (EvalResult::scored): its metrics are
+  /// NaN, its status no_truth unless the filter failed.
+  bool scored = true;
 };
+
+/// The row's status field: metrics_status (ok, filter_failed), or "no_truth" for an
+/// unscored run whose filter did not fail.
+std::string eval_row_status(const EvalRow& row);
 
 /// The eval tables. A failed run (ErrorMetrics::failed, metrics.hpp) is a marked row, not an
 /// error: status filter_failed (as the sweep's results) with its failed_samples, empty CSV
 /// cells and JSON nulls for its metrics, failure_text() in Markdown, never a number; a
-/// Markdown mean over trials that includes one says "failed (k of n trials)".
+/// Markdown mean over trials that includes one says "failed (k of n trials)". An unscored
+/// run (no ground truth) is the same with status no_truth, "no ground truth" in Markdown,
+/// and left out of the means.
 std::string format_eval_markdown(const std::vector<EvalRow>& rows);
 std::string format_eval_csv(const std::vector<EvalRow>& rows);
 /// {"results":[...]}: per row the trial, the filter and metrics_json's members.

@@ -12,6 +12,13 @@
 // caller reports it in that run's row (status filter_failed) and goes on with the others.
 // What is wrong with the job itself, not the filter (no ground truth, arrays of different
 // lengths, no sample marked for evaluation) throws afckf::Error: it is the caller's input.
+//
+// A recording without ground truth (a flight log, a phone's CSV) can still be run for its
+// estimates: EvalJob::require_truth false makes evaluate() run the filter the same way and
+// return EvalResult::scored false, metrics all NaN (nothing to score against) but for
+// samples (the evaluated ones) and failed_samples (their estimates usable_estimate refuses,
+// which fail the run as for a scored one). `afckf eval --estimates` writes such a run's
+// estimates and marks its row no_truth.
 
 #include <string>
 #include <vector>
@@ -38,6 +45,9 @@ struct EvalJob {
   /// When set, filled with the estimator's diagnostics per sample (runner.hpp); the
   /// estimates are the same as without it.
   DiagnosticTrace* trace = nullptr;
+  /// A trial without ground truth throws (true, the default) or is run unscored (false; see
+  /// the top of this header).
+  bool require_truth = true;
 };
 
 struct EvalResult {
@@ -46,6 +56,9 @@ struct EvalResult {
   ErrorMetrics metrics;
   /// One per sample when EvalJob::keep_estimates (empty when the filter refused the trial).
   std::vector<Quat> estimates;
+  /// False when the trial had no ground truth (EvalJob::require_truth false): the metrics
+  /// are NaN but for samples and failed_samples.
+  bool scored = true;
 
   bool failed() const { return metrics.failed(); }
   /// Empty when the run was scored; else why not: the filter's refusal ("<filter>: ...") or
