@@ -157,7 +157,7 @@ TEST_CASE("group cv: trial_groups applies its rules in order", "[group_cv]") {
 }
 
 TEST_CASE("group cv: the 22 BROAD trials at hand form 8 classes", "[group_cv][broad]") {
-  if (!test::require_shared_file("data/broad/trials.json")) return;
+  if (!test::require_broad_file("trials.json")) return;
   const std::filesystem::path dir = test::shared_data_dir();
   const std::vector<std::string> stems = {"02_undisturbed_slow_rotation_B",
                                           "03_undisturbed_slow_rotation_C",

@@ -21,9 +21,17 @@ inline std::filesystem::path shared_dir() {
   return std::filesystem::path(AFCKF_SOURCE_DIR).parent_path() / "shared";
 }
 
+/// Where the BROAD folder should be: $AFCKF_BROAD_DIR (the setting the command line's
+/// `broad` trial spec and `afckf broad --dir` default read) when set, else
+/// shared_dir()/data/broad.
+inline std::filesystem::path broad_data_location() {
+  if (const char* env = std::getenv("AFCKF_BROAD_DIR"); env != nullptr && *env != '\0') return env;
+  return shared_dir() / "data" / "broad";
+}
+
 /// The BROAD folder, or an empty path when it is absent (see require_broad_data).
 inline std::filesystem::path shared_data_dir() {
-  const auto p = shared_dir() / "data" / "broad";
+  const auto p = broad_data_location();
   return std::filesystem::is_directory(p) ? p : std::filesystem::path();
 }
 
@@ -56,7 +64,7 @@ inline void skip_for_missing_data(const std::string& why) {
 ///  - otherwise (the binary run directly) it warns.
 /// In the last two cases it returns false and the caller leaves out what needs the data.
 inline bool require_broad_data(std::initializer_list<const char*> stems = {}) {
-  const auto dir = shared_dir() / "data" / "broad";
+  const auto dir = broad_data_location();
   std::string missing;
   if (!std::filesystem::is_directory(dir)) {
     missing = dir.string();
@@ -66,7 +74,17 @@ inline bool require_broad_data(std::initializer_list<const char*> stems = {}) {
         missing += (missing.empty() ? "" : ", ") + (dir / (std::string(stem) + ".hdf5")).string();
   }
   if (missing.empty()) return true;
-  skip_for_missing_data("BROAD data absent (" + missing + "; set AFCKF_SHARED_DIR to the folder holding data/broad)");
+  skip_for_missing_data(
+      "BROAD data absent (" + missing +
+      "; set AFCKF_BROAD_DIR to the BROAD folder or AFCKF_SHARED_DIR to the folder holding data/broad)");
+  return false;
+}
+
+/// As require_broad_data, for a file of the BROAD folder other than a trial (e.g. "trials.json").
+inline bool require_broad_file(const std::filesystem::path& relative) {
+  const auto path = broad_data_location() / relative;
+  if (std::filesystem::is_regular_file(path)) return true;
+  skip_for_missing_data(path.string() + " absent (set AFCKF_BROAD_DIR to the BROAD folder holding it)");
   return false;
 }
 

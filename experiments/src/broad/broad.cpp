@@ -21,7 +21,7 @@ namespace fs = std::filesystem;
 namespace afckf::cli::broad {
 
 std::string Settings::validate() const {
-  if (dir.empty()) return "--dir is required (a folder of BROAD .hdf5 trials)";
+  if (dir.empty()) return "--dir is required (a folder of BROAD .hdf5 trials), or set AFCKF_BROAD_DIR to one";
   if (!fs::is_directory(dir)) return "--dir " + dir + ": not a directory";
   return {};
 }

@@ -12,6 +12,7 @@
 #include "afckf/io/trial.hpp"
 #include "broad/broad.hpp"
 #include "common/commands.hpp"
+#include "common/trial_source.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
@@ -76,8 +77,11 @@ int cmd_broad(int argc, char** argv) {
   po::options_description opts(
       "afckf broad: run filters on every BROAD trial of a folder; per-trial and per-group RMSE tables and a bar chart");
   broad::Settings s;
-  opts.add_options()("help,h", "show this help")("dir", po::value(&s.dir),
-                                                 "folder of BROAD .hdf5 trials (and trials.json)")(
+  // The one setting of where BROAD lives (trial_source.hpp): also what the specs `broad` and
+  // `broad:GROUP` of eval, tune and identify read.
+  s.dir = broad_dir_setting();
+  opts.add_options()("help,h", "show this help")(
+      "dir", po::value(&s.dir), "folder of BROAD .hdf5 trials (and trials.json); default: $AFCKF_BROAD_DIR")(
       "trials", po::value(&s.only)->multitoken(), "only these trials (file stems), NAME[,NAME...]");
   s.filter_options.add_to(opts, "The same files apply to every trial (BROAD's trials share one IMU).");
   opts.add_options()("init", po::value(&s.init)->default_value("first"), kInitHelp)(

@@ -205,7 +205,7 @@ int cmd_identify(int argc, char** argv) {
   bool verbose = false;
   opts.add_options()("help,h", "show this help")(
       "data", po::value(&data)->multitoken(),
-      "trial files (.csv, .hdf5) or sim:SCENARIO:SEEDS[:DURATION_S] specs, pooled (one sensor)")(
+      (std::string("trial specs, pooled (one sensor): ") + kTrialSpecHelp).c_str())(
       "what", po::value(&what)->default_value("all"),
       "problems: all or a list of noise,gyro,acc,centrifugal,lever-arm,mag (named problems that lack their data "
       "are an error; with 'all' they are skipped with a note)")("out", po::value(&out),
