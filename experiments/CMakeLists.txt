@@ -36,7 +36,9 @@ target_include_directories(afckf_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(afckf_experiments
   PUBLIC afckf_core afckf_output afckf_io afckf_filters Boost::program_options Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE afckf_options)
-target_compile_definitions(afckf_experiments PRIVATE AFCKF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# AFCKF_VERSION: the release, in what the commands write (the HDF5 traces' afckf_version).
+target_compile_definitions(afckf_experiments PRIVATE AFCKF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  AFCKF_VERSION="${PROJECT_VERSION}")
 # afckf tune; sim: trial specs simulate in memory (the tools need every part, the simulator
 # included, so there is no build without it to switch to).
 target_link_libraries(afckf_experiments PUBLIC afckf_tuning afckf_sim)

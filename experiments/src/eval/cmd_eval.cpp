@@ -10,8 +10,10 @@
 #include "afckf/core/evaluation.hpp"
 #include "afckf/core/io.hpp"
 #include "afckf/core/output.hpp"
+#include "afckf/core/progress.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "afckf/filters/builtin.hpp"
+#include "afckf/io/trace.hpp"
 #include "common/cli_common.hpp"
 #include "common/commands.hpp"
 #include "common/plot.hpp"
@@ -40,12 +42,18 @@ Trial builtin_demo_trial() {
   return make_synthetic_trial(o);
 }
 
-/// Writes DIR/<trial>.<filter>.trace.csv of a run evaluated with a trace (and, with `plot`,
-/// renders it; the chart's script names the trace by its file name, so DIR may be a staging
-/// folder).
+/// Writes DIR/<trial>.<filter>.trace.csv (or .trace.h5, `format` hdf5: afckf/io/trace.hpp)
+/// of a run evaluated with a trace (and, with `plot`, renders the CSV one; the chart's script
+/// names the trace by its file name, so DIR may be a staging folder).
 void write_trace(const Trial& trial, const std::string& filter, const EvalResult& run, const DiagnosticTrace& trace,
-                 const std::string& trace_dir, bool plot) {
-  const std::string path = (std::filesystem::path(trace_dir) / (trial.name + "." + filter + ".trace.csv")).string();
+                 const std::string& trace_dir, const std::string& format, bool plot) {
+  const std::filesystem::path base = std::filesystem::path(trace_dir) / (trial.name + "." + filter + ".trace");
+  if (format == "hdf5") {
+    write_file_atomic(base.string() + ".h5",
+                      format_trace_hdf5(trial, run.estimates, trace, {filter, trial.name, AFCKF_VERSION}));
+    return;
+  }
+  const std::string path = base.string() + ".csv";
   write_file_atomic(path, format_trace_csv(trial, run.estimates, trace));
   if (plot) render_strip_chart(trace_strip_chart(path, {}), path.substr(0, path.size() - 4));
 }
@@ -100,6 +108,7 @@ void require_distinct_names(const std::vector<Trial>& trials) {
 struct EvalArgs {
   std::vector<std::string> data;  ///< --data specs; none: the built-in synthetic trial
   std::string init = "first", format = "md", out, estimates, trace_dir;
+  std::string trace_format = "csv";  ///< --trace-format: csv or hdf5
   bool plot = false, show_params = false;
   /// --filter, --params, --params-dir, --set, --calibration.
   FilterOptions filter_options;
@@ -111,8 +120,7 @@ po::options_description describe_options(EvalArgs& a) {
       "afckf eval: run filters on trials and print error metrics (paper Euler RMS/variance and BROAD RMSE)");
   opts.add_options()("help,h", "show this help")(
       "data", po::value(&a.data)->multitoken(),
-      "trial files (.csv project format, .hdf5 BROAD) or sim:SCENARIO:SEEDS[:DURATION_S] specs; without it a built-in "
-      "synthetic trial is used");
+      (std::string("trial specs: ") + kTrialSpecHelp + "; without it a built-in synthetic trial is used").c_str());
   a.filter_options.add_to(opts, "The same files apply to every trial.");
   opts.add_options()("init", po::value(&a.init)->default_value("first"), kInitHelp)(
       "format", po::value(&a.format)->default_value("md"), "output format: md, csv or json")(
@@ -121,6 +129,9 @@ po::options_description describe_options(EvalArgs& a) {
       "trace", po::value(&a.trace_dir),
       "write DIR/<trial>.<filter>.trace.csv per trial and filter: the estimates, the errors against the "
       "truth and the filter's diagnostic signals per sample ('afckf filters' lists them)")(
+      "trace-format", po::value(&a.trace_format)->default_value("csv"),
+      "csv (17 significant digits, what 'afckf plot' reads) or hdf5: DIR/<trial>.<filter>.trace.h5, one float32 "
+      "dataset per column named as the CSV's, attributes columns, filter, trial, format_version, afckf_version")(
       "plot", po::bool_switch(&a.plot), "with --trace: also render each trace with gnuplot (as 'afckf plot')")(
       "show-params", po::bool_switch(&a.show_params),
       "print on stderr every parameter of every filter on every trial with where its value came from "
@@ -129,19 +140,36 @@ po::options_description describe_options(EvalArgs& a) {
   return opts;
 }
 
-/// The trials of --data (or the built-in one), each with its ground truth. Throws
-/// afckf::InputError naming a trial without truth.
+/// Throws afckf::Error for a --trace-format that is not csv or hdf5, or hdf5 with --plot.
+void check_trace_format(const EvalArgs& a) {
+  if (a.trace_format != "csv" && a.trace_format != "hdf5")
+    throw Error("--trace-format must be csv or hdf5, got '" + a.trace_format + "'");
+  if (a.trace_format == "hdf5" && a.plot)
+    throw Error("--plot renders CSV traces: give --trace-format csv (or render later with afckf plot on a CSV trace)");
+}
+
+/// The trials of --data (or the built-in one). A trial without ground truth is run for its
+/// estimates when --estimates or --trace is given (noted on stderr; its rows say
+/// no_truth); without either it is an afckf::InputError naming it.
 std::vector<Trial> load_eval_trials(const EvalArgs& a) {
   std::vector<Trial> trials;
   if (a.data.empty()) {
     std::cerr << "afckf eval: no --data given: using the built-in synthetic trial\n";
     trials.push_back(builtin_demo_trial());
   } else {
-    trials = load_trial_specs(a.data, a.threads);  // files and sim:SCENARIO:SEEDS specs
+    trials = load_trial_specs(a.data, a.threads);  // files, folders, groups and sim:SCENARIO:SEEDS specs
   }
-  for (const auto& t : trials)
-    if (!t.has_truth()) throw InputError(t.source + ": has no ground truth (q_w..q_z), nothing to evaluate");
-  if (!a.estimates.empty() || !a.trace_dir.empty()) require_distinct_names(trials);
+  const bool writes_runs = !a.estimates.empty() || !a.trace_dir.empty();
+  for (const auto& t : trials) {
+    if (t.has_truth()) continue;
+    if (!writes_runs)
+      throw InputError(t.source +
+                       ": has no ground truth (q_w..q_z), nothing to evaluate; give --estimates DIR (or "
+                       "--trace DIR) to run the filters on it and write their estimates");
+    std::cerr << "afckf eval: note: " << t.source
+              << " has no ground truth: its estimates are written, no metrics (status no_truth)\n";
+  }
+  if (writes_runs) require_distinct_names(trials);
   return trials;
 }
 
@@ -154,6 +182,8 @@ std::vector<EvalRow> evaluate_all(const EvalArgs& a, const Registry& registry, c
                                   const EvalOutputs& outputs) {
   std::vector<EvalRow> rows(trials.size() * names.size());
   std::vector<std::string> failures(rows.size());
+  // On a terminal, "N/M trial T filter F done" in job order whatever the thread count.
+  Progress progress("afckf eval: ");
   parallel_for(rows.size(), a.threads, [&](std::size_t job) {
     const Trial& trial = trials[job / names.size()];
     const std::string& name = names[job % names.size()];
@@ -163,19 +193,24 @@ std::vector<EvalRow> evaluate_all(const EvalArgs& a, const Registry& registry, c
                                      .trial = trial,
                                      .init = mode,
                                      .keep_estimates = !a.estimates.empty(),
-                                     .trace = a.trace_dir.empty() ? nullptr : &trace});
-    rows[job] = EvalRow{trial.name, name, run.metrics};
+                                     .trace = a.trace_dir.empty() ? nullptr : &trace,
+                                     .require_truth = false});  // load_eval_trials let only those through that write
+    rows[job] = EvalRow{trial.name, name, run.metrics, run.scored};
     if (run.failed()) failures[job] = "afckf eval: " + trial.name + ": " + name + " failed: " + run.failure() + "\n";
     // A filter that refused the trial has no estimates to write; its row says why.
-    if (run.estimates.empty()) return;
-    if (!a.trace_dir.empty()) write_trace(trial, name, run, trace, outputs.trace_folder()->path(), a.plot);
-    if (!a.estimates.empty()) {
-      std::vector<double> t;
-      t.reserve(trial.size());
-      for (const auto& s : trial.samples) t.push_back(s.t);
-      write_estimates_csv(t, run.estimates, outputs.estimates_folder()->file(trial.name + "." + name + ".csv"));
+    if (!run.estimates.empty()) {
+      if (!a.trace_dir.empty())
+        write_trace(trial, name, run, trace, outputs.trace_folder()->path(), a.trace_format, a.plot);
+      if (!a.estimates.empty()) {
+        std::vector<double> t;
+        t.reserve(trial.size());
+        for (const auto& s : trial.samples) t.push_back(s.t);
+        write_estimates_csv(t, run.estimates, outputs.estimates_folder()->file(trial.name + "." + name + ".csv"));
+      }
     }
+    progress.complete(job, rows.size(), "trial " + trial.name + " filter " + name + " done");
   });
+  progress.done();
   for (const std::string& f : failures) std::cerr << f;
   return rows;
 }
@@ -192,6 +227,7 @@ int cmd_eval(int argc, char** argv, const Registry& registry) {
   if (a.format != "md" && a.format != "csv" && a.format != "json")
     throw Error("--format must be md, csv or json, got '" + a.format + "'");
   if (a.plot && a.trace_dir.empty()) throw Error("--plot needs --trace DIR");
+  check_trace_format(a);
   if (a.plot && !gnuplot_available()) throw Error("--plot: gnuplot is not installed (Debian: gnuplot-nox)");
   const InitMode mode = parse_init_mode(a.init);
   const auto names = a.filter_options.names(registry);
