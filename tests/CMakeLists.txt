@@ -34,6 +34,7 @@ add_executable(afckf_tests
   test_afckf_bias.cpp
   test_afckf_yaw.cpp
   test_cli.cpp
+  test_trial_source.cpp
   test_plot.cpp
   test_calibration.cpp
   test_identification.cpp

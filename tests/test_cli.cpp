@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include <hdf5.h>
 #include <nlohmann/json.hpp>
 
 #include "afckf/core/io.hpp"
@@ -29,6 +30,7 @@
 #include "afckf/core/synthetic.hpp"
 #include "afckf/core/text.hpp"
 #include "afckf/filters/builtin.hpp"
+#include "afckf/io/trace.hpp"
 #include "test_support.hpp"
 
 using namespace afckf;
@@ -944,4 +946,227 @@ TEST_CASE("cli: simulate --scenario handheld writes a 286 Hz recording that eval
   CHECK(a.at("broad_rmse_deg") == b.at("broad_rmse_deg"));
   CHECK(a.at("broad_rmse_deg").at("total").get<double>() > 0.0);
   std::filesystem::remove_all(dir);
+}
+
+namespace {
+/// The lines of a text file.
+std::vector<std::string> text_lines(const std::filesystem::path& p) {
+  std::istringstream in(test::file_text(p));
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+}  // namespace
+
+TEST_CASE(
+    "cli: eval of a recording without truth writes the estimates, rows say no_truth; without --estimates it is "
+    "an error",
+    "[cli][no_truth]") {
+  const auto dir = test::scratch_dir("cli_no_truth");
+  namespace fs = std::filesystem;
+  SyntheticOptions o;
+  o.name = "rec";
+  o.duration_s = 3;
+  o.body_rate_rad_s = [](double t) { return Vec3(0.2, 0.1 * t, 0.3); };
+  Trial with_truth = make_synthetic_trial(o);
+  Trial without = with_truth;
+  without.truth.clear();
+  fs::create_directories(dir / "a");
+  fs::create_directories(dir / "b");
+  write_csv_trial(with_truth, (dir / "a" / "rec.csv").string());
+  write_csv_trial(without, (dir / "b" / "rec.csv").string());
+  REQUIRE_FALSE(read_csv_trial((dir / "b" / "rec.csv").string()).has_truth());  // the reader sees no truth columns
+
+  const std::string b = (dir / "b" / "rec.csv").string();
+  const Run refused = cli("eval --data " + b + " --filter madgwick");
+  CHECK(refused.code == 1);
+  CHECK_THAT(refused.out, Catch::Contains("has no ground truth") && Catch::Contains("give --estimates DIR"));
+
+  const Run r =
+      cli("eval --data " + b + " --filter madgwick,afckf --estimates " + (dir / "est_b").string() + " --trace " +
+          (dir / "trace_b").string() + " --format csv --out " + (dir / "b.csv").string() + " --threads 2");
+  INFO(r.out);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.out, Catch::Contains("has no ground truth: its estimates are written, no metrics (status no_truth)"));
+  const auto rows = text_lines(dir / "b.csv");
+  REQUIRE(rows.size() == 3);
+  // Every sample is evaluated (no eval column): 3 s at 200 Hz, both ends; the 9 metric cells are empty.
+  CHECK(rows[1] == "rec,madgwick,no_truth,601,0,,,,,,,,,");
+  CHECK(rows[2] == "rec,afckf,no_truth,601,0,,,,,,,,,");
+  // The estimates are those of the same recording with its truth: truth only scores.
+  const Run scored = cli("eval --data " + (dir / "a" / "rec.csv").string() + " --filter madgwick,afckf --estimates " +
+                         (dir / "est_a").string() + " --threads 1");
+  REQUIRE(scored.code == 0);
+  for (const char* f : {"rec.madgwick.csv", "rec.afckf.csv"}) {
+    const std::string est = test::file_text(dir / "est_b" / f);
+    CHECK(est.size() > 600 * 8);
+    CHECK(est == test::file_text(dir / "est_a" / f));
+  }
+  // The trace has no error columns (they need truth), the estimates and signals only.
+  const auto trace = text_lines(dir / "trace_b" / "rec.afckf.trace.csv");
+  REQUIRE(trace.size() == 602);
+  CHECK(trace[0].rfind("t,eval,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg,", 0) == 0);
+  CHECK(trace[0].find("err_") == std::string::npos);
+
+  const Run json = cli("eval --data " + b + " --filter madgwick --estimates " + (dir / "est_j").string() +
+                       " --format json --out " + (dir / "b.json").string());
+  REQUIRE(json.code == 0);
+  const auto row = nlohmann::json::parse(test::file_text(dir / "b.json")).at("results").at(0);
+  CHECK(row.at("status") == "no_truth");
+  CHECK(row.at("samples") == 601);
+  CHECK(row.at("broad_rmse_deg").at("total").is_null());
+  CHECK(row.at("euler_rms_deg").at("yaw").is_null());
+  // Markdown: the row says it, and the mean over trials leaves it out (a scored trial beside it).
+  const Run md = cli("eval --data " + b + " " + (dir / "a" / "rec.csv").string() + " --filter madgwick --estimates " +
+                     (dir / "est_m").string());
+  // Two trials named rec: the estimates would overwrite each other, which eval refuses.
+  CHECK(md.code == 1);
+  fs::copy_file(dir / "a" / "rec.csv", dir / "scored.csv");
+  const Run md2 = cli("eval --data " + b + " " + (dir / "scored.csv").string() + " --filter madgwick --estimates " +
+                      (dir / "est_m").string() + " --out " + (dir / "b.md").string());
+  REQUIRE(md2.code == 0);
+  const std::string table = test::file_text(dir / "b.md");
+  CHECK_THAT(table, Catch::Contains("| rec | madgwick | 601 | no ground truth: not scored |"));
+  CHECK_THAT(table, Catch::Contains("| mean | madgwick | 1 |"));
+  fs::remove_all(dir);
+}
+
+namespace {
+/// A string attribute of the root group of an open HDF5 file, "" when absent.
+std::string h5_string_attribute(hid_t file, const char* name) {
+  if (H5Aexists(file, name) <= 0) return {};
+  const hid_t attr = H5Aopen(file, name, H5P_DEFAULT);
+  const hid_t type = H5Aget_type(attr);
+  std::string value(H5Tget_size(type), '\0');
+  H5Aread(attr, type, value.data());
+  H5Tclose(type);
+  H5Aclose(attr);
+  return value.substr(0, value.find('\0'));
+}
+}  // namespace
+
+TEST_CASE(
+    "cli: eval --trace-format hdf5 writes the CSV trace's columns as float32, the same bytes for any thread count",
+    "[cli][trace_hdf5]") {
+  const auto dir = test::scratch_dir("cli_trace_hdf5");
+  namespace fs = std::filesystem;
+  SyntheticOptions o;
+  o.name = "tr";
+  o.duration_s = 4;
+  o.body_rate_rad_s = [](double t) { return Vec3(0.4 * std::sin(t), 0.2, 0.5 * std::cos(0.5 * t)); };
+  const std::string path = (dir / "tr.csv").string();
+  write_csv_trial(make_synthetic_trial(o), path);
+  const std::string run = "eval --data " + path + " --filter afckf,madgwick --trace ";
+  REQUIRE(cli(run + (dir / "csv").string() + " --threads 1").code == 0);
+  const Run h1 = cli(run + (dir / "h1").string() + " --trace-format hdf5 --threads 1");
+  INFO(h1.out);
+  REQUIRE(h1.code == 0);
+  REQUIRE(cli(run + (dir / "h2").string() + " --trace-format hdf5 --threads 2").code == 0);
+  for (const char* f : {"tr.afckf.trace.h5", "tr.madgwick.trace.h5"}) {
+    CHECK(fs::exists(dir / "h1" / f));
+    // No time stamps in the file: the same run gives the same bytes.
+    CHECK(test::file_text(dir / "h1" / f) == test::file_text(dir / "h2" / f));
+  }
+
+  // The reference: the CSV trace of the same run, each value rounded to float32.
+  const auto csv = text_lines(dir / "csv" / "tr.afckf.trace.csv");
+  REQUIRE(csv.size() == 802);  // 4 s at 200 Hz, both ends, and the header
+  std::vector<std::string> names;
+  {
+    std::istringstream header(csv[0]);
+    for (std::string n; std::getline(header, n, ',');) names.push_back(n);
+  }
+  REQUIRE(names.size() > 15);  // t .. yaw_deg, six err_ columns, the AFCKF's signals
+  std::vector<std::vector<double>> expected(names.size());
+  for (std::size_t i = 1; i < csv.size(); ++i) {
+    std::istringstream cells(csv[i]);
+    std::size_t c = 0;
+    for (std::string cell; std::getline(cells, cell, ','); ++c)
+      expected.at(c).push_back(std::strtod(cell.c_str(), nullptr));
+    REQUIRE(c == names.size());
+  }
+
+  const std::string h5 = (dir / "h1" / "tr.afckf.trace.h5").string();
+  const hid_t file = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(file >= 0);
+  CHECK(h5_string_attribute(file, "filter") == "afckf");
+  CHECK(h5_string_attribute(file, "trial") == "tr");
+  CHECK(h5_string_attribute(file, "format") == "afckf-trace");
+  CHECK_FALSE(h5_string_attribute(file, "afckf_version").empty());
+  int version = 0;
+  const hid_t va = H5Aopen(file, "format_version", H5P_DEFAULT);
+  H5Aread(va, H5T_NATIVE_INT, &version);
+  H5Aclose(va);
+  CHECK(version == 1);
+  {
+    // The columns attribute: the CSV's header, in its order.
+    const hid_t attr = H5Aopen(file, "columns", H5P_DEFAULT);
+    const hid_t type = H5Aget_type(attr), space = H5Aget_space(attr);
+    const std::size_t width = H5Tget_size(type);
+    const auto count = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space));
+    std::string packed(width * count, '\0');
+    H5Aread(attr, type, packed.data());
+    std::vector<std::string> listed;
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::string cell = packed.substr(i * width, width);
+      listed.push_back(cell.substr(0, cell.find('\0')));
+    }
+    CHECK(listed == names);
+    H5Sclose(space);
+    H5Tclose(type);
+    H5Aclose(attr);
+  }
+  std::size_t mismatches = 0;
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    const hid_t ds = H5Dopen2(file, names[c].c_str(), H5P_DEFAULT);
+    REQUIRE(ds >= 0);
+    const hid_t type = H5Dget_type(ds);
+    CHECK(H5Tget_class(type) == H5T_FLOAT);
+    CHECK(H5Tget_size(type) == 4);
+    std::vector<float> values(expected[c].size() + 1, -1.0f);
+    const hid_t space = H5Dget_space(ds);
+    CHECK(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)) == expected[c].size());
+    H5Dread(ds, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+    for (std::size_t i = 0; i < expected[c].size(); ++i) {
+      const float want = static_cast<float>(expected[c][i]);
+      // Bitwise: NaN as NaN, else the same float (the CSV's 17 digits give back the double).
+      const bool same = std::isnan(want) ? std::isnan(values[i]) : values[i] == want;
+      mismatches += same ? 0 : 1;
+    }
+    H5Sclose(space);
+    H5Tclose(type);
+    H5Dclose(ds);
+  }
+  CHECK(mismatches == 0);
+  H5Fclose(file);
+
+  // At most half the CSV: 4 bytes a value (before compression) against the CSV's 10 to 25
+  // characters; at least one byte a value (shuffle + deflate do not get noisy signals below).
+  const auto h5_bytes = fs::file_size(h5), csv_bytes = fs::file_size(dir / "csv" / "tr.afckf.trace.csv");
+  CHECK(h5_bytes < csv_bytes / 2);
+  CHECK(h5_bytes > 800 * names.size());
+
+  // afckf plot's check (afckf/io/trace.hpp): an HDF5 trace is named, whatever its extension.
+  CHECK_THROWS_WITH(require_csv_trace(h5),
+                    Catch::Contains("afckf plot reads CSV traces; write them with --trace-format csv"));
+  fs::copy_file(h5, dir / "renamed.csv");
+  CHECK_THROWS_AS(require_csv_trace((dir / "renamed.csv").string()), InputError);
+  CHECK_NOTHROW(require_csv_trace((dir / "csv" / "tr.afckf.trace.csv").string()));
+
+  CHECK_THAT(cli(run + (dir / "x").string() + " --trace-format xml").out,
+             Catch::Contains("--trace-format must be csv or hdf5, got 'xml'"));
+  CHECK_THAT(cli(run + (dir / "x").string() + " --trace-format hdf5 --plot").out,
+             Catch::Contains("--plot renders CSV traces"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: afckf broad takes its --dir from AFCKF_BROAD_DIR", "[cli][broad_dir]") {
+  const std::string bin = AFCKF_CLI_PATH;
+  CHECK_THAT(test::run_shell("env -u AFCKF_BROAD_DIR " + bin + " broad").out,
+             Catch::Contains("--dir is required") && Catch::Contains("AFCKF_BROAD_DIR"));
+  const Run r = test::run_shell("AFCKF_BROAD_DIR=/nonexistent/afckf-broad " + bin + " broad");
+  CHECK(r.code == 1);
+  CHECK_THAT(r.out, Catch::Contains("--dir /nonexistent/afckf-broad: not a directory"));
+  CHECK_THAT(cli("broad --help").out, Catch::Contains("default: $AFCKF_BROAD_DIR"));
+  CHECK_THAT(cli("eval --help").out, Catch::Contains("group:GROUP:DIR"));
 }
