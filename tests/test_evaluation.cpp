@@ -180,3 +180,40 @@ TEST_CASE("score_estimates: compute_metrics over arrays, the truth read only whe
   REQUIRE_THROWS_WITH(score_estimates(estimates, trial.truth, std::vector<std::uint8_t>(5, 1)),
                       Contains("evaluation flags"));
 }
+
+TEST_CASE("evaluate: require_truth false runs a trial without truth unscored, with the estimates of the scored run",
+          "[evaluation]") {
+  const FilterInfo& info = builtin_registry().get("madgwick");
+  const Trial scored_trial = demo_trial();
+  Trial no_truth = scored_trial;
+  no_truth.truth.clear();
+  const EvalResult scored = evaluate({.filter = info,
+                                      .params = info.defaults(),
+                                      .trial = scored_trial,
+                                      .keep_estimates = true,
+                                      .require_truth = false});
+  const EvalResult unscored = evaluate(
+      {.filter = info, .params = info.defaults(), .trial = no_truth, .keep_estimates = true, .require_truth = false});
+  // With truth, require_truth changes nothing: a score as before.
+  REQUIRE(scored.scored);
+  REQUIRE(scored.metrics.total_rmse_deg > 0.0);
+  REQUIRE_FALSE(unscored.scored);
+  REQUIRE_FALSE(unscored.failed());
+  // The truth only scores: the filter's estimates are bitwise the same.
+  REQUIRE(unscored.estimates.size() == scored_trial.size());
+  for (std::size_t i = 0; i < scored_trial.size(); ++i)
+    REQUIRE(std::memcmp(&unscored.estimates[i], &scored.estimates[i], sizeof(Quat)) == 0);
+  // The evaluated samples are counted (100..600, as in the failing case above); no metric.
+  REQUIRE(unscored.metrics.samples == 501);
+  REQUIRE(unscored.metrics.failed_samples == 0);
+  REQUIRE(std::isnan(unscored.metrics.total_rmse_deg));
+  REQUIRE(std::isnan(unscored.metrics.euler_rms_deg.yaw));
+
+  // Broken estimates still fail an unscored run, counted as a scored run counts them.
+  const FilterInfo fails = test::failing_filter_info("fails", 2.0, 250);
+  const EvalResult failed =
+      evaluate({.filter = fails, .params = fails.defaults(), .trial = no_truth, .require_truth = false});
+  REQUIRE(failed.failed());
+  REQUIRE(failed.metrics.failed_samples == 351);
+  REQUIRE(failed.failure() == "run failed (351 of 501 estimates non-finite or not unit)");
+}
