@@ -1061,6 +1061,9 @@ TEST_CASE(
   const Run h1 = cli(run + (dir / "h1").string() + " --trace-format hdf5 --threads 1");
   INFO(h1.out);
   REQUIRE(h1.code == 0);
+  // HDF5's object time stamps count whole seconds: the second run starts in another one, so
+  // equal bytes mean the file holds none.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
   REQUIRE(cli(run + (dir / "h2").string() + " --trace-format hdf5 --threads 2").code == 0);
   for (const char* f : {"tr.afckf.trace.h5", "tr.madgwick.trace.h5"}) {
     CHECK(fs::exists(dir / "h1" / f));
