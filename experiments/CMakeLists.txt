@@ -13,6 +13,8 @@ add_library(afckf_experiments STATIC
   src/common/trial_groups.cpp
   src/common/report.cpp
   src/common/plot.cpp
+  src/common/figure_style.cpp
+  src/common/trace_chart.cpp
   src/common/run_info.cpp
   # one folder per command (sweep/ holds merge, which joins a sweep's shards)
   src/filters/cmd_filters.cpp

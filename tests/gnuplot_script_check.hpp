@@ -35,7 +35,10 @@ inline bool known_word(std::string_view w) {
       "view",         "map",      "surface",    "contour",  "base",    "cntrparam", "linear",    "levels",  "discrete",
       "table",        "logscale", "cb",         "palette",  "defined", "textbox",   "multiplot", "layout",  "label",
       "at",           "graph",    "front",      "boxed",    "image",   "points",    "pt",        "ps",      "every",
-      "lmargin",      "rmargin"};
+      "lmargin",      "rmargin",  "tmargin",    "bmargin",  "dt",      "object",    "rect",      "from",    "to",
+      "first",        "behind",   "fc",         "fs",       "noborder", "mytics",   "autoscale", "xfix",    "steps",
+      "column",       "yerrorbars", "colorbox", "user",     "origin",  "screen",    "margins",   "spacing", "left",
+      "format",       "x",        "y",          "noytics",  "autofreq", "NaN",  "center"};
   return std::find(std::begin(kWords), std::end(kWords), w) != std::end(kWords);
 }
 

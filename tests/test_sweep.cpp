@@ -240,8 +240,14 @@ TEST_CASE("cli sweep: four shards merged give byte for byte the report of the un
     CHECK(a == test::file_text(dir / "merged" / f));
   }
   if (full.out.find("gnuplot is not installed") == std::string::npos) {
-    CHECK(test::file_text(dir / "full" / "figures" / "maps.png") ==
-          test::file_text(dir / "merged" / "figures" / "maps.png"));
+    // The same figure but for its title, which names the study by its folder (full, merged).
+    std::string merged_script = test::file_text(dir / "merged" / "figures" / "maps.gp");
+    for (std::size_t at; (at = merged_script.find("Study merged")) != std::string::npos;)
+      merged_script.replace(at, 12, "Study full");
+    CHECK(test::file_text(dir / "full" / "figures" / "maps.gp") == merged_script);
+    for (const fs::directory_entry& e : fs::directory_iterator(dir / "full" / "figures"))
+      if (e.path().extension() == ".dat")
+        CHECK(test::file_text(e.path()) == test::file_text(dir / "merged" / "figures" / e.path().filename()));
     CHECK(test::file_text(dir / "full" / "figures" / "maps.gp").find("contour") != std::string::npos);
   }
   // The thread count changes nothing either.

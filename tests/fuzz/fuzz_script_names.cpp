@@ -46,15 +46,42 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   afckf::fuzz::run_refusing_documented([&] {
     for (const std::string& csv : {beside, elsewhere}) {
-      check(line_plot_script({t[2], t[3], t[4], csv, {t[5], t[6]}, 0.0, 1.0}, base), "line_plot_script");
-      check(bar_plot_script({t[2], t[4], csv, {t[5], t[6], t[7]}}, base), "bar_plot_script");
+      LinePlot line;
+      line.title = t[2];
+      line.x_label = t[3];
+      line.y_label = t[4];
+      line.data_csv = csv;
+      line.series = {t[5], t[6]};
+      line.y_max = 1.0;
+      line.off_scale = {t[6], t[7]};
+      line.hidden = {t[5]};
+      line.shaded = {{0.0, 1.0}};
+      check(line_plot_script(line, base), "line_plot_script");
+      BarPlot bar;
+      bar.title = t[2];
+      bar.y_label = t[4];
+      bar.x_label = t[3];
+      bar.note = t[7];
+      bar.data_csv = csv;
+      bar.series = {t[5], t[6], t[7]};
+      check(bar_plot_script(bar, base), "bar_plot_script");
       StripChart strip;
       strip.title = t[2];
       strip.data_csv = csv;
       strip.header = {"t", t[5], t[6]};
       strip.panels = {{t[5]}, {t[5], t[6]}};
+      strip.flags = {t[6]};
+      strip.evaluated = {{0.0, 1.0}};
       strip.svg = true;
       check(strip_chart_script(strip, base), "strip_chart_script");
+      CompareChart compare;
+      compare.title = t[2];
+      compare.filters = {t[5], t[6]};
+      compare.data_csvs = {csv, beside};
+      compare.columns = {t[7]};
+      compare.column_numbers = {{2}, {3}};
+      compare.ranges = {YRange{0.0, 1.0, {t[6]}, {t[7]}}};
+      check(compare_chart_script(compare, base), "compare_chart_script");
     }
     HeatMapFigure maps;
     maps.title = t[2];

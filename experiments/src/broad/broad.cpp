@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <limits>
 #include <ostream>
 #include <sstream>
 
@@ -13,6 +14,7 @@
 #include "afckf/core/output.hpp"
 #include "afckf/core/text.hpp"
 #include "afckf/io/trial.hpp"
+#include "common/figure_style.hpp"
 #include "common/plot.hpp"
 #include "common/run_info.hpp"
 #include "common/trial_groups.hpp"
@@ -198,26 +200,71 @@ std::string write_class_tables(const std::string& out, const Results& results, c
   return section + "`classes.json` holds each class's trials and means, the means and the worst class.\n\n";
 }
 
-std::string write_group_chart(const std::string& out, const NumberTable& per_group,
-                              const std::vector<std::string>& names, std::ostream& log) {
+namespace {
+
+/// The filters the group chart draws: at most kChartFilters, the emphasised ones first (in
+/// the order given), so that each group's points stay apart.
+constexpr std::size_t kChartFilters = 6;
+std::vector<std::size_t> chart_filters(const std::vector<std::string>& names) {
+  std::vector<std::size_t> out;
+  for (int pass = 0; pass < 2; ++pass)
+    for (std::size_t f = 0; f < names.size() && out.size() < kChartFilters; ++f)
+      if (emphasised_filter(names[f]) == (pass == 0)) out.push_back(f);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+/// index, group, then mean, min and max of each drawn filter's total RMSE over the group.
+std::string group_chart_csv(const Results& r, const std::vector<Group>& groups, const std::vector<std::size_t>& drawn) {
   std::ostringstream csv;
-  csv << "group";
-  for (const auto& n : names) csv << "," << n;
+  csv << "index,group";
+  for (std::size_t f : drawn) csv << "," << r.filters[f] << "," << r.filters[f] << "_min," << r.filters[f] << "_max";
   csv << "\n";
-  for (const auto& [label, v] : per_group.rows) {
-    csv << label;
-    for (double x : v) csv << "," << format_exact(x);
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    csv << g << "," << groups[g].name << " (" << groups[g].trials.size() << ")";
+    for (std::size_t f : drawn) {
+      double sum = 0.0, lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (const auto& name : groups[g].trials) {
+        const auto t = static_cast<std::size_t>(std::find(r.trials.begin(), r.trials.end(), name) - r.trials.begin());
+        const double v = r.metric(t, f, 0);
+        sum += v;
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+      csv << "," << format_exact(sum / static_cast<double>(groups[g].trials.size())) << "," << format_exact(lo) << ","
+          << format_exact(hi);
+    }
     csv << "\n";
   }
+  return csv.str();
+}
+
+}  // namespace
+
+std::string write_group_chart(const std::string& out, const Results& results, const std::vector<Group>& groups,
+                              std::ostream& log) {
+  const std::vector<std::size_t> drawn = chart_filters(results.filters);
+  std::vector<std::string> names, left_out;
+  for (std::size_t f = 0; f < results.filters.size(); ++f)
+    (std::find(drawn.begin(), drawn.end(), f) != drawn.end() ? names : left_out).push_back(results.filters[f]);
   const fs::path chart = fs::path(out) / "group_means_total";
-  write_file_atomic(chart.string() + ".csv", csv.str());
+  write_file_atomic(chart.string() + ".csv", group_chart_csv(results, groups, drawn));
+  BarPlot plot;
+  plot.title = "BROAD: total RMSE per trial group (point: mean over the group's trials; bar: min to max)";
+  plot.y_label = "total RMSE (deg, log scale)";
+  plot.data_csv = chart.string() + ".csv";
+  plot.series = names;
+  for (const Group& g : groups) plot.categories.push_back(g.name + " (" + std::to_string(g.trials.size()) + ")");
+  plot.x_label = "trial group (trials)";
+  if (!left_out.empty())
+    plot.note = "not drawn (at most " + std::to_string(kChartFilters) + " filters; see the tables): " + join(left_out, ", ");
+  const std::string left = plot.note.empty() ? "" : " " + plot.note + ".";
   try {
-    render_bar_plot({"BROAD: total RMSE per trial group", "total RMSE (deg)", chart.string() + ".csv", names},
-                    chart.string());
-    return "![group means](group_means_total.png)\n\n`group_means_total.png`, `.svg` (data: `.csv`)\n\n";
+    render_bar_plot(plot, chart.string());
+    return "![group means](group_means_total.png)\n\n`group_means_total.png`, `.svg` (data: `.csv`)." + left + "\n\n";
   } catch (const RenderError& e) {
     log << "afckf broad: warning: " << e.what() << "\n";
-    return "Bar chart not rendered: " + std::string(e.what()) + " (data: `group_means_total.csv`, script `.gp`)\n\n";
+    return "Chart not rendered: " + std::string(e.what()) + " (data: `group_means_total.csv`, script `.gp`)\n\n";
   }
 }
 

@@ -83,10 +83,12 @@ std::string write_class_tables(const std::string& out, const Results& results, c
 /// Writes BASE.md/.csv/.tex; returns the table's README section.
 std::string write_table(const std::filesystem::path& base, const NumberTable& table);
 
-/// The bar chart of the group means of the total error (group_means_total.csv/.gp/.png/.svg
-/// in `out`); returns its README section. A chart gnuplot cannot render is a warning on `log`.
-std::string write_group_chart(const std::string& out, const NumberTable& per_group,
-                              const std::vector<std::string>& names, std::ostream& log);
+/// The chart of the total error per trial group (group_means_total.csv/.gp/.png/.svg in
+/// `out`): per group and filter the mean over the group's trials with its min-max spread,
+/// on a log axis; at most six filters, the emphasised ones first (the others are named).
+/// Returns its README section. A chart gnuplot cannot render is a warning on `log`.
+std::string write_group_chart(const std::string& out, const Results& results, const std::vector<Group>& groups,
+                              std::ostream& log);
 
 /// The start of README.md: what was run, how, on which machine, and with which parameters:
 /// "default parameters", or each parameter `params` (as the filters ran) holds that is not

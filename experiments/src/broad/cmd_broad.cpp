@@ -54,7 +54,7 @@ void run(const Settings& s) {
     if (groups.empty()) continue;
     const NumberTable per_group = per_group_table(results, groups, which);
     index += write_table(fs::path(out.path()) / (std::string("groups_") + kMetricNames[which]), per_group);
-    if (which == 0) index += write_group_chart(out.path(), per_group, names, std::cerr);
+    if (which == 0) index += write_group_chart(out.path(), results, groups, std::cerr);
   }
   {
     // read_groups above has warned of any trial trials.json does not list; once is enough.

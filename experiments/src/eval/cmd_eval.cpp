@@ -50,6 +50,23 @@ void write_trace(const Trial& trial, const std::string& filter, const EvalResult
   if (plot) render_strip_chart(trace_strip_chart(path, {}), path.substr(0, path.size() - 4));
 }
 
+/// With --plot and several filters: per trial, DIR/<trial>.compare.png, the errors of every
+/// filter that left a trace, overlaid (afckf plot --compare).
+void write_comparisons(const std::vector<Trial>& trials, const std::vector<std::string>& filters,
+                       const std::string& trace_dir) {
+  for (const Trial& trial : trials) {
+    if (!trial.has_truth()) continue;  // its traces hold no errors to compare
+    std::vector<std::string> traces;
+    for (const std::string& f : filters) {
+      const auto path = std::filesystem::path(trace_dir) / (trial.name + "." + f + ".trace.csv");
+      if (std::filesystem::exists(path)) traces.push_back(path.string());  // a filter that refused left none
+    }
+    if (traces.size() < 2) continue;
+    render_compare_chart(trace_compare_chart(traces),
+                         (std::filesystem::path(trace_dir) / (trial.name + ".compare")).string());
+  }
+}
+
 /// `dir` as a comparable absolute path without a trailing separator.
 std::filesystem::path folder_key(const std::string& dir) {
   std::filesystem::path p = std::filesystem::absolute(dir).lexically_normal();
@@ -121,7 +138,8 @@ po::options_description describe_options(EvalArgs& a) {
       "trace", po::value(&a.trace_dir),
       "write DIR/<trial>.<filter>.trace.csv per trial and filter: the estimates, the errors against the "
       "truth and the filter's diagnostic signals per sample ('afckf filters' lists them)")(
-      "plot", po::bool_switch(&a.plot), "with --trace: also render each trace with gnuplot (as 'afckf plot')")(
+      "plot", po::bool_switch(&a.plot), "with --trace: also render each trace with gnuplot (as 'afckf plot') and, with several filters, "
+      "DIR/<trial>.compare.png: their errors overlaid (as 'afckf plot --compare')")(
       "show-params", po::bool_switch(&a.show_params),
       "print on stderr every parameter of every filter on every trial with where its value came from "
       "(default, sensor description, calibration, parameter file, --set)")(
@@ -207,6 +225,7 @@ int cmd_eval(int argc, char** argv, const Registry& registry) {
       for (const auto& name : names) std::cerr << describe_parameters(registry.get(name), param_sets.at(name), trial);
 
   const std::vector<EvalRow> rows = evaluate_all(a, registry, trials, names, param_sets, mode, outputs);
+  if (a.plot && names.size() > 1) write_comparisons(trials, names, outputs.trace_folder()->path());
   outputs.commit();
 
   const std::string text = a.format == "md"    ? format_eval_markdown(rows)

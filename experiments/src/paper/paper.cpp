@@ -162,25 +162,67 @@ std::string flight_statistics(const ScenarioSpec& spec, const std::vector<sim::S
 
 namespace {
 
-/// t_s and one column per filter: the error of axis `a` (0 yaw, 1 pitch, 2 roll) in degrees,
-/// at most about 4000 rows.
-std::string error_figure_csv(const std::vector<std::string>& names, const Trial& trial,
-                             const std::vector<std::vector<Quat>>& estimates, int a) {
+/// Each filter's error of axis `a` (0 yaw, 1 pitch, 2 roll) in degrees against time, at
+/// most about 4000 rows.
+struct ErrorSeries {
+  std::vector<double> t;
+  std::vector<std::vector<double>> values;  ///< [filter][row]
+};
+
+ErrorSeries error_series(std::size_t filters, const Trial& trial, const std::vector<std::vector<Quat>>& estimates,
+                         int a) {
   const std::size_t stride = std::max<std::size_t>(1, trial.size() / 4000);
+  ErrorSeries s;
+  s.values.resize(filters);
+  for (std::size_t i = 0; i < trial.size(); i += stride) {
+    s.t.push_back(trial.samples[i].t);
+    for (std::size_t f = 0; f < filters; ++f) {
+      const AxisTriple e = euler_errors(estimates[f][i], trial.truth[i]);
+      s.values[f].push_back((a == 0 ? e.yaw : a == 1 ? e.pitch : e.roll) * kDegPerRad);
+    }
+  }
+  return s;
+}
+
+/// t_s and one column per filter.
+std::string error_figure_csv(const std::vector<std::string>& names, const ErrorSeries& s) {
   std::ostringstream csv;
   csv << "t_s";
   for (const auto& n : names) csv << "," << n;
   csv << "\n";
-  for (std::size_t i = 0; i < trial.size(); i += stride) {
-    csv << format_exact(trial.samples[i].t);
-    for (std::size_t f = 0; f < names.size(); ++f) {
-      const AxisTriple e = euler_errors(estimates[f][i], trial.truth[i]);
-      const double v = a == 0 ? e.yaw : a == 1 ? e.pitch : e.roll;
-      csv << "," << format_exact(v * kDegPerRad);
-    }
+  for (std::size_t i = 0; i < s.t.size(); ++i) {
+    csv << format_exact(s.t[i]);
+    for (const auto& v : s.values) csv << "," << format_exact(v[i]);
     csv << "\n";
   }
   return csv.str();
+}
+
+/// The figure of one axis: every filter in its style, the y range the emphasised filters
+/// set (the others it clips named), the evaluated phase shaded.
+LinePlot error_plot(const std::string& title, const std::string& axis, const std::string& csv,
+                    const std::vector<std::string>& names, const ErrorSeries& s, const Trial& trial) {
+  LinePlot plot;
+  plot.title = title;
+  plot.x_label = "time (s)";
+  plot.y_label = axis + " error (deg)";
+  plot.data_csv = csv;
+  plot.series = names;
+  const YRange range = robust_y_range(names, s.values);
+  plot.y_min = range.lo;
+  plot.y_max = range.hi;
+  plot.off_scale = range.off_scale;
+  plot.hidden = range.hidden;
+  std::vector<double> t;
+  std::vector<bool> mask;
+  for (std::size_t i = 0; i < trial.size(); ++i) {
+    t.push_back(trial.samples[i].t);
+    mask.push_back(trial.evaluated(i));
+  }
+  // Shading the whole plot would say nothing and dim every line.
+  if (std::all_of(mask.begin(), mask.end(), [](bool m) { return m; })) plot.note = "evaluated: the whole flight";
+  else plot.shaded = marked_intervals(t, mask);
+  return plot;
 }
 
 }  // namespace
@@ -194,13 +236,19 @@ std::string write_error_figures(const std::string& out, const ScenarioSpec& spec
     const std::string axis = kAxisNames[a];
     const std::string base =
         (fs::path(out) / ("fig" + std::to_string(fig) + "_" + spec.name + "_" + axis + "_error")).string();
-    write_file_atomic(base + ".csv", error_figure_csv(names, trial, estimates, a));
+    const ErrorSeries series = error_series(names.size(), trial, estimates, a);
+    write_file_atomic(base + ".csv", error_figure_csv(names, series));
     const std::string title =
         "Fig. " + std::to_string(fig) + ": " + axis + " estimate error [case: " + spec.label + "] (simulated, seed 1)";
     const std::string file = fs::path(base).filename().string();
     try {
-      render_line_plot({title, "time (s)", axis + " error (deg)", base + ".csv", names}, base);
-      index << "![" << title << "](" << file << ".png)\n\n`" << file << ".png`, `.svg`, data `.csv`\n\n";
+      const LinePlot plot = error_plot(title, axis, base + ".csv", names, series, trial);
+      render_line_plot(plot, base);
+      index << "![" << title << "](" << file << ".png)\n\n`" << file << ".png`, `.svg`, data `.csv`"
+            << (plot.off_scale.empty() && plot.hidden.empty()
+                    ? ""
+                    : "; " + off_scale_note(plot.off_scale, plot.hidden) + " (all in the data)")
+            << "\n\n";
     } catch (const RenderError& e) {
       log << "afckf paper: warning: " << e.what() << "\n";
       index << "Figure " << fig << " not rendered: " << e.what() << " (data `" << file << ".csv`)\n\n";

@@ -13,6 +13,7 @@
 #include "afckf/core/output.hpp"
 #include "afckf/core/text.hpp"
 #include "common/cli_common.hpp"
+#include "afckf/sim/simulator.hpp"
 #include "common/plot.hpp"
 #include "sweep/sweep.hpp"
 #include "sweep/sweep_detail.hpp"
@@ -205,10 +206,62 @@ double colour_floor(const ReportData& data, const SweepReport& report) {
   return std::max(0.01, std::pow(10.0, std::floor(std::log10(lowest))));
 }
 
+/// How the figures show an axis: its label from the simulator's key schema (the key's
+/// meaning and unit, list_keys) and the factor its values are shown with: a unitless key whose
+/// meaning speaks of per cent ("0.01: reads 1 % high") is shown in %.
+struct AxisView {
+  std::string label;
+  double scale = 1.0;
+  /// `value` (as the sweep holds it) as a tick label.
+  std::string tick(const std::string& value) const {
+    if (scale == 1.0) return value;
+    const std::optional<double> v = parse_real(value);
+    if (!v) return value;
+    std::ostringstream os;
+    os.precision(6);
+    os << *v * scale;
+    return os.str();
+  }
+};
+
+AxisView axis_view(const std::string& scenario, const std::string& key) {
+  for (const sim::KeyInfo& k : sim::list_keys(scenario)) {
+    if (k.name != key) continue;
+    std::string text = k.meaning;
+    // "damaged: ...", "handheld: ...": the scenario is in the title.
+    if (const std::size_t colon = text.find(": "); colon != std::string::npos && text.find(' ') > colon)
+      text = text.substr(colon + 2);
+    if (const std::size_t paren = text.find(" ("); paren != std::string::npos) text = text.substr(0, paren);
+    AxisView view;
+    std::string unit = k.unit;
+    if (unit == "1" && k.meaning.find(" %") != std::string::npos) {
+      view.scale = 100.0;
+      unit = "%";
+    }
+    view.label = text + (unit.empty() || unit == "1" ? "" : " (" + unit + ")") + "  [" + key + "]";
+    return view;
+  }
+  return AxisView{key};  // not a simulator key: shown as it is named
+}
+
+/// A metric as a label: "total_rmse_deg" is "total RMSE (deg)".
+std::string metric_label(const std::string& metric) {
+  std::string m = metric;
+  if (const std::size_t at = m.find("_rmse_deg"); at != std::string::npos) m = m.substr(0, at) + " RMSE (deg)";
+  std::replace(m.begin(), m.end(), '_', ' ');
+  return m;
+}
+
+/// The study a report belongs to: its folder's name (failure_maps.sh names them a, b, h1...).
+std::string study_name(const std::string& folder) {
+  const std::filesystem::path p = std::filesystem::path(folder).lexically_normal();
+  return (p.has_filename() ? p.filename() : p.parent_path().filename()).string();
+}
+
 /// One varying axis: every filter's statistic against it, in one plot (figures/profile.png).
 std::vector<std::string> draw_profile(const OutputDirectory& figures, const SweepDefinition& d,
                                       const SweepReport& report, const ReportData& data, std::size_t a,
-                                      const std::string& label) {
+                                      const std::string& title, const std::string& label) {
   std::string csv = d.axes[a].key;
   for (const std::string& f : d.filters) csv += "," + f;
   csv += "\n";
@@ -222,10 +275,13 @@ std::vector<std::string> draw_profile(const OutputDirectory& figures, const Swee
     csv += "\n";
   }
   write_file_atomic(figures.file("profile.csv"), csv);
+  const AxisView view = axis_view(d.scenario, d.axes[a].key);
   LinePlot plot;
-  plot.title = d.scenario + ": " + label + " (fails above " + format_exact(report.fail_deg) + " deg)";
-  plot.x_label = d.axes[a].key;
-  plot.y_label = report.metric;
+  plot.title = title + ": " + label + "; fails above " + format_exact(report.fail_deg) + " deg";
+  plot.x_label = d.axes[a].numeric ? view.label : view.label + ", in the order given";
+  plot.x_scale = d.axes[a].numeric ? view.scale : 1.0;
+  plot.y_label = label;
+  plot.log_y = true;
   plot.data_csv = figures.file("profile.csv");
   plot.series = d.filters;
   render_line_plot(plot, figures.file("profile"));
@@ -236,7 +292,7 @@ std::vector<std::string> draw_profile(const OutputDirectory& figures, const Swee
 /// index of its value among the axis's (the ticks label the cells).
 std::string map_cell(const SweepDefinition& d, bool scattered, const std::vector<std::string>& point, std::size_t a) {
   const SweepAxis& axis = d.axes[a];
-  if (scattered) return point[a];
+  if (scattered) return axis_view(d.scenario, axis.key).tick(point[a]);
   return std::to_string(std::find(axis.values.begin(), axis.values.end(), point[a]) - axis.values.begin());
 }
 
@@ -287,19 +343,20 @@ HeatMap write_map_data(const OutputDirectory& figures, const SweepDefinition& d,
 /// by side (figures/maps.png, listed first).
 std::vector<std::string> draw_maps(const OutputDirectory& figures, const SweepDefinition& d, const SweepReport& report,
                                    const ReportData& data, const std::vector<std::size_t>& axes,
-                                   const std::string& label) {
+                                   const std::string& title, const std::string& label) {
   HeatMapFigure figure;
   const SweepAxis &ax = d.axes[axes[0]], &ay = d.axes[axes[1]];
-  figure.x_label = ax.key;
-  figure.y_label = ay.key;
-  figure.value_label = label + ", deg";
+  const AxisView vx = axis_view(d.scenario, ax.key), vy = axis_view(d.scenario, ay.key);
+  figure.x_label = vx.label;
+  figure.y_label = vy.label;
+  figure.value_label = label;
   figure.value_min = colour_floor(data, report);
   figure.value_max = 180.0;
   figure.threshold = report.fail_deg;
   figure.scattered = d.lhs_samples > 0;
   if (!figure.scattered) {
-    figure.x_ticks = ax.values;
-    figure.y_ticks = ay.values;
+    for (const std::string& v : ax.values) figure.x_ticks.push_back(vx.tick(v));
+    for (const std::string& v : ay.values) figure.y_ticks.push_back(vy.tick(v));
   }
   std::vector<HeatMap> panels;
   for (std::size_t f = 0; f < d.filters.size(); ++f)
@@ -307,12 +364,12 @@ std::vector<std::string> draw_maps(const OutputDirectory& figures, const SweepDe
   std::vector<std::string> drawn;
   for (const HeatMap& panel : panels) {
     HeatMapFigure one = figure;
-    one.title = d.scenario + ": " + panel.title;
+    one.title = title + ": " + panel.title + ", " + label;
     one.panels = {panel};
     render_heat_maps(one, figures.file("map_" + panel.title));
     drawn.push_back("figures/map_" + panel.title + ".png");
   }
-  figure.title = d.scenario + ": " + label + (figure.scattered ? "; fails above " : "; line: ") +
+  figure.title = title + ": " + label + (figure.scattered ? "; fails above " : "; line: ") +
                  format_exact(report.fail_deg) + " deg";
   figure.panels = panels;
   render_heat_maps(figure, figures.file("maps"));
@@ -334,9 +391,11 @@ std::vector<std::string> draw_figures(const std::string& folder, const SweepDefi
     return {};
   }
   OutputDirectory figures((std::filesystem::path(folder) / "figures").string());
-  const std::string label = report.stat + " " + report.metric + " over seeds";
-  const std::vector<std::string> drawn = axes.size() == 1 ? draw_profile(figures, d, report, data, axes.front(), label)
-                                                          : draw_maps(figures, d, report, data, axes, label);
+  const std::string label = report.stat + " over seeds of " + metric_label(report.metric);
+  const std::string title = "Study " + study_name(folder) + " (" + d.scenario + ")";
+  const std::vector<std::string> drawn = axes.size() == 1
+                                             ? draw_profile(figures, d, report, data, axes.front(), title, label)
+                                             : draw_maps(figures, d, report, data, axes, title, label);
   figures.commit();
   return drawn;
 }
