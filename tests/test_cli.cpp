@@ -708,7 +708,7 @@ TEST_CASE("cli: eval --trace --plot renders in place, with scripts that name the
   CHECK(script.find(".afckf-tmp-") == std::string::npos);
   CHECK(script.find(dir.string()) == std::string::npos);  // no path outside the folder
   CHECK_THAT(script, Catch::Contains("set output 'trial.gyro.trace.png'"));
-  CHECK_THAT(script, Catch::Contains("'trial.gyro.trace.csv' every ::1"));
+  CHECK_THAT(script, Catch::Contains("'trial.gyro.trace.csv' using 1:"));
   // The script renders again where it is, once its folder is moved into place.
   fs::remove(trace / "trial.gyro.trace.png");
   CHECK(std::system(("cd '" + trace.string() + "' && gnuplot trial.gyro.trace.gp 2>/dev/null").c_str()) == 0);

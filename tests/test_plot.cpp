@@ -242,15 +242,16 @@ const std::vector<std::string> kBuiltins = {"gyro", "accmag",      "valenti", "r
                                             "mahony", "afckf", "afckf_paper", "vqf", "mekf"};
 
 fs::path write_trace_file(const fs::path& path, double offset) {
-  // 0..10 s at 10 Hz, evaluated from 2 to 8 s; a flag, a signal and the errors.
+  // 0..10 s at 10 Hz, evaluated from 2 to 8 s; the errors, a flag, a signal and one that
+  // stays 0 (a bias the filter does not estimate: no flag).
   std::string text = "t,eval,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg,err_roll_deg,err_pitch_deg,err_yaw_deg,"
-                     "err_total_deg,err_heading_deg,err_inclination_deg,at_rest,gain\n";
+                     "err_total_deg,err_heading_deg,err_inclination_deg,at_rest,gain,bias\n";
   for (int i = 0; i <= 100; ++i) {
     const double t = 0.1 * i;
     const double e = offset + std::sin(t);
     text += format_exact(t) + "," + (t >= 2.0 - 1e-9 && t <= 8.0 + 1e-9 ? "1" : "0") + ",1,0,0,0,0,0,0,0,0,0," +
             format_exact(std::abs(e)) + "," + format_exact(std::abs(e)) + ",0.5," + (i % 20 < 10 ? "1" : "0") + "," +
-            format_exact(0.01 * i) + "\n";
+            format_exact(0.01 * i) + ",0\n";
   }
   write_text(path, text);
   return path;
@@ -423,8 +424,9 @@ TEST_CASE("plot: a trace's strip chart ends at its last time, shades its evaluat
   CHECK(c.evaluated[0].first == Approx(2.0).margin(1e-12));
   CHECK(c.evaluated[0].second == Approx(8.0).margin(1e-12));
   CHECK(c.flags == std::vector<std::string>{"at_rest"});
-  REQUIRE(c.panels.size() == 2);  // the errors, then gain
+  REQUIRE(c.panels.size() == 3);  // the errors, then gain and bias
   CHECK(c.panels[1] == std::vector<std::string>{"gain"});
+  CHECK(c.panels[2] == std::vector<std::string>{"bias"});
   const std::string script = strip_chart_script(c, (dir / "trial.vqf.trace").string());
   CHECK(test::gnuplot_script_problem(script) == "");
   CHECK_THAT(script, Catch::Contains("set xrange [0:10]"));

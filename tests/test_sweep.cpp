@@ -248,7 +248,17 @@ TEST_CASE("cli sweep: four shards merged give byte for byte the report of the un
     for (const fs::directory_entry& e : fs::directory_iterator(dir / "full" / "figures"))
       if (e.path().extension() == ".dat")
         CHECK(test::file_text(e.path()) == test::file_text(dir / "merged" / "figures" / e.path().filename()));
-    CHECK(test::file_text(dir / "full" / "figures" / "maps.gp").find("contour") != std::string::npos);
+    const std::string maps = test::file_text(dir / "full" / "figures" / "maps.gp");
+    CHECK(maps.find("contour") != std::string::npos);
+    // Axis labels from the key schema: gyro_scale_error_z (a fraction, "0.01: reads 1 % high")
+    // in %, its grid 0, 0.01, 0.02 as 0, 1, 2; the study (its folder) in the title; viridis.
+    CHECK(maps.find("'fixed gyro scale-factor error, body z (%)  [gyro_scale_error_z]'") !=
+          std::string::npos);
+    CHECK(maps.find("set xtics ('0' 0, '1' 1, '2' 2)") != std::string::npos);
+    CHECK(maps.find("'motor-current field per motor per ampere (uT/A)  [mag_motor_field_uT_per_A]'") !=
+          std::string::npos);
+    CHECK(maps.find("'Study full (damaged-rotor): median over seeds of total RMSE (deg)") != std::string::npos);
+    CHECK(maps.find("'#440154'") != std::string::npos);
   }
   // The thread count changes nothing either.
   const auto one = test::run_cli(small_sweep() + " --threads 1 --out " + (dir / "one").string());

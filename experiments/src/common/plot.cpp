@@ -210,7 +210,7 @@ std::string bar_plot_script(const BarPlot& p, const std::string& out_base) {
   const double step = n > 1 ? 0.7 / static_cast<double>(n - 1) : 0.0;
   std::ostringstream body;
   body << "set datafile separator ','\nset key autotitle columnheader\nset key outside right top noenhanced\n"
-       << "set grid ytics mytics\nset xtics rotate by -30 noenhanced\nset bmargin 9\n";
+       << "set grid ytics mytics\nset xtics rotate by 30 right noenhanced\nset bmargin 9\n";
   if (!p.categories.empty()) {
     body << "set xrange [-0.6:" << number(static_cast<double>(p.categories.size()) - 0.4) << "]\nset xtics (";
     for (std::size_t i = 0; i < p.categories.size(); ++i) body << (i ? ", " : "") << quoted(p.categories[i]) << " " << i;
@@ -245,7 +245,11 @@ namespace {
 /// single map, 40 across a panel of several (at font size 10).
 std::string cell_ticks(const char* axis, const std::vector<std::string>& labels, std::size_t label_room) {
   std::size_t chars = 0;
-  for (const std::string& l : labels) chars += l.size() + 2;
+  for (const std::string& l : labels) {
+    // A label of two lines is as wide as its longer one.
+    const std::size_t nl = std::min(l.find('\n'), l.size());
+    chars += std::max(nl, l.size() - std::min(l.size(), nl + 1)) + 2;
+  }
   const std::size_t step = std::max<std::size_t>(1, (chars + label_room - 1) / label_room);
   std::string t = std::string("set ") + axis + "tics (";
   for (std::size_t i = 0; i < labels.size(); i += step) t += (i ? ", " : "") + quoted(labels[i]) + " " + std::to_string(i);
@@ -321,7 +325,7 @@ std::string heat_map_script(const HeatMapFigure& f, const std::string& out_base)
   body << (contour ? "set key bottom right box opaque\n" : "unset key\n") << "set style textbox opaque\n";
   if (n > 1) {
     // Panels fill the page up to the shared colour box at its right edge.
-    const double right = 1.0 - 150.0 / width;
+    const double right = 1.0 - 180.0 / width;
     body << "set multiplot layout " << rows << "," << columns << " margins 0.07, " << number(right) << ", "
          << number(70.0 / height) << ", " << number(1.0 - 60.0 / height) << " spacing 0.06, "
          << number(std::min(0.3, 90.0 / height)) << " title " << quoted(f.title) << " noenhanced\n";

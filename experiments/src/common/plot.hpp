@@ -110,7 +110,7 @@ struct StripChart {
 /// (err_total_deg, err_heading_deg, err_inclination_deg) when it has them, then one panel
 /// per item of `panels` ("a,b" puts a and b in one panel), or, when `panels` is empty, one
 /// panel per diagnostic signal (every column after the fixed ones of format_trace_csv); a
-/// signal holding only 0 and 1 goes to the flag panel instead. Throws afckf::InputError when
+/// signal holding only 0 and 1, and 1 somewhere, goes to the flag panel instead. Throws afckf::InputError when
 /// the file cannot be read, has no header or a malformed row, afckf::Error for a column it
 /// does not have.
 StripChart trace_strip_chart(const std::string& trace_csv, const std::vector<std::string>& panels);

@@ -73,8 +73,11 @@ std::vector<std::pair<double, double>> evaluated_runs(const TraceTable& t) {
   return marked_intervals(t.columns[0], mask);
 }
 
-bool only_zero_one(const std::vector<double>& v) {
-  return std::all_of(v.begin(), v.end(), [](double x) { return x == 0.0 || x == 1.0; });
+/// A flag: only 0 and 1, and 1 somewhere (a signal that stays 0, a bias a filter does not
+/// estimate, is no flag).
+bool is_flag(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return x == 0.0 || x == 1.0; }) &&
+         std::find(v.begin(), v.end(), 1.0) != v.end();
 }
 
 /// A tic step giving about three labelled tics over the panel's columns (a thin panel has
@@ -160,7 +163,8 @@ StripChart trace_strip_chart(const std::string& trace_csv, const std::vector<std
   const TraceTable table = read_trace(trace_csv);
   StripChart c;
   c.data_csv = trace_csv;
-  c.title = std::filesystem::path(trace_csv).filename().string();
+  c.title = std::filesystem::path(trace_csv).filename().string() + ": " + trace_filter_name(trace_csv) +
+            "'s errors, diagnostic signals and flags";
   c.header = table.header;
   c.t_first = table.columns[0].front();
   c.t_last = table.columns[0].back();
@@ -184,9 +188,9 @@ StripChart trace_strip_chart(const std::string& trace_csv, const std::vector<std
     }
   }
   for (const auto& names : asked) {
-    // A lone 0/1 signal is a flag: a step in the flag panel, not a panel of its own.
+    // A lone flag: a step in the flag panel, not a panel of its own.
     const std::size_t k = names.size() == 1 ? table.column(names[0]) : table.header.size();
-    if (k < table.header.size() && only_zero_one(table.columns[k])) c.flags.push_back(names[0]);
+    if (k < table.header.size() && is_flag(table.columns[k])) c.flags.push_back(names[0]);
     else c.panels.push_back(names);
   }
   for (const auto& names : c.panels) c.y_steps.push_back(tic_step(table, names));

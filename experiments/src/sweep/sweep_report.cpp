@@ -49,6 +49,8 @@ struct ReportData {
   std::vector<std::vector<std::string>> points;
   /// stats[point][filter]
   std::vector<std::vector<PointStats>> stats;
+  /// Per point: the mean over its flights of their mean yaw rate (NaN when none has one).
+  std::vector<double> yaw_rate;
 };
 
 ReportData gather(const SweepDefinition& d, const SweepReport& report, const std::vector<SweepRow>& rows) {
@@ -57,6 +59,15 @@ ReportData gather(const SweepDefinition& d, const SweepReport& report, const std
   const std::size_t filters = d.filters.size(), seeds = d.seeds.size();
   const std::size_t metric = metric_index(report.metric);
   data.stats.assign(data.points.size(), std::vector<PointStats>(filters));
+  for (std::size_t p = 0; p < data.points.size(); ++p) {
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < seeds && filters > 0; ++k) {
+      const double rate = rows[(p * seeds + k) * filters].mean_yaw_rate_rad_s;
+      if (std::isfinite(rate)) sum += rate, ++n;
+    }
+    data.yaw_rate.push_back(n ? sum / static_cast<double>(n) : std::numeric_limits<double>::quiet_NaN());
+  }
   for (std::size_t p = 0; p < data.points.size(); ++p)
     for (std::size_t f = 0; f < filters; ++f) {
       std::vector<double> values;
@@ -224,6 +235,24 @@ struct AxisView {
   }
 };
 
+/// A key's meaning short enough for an axis: without its parenthetical remarks, up to its
+/// first ':' or ';', and past about 60 characters cut at the last ", " (the first clauses
+/// name the quantity, the rest explain it).
+std::string short_meaning(const std::string& meaning) {
+  std::string text;
+  int depth = 0;
+  for (char c : meaning) {
+    depth += c == '(';
+    if (depth == 0 && !(c == ' ' && !text.empty() && text.back() == ' ')) text += c;
+    depth -= c == ')' && depth > 0;
+  }
+  text = trim(text);
+  text = text.substr(0, std::min({text.find(": "), text.find("; "), text.size()}));
+  if (const std::size_t comma = text.rfind(", ", 70); text.size() > 60 && comma != std::string::npos && comma > 0)
+    text.resize(comma);
+  return text;
+}
+
 AxisView axis_view(const std::string& scenario, const std::string& key) {
   for (const sim::KeyInfo& k : sim::list_keys(scenario)) {
     if (k.name != key) continue;
@@ -231,7 +260,7 @@ AxisView axis_view(const std::string& scenario, const std::string& key) {
     // "damaged: ...", "handheld: ...": the scenario is in the title.
     if (const std::size_t colon = text.find(": "); colon != std::string::npos && text.find(' ') > colon)
       text = text.substr(colon + 2);
-    if (const std::size_t paren = text.find(" ("); paren != std::string::npos) text = text.substr(0, paren);
+    text = short_meaning(text);
     AxisView view;
     std::string unit = k.unit;
     if (unit == "1" && k.meaning.find(" %") != std::string::npos) {
@@ -244,6 +273,31 @@ AxisView axis_view(const std::string& scenario, const std::string& key) {
   return AxisView{key};  // not a simulator key: shown as it is named
 }
 
+/// The tick labels of grid axis `a`: each value as `view` shows it and, when the axis sets
+/// the spin (the mean yaw rate of its flights differs by more than 10 % between its values;
+/// a rate axis itself excepted), that rate under it: body_drag_yaw reads as the spin rate
+/// the text speaks of.
+std::vector<std::string> grid_ticks(const SweepDefinition& d, const ReportData& data, std::size_t a,
+                                    const AxisView& view, bool* spin) {
+  std::vector<std::string> ticks;
+  std::vector<double> rates;
+  for (const std::string& v : d.axes[a].values) {
+    ticks.push_back(view.tick(v));
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t p = 0; p < data.points.size(); ++p)
+      if (data.points[p][a] == v && std::isfinite(data.yaw_rate[p])) sum += data.yaw_rate[p], ++n;
+    rates.push_back(n ? sum / static_cast<double>(n) : std::numeric_limits<double>::quiet_NaN());
+  }
+  const auto [lo, hi] = std::minmax_element(rates.begin(), rates.end());
+  *spin = !rates.empty() && view.label.find("(rad/s)") == std::string::npos &&
+          std::all_of(rates.begin(), rates.end(), [](double r) { return std::isfinite(r); }) &&
+          *hi - *lo > 0.1 * std::abs(*hi);
+  if (*spin)
+    for (std::size_t i = 0; i < ticks.size(); ++i) ticks[i] += "\n" + fixed(std::abs(rates[i]), 1) + " rad/s";
+  return ticks;
+}
+
 /// A metric as a label: "total_rmse_deg" is "total RMSE (deg)".
 std::string metric_label(const std::string& metric) {
   std::string m = metric;
@@ -253,9 +307,14 @@ std::string metric_label(const std::string& metric) {
 }
 
 /// The study a report belongs to: its folder's name (failure_maps.sh names them a, b, h1...).
+/// A staging folder (output.hpp: "<name>.afckf-tmp-XXXXXX", as afckf merge writes into)
+/// stands for the folder it becomes.
 std::string study_name(const std::string& folder) {
   const std::filesystem::path p = std::filesystem::path(folder).lexically_normal();
-  return (p.has_filename() ? p.filename() : p.parent_path().filename()).string();
+  std::string name = (p.has_filename() ? p.filename() : p.parent_path().filename()).string();
+  if (const std::size_t staged = name.rfind(".afckf-tmp-"); staged != std::string::npos && staged > 0)
+    name.resize(staged);
+  return name;
 }
 
 /// One varying axis: every filter's statistic against it, in one plot (figures/profile.png).
@@ -355,8 +414,11 @@ std::vector<std::string> draw_maps(const OutputDirectory& figures, const SweepDe
   figure.threshold = report.fail_deg;
   figure.scattered = d.lhs_samples > 0;
   if (!figure.scattered) {
-    for (const std::string& v : ax.values) figure.x_ticks.push_back(vx.tick(v));
-    for (const std::string& v : ay.values) figure.y_ticks.push_back(vy.tick(v));
+    bool spin_x = false, spin_y = false;
+    figure.x_ticks = grid_ticks(d, data, axes[0], vx, &spin_x);
+    figure.y_ticks = grid_ticks(d, data, axes[1], vy, &spin_y);
+    if (spin_x) figure.x_label += "; under each value: the mean spin (yaw) rate of its flights";
+    if (spin_y) figure.y_label += "; beside each value: the mean spin (yaw) rate of its flights";
   }
   std::vector<HeatMap> panels;
   for (std::size_t f = 0; f < d.filters.size(); ++f)
