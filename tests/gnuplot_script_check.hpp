@@ -38,7 +38,7 @@ inline bool known_word(std::string_view w) {
       "lmargin",      "rmargin",  "tmargin",    "bmargin",  "dt",      "object",    "rect",      "from",    "to",
       "first",        "behind",   "fc",         "fs",       "noborder", "mytics",   "autoscale", "xfix",    "steps",
       "column",       "yerrorbars", "colorbox", "user",     "origin",  "screen",    "margins",   "spacing", "left",
-      "format",       "x",        "y",          "noytics",  "autofreq", "NaN",  "center"};
+      "format",       "x",        "y",          "noytics",  "autofreq", "NaN",  "center",  "arrow",  "nohead"};
   return std::find(std::begin(kWords), std::end(kWords), w) != std::end(kWords);
 }
 

@@ -136,6 +136,7 @@ TEST_CASE("plot: hostile titles, labels, series and file names stay text in ever
   line.off_scale = {t};
   line.shaded = {{0.0, 0.5}};
   line.x_scale = 100.0;
+  line.threshold = 20.0;
   const fs::path groups = dir / (t + ".groups.csv");
   write_text(groups, "index,group,a,a_min,a_max,b,b_min,b_max\n0,g,1,0.5,2,2,1,3\n1,h,3,2,4,1,0.5,1.5\n");
   BarPlot bar;
@@ -499,4 +500,18 @@ TEST_CASE("plot: eval --trace --plot with several filters writes each trial's co
   CHECK_THAT(script, Catch::Contains("lc rgb '" + filter_style("vqf").colour + "'"));
   CHECK_THAT(script, Catch::Contains("lc rgb '" + filter_style("madgwick").colour + "'"));
   fs::remove_all(dir);
+}
+
+TEST_CASE("figure style: a sweep profile is on a log axis with its failure threshold dashed across", "[plot]") {
+  LinePlot p;
+  p.data_csv = "profile.csv";
+  p.series = {"vqf", "afckf"};
+  p.log_y = true;
+  p.threshold = 20.0;
+  p.x_scale = 100.0;  // a fraction shown in %
+  const std::string script = line_plot_script(p, "profile");
+  CHECK(test::gnuplot_script_problem(script) == "");
+  CHECK_THAT(script, Catch::Contains("set logscale y\n"));
+  CHECK_THAT(script, Catch::Contains("set arrow 1 from graph 0, first 20 to graph 1, first 20 nohead dt 2"));
+  CHECK_THAT(script, Catch::Contains("'profile.csv' using (column(1)*100):2 with lines"));
 }

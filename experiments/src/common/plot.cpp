@@ -182,6 +182,9 @@ std::string line_plot_script(const LinePlot& p, const std::string& out_base) {
        << " noenhanced\nset ylabel " << quoted(p.y_label) << " noenhanced\nset autoscale xfix\n";
   if (p.log_y) body << "set logscale y\nset mytics 10\n";
   if (p.y_min < p.y_max) body << "set yrange [" << number(p.y_min) << ":" << number(p.y_max) << "]\n";
+  if (p.threshold > 0.0)
+    body << "set arrow 1 from graph 0, first " << number(p.threshold) << " to graph 1, first " << number(p.threshold)
+         << " nohead dt 2 lw 1.5 lc rgb 'black' front\n";
   body << shading_objects(p.shaded)
        << note_label(1, joined_notes({p.shaded.empty() ? "" : kShadeNote, p.note, off_scale_note(p.off_scale, p.hidden)}), 0.01,
                      0.025)

@@ -43,6 +43,7 @@ struct LinePlot {
   bool log_y = false;
   bool series_are_filters = true;  ///< false: palette order instead of filter_style
   double x_scale = 1.0;            ///< x drawn as the first column times this (a fraction in %)
+  double threshold = 0.0;          ///< a dashed line across the plot at this y (a failure threshold); none when <= 0
 };
 
 /// A dot chart of categories: per category one point per series (a filter) at its value with

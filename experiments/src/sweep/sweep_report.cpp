@@ -336,11 +336,12 @@ std::vector<std::string> draw_profile(const OutputDirectory& figures, const Swee
   write_file_atomic(figures.file("profile.csv"), csv);
   const AxisView view = axis_view(d.scenario, d.axes[a].key);
   LinePlot plot;
-  plot.title = title + ": " + label + "; fails above " + format_exact(report.fail_deg) + " deg";
+  plot.title = title + ": " + label + "; dashed: fails above " + format_exact(report.fail_deg) + " deg";
   plot.x_label = d.axes[a].numeric ? view.label : view.label + ", in the order given";
   plot.x_scale = d.axes[a].numeric ? view.scale : 1.0;
   plot.y_label = label;
   plot.log_y = true;
+  plot.threshold = report.fail_deg;
   plot.data_csv = figures.file("profile.csv");
   plot.series = d.filters;
   render_line_plot(plot, figures.file("profile"));
