@@ -13,6 +13,7 @@
 #include "afckf/core/output.hpp"
 #include "afckf/core/text.hpp"
 #include "common/cli_common.hpp"
+#include "afckf/sim/simulator.hpp"
 #include "common/plot.hpp"
 #include "sweep/sweep.hpp"
 #include "sweep/sweep_detail.hpp"
@@ -48,6 +49,8 @@ struct ReportData {
   std::vector<std::vector<std::string>> points;
   /// stats[point][filter]
   std::vector<std::vector<PointStats>> stats;
+  /// Per point: the mean over its flights of their mean yaw rate (NaN when none has one).
+  std::vector<double> yaw_rate;
 };
 
 ReportData gather(const SweepDefinition& d, const SweepReport& report, const std::vector<SweepRow>& rows) {
@@ -56,6 +59,15 @@ ReportData gather(const SweepDefinition& d, const SweepReport& report, const std
   const std::size_t filters = d.filters.size(), seeds = d.seeds.size();
   const std::size_t metric = metric_index(report.metric);
   data.stats.assign(data.points.size(), std::vector<PointStats>(filters));
+  for (std::size_t p = 0; p < data.points.size(); ++p) {
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < seeds && filters > 0; ++k) {
+      const double rate = rows[(p * seeds + k) * filters].mean_yaw_rate_rad_s;
+      if (std::isfinite(rate)) sum += rate, ++n;
+    }
+    data.yaw_rate.push_back(n ? sum / static_cast<double>(n) : std::numeric_limits<double>::quiet_NaN());
+  }
   for (std::size_t p = 0; p < data.points.size(); ++p)
     for (std::size_t f = 0; f < filters; ++f) {
       std::vector<double> values;
@@ -205,10 +217,110 @@ double colour_floor(const ReportData& data, const SweepReport& report) {
   return std::max(0.01, std::pow(10.0, std::floor(std::log10(lowest))));
 }
 
+/// How the figures show an axis: its label from the simulator's key schema (the key's
+/// meaning and unit, list_keys) and the factor its values are shown with: a unitless key whose
+/// meaning speaks of per cent ("0.01: reads 1 % high") is shown in %.
+struct AxisView {
+  std::string label;
+  double scale = 1.0;
+  /// `value` (as the sweep holds it) as a tick label.
+  std::string tick(const std::string& value) const {
+    if (scale == 1.0) return value;
+    const std::optional<double> v = parse_real(value);
+    if (!v) return value;
+    std::ostringstream os;
+    os.precision(6);
+    os << *v * scale;
+    return os.str();
+  }
+};
+
+/// A key's meaning short enough for an axis: without its parenthetical remarks, up to its
+/// first ':' or ';', and past about 60 characters cut at the last ", " (the first clauses
+/// name the quantity, the rest explain it).
+std::string short_meaning(const std::string& meaning) {
+  std::string text;
+  int depth = 0;
+  for (char c : meaning) {
+    depth += c == '(';
+    if (depth == 0 && !(c == ' ' && !text.empty() && text.back() == ' ')) text += c;
+    depth -= c == ')' && depth > 0;
+  }
+  text = trim(text);
+  text = text.substr(0, std::min({text.find(": "), text.find("; "), text.size()}));
+  if (const std::size_t comma = text.rfind(", ", 70); text.size() > 60 && comma != std::string::npos && comma > 0)
+    text.resize(comma);
+  return text;
+}
+
+AxisView axis_view(const std::string& scenario, const std::string& key) {
+  for (const sim::KeyInfo& k : sim::list_keys(scenario)) {
+    if (k.name != key) continue;
+    std::string text = k.meaning;
+    // "damaged: ...", "handheld: ...": the scenario is in the title.
+    if (const std::size_t colon = text.find(": "); colon != std::string::npos && text.find(' ') > colon)
+      text = text.substr(colon + 2);
+    text = short_meaning(text);
+    AxisView view;
+    std::string unit = k.unit;
+    if (unit == "1" && k.meaning.find(" %") != std::string::npos) {
+      view.scale = 100.0;
+      unit = "%";
+    }
+    view.label = text + (unit.empty() || unit == "1" ? "" : " (" + unit + ")") + "  [" + key + "]";
+    return view;
+  }
+  return AxisView{key};  // not a simulator key: shown as it is named
+}
+
+/// The tick labels of grid axis `a`: each value as `view` shows it and, when the axis sets
+/// the spin (the mean yaw rate of its flights differs by more than 10 % between its values;
+/// a rate axis itself excepted), that rate under it: body_drag_yaw reads as the spin rate
+/// the text speaks of.
+std::vector<std::string> grid_ticks(const SweepDefinition& d, const ReportData& data, std::size_t a,
+                                    const AxisView& view, bool* spin) {
+  std::vector<std::string> ticks;
+  std::vector<double> rates;
+  for (const std::string& v : d.axes[a].values) {
+    ticks.push_back(view.tick(v));
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t p = 0; p < data.points.size(); ++p)
+      if (data.points[p][a] == v && std::isfinite(data.yaw_rate[p])) sum += data.yaw_rate[p], ++n;
+    rates.push_back(n ? sum / static_cast<double>(n) : std::numeric_limits<double>::quiet_NaN());
+  }
+  const auto [lo, hi] = std::minmax_element(rates.begin(), rates.end());
+  *spin = !rates.empty() && view.label.find("(rad/s)") == std::string::npos &&
+          std::all_of(rates.begin(), rates.end(), [](double r) { return std::isfinite(r); }) &&
+          *hi - *lo > 0.1 * std::abs(*hi);
+  if (*spin)
+    for (std::size_t i = 0; i < ticks.size(); ++i) ticks[i] += "\n" + fixed(std::abs(rates[i]), 1) + " rad/s";
+  return ticks;
+}
+
+/// A metric as a label: "total_rmse_deg" is "total RMSE (deg)".
+std::string metric_label(const std::string& metric) {
+  std::string m = metric;
+  if (const std::size_t at = m.find("_rmse_deg"); at != std::string::npos) m = m.substr(0, at) + " RMSE (deg)";
+  std::replace(m.begin(), m.end(), '_', ' ');
+  return m;
+}
+
+/// The study a report belongs to: its folder's name (failure_maps.sh names them a, b, h1...).
+/// A staging folder (output.hpp: "<name>.afckf-tmp-XXXXXX", as afckf merge writes into)
+/// stands for the folder it becomes.
+std::string study_name(const std::string& folder) {
+  const std::filesystem::path p = std::filesystem::path(folder).lexically_normal();
+  std::string name = (p.has_filename() ? p.filename() : p.parent_path().filename()).string();
+  if (const std::size_t staged = name.rfind(".afckf-tmp-"); staged != std::string::npos && staged > 0)
+    name.resize(staged);
+  return name;
+}
+
 /// One varying axis: every filter's statistic against it, in one plot (figures/profile.png).
 std::vector<std::string> draw_profile(const OutputDirectory& figures, const SweepDefinition& d,
                                       const SweepReport& report, const ReportData& data, std::size_t a,
-                                      const std::string& label) {
+                                      const std::string& title, const std::string& label) {
   std::string csv = d.axes[a].key;
   for (const std::string& f : d.filters) csv += "," + f;
   csv += "\n";
@@ -222,10 +334,14 @@ std::vector<std::string> draw_profile(const OutputDirectory& figures, const Swee
     csv += "\n";
   }
   write_file_atomic(figures.file("profile.csv"), csv);
+  const AxisView view = axis_view(d.scenario, d.axes[a].key);
   LinePlot plot;
-  plot.title = d.scenario + ": " + label + " (fails above " + format_exact(report.fail_deg) + " deg)";
-  plot.x_label = d.axes[a].key;
-  plot.y_label = report.metric;
+  plot.title = title + ": " + label + "; dashed: fails above " + format_exact(report.fail_deg) + " deg";
+  plot.x_label = d.axes[a].numeric ? view.label : view.label + ", in the order given";
+  plot.x_scale = d.axes[a].numeric ? view.scale : 1.0;
+  plot.y_label = label;
+  plot.log_y = true;
+  plot.threshold = report.fail_deg;
   plot.data_csv = figures.file("profile.csv");
   plot.series = d.filters;
   render_line_plot(plot, figures.file("profile"));
@@ -236,7 +352,7 @@ std::vector<std::string> draw_profile(const OutputDirectory& figures, const Swee
 /// index of its value among the axis's (the ticks label the cells).
 std::string map_cell(const SweepDefinition& d, bool scattered, const std::vector<std::string>& point, std::size_t a) {
   const SweepAxis& axis = d.axes[a];
-  if (scattered) return point[a];
+  if (scattered) return axis_view(d.scenario, axis.key).tick(point[a]);
   return std::to_string(std::find(axis.values.begin(), axis.values.end(), point[a]) - axis.values.begin());
 }
 
@@ -287,19 +403,23 @@ HeatMap write_map_data(const OutputDirectory& figures, const SweepDefinition& d,
 /// by side (figures/maps.png, listed first).
 std::vector<std::string> draw_maps(const OutputDirectory& figures, const SweepDefinition& d, const SweepReport& report,
                                    const ReportData& data, const std::vector<std::size_t>& axes,
-                                   const std::string& label) {
+                                   const std::string& title, const std::string& label) {
   HeatMapFigure figure;
   const SweepAxis &ax = d.axes[axes[0]], &ay = d.axes[axes[1]];
-  figure.x_label = ax.key;
-  figure.y_label = ay.key;
-  figure.value_label = label + ", deg";
+  const AxisView vx = axis_view(d.scenario, ax.key), vy = axis_view(d.scenario, ay.key);
+  figure.x_label = vx.label;
+  figure.y_label = vy.label;
+  figure.value_label = label;
   figure.value_min = colour_floor(data, report);
   figure.value_max = 180.0;
   figure.threshold = report.fail_deg;
   figure.scattered = d.lhs_samples > 0;
   if (!figure.scattered) {
-    figure.x_ticks = ax.values;
-    figure.y_ticks = ay.values;
+    bool spin_x = false, spin_y = false;
+    figure.x_ticks = grid_ticks(d, data, axes[0], vx, &spin_x);
+    figure.y_ticks = grid_ticks(d, data, axes[1], vy, &spin_y);
+    if (spin_x) figure.x_label += "; under each value: the mean spin (yaw) rate of its flights";
+    if (spin_y) figure.y_label += "; beside each value: the mean spin (yaw) rate of its flights";
   }
   std::vector<HeatMap> panels;
   for (std::size_t f = 0; f < d.filters.size(); ++f)
@@ -307,12 +427,12 @@ std::vector<std::string> draw_maps(const OutputDirectory& figures, const SweepDe
   std::vector<std::string> drawn;
   for (const HeatMap& panel : panels) {
     HeatMapFigure one = figure;
-    one.title = d.scenario + ": " + panel.title;
+    one.title = title + ": " + panel.title + ", " + label;
     one.panels = {panel};
     render_heat_maps(one, figures.file("map_" + panel.title));
     drawn.push_back("figures/map_" + panel.title + ".png");
   }
-  figure.title = d.scenario + ": " + label + (figure.scattered ? "; fails above " : "; line: ") +
+  figure.title = title + ": " + label + (figure.scattered ? "; fails above " : "; line: ") +
                  format_exact(report.fail_deg) + " deg";
   figure.panels = panels;
   render_heat_maps(figure, figures.file("maps"));
@@ -334,9 +454,11 @@ std::vector<std::string> draw_figures(const std::string& folder, const SweepDefi
     return {};
   }
   OutputDirectory figures((std::filesystem::path(folder) / "figures").string());
-  const std::string label = report.stat + " " + report.metric + " over seeds";
-  const std::vector<std::string> drawn = axes.size() == 1 ? draw_profile(figures, d, report, data, axes.front(), label)
-                                                          : draw_maps(figures, d, report, data, axes, label);
+  const std::string label = report.stat + " over seeds of " + metric_label(report.metric);
+  const std::string title = "Study " + study_name(folder) + " (" + d.scenario + ")";
+  const std::vector<std::string> drawn = axes.size() == 1
+                                             ? draw_profile(figures, d, report, data, axes.front(), title, label)
+                                             : draw_maps(figures, d, report, data, axes, title, label);
   figures.commit();
   return drawn;
 }
