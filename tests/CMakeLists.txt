@@ -106,3 +106,18 @@ endif()
 add_test(NAME get_broad_checks_checksums_offline
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_get_broad.sh ${PROJECT_SOURCE_DIR} ${AFCKF_TEST_BROAD_DIR})
 set_tests_properties(get_broad_checks_checksums_offline PROPERTIES SKIP_RETURN_CODE 77)
+
+# The README's first-hour examples (examples/first-hour/NAME.sh), each run as written in a
+# fresh folder with afckf on PATH, and the files each must write (run_example.sh).
+function(afckf_readme_example name)
+  add_test(NAME readme_example_${name}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_example.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE_DIR:afckf>
+            ${AFCKF_TEST_BROAD_DIR} ${name} ${ARGN})
+  set_tests_properties(readme_example_${name} PROPERTIES SKIP_RETURN_CODE 77)
+endfunction()
+afckf_readme_example(own_csv my_recording.csv estimates/no_truth.vqf.csv)
+afckf_readme_example(broad data/broad/trials.json results/broad/README.md results/broad/results.json
+                     results/broad/group_means_total.png)
+afckf_readme_example(simulated)
+afckf_readme_example(errors_over_time errors.png "traces/*.trace.png" traces/15_undisturbed_fast_translation_A.compare.png)
+afckf_readme_example(tune_held_out tuned/madgwick.ini tuned/madgwick.report.md)

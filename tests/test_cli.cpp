@@ -442,7 +442,7 @@ TEST_CASE(
   CHECK(none.out.find("lists no ablations") != std::string::npos);
 }
 
-// Outputs: never clobber, never half-write, never succeed silently (README, "Output files").
+// Outputs: never clobber, never half-write, never succeed silently (docs/cli.md, "Output files").
 
 namespace {
 

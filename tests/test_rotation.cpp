@@ -1,4 +1,4 @@
-// Conventions of core/rotation.hpp (README, "Conventions"), including the singular cases.
+// Conventions of core/rotation.hpp (docs/conventions.md), including the singular cases.
 #include <catch2/catch.hpp>
 
 #include <bit>

@@ -1,4 +1,4 @@
-// The project's CSV format (README "Trial CSV format").
+// The project's CSV format (docs/cli.md, "Trial CSV format").
 #include <array>
 #include <charconv>
 #include <cmath>

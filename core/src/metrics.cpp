@@ -10,7 +10,7 @@
 namespace afckf {
 
 BroadErrors broad_errors(const Quat& estimate, const Quat& reference) {
-  // q_err = q_est ⊗ q_ref*: the error expressed in the earth frame (README, "Metrics").
+  // q_err = q_est ⊗ q_ref*: the error expressed in the earth frame (docs/cli.md, "Metrics").
   const Quat e = quat_multiply(estimate.normalized(), quat_conjugate(reference.normalized()));
   const double w = std::abs(e.w());
   const double z = std::abs(e.z());

@@ -1,4 +1,4 @@
-// Fuzz target: the CSV trial reader, afckf::parse_csv_trial (README "Trial CSV format").
+// Fuzz target: the CSV trial reader, afckf::parse_csv_trial (docs/cli.md, "Trial CSV format").
 // A trial it accepts must survive the documented round trip: format_csv_trial writes
 // numbers so that reading them back gives the same doubles.
 #include <cstddef>

@@ -54,7 +54,7 @@ std::string parameters_markdown(const Registry& registry) {
      << "Each filter parameter is declared once, by `AFCKF_PARAM` in its filter's schema (the `*_info()`\n"
      << "function in `filters/src/`); `afckf filters` prints the same and `afckf filters --ini NAME` writes a\n"
      << "parameter file. Where a value comes from (default < sensor description or calibration < parameter\n"
-     << "file < `--set`) and how the bounds are enforced: README.md, \"Parameters: kinds, bounds and where a\n"
+     << "file < `--set`) and how the bounds are enforced: docs/cli.md, \"Parameters: kinds, bounds and where a\n"
      << "value comes from\".\n\n"
      << "- **range**: inclusive bounds, checked for every source of a value; **log**: tuning explores the\n"
      << "  range on a logarithmic scale.\n"

@@ -1,5 +1,5 @@
 #pragma once
-// The error convention, the same in every part (README, "Errors"):
+// The error convention, the same in every part (docs/cli.md, "Errors"):
 //
 // - An options or parameter struct has `std::string validate() const`: empty when valid,
 //   otherwise one message that names the offending field and says what is allowed.

@@ -1,5 +1,5 @@
 #pragma once
-// Error metrics (README, "Metrics"), over the samples a trial marks for evaluation.
+// Error metrics (docs/cli.md, "Metrics"), over the samples a trial marks for evaluation.
 //
 // Paper (Tables I–IV): per-axis Z-Y-X Euler-angle errors e = wrap(est − ref) in degrees;
 // RMS = sqrt(mean e²) and variance = mean (e − mean e)² (population variance).

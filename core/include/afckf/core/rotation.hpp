@@ -1,5 +1,5 @@
 #pragma once
-// The project's one rotation convention (README, "Conventions"), written once and tested in
+// The project's one rotation convention (docs/conventions.md), written once and tested in
 // tests/test_rotation.cpp.
 //
 // - Quaternions are Hamilton, scalar first [w, x, y, z], unit norm. We use

@@ -1,5 +1,5 @@
 #pragma once
-// Output files that never clobber, never half-write and never succeed silently (README,
+// Output files that never clobber, never half-write and never succeed silently (docs/cli.md,
 // "Output files"). Every file goes through write_file_atomic or move_file_into_place;
 // a command that writes several files stages them in an OutputDirectory and commits them as
 // a whole. Failures throw afckf::Error naming the path and the system's reason.

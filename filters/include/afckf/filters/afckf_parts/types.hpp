@@ -5,7 +5,7 @@
 // using on-board MARG Sensors", AIAA SciTech 2022, doi:10.2514/6.2022-0857, §III; the
 // equation numbers in afckf_parts/ are that paper's.
 //
-// Conventions (core/rotation.hpp, README "Conventions"): Hamilton quaternions as 4-vectors
+// Conventions (core/rotation.hpp, docs/conventions.md): Hamilton quaternions as 4-vectors
 // [w, x, y, z] = the paper's [q1, q2, q3, q4]; q maps body → earth (v_E = q ⊗ v_B ⊗ q*);
 // earth frame ENU (z up); Euler angles Z-Y-X. The paper writes its gradient step in the
 // form f = q* ⊗ v̂ ⊗ q − ŝ (eq. 16); with our convention q* ⊗ [0, e_z] ⊗ q is exactly the
