@@ -14,6 +14,8 @@ add_library(afckf_experiments STATIC
   src/common/report.cpp
   src/common/plot.cpp
   src/common/run_info.cpp
+  src/common/metadata.cpp
+  src/common/long_table.cpp
   # one folder per command (sweep/ holds merge, which joins a sweep's shards)
   src/filters/cmd_filters.cpp
   src/eval/cmd_eval.cpp
@@ -36,7 +38,11 @@ target_include_directories(afckf_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(afckf_experiments
   PUBLIC afckf_core afckf_output afckf_io afckf_filters Boost::program_options Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE afckf_options)
-target_compile_definitions(afckf_experiments PRIVATE AFCKF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The source tree (for its commit), the release and the build type: what --version and the
+# metadata of every JSON result record (run_info.cpp).
+target_compile_definitions(afckf_experiments PRIVATE AFCKF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  AFCKF_VERSION="${PROJECT_VERSION}"
+  AFCKF_BUILD_TYPE="$<IF:$<BOOL:${CMAKE_BUILD_TYPE}>,${CMAKE_BUILD_TYPE},unspecified>")
 # afckf tune; sim: trial specs simulate in memory (the tools need every part, the simulator
 # included, so there is no build without it to switch to).
 target_link_libraries(afckf_experiments PUBLIC afckf_tuning afckf_sim)
@@ -48,8 +54,5 @@ target_link_libraries(afckf_experiments PUBLIC afckf_identification)
 target_link_libraries(afckf_experiments PUBLIC afckf_sim afckf_bench_timing)
 
 add_executable(afckf src/main.cpp)
-# afckf --version: the project's version and the build type it was compiled as.
-target_compile_definitions(afckf PRIVATE AFCKF_VERSION="${PROJECT_VERSION}"
-  AFCKF_BUILD_TYPE="$<IF:$<BOOL:${CMAKE_BUILD_TYPE}>,${CMAKE_BUILD_TYPE},unspecified>")
 target_link_libraries(afckf PRIVATE afckf_experiments afckf_options)
 install(TARGETS afckf)

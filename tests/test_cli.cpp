@@ -15,7 +15,9 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <regex>
+#include <set>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -25,6 +27,7 @@
 #include <nlohmann/json.hpp>
 
 #include "afckf/core/io.hpp"
+#include "afckf/core/metrics.hpp"
 #include "afckf/core/output.hpp"
 #include "afckf/core/synthetic.hpp"
 #include "afckf/core/text.hpp"
@@ -47,6 +50,7 @@ std::vector<std::string> listed_subcommands() {
   bool in_commands = false;
   for (std::string line; std::getline(in, line);) {
     if (line == "commands:") in_commands = true;
+    else if (line.empty()) in_commands = false;  // the table ends at a blank line (the exit codes follow)
     else if (in_commands && line.rfind("  ", 0) == 0) names.push_back(line.substr(2, line.find(' ', 2) - 2));
   }
   return names;
@@ -174,7 +178,7 @@ TEST_CASE("cli: errors name what is wrong", "[cli]") {
   }
 }
 
-TEST_CASE("cli: bad input of every kind exits 1, names the file and the line, and leaves the output untouched",
+TEST_CASE("cli: bad data of every kind exits 1, names the file and the line, and leaves the output untouched",
           "[cli]") {
   const auto dir = test::scratch_dir("cli_bad_input");
   SyntheticOptions o;
@@ -190,6 +194,7 @@ TEST_CASE("cli: bad input of every kind exits 1, names the file and the line, an
   };
   const std::string good_csv = file("good.csv", good);
   std::filesystem::create_directories(dir / "params_dir");
+  std::filesystem::create_directories(dir / "no_trials");
   // Each line of the header is `# key = value`: replace one key's line.
   const auto with_header_line = [&](const std::string& key, const std::string& line) {
     std::string text = good;
@@ -197,55 +202,80 @@ TEST_CASE("cli: bad input of every kind exits 1, names the file and the line, an
     REQUIRE(at != std::string::npos);
     return text.replace(at, text.find('\n', at) - at, line);
   };
+  const std::string g0 = file("g0.csv", with_header_line("gravity_m_s2", "# gravity_m_s2 = 0"));
+  const std::string bad_cal =
+      file("cal.ini", "acc_offset_x_m_s2 = 0\nacc_offset_y_m_s2 = 0\nacc_offset_z_m_s2 = 1e300\n");
   struct Case {
     std::string what, args, file_and_line, message;
   };
+  // eval's cases write the table to `out` (it must stay as it was); the other commands' to a
+  // folder `folder` that must not appear.
+  const std::string out = (dir / "out.md").string(), folder = (dir / "folder").string();
   const std::vector<Case> cases = {
-      {"gravity 0", "eval --data " + file("g0.csv", with_header_line("gravity_m_s2", "# gravity_m_s2 = 0")),
-       "g0.csv:", "'gravity_m_s2' = 0 must be > 0"},
-      {"negative sigma",
+      {"eval: gravity 0", "eval --data " + g0, "g0.csv:", "'gravity_m_s2' = 0 must be > 0"},
+      {"eval: negative sigma",
        "eval --data " + file("neg.csv", with_header_line("gyro_noise_rad_s", "# gyro_noise_rad_s = -1")),
        "neg.csv:", "must be >= 0"},
-      {"duplicate header key", "eval --data " + file("dup.csv", "# imu_rate_hz = 100\n" + good),
-       "dup.csv:", "given twice"},
-      {"gap of 1e6 s",
+      {"eval: duplicate header key", "eval --data " + file("dup.csv", "# imu_rate_hz = 100\n" + good), "dup.csv:",
+       "given twice"},
+      {"eval: gap of 1e6 s",
        "eval --data " +
            file("gap.csv", good + "1000000" + rows.substr(rows.find(','), rows.find('\n') - rows.find(',')) + "\n"),
        "gap.csv:", "steps longer than 1 s"},
-      {"binary garbage",
+      {"eval: binary garbage",
        "eval --data " + file("bin.csv", std::string("\x7f"
                                                     "ELF\x02\x01\x01\0\0\x1b[2J\n",
                                                     14)),
        "bin.csv:1:1", "\\x7fELF\\x02\\x01\\x01\\x00\\x00\\x1b[2J"},
-      {"a 2 MB field", "eval --data " + file("wide.csv", header + "t," + std::string(2'000'000, 'g') + "\n"),
+      {"eval: a 2 MB field", "eval --data " + file("wide.csv", header + "t," + std::string(2'000'000, 'g') + "\n"),
        "wide.csv:", "line longer than"},
-      {"a directory for a parameter file",
+      {"eval: a missing file", "eval --data " + (dir / "nonexistent.csv").string(), "nonexistent.csv", ""},
+      {"eval: a directory for a parameter file",
        "eval --data " + good_csv + " --params madgwick=" + (dir / "params_dir").string(), "params_dir",
        "is a directory"},
-      {"a parameter given twice",
-       "eval --data " + good_csv + " --params madgwick=" + file("twice.ini", "beta = 0.1\nbeta = 0.2\n"), "twice.ini:2",
-       "given twice"},
-      {"a calibration entry of 1e300",
-       "eval --data " + good_csv + " --calibration " +
-           file("cal.ini", "acc_offset_x_m_s2 = 0\nacc_offset_y_m_s2 = 0\nacc_offset_z_m_s2 = 1e300\n"),
+      {"eval: a parameter given twice",
+       "eval --data " + good_csv + " --params madgwick=" + file("twice.ini", "beta = 0.1\nbeta = 0.2\n"),
+       "twice.ini:2", "given twice"},
+      {"eval: a calibration entry of 1e300", "eval --data " + good_csv + " --calibration " + bad_cal, "cal.ini:3",
+       "outside"},
+      {"identify: a malformed trial", "identify --data " + g0 + " --out " + folder, "g0.csv:", "must be > 0"},
+      {"tune: a malformed training trial", "tune --filter madgwick --train " + g0 + " --out " + folder, "g0.csv:",
+       "must be > 0"},
+      {"broad: a folder without trials", "broad --dir " + (dir / "no_trials").string() + " --out " + folder,
+       "no_trials", "no .hdf5 trials found"},
+      {"ablate: a BROAD folder without trials",
+       "ablate --broad " + (dir / "no_trials").string() + " --seeds 0 --out " + folder, "no_trials", "no .hdf5"},
+      {"paper: a calibration file that is not there",
+       "paper --seeds 1 --duration 1 --calibration " + (dir / "none_{seed}.ini").string() + " --out " + folder,
+       "none_1.ini", ""},
+      {"sweep: a calibration entry of 1e300",
+       "sweep --values mag_noise_uT=0.5 --seeds 1 --duration 1 --filter gyro --calibration " + bad_cal + " --out " +
+           folder,
        "cal.ini:3", "outside"},
-      {"a non-finite --set", "eval --data " + good_csv + " --set madgwick.beta=nan", "madgwick", "not finite"},
-      {"a non-finite option", "simulate --duration inf", "--duration", "not finite"},
-      {"a negative field norm", "identify --data " + good_csv + " --field-norm -5", "reference_field_norm", ">= 0"},
+      {"merge: a folder that is no shard", "merge " + (dir / "no_trials").string() + " --out " + folder, "no_trials",
+       "no sweep.json"},
+      {"plot: a recording that is no trace", "plot " + good_csv + " --out " + folder, "good.csv", "not a trace"},
+      {"simulate: a file where its folder should be",
+       "simulate --scenario healthy --duration 1 --out " + (dir / "good.csv" / "s.csv").string(), "good.csv/s.csv",
+       ""},
   };
-  const std::string out = (dir / "out.md").string();
   for (const Case& c : cases) {
     INFO(c.what << ": afckf " << c.args);
     file("out.md", "old results\n");
     const bool eval = c.args.rfind("eval", 0) == 0;
-    const Run plain = cli(c.args + (eval ? " --filter madgwick" : "") + " --out " + out);
+    const Run plain = cli(c.args + (eval ? " --filter madgwick --out " + out : std::string()));
     INFO(plain.out);
     CHECK(plain.code == 1);
+    const std::string command = c.args.substr(0, c.args.find(' '));
+    CHECK_THAT(plain.out, Catch::StartsWith("afckf " + command + ": error: ") || Catch::Contains("\nafckf " + command + ": error: "));
     CHECK(plain.out.find(c.file_and_line) != std::string::npos);
     CHECK(plain.out.find(c.message) != std::string::npos);
+    // A data error is no usage error: it does not send the user to --help.
+    CHECK(plain.out.find("--help)") == std::string::npos);
     CHECK(plain.out.size() < 1000);
     CHECK(plain.out.find('\0') == std::string::npos);
     CHECK(read_file(out) == "old results\n");
+    CHECK_FALSE(std::filesystem::exists(folder));
   }
   // What is no error: a byte order mark and CRLF line endings.
   std::string crlf;
@@ -254,6 +284,100 @@ TEST_CASE("cli: bad input of every kind exits 1, names the file and the line, an
       cli("eval --filter madgwick --format csv --data " + file("bom.csv", "\xef\xbb\xbf" + crlf) + " " + good_csv);
   INFO(bom.out);
   CHECK(bom.code == 0);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cli: a usage error of every command exits 2, names the option and points to --help, before any work",
+          "[cli]") {
+  const auto dir = test::scratch_dir("cli_usage_errors");
+  const std::string folder = (dir / "out").string();
+  const std::string trial = (dir / "trial.csv").string();
+  SyntheticOptions o;
+  o.duration_s = 1;
+  write_csv_trial(make_synthetic_trial(o), trial);
+  struct Case {
+    std::string what, args, message;
+  };
+  const std::vector<Case> cases = {
+      {"filters: an unknown option", "filters --nosuch", "unrecognised option '--nosuch'"},
+      {"filters: an unknown filter", "filters --ini nosuch", "unknown filter 'nosuch'"},
+      {"eval: an unknown format", "eval --data " + trial + " --format xml", "--format must be md, csv, json or long"},
+      {"eval: an unknown filter", "eval --data " + trial + " --filter nosuch", "unknown filter 'nosuch'"},
+      {"eval: a negative count", "eval --data " + trial + " --threads -1",
+       "'-1' for option '--threads' is not a whole number from 0 to 4294967295"},
+      {"eval: a --set that is not finite", "eval --data " + trial + " --set madgwick.beta=nan", "not finite"},
+      {"eval: a --set of no parameter", "eval --data " + trial + " --set madgwick.nope=1", "nope"},
+      {"eval: a --set of a filter not run", "eval --data " + trial + " --filter gyro --set madgwick.beta=0.1",
+       "is not among --filter"},
+      {"eval: a --params without a file", "eval --data " + trial + " --params madgwick", "expected NAME=FILE.ini"},
+      {"eval: --plot without --trace", "eval --data " + trial + " --plot", "--plot needs --trace"},
+      {"eval: an unknown --init", "eval --data " + trial + " --init sideways", "sideways"},
+      {"eval: a sim: spec without seeds", "eval --data sim:healthy:", "trial spec 'sim:healthy:'"},
+      {"eval: nested output folders",
+       "eval --data " + trial + " --estimates " + folder + " --trace " + folder + "/trace", "one folder is inside"},
+      {"eval: an empty value", "eval --data " + trial + " --filter ''", "option '--filter' has an empty value"},
+      {"identify: no --data", "identify --out " + folder, "--data is required"},
+      {"identify: a negative field norm", "identify --data " + trial + " --field-norm -5 --out " + folder,
+       "reference_field_norm"},
+      {"identify: an unknown problem", "identify --data " + trial + " --what nosuch --out " + folder, "nosuch"},
+      {"tune: no filter", "tune --train " + trial + " --out " + folder, "--filter NAME or --all is required"},
+      {"tune: --all and --filter", "tune --all --filter gyro --train " + trial + " --out " + folder,
+       "either --all or --filter"},
+      {"tune: one fold", "tune --filter gyro --folds 1 --train " + trial + " --out " + folder, "--folds must be"},
+      {"tune: an unknown metric", "tune --filter gyro --metric nosuch --train " + trial + " --out " + folder,
+       "nosuch"},
+      {"tune: a missing value", "tune --filter gyro --train " + trial + " --out", "--out"},
+      {"paper: no seeds", "paper --seeds 0 --out " + folder, "--seeds must be at least 1"},
+      {"paper: an unknown --init", "paper --seeds 1 --init sideways --out " + folder, "sideways"},
+      {"paper: a --sim without a value", "paper --seeds 1 --sim duration_s --out " + folder, "expected key=value"},
+      {"broad: no --dir", "broad --out " + folder, "--dir is required"},
+      {"broad: an unknown filter", "broad --dir " + dir.string() + " --filter nosuch --out " + folder,
+       "unknown filter 'nosuch'"},
+      {"ablate: a filter without ablations", "ablate --filter madgwick --out " + folder, "lists no ablations"},
+      {"ablate: a negative duration", "ablate --duration -1 --out " + folder, "--duration must be >= 0"},
+      {"ablate: nothing to run", "ablate --seeds 0 --out " + folder, "nothing to run"},
+      {"sweep: no --out", "sweep --values mag_noise_uT=0.5", "--out DIR is required"},
+      {"sweep: no axis", "sweep --out " + folder, "nothing to sweep"},
+      {"sweep: a grid upside down", "sweep --grid mag_noise_uT=1:0:3 --out " + folder, "LO must be below HI"},
+      {"sweep: a shard past the count", "sweep --values mag_noise_uT=0.5 --shard 3/2 --out " + folder, "--shard"},
+      {"sweep: an unknown statistic", "sweep --values mag_noise_uT=0.5 --stat nosuch --out " + folder, "nosuch"},
+      {"merge: no shards", "merge --out " + folder, "no shard folders given"},
+      {"merge: no --out", "merge " + dir.string(), "--out DIR is required"},
+      {"plot: no trace", "plot", "no trace file given"},
+      {"plot: a window backwards", "plot " + trial + " --from 2 --to 1", "--from must be before --to"},
+      {"simulate: an infinite duration", "simulate --duration inf --out " + folder, "not finite"},
+      {"simulate: no --out", "simulate --duration 1", "--out FILE.csv is required"},
+      {"simulate: an unknown scenario", "simulate --scenario nosuch --out " + folder + ".csv", "nosuch"},
+      {"simulate: a key out of its bounds", "simulate --set duration_s=-1 --out " + folder + ".csv", "duration_s"},
+      {"simulate: a negative seed", "simulate --seed -1 --out " + folder + ".csv", "'--seed' is not a whole number"},
+  };
+  std::set<std::string> commands;
+  for (const Case& c : cases) {
+    INFO(c.what << ": afckf " << c.args);
+    const Run r = cli(c.args);
+    INFO(r.out);
+    CHECK(r.code == 2);
+    const std::string command = c.args.substr(0, c.args.find(' '));
+    commands.insert(command);
+    CHECK_THAT(r.out, Catch::Contains("afckf " + command + ": error: ") && Catch::Contains(c.message) &&
+                          Catch::Contains("(see afckf " + command + " --help)"));
+    // Refused before any work: nothing written, nothing run.
+    CHECK_FALSE(std::filesystem::exists(folder));
+    CHECK_FALSE(std::filesystem::exists(folder + ".csv"));
+    CHECK_THAT(r.out, !Catch::Contains("RMSE") && !Catch::Contains("afckf " + command + ": wrote"));
+  }
+  // Every command listed by `afckf --help` has at least one case.
+  for (const std::string& sub : listed_subcommands()) CHECK(commands.count(sub) == 1);
+  // Without a command, or with an unknown one: the usage, exit 2.
+  CHECK(cli("").code == 2);
+  const Run unknown = cli("frobnicate");
+  CHECK(unknown.code == 2);
+  CHECK_THAT(unknown.out, Catch::Contains("unknown command 'frobnicate'"));
+  // The exit codes are documented where the user looks: `afckf --help` and each command's.
+  CHECK_THAT(cli("--help").out, Catch::Contains("Exit codes:\n  0  success\n  1  a data or run error") &&
+                                    Catch::Contains("\n  2  a usage error"));
+  for (const std::string& sub : listed_subcommands())
+    CHECK_THAT(cli(sub + " --help").out, Catch::Contains("Exit codes:\n  0  success\n"));
   std::filesystem::remove_all(dir);
 }
 
@@ -376,7 +500,7 @@ TEST_CASE("cli: eval --trace writes the estimates, the errors and each filter's 
   CHECK(std::sqrt(sum2 / a.rows.size()) == Approx(total).epsilon(1e-9));
   // --plot without --trace is an error that says so.
   const Run bad = cli("eval --data " + path + " --filter afckf --plot");
-  CHECK(bad.code == 1);
+  CHECK(bad.code == 2);  // a usage error
   CHECK(bad.out.find("--plot needs --trace") != std::string::npos);
 }
 
@@ -416,8 +540,10 @@ TEST_CASE(
   REQUIRE(r.code == 0);
   const Csv csv = read_csv(dir / "ablation.csv");
   const auto& info = builtin_registry().get("afckf");
-  CHECK(csv.header == std::vector<std::string>{"variant", "damaged_roll_deg", "damaged_pitch_deg", "damaged_yaw_deg",
-                                               "healthy_roll_deg", "healthy_pitch_deg", "healthy_yaw_deg"});
+  // GROUP_METRIC, the metric as every output names it (metric_fields).
+  CHECK(csv.header == std::vector<std::string>{"variant", "damaged_roll_rms_deg", "damaged_pitch_rms_deg",
+                                               "damaged_yaw_rms_deg", "healthy_roll_rms_deg", "healthy_pitch_rms_deg",
+                                               "healthy_yaw_rms_deg"});
   REQUIRE(csv.rows.size() == 1 + info.ablations.size());
   CHECK(csv.rows[0][0] == "defaults");
   auto row_of = [&](const std::string& label) {
@@ -433,10 +559,14 @@ TEST_CASE(
   INFO("damaged-rotor yaw RMS: defaults " << with_mag << ", gyro only " << gyro_only);
   CHECK(gyro_only > 2.0 * with_mag);
   CHECK(std::filesystem::exists(dir / "ablation.md"));
-  CHECK(read_csv(dir / "ablation_trials.csv").rows.size() == 2 * (1 + info.ablations.size()));
+  const Csv trials = read_csv(dir / "ablation_trials.csv");
+  CHECK(trials.rows.size() == 2 * (1 + info.ablations.size()));
+  std::vector<std::string> trial_columns = {"variant", "group", "trial", "status"};
+  for (const MetricField& f : metric_fields()) trial_columns.push_back(f.name);
+  CHECK(trials.header == trial_columns);
   // A filter that lists no ablations is an error that says so.
   const Run none = cli("ablate --filter madgwick --seeds 1 --duration 2 --out " + dir.string());
-  CHECK(none.code == 1);
+  CHECK(none.code == 2);  // a usage error: --filter names a filter outside the option's choices
   CHECK(none.out.find("lists no ablations") != std::string::npos);
 }
 
@@ -621,7 +751,7 @@ TEST_CASE("cli: an output folder is replaced as a whole, and only when it is emp
   // ... but not one inside the other: replacing the outer one would lose the inner one.
   const Run nested =
       cli("eval --filter gyro" + data + " --estimates " + est.string() + " --trace " + (est / "trace").string());
-  CHECK(nested.code == 1);
+  CHECK(nested.code == 2);  // conflicting options: a usage error
   CHECK_THAT(nested.out, Catch::Contains("one folder is inside the other"));
   CHECK(listing(est) == std::vector<std::string>{".afckf-output", "trial.gyro.csv", "trial.gyro.trace.csv"});
 
@@ -802,7 +932,7 @@ TEST_CASE("cli: --threads over the maximum is refused at once, and a sim: total 
         "tune --filter gyro --train sim:healthy:1:1 --max-evals 2 --out " + (dir / "tuned").string()}) {
     INFO(command);
     const Run r = test::run_shell(timeout + AFCKF_CLI_PATH + " " + command + " --threads 100000");
-    CHECK(r.code == 1);
+    CHECK(r.code == 2);  // a usage error: out of the option's range
     CHECK_THAT(r.out, Catch::Contains("--threads 100000: at most 1024"));
   }
   // The bound itself is accepted: the work caps the threads actually started.
@@ -810,7 +940,7 @@ TEST_CASE("cli: --threads over the maximum is refused at once, and a sim: total 
   // tune's training and test trials count together: each half is under 10⁷ samples.
   const Run tune = cli("tune --filter gyro --train sim:healthy:1-60:200 --test sim:healthy:61-100:200 --out " +
                        (dir / "tuned").string());
-  CHECK(tune.code == 1);
+  CHECK(tune.code == 2);  // the specs ask for more than the documented bound: a usage error
   CHECK_THAT(tune.out, Catch::Contains("10240000 simulated samples in all; at most 10000000"));
   CHECK_FALSE(fs::exists(dir / "tuned"));
   fs::remove_all(dir);
@@ -875,7 +1005,7 @@ TEST_CASE("cli: an empty option value is an error naming the option, for every o
       // ("--option=" Boost refuses itself: "should follow immediately after the equal sign".)
       const Run r = cli(command + " " + option + " ''");
       INFO(command << " " << option << " ''\n" << r.out);
-      CHECK(r.code == 1);
+      CHECK(r.code == 2);
       CHECK_THAT(r.out, Catch::Contains("afckf " + command + ": error: option '" + option + "' has an empty value"));
       ++checked;
     }
@@ -890,34 +1020,57 @@ TEST_CASE("cli: an empty option value is an error naming the option, for every o
                                  "--filter gyro ''"}) {
     const Run r = cli("eval --data " + trial.string() + " --threads 1 " + bad);
     INFO(bad << "\n" << r.out);
-    CHECK(r.code == 1);
+    CHECK(r.code == 2);
     CHECK_THAT(r.out, Catch::Contains("--filter") || Catch::Contains("--estimates") || Catch::Contains("--trace") ||
                           Catch::Contains("--params-dir"));
     CHECK_THAT(r.out, !Catch::Contains("total RMSE"));
   }
   // A positional argument given empty names its option too.
   const Run plot = cli("plot ''");
-  CHECK(plot.code == 1);
+  CHECK(plot.code == 2);
   CHECK_THAT(plot.out, Catch::Contains("has an empty value"));
   std::filesystem::remove_all(dir);
 }
 
+namespace {
+/// The significant digits of a decimal number's text ("0.59999999999999998" → 17, "480" → 3,
+/// "1e-05" → 1): the digits of its mantissa without leading zeros.
+std::size_t significant_digits(const std::string& number) {
+  std::string digits;
+  for (char c : number.substr(0, number.find_first_of("eE"))) if (std::isdigit(static_cast<unsigned char>(c))) digits += c;
+  const auto first = digits.find_first_not_of('0');
+  return first == std::string::npos ? 1 : digits.size() - first;
+}
+}  // namespace
+
 TEST_CASE("cli: --help shows real defaults as their shortest exact decimal", "[cli]") {
+  // The reference: significant_digits of known texts.
+  CHECK(significant_digits("0.59999999999999998") == 17);
+  CHECK(significant_digits("0.6") == 1);
+  CHECK(significant_digits("480") == 3);
+  CHECK(significant_digits("1e-05") == 1);
   std::size_t defaults = 0;
   for (const std::string& command : listed_subcommands()) {
     const std::string help = cli(command + " --help").out;
     for (std::size_t at = help.find("(="); at != std::string::npos; at = help.find("(=", at + 2)) {
       const std::string value = help.substr(at + 2, help.find(')', at) - at - 2);
       INFO(command << " --help: (=" << value << ")");
-      // A number of 17 significant digits is lexical_cast's text, not the number given
-      // (every default of the commands has at most 6).
-      if (parse_real(value)) CHECK(value.size() <= 8);
+      // lexical_cast writes a double with 17 significant digits ("(=0.59999999999999998)" for
+      // 0.6); no default of any command is given with more than 12.
+      if (parse_real(value)) CHECK(significant_digits(value) <= 12);
       ++defaults;
+    }
+    // Nor any other number of the help (a bound or a range written from a double).
+    const std::regex number(R"([0-9]+\.[0-9]+(e[-+]?[0-9]+)?)");
+    for (auto it = std::sregex_iterator(help.begin(), help.end(), number); it != std::sregex_iterator(); ++it) {
+      INFO(command << " --help: " << it->str());
+      CHECK(significant_digits(it->str()) <= 12);
     }
   }
   CHECK(defaults > 10);
   const std::string tune = cli("tune --help").out;
   CHECK_THAT(tune, Catch::Contains("--global-fraction arg (=0.6)"));
+  CHECK_THAT(tune, Catch::Contains("--max-time arg (=480)"));
   CHECK_THAT(cli("paper --help").out, Catch::Contains("--timing-min-time arg (=0.2)"));
 }
 
@@ -942,5 +1095,82 @@ TEST_CASE("cli: simulate --scenario handheld writes a 286 Hz recording that eval
   for (const std::string key : {"total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg"})
     CHECK(a.at(key) == b.at(key));
   CHECK(a.at("total_rmse_deg").get<double>() > 0.0);
+  std::filesystem::remove_all(dir);
+}
+
+namespace {
+/// `afckf filters --ini NAME`: the defaults as the listing gives them, name → text.
+std::map<std::string, std::string> listed_defaults(const std::string& filter) {
+  std::map<std::string, std::string> out;
+  std::istringstream in(test::run_cli("filters --ini " + filter).out);
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#' || line[0] == ';') continue;
+    const auto eq = line.find(" = ");
+    if (eq != std::string::npos) out[line.substr(0, eq)] = line.substr(eq + 3);
+  }
+  return out;
+}
+/// A parameter of the metadata as the INI writes it.
+std::string parameter_text(const nlohmann::json& v) {
+  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_number_integer()) return std::to_string(v.get<long long>());
+  return format_exact(v.get<double>());
+}
+}  // namespace
+
+TEST_CASE("cli: eval --format json starts with the schema version and the metadata of the run", "[cli][metadata]") {
+  const auto dir = test::scratch_dir("cli_metadata");
+  const auto trial = dir / "trial.csv";
+  write_small_trial(trial);
+  const Run r = cli("eval --data " + trial.string() + " --filter madgwick,afckf --format json --threads 1");
+  REQUIRE(r.code == 0);
+  const auto doc = nlohmann::ordered_json::parse(r.out);
+  // The first keys, in this order: a reader checks the version before anything else.
+  REQUIRE(doc.size() == 3);
+  CHECK(doc.begin().key() == "schema_version");
+  CHECK(doc.at("schema_version") == 1);
+  const auto& meta = doc.at("metadata");
+  CHECK(meta.at("command") == "eval");
+  // The same release, commit and build type as --version says.
+  const std::string version = cli("--version").out;
+  CHECK(version == "afckf " + meta.at("afckf_version").get<std::string>() + " (commit " +
+                       meta.at("commit").get<std::string>() + ", " + meta.at("build_type").get<std::string>() +
+                       " build)\n");
+  // The settings: given (format, threads, filter) and defaulted (init).
+  const auto& settings = meta.at("settings");
+  CHECK(settings.at("format") == "json");
+  CHECK(settings.at("threads") == 1);
+  CHECK(settings.at("init") == "first");
+  CHECK(settings.at("filter") == nlohmann::json::array({"madgwick,afckf"}));
+  CHECK(settings.at("data") == nlohmann::json::array({trial.string()}));
+  CHECK_FALSE(settings.contains("help"));
+  // The parameters: every one of each filter run, equal to `afckf filters --ini`'s defaults.
+  const auto& params = meta.at("parameters");
+  REQUIRE(params.size() == 2);
+  for (const std::string filter : {"madgwick", "afckf"}) {
+    INFO(filter);
+    const auto listed = listed_defaults(filter);
+    REQUIRE(listed.size() > 0);
+    CHECK(params.at(filter).size() == listed.size());
+    for (const auto& [name, text] : listed) {
+      INFO(name);
+      REQUIRE(params.at(filter).contains(name));
+      CHECK(parameter_text(params.at(filter).at(name)) == text);
+    }
+  }
+  // --set and a parameter file show in the parameters; the rest stays at the defaults.
+  const std::string ini = (dir / "m.ini").string();
+  std::ofstream(ini) << "beta = 0.25\n";
+  const Run set = cli("eval --data " + trial.string() + " --filter madgwick --format json --threads 2 --params madgwick=" +
+                      ini + " --set madgwick.beta=0.125");
+  REQUIRE(set.code == 0);
+  const auto changed = nlohmann::json::parse(set.out).at("metadata");
+  CHECK(changed.at("parameters").at("madgwick").at("beta") == 0.125);  // --set wins over the file
+  for (const auto& [name, text] : listed_defaults("madgwick"))
+    if (name != "beta") CHECK(parameter_text(changed.at("parameters").at("madgwick").at(name)) == text);
+  CHECK(changed.at("settings").at("set") == nlohmann::json::array({"madgwick.beta=0.125"}));
+  // The results do not depend on the thread count; the metadata records it.
+  CHECK(changed.at("settings").at("threads") == 2);
   std::filesystem::remove_all(dir);
 }

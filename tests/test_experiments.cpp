@@ -20,6 +20,7 @@
 #include "afckf/filters/builtin.hpp"
 #include "broad/broad.hpp"
 #include "common/commands.hpp"
+#include "common/long_table.hpp"
 #include "common/trial_source.hpp"
 #include "failing_estimator.hpp"
 #include "paper/paper.hpp"
@@ -59,7 +60,17 @@ TEST_CASE("paper: one short seed writes every table, figure and the index", "[ex
   CHECK(contains(table1, "afckf_paper (AFCKF as printed)"));
   CHECK(contains(table1, "9.8865"));  // the paper's AFCKF yaw RMS beside ours
   const auto json = nlohmann::json::parse(read_file((dir / "results.json").string()));
-  CHECK(json.at("settings").at("seeds") == 1);
+  CHECK(json.at("schema_version") == 1);
+  const auto& meta = json.at("metadata");
+  CHECK(meta.at("command") == "paper");
+  CHECK(meta.at("settings").at("seeds") == 1);
+  CHECK(meta.at("settings").at("init") == "truth");  // defaulted
+  CHECK(meta.at("settings").at("timing-min-time") == 0.01);
+  // Every filter run, each with its full parameter set at the defaults.
+  const Registry& registry = builtin_registry();
+  CHECK(meta.at("parameters").size() == registry.names().size());
+  for (const std::string& name : registry.names())
+    CHECK(meta.at("parameters").at(name).size() == registry.get(name).defaults().schema().size());
   CHECK(json.at("scenarios").contains("damaged-rotor"));
   CHECK(json.at("scenarios").contains("healthy"));
   CHECK(json.at("table_V").is_array());
@@ -89,13 +100,46 @@ TEST_CASE("broad: two BROAD trials give per-trial and per-group tables and a cha
       " --trials 02_undisturbed_slow_rotation_B,24_disturbed_tapping_A --filter gyro,accmag --out " + dir.string());
   INFO(r.out);
   REQUIRE(r.code == 0);
-  for (const std::string base : {"per_trial_total", "per_trial_heading", "per_trial_inclination", "groups_total"})
+  // The files are named after the metrics (metric_fields).
+  for (const std::string base : {"per_trial_total_rmse_deg", "per_trial_heading_rmse_deg",
+                                 "per_trial_inclination_rmse_deg", "groups_total_rmse_deg"})
     for (const std::string ext : {".md", ".csv", ".tex"}) CHECK(fs::exists(dir / (base + ext)));
   CHECK(fs::exists(dir / "group_means_total.png"));
-  const std::string groups = read_file((dir / "groups_total.md").string());
+  // For a reader "GROUP (N)"; for a program the group and its count in columns of their own.
+  const std::string groups = read_file((dir / "groups_total_rmse_deg.md").string());
   CHECK(contains(groups, "undisturbed (1)"));
   CHECK(contains(groups, "tapping (1)"));
   CHECK(contains(groups, "all_trials (2)"));
+  const std::string groups_csv = read_file((dir / "groups_total_rmse_deg.csv").string());
+  CHECK(groups_csv.rfind("group,n_trials,gyro,accmag\n", 0) == 0);
+  CHECK(contains(groups_csv, "\nall_trials,2,"));
+  CHECK_FALSE(contains(groups_csv, "("));
+  // results.json: the metadata, with the parameters of the two filters at their defaults.
+  const auto results = nlohmann::json::parse(read_file((dir / "results.json").string()));
+  CHECK(results.at("schema_version") == 1);
+  CHECK(results.at("metadata").at("command") == "broad");
+  CHECK(results.at("metadata").at("settings").at("dir") == data.string());
+  const Registry& registry = builtin_registry();
+  for (const std::string filter : {"gyro", "accmag"}) {
+    const ParamSet defaults = registry.get(filter).defaults();
+    CHECK(results.at("metadata").at("parameters").at(filter).size() == defaults.schema().size());
+    for (const ParamSpec& spec : defaults.schema())
+      if (spec.kind == ParamKind::kReal)
+        CHECK(results.at("metadata").at("parameters").at(filter).at(spec.name) == defaults.get(spec.name));
+  }
+  CHECK(nlohmann::json::parse(read_file((dir / "classes.json").string())).at("schema_version") == 1);
+  // results_long.csv: 2 trials x 2 filters x 9 metrics runs, then per group and filter the
+  // mean; the mean over all_trials of the total RMSE is the table's number.
+  const std::string long_csv = read_file((dir / "results_long.csv").string());
+  CHECK(long_csv.rfind("trial,filter,group,n_trials,metric,value,unit,status\n", 0) == 0);
+  std::size_t run_rows = 0;
+  for (std::size_t at = long_csv.find("\n02_undisturbed_slow_rotation_B,gyro,,1,"); at != std::string::npos;
+       at = long_csv.find("\n02_undisturbed_slow_rotation_B,gyro,,1,", at + 1))
+    ++run_rows;
+  CHECK(run_rows == metric_fields().size());
+  const std::string table_mean = groups_csv.substr(groups_csv.find("\nall_trials,2,") + 14);
+  CHECK(contains(long_csv,
+                 "\n,gyro,all_trials,2,total_rmse_deg," + table_mean.substr(0, table_mean.find(',')) + ",deg,ok\n"));
   CHECK(run_afckf("broad --dir " + data.string() + " --trials nosuch --out " + dir.string()).code != 0);
   fs::remove_all(dir);
 }
@@ -185,7 +229,7 @@ TEST_CASE("broad: --calibration applies one file to every trial and hands omega 
   CHECK(contains(with.out, "afckf.omega_1_m = 0.004 from the calibration"));
   CHECK(contains(read_file((dir / "with" / "README.md").string()), "calibration " + cal));
   auto gyro_total = [&](const std::string& run, const std::string& trial) {
-    const std::string text = read_file((dir / run / "per_trial_total.csv").string());
+    const std::string text = read_file((dir / run / "per_trial_total_rmse_deg.csv").string());
     const auto at = text.find(trial + ",");
     REQUIRE(at != std::string::npos);
     return std::stod(text.substr(at + trial.size() + 1));  // first column: gyro
@@ -342,7 +386,7 @@ TEST_CASE("failed runs: eval and broad mark a filter whose estimates are NaN, in
   CHECK(contains(csv, "\nflight,gyro,ok," + all + ",0,"));
   CHECK(contains(csv, "\nflight,all_nan,filter_failed," + all + "," + all + ",,,,,,,,,\n"));
   CHECK(contains(csv, "\nflight,half_nan,filter_failed," + all + "," + half + ",,,,,,,,,\n"));
-  const auto json = nlohmann::json::parse(cli::format_eval_json(results.rows)).at("results");
+  const auto json = nlohmann::json::parse(cli::format_eval_json(results.rows, cli::RunMetadata{"eval"})).at("results");
   CHECK(json[0].at("status") == "ok");
   CHECK(json[0].at("failed_samples") == 0);
   CHECK(json[0].at("total_rmse_deg").is_number_float());
@@ -353,6 +397,20 @@ TEST_CASE("failed runs: eval and broad mark a filter whose estimates are NaN, in
     CHECK(json[r].at("yaw_rms_deg").is_null());
   }
   CHECK(json[2].at("failed_samples") == n - n / 2);
+
+  // The long table: a failed run's rows have no value, and a mean over it neither.
+  const std::string long_csv = cli::format_eval_long(results.rows);
+  INFO(long_csv);
+  CHECK(contains(long_csv, "\nflight,all_nan,,1,total_rmse_deg,,deg,filter_failed\n"));
+  CHECK(contains(long_csv, "\nflight,gyro,,1,total_rmse_deg," + format_exact(results.metric(0, 0, 0)) + ",deg,ok\n"));
+  CHECK_FALSE(contains(long_csv, "all_trials"));  // one trial: no mean (as in Markdown)
+  std::vector<cli::EvalRow> twice = {results.rows[0], results.rows[1], results.rows[0], results.rows[1]};
+  twice[2].trial = twice[3].trial = "again";
+  const std::string long_twice = cli::format_eval_long(twice);
+  CHECK(contains(long_twice, "\n,all_nan,all_trials,2,yaw_rms_deg,,deg,filter_failed\n"));
+  // The mean of two equal runs is the run's value, exactly.
+  CHECK(contains(long_twice,
+                 "\n,gyro,all_trials,2,total_rmse_deg," + format_exact(results.metric(0, 0, 0)) + ",deg,ok\n"));
 
   // broad's tables: the failed cells and every mean over them say "failed", in each format.
   const cli::NumberTable per_trial = cli::broad::per_trial_table(results, 0);
@@ -461,9 +519,10 @@ TEST_CASE("failed runs: paper and ablate tables keep a failed run in their means
   INFO(table);
   CHECK(contains(table, "| defaults | 4.00 | 4.00 | 4.00 |"));
   CHECK(contains(table, "| off | failed | failed | failed |"));
-  CHECK(contains(summary.trials_csv, "variant,group,trial,status,total_rmse_deg,"));
-  CHECK(contains(summary.trials_csv, "\noff,broad,t2,filter_failed,,,,,,\n"));
-  CHECK(contains(summary.trials_csv, "\noff,broad,t1,ok,4,4,4,1,2,3\n"));
+  // Every metric of metric_fields() in its order: RMS 1, 2, 3, variances 0, BROAD's 4, 4, 4.
+  CHECK(contains(summary.trials_csv, "variant,group,trial,status,roll_rms_deg,pitch_rms_deg,"));
+  CHECK(contains(summary.trials_csv, "\noff,broad,t2,filter_failed,,,,,,,,,\n"));
+  CHECK(contains(summary.trials_csv, "\noff,broad,t1,ok,1,2,3,0,0,0,4,4,4\n"));
 }
 
 TEST_CASE("trial specs: at most 10000 seeds in one spec, however they are listed", "[experiments]") {

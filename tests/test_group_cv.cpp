@@ -440,6 +440,12 @@ TEST_CASE("group cv: afckf tune --folds group end to end", "[group_cv][cli]") {
   CHECK(csv.rfind("filter,group,trials,defaults,in_sample,out_of_group\nmadgwick,drift,2,", 0) == 0);
   const auto json = nlohmann::json::parse(test::file_text(dir / "out" / "cross_validation.json"));
   REQUIRE(json["filters"].size() == 1);
+  // The metadata (metadata.hpp): the start point's parameters (beta is free, at its default).
+  CHECK(json["schema_version"] == 1);
+  CHECK(json["metadata"]["command"] == "tune");
+  CHECK(json["metadata"]["settings"]["folds"] == "group");
+  CHECK(json["metadata"]["parameters"]["madgwick"]["beta"] ==
+        builtin_registry().get("madgwick").defaults().get("beta"));
   CHECK(json["filters"][0]["groups"][1]["trials"] == nlohmann::json({"shaky2", "shaky4"}));
   CHECK(json["filters"][0]["ratio_over_trials"].get<double>() > 1.3);
   CHECK_THAT(test::file_text(dir / "out" / "madgwick.report.md"),
@@ -449,16 +455,16 @@ TEST_CASE("group cv: afckf tune --folds group end to end", "[group_cv][cli]") {
   const auto one =
       test::run_cli("tune --filter madgwick --folds group --threads 1 --max-evals 5 --train sim:healthy:1-2:2 --out " +
                     (dir / "one").string());
-  CHECK(one.code != 0);
+  CHECK(one.code == 1);  // the trials' groups, not the options, are at fault
   CHECK_THAT(one.out, Catch::Contains("--folds group: the 2 training trials are all in group healthy"));
   CHECK_FALSE(std::filesystem::exists(dir / "one"));
   const auto bad =
       test::run_cli("tune --filter madgwick --aggregate median --train" + train + " --out " + (dir / "bad").string());
-  CHECK(bad.code != 0);
+  CHECK(bad.code == 2);  // a usage error
   CHECK_THAT(bad.out, Catch::Contains("--aggregate 'median': expected trials, groups or worst-group"));
   const auto folds =
       test::run_cli("tune --filter madgwick --folds groups --train" + train + " --out " + (dir / "bad").string());
-  CHECK(folds.code != 0);
+  CHECK(folds.code == 2);
   CHECK_THAT(folds.out, Catch::Contains("--folds 'groups': expected 0 (off), a number K >= 2 or 'group'"));
 
   // --aggregate groups: the report and the INI say what was minimised.
@@ -501,19 +507,23 @@ TEST_CASE("group cv: afckf broad writes the motion-class tables", "[group_cv]") 
     results.rows[i].metrics.inclination_rmse_deg = 0.5;
   }
   std::ostringstream log;
-  const std::string section = cli::broad::write_class_tables(dir.string(), results, trials, log);
+  const std::string section =
+      cli::broad::write_class_tables(dir.string(), results, trials, cli::RunMetadata{"broad"}, log);
   CHECK_THAT(section, Catch::Contains("## Motion classes: the leave-one-out view") &&
                           Catch::Contains("| slow_rotation (2) | 1.50 |") &&
                           Catch::Contains("| vibration (1) | 3.00 |"));
   // Mean over classes (1.5 + 3) / 2 = 2.25, over trials 6 / 3 = 2: the one vibration trial
   // weighs as much as the two slow-rotation ones.
-  CHECK(test::file_text(dir / "classes_total.csv") ==
-        "group (trials),f\nslow_rotation (2),1.5\nvibration (1),3\nmean over 2 groups,2.25\nworst group,3\n"
-        "mean over 3 trials,2\n");
+  // The CSV for a program: the group and its trials in columns of their own, not "NAME (N)".
+  CHECK(test::file_text(dir / "classes_total_rmse_deg.csv") ==
+        "group,n_trials,f\nslow_rotation,2,1.5\nvibration,1,3\nmean_over_groups,3,2.25\nworst_group,,3\n"
+        "mean_over_trials,3,2\n");
   const auto json = nlohmann::json::parse(test::file_text(dir / "classes.json"));
-  CHECK(json["heading"]["worst_group"]["f"]["name"] == "vibration");
-  CHECK(json["heading"]["mean_over_groups"]["f"] == 22.5);
-  CHECK(json["inclination"]["mean_over_trials"]["f"] == 0.5);
+  // One member per metric, named as every output names it (metric_fields).
+  CHECK(json["schema_version"] == 1);
+  CHECK(json["heading_rmse_deg"]["worst_group"]["f"]["name"] == "vibration");
+  CHECK(json["heading_rmse_deg"]["mean_over_groups"]["f"] == 22.5);
+  CHECK(json["inclination_rmse_deg"]["mean_over_trials"]["f"] == 0.5);
 }
 
 TEST_CASE("group cv: a failed start point is 'failed' in every output, never a number", "[group_cv][tuning]") {

@@ -195,7 +195,7 @@ TEST_CASE("sweep: break points — alone, anywhere and the failed share — from
   }
   const auto dir = test::scratch_dir("sweep_breaks");
   std::ostringstream log;
-  const std::string summary = write_sweep_report(dir.string(), d, SweepReport{}, rows, log);
+  const std::string summary = write_sweep_report(dir.string(), d, SweepReport{}, rows, RunMetadata{"sweep"}, log);
   const std::string breaks = test::file_text(dir / "breaks_at.csv");
   INFO(breaks);
   CHECK(breaks.find("f,gyro_scale_error_z,total_rmse_deg,median,20,0.01,0.02,0.01,8,12\n") != std::string::npos);
@@ -210,6 +210,20 @@ TEST_CASE("sweep: break points — alone, anywhere and the failed share — from
     return t;
   }());
 }
+
+namespace {
+/// Two report files of one sweep, made by sweep and by merge: the same bytes, or for JSON the
+/// same apart from the metadata that says how each was made (metadata.hpp).
+bool same_report_file(const fs::path& a, const fs::path& b) {
+  const std::string x = test::file_text(a), y = test::file_text(b);
+  if (a.extension() != ".json") return !x.empty() && x == y;
+  auto j = nlohmann::ordered_json::parse(x), k = nlohmann::ordered_json::parse(y);
+  const bool same_parameters = j.at("metadata").at("parameters") == k.at("metadata").at("parameters");
+  j.erase("metadata");
+  k.erase("metadata");
+  return same_parameters && j == k;
+}
+}  // namespace
 
 TEST_CASE("cli sweep: four shards merged give byte for byte the report of the unsharded sweep", "[cli][sweep]") {
   const auto dir = test::scratch_dir("cli_sweep_shards");
@@ -237,7 +251,23 @@ TEST_CASE("cli sweep: four shards merged give byte for byte the report of the un
     INFO(f);
     const std::string a = test::file_text(dir / "full" / f);
     CHECK_FALSE(a.empty());
-    CHECK(a == test::file_text(dir / "merged" / f));
+    if (f.size() < 5 || f.substr(f.size() - 5) != ".json") {
+      CHECK(a == test::file_text(dir / "merged" / f));
+      continue;
+    }
+    // The JSON files record how they were made (metadata.hpp): by sweep with --threads 2, by
+    // merge from shards. The rest is the same, and so are the filters' parameters.
+    auto full_json = nlohmann::ordered_json::parse(a);
+    auto merged_json = nlohmann::ordered_json::parse(test::file_text(dir / "merged" / f));
+    CHECK(full_json.at("schema_version") == 1);
+    CHECK(full_json.at("metadata").at("command") == "sweep");
+    CHECK(merged_json.at("metadata").at("command") == "merge");
+    CHECK(full_json.at("metadata").at("settings").at("threads") == 2);
+    CHECK(full_json.at("metadata").at("parameters") == merged_json.at("metadata").at("parameters"));
+    CHECK(full_json.at("metadata").at("parameters").size() == 2);  // the two filters of small_sweep()
+    full_json.erase("metadata");
+    merged_json.erase("metadata");
+    CHECK(full_json == merged_json);
   }
   if (full.out.find("gnuplot is not installed") == std::string::npos) {
     CHECK(test::file_text(dir / "full" / "figures" / "maps.png") ==
@@ -336,25 +366,26 @@ TEST_CASE("cli sweep: an interrupted sweep resumes to the same table; other fold
 TEST_CASE("cli sweep: bad axes and point values are refused before any flight, naming them", "[cli][sweep]") {
   const auto dir = test::scratch_dir("cli_sweep_bad");
   const std::string out = " --out " + (dir / "x").string();
+  // Every case is the command line's (a sweep reads no file of the user's): exit code 2.
   auto r = test::run_cli("sweep --grid rho=0:1.5:3 --seeds 1 --duration 3 --filter gyro" + out);
-  CHECK(r.code == 1);
+  CHECK(r.code == 2);
   CHECK(r.out.find("point 2 (rho=1.5)") != std::string::npos);
   CHECK(r.out.find("rho = 1.5 is outside [0, 1)") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "x"));
   r = test::run_cli("sweep --grid no_such_key=0:1:2 --seeds 1 --duration 3 --filter gyro" + out);
-  CHECK(r.code == 1);
+  CHECK(r.code == 2);
   CHECK(r.out.find("no_such_key") != std::string::npos);
   r = test::run_cli("sweep --grid rho=0:0.1:2 --values rho=0.2 --filter gyro" + out);
-  CHECK(r.code == 1);
+  CHECK(r.code == 2);
   CHECK(r.out.find("swept twice") != std::string::npos);
   r = test::run_cli("sweep --grid rho=0:0.1:2 --set rho=0.2 --filter gyro" + out);
-  CHECK(r.code == 1);
+  CHECK(r.code == 2);
   CHECK(r.out.find("both swept and fixed") != std::string::npos);
   r = test::run_cli("sweep --filter gyro" + out);
-  CHECK(r.code == 1);
+  CHECK(r.code == 2);
   CHECK(r.out.find("nothing to sweep") != std::string::npos);
   r = test::run_cli("sweep --grid rho=0:0.1:2 --metric rms" + out);
-  CHECK(r.code == 1);
+  CHECK(r.code == 2);
   CHECK(r.out.find("--metric 'rms'") != std::string::npos);
 }
 
@@ -389,7 +420,7 @@ TEST_CASE("sweep: a list axis is taken in the order given, benign to severe, als
   }
   const auto dir = test::scratch_dir("sweep_list_order");
   std::ostringstream log;
-  (void)write_sweep_report(dir.string(), d, SweepReport{}, rows, log);
+  (void)write_sweep_report(dir.string(), d, SweepReport{}, rows, RunMetadata{"sweep"}, log);
   CHECK(
       test::file_text(dir / "breaks_at.csv").find("f,body_drag_yaw,total_rmse_deg,median,20,1.5e-4,1e-4,1e-4,2,3\n") !=
       std::string::npos);
@@ -411,8 +442,10 @@ TEST_CASE("cli sweep: Latin-hypercube points shard and merge like a grid, and dr
                                     (dir / "merged").string());
   INFO(merged.out);
   REQUIRE(merged.code == 0);
-  for (const std::string& f : kReportFiles)
-    CHECK(test::file_text(dir / "full" / f) == test::file_text(dir / "merged" / f));
+  for (const std::string& f : kReportFiles) {
+    INFO(f);
+    CHECK(same_report_file(dir / "full" / f, dir / "merged" / f));
+  }
   CHECK(test::file_text(dir / "full" / "sweep.json").find("\"lhs_samples\": 6") != std::string::npos);
   const std::string table = test::file_text(dir / "full" / "results.csv");
   CHECK(std::count(table.begin(), table.end(), '\n') == 13);  // 6 points × 2 filters + header
@@ -428,10 +461,10 @@ TEST_CASE("cli sweep: too many flights are refused before any is made, non-finit
   const auto dir = test::scratch_dir("cli_sweep_limits");
   const std::string out = " --out " + (dir / "x").string();
   auto r = test::run_cli("sweep --grid rho=0:0.1:10000 --grid mag_rate_hz=10:100:10000 --seeds 1-5" + out);
-  CHECK(r.code == 1);
+  CHECK(r.code == 2);  // a usage error
   CHECK(r.out.find("more than 10^7 flights") != std::string::npos);
   r = test::run_cli("sweep --grid rho=-1e308:1e308:3" + out);
-  CHECK(r.code == 1);
+  CHECK(r.code == 2);  // a usage error
   CHECK(r.out.find("not finite") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "x"));
 }

@@ -159,7 +159,7 @@ TEST_CASE("tuning: tune --set holds a parameter at its value, as --fix does, and
     for (const auto& [options, message] : cases) {
       INFO(options);
       const Run r = cli(common + options + out);
-      CHECK(r.code == 1);
+      CHECK(r.code == 2);  // a usage error: the options conflict or name nothing that exists
       CHECK_THAT(r.out, Catch::Contains(message));
     }
     const Run missing = cli(common + "--params madgwick=" + (dir / "none.ini").string() + out);

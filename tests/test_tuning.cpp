@@ -568,16 +568,17 @@ TEST_CASE("tuning: afckf tune end to end through the command line", "[tuning]") 
 
   // Errors are named.
   const Run bad_fix = cli("tune --filter madgwick --train " + a + " --fix gamma=1 --out " + out);
-  CHECK(bad_fix.code == 1);
+  // Usage errors (exit 2), refused before any trial is read: options outside the schema.
+  CHECK(bad_fix.code == 2);
   CHECK_THAT(bad_fix.out, Catch::Contains("unknown parameter 'gamma'"));
   const Run bad_bounds = cli("tune --filter madgwick --train " + a + " --free beta --bounds beta=1:0.1 --out " + out);
-  CHECK(bad_bounds.code == 1);
+  CHECK(bad_bounds.code == 2);
   CHECK_THAT(bad_bounds.out, Catch::Contains("invalid bounds"));
   const Run bad_weights = cli("tune --filter madgwick --train " + a + " --weights 1,1 --out " + out);
-  CHECK(bad_weights.code == 1);
+  CHECK(bad_weights.code == 2);
   CHECK_THAT(bad_weights.out, Catch::Contains("takes 3 weight(s)"));
   const Run bad_spec = cli("tune --filter madgwick --train sim:damaged-rotor:x --out " + out);
-  CHECK(bad_spec.code == 1);
+  CHECK(bad_spec.code == 2);
   CHECK_THAT(bad_spec.out, Catch::Contains("sim:damaged-rotor:x"));
   std::filesystem::remove_all(dir);
 }

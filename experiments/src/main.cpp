@@ -11,6 +11,7 @@
 #include "afckf/core/output.hpp"
 #include "common/commands.hpp"
 #include "common/run_info.hpp"
+#include "common/usage_error.hpp"
 
 namespace {
 
@@ -86,6 +87,7 @@ void print_usage(std::ostream& os) {
   for (const auto& c : kSubcommands) {
     os << "  " << c.name << std::string(12 - std::strlen(c.name), ' ') << c.summary << "\n";
   }
+  os << "\n" << afckf::cli::kExitCodesHelp;
 }
 
 }  // namespace
@@ -105,8 +107,8 @@ int main(int argc, char** argv) {
   if (std::strcmp(argv[1], "--version") == 0) {
     // What a results folder's README records too (run_info.hpp), for a bug report or a paper's
     // methods section: the release, the source commit the binary was built from, the build type.
-    std::cout << "afckf " << AFCKF_VERSION << " (commit " << afckf::cli::source_commit() << ", " << AFCKF_BUILD_TYPE
-              << " build)\n";
+    std::cout << "afckf " << afckf::cli::afckf_version() << " (commit " << afckf::cli::source_commit() << ", "
+              << afckf::cli::build_type() << " build)\n";
     return finish_stdout(checked_stdout, "afckf", 0);
   }
   for (const auto& c : kSubcommands) {
@@ -115,6 +117,10 @@ int main(int argc, char** argv) {
       int code;
       try {
         code = c.run(argc - 1, argv + 1);
+      } catch (const afckf::cli::UsageError& e) {
+        // The command line never started a run: exit 2, with where to read how it goes.
+        std::cerr << who << ": error: " << e.what() << " (see " << who << " --help)\n";
+        code = 2;
       } catch (const std::exception& e) {
         std::cerr << who << ": error: " << e.what() << "\n";
         code = 1;

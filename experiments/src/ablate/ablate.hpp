@@ -23,8 +23,11 @@ struct Settings {
   unsigned seeds = 5;  ///< simulated flights per scenario (0: none)
   unsigned threads = 0;
   double duration = 0.0;  ///< simulated flight length, s (0: the scenario's)
+  /// The command line as parsed (settings_json of metadata.hpp; cmd_ablate fills it): the
+  /// "settings" of ablation_classes.json's metadata. Empty when run() is called without one.
+  nlohmann::ordered_json command_line = nlohmann::ordered_json::object();
 
-  /// Empty when usable, else what is wrong (error convention).
+  /// Empty when usable, else what is wrong with the options (a usage error, exit code 2).
   std::string validate() const;
 };
 

@@ -21,8 +21,10 @@
 #include "afckf/sim/simulator.hpp"
 #include "common/cli_common.hpp"
 #include "common/commands.hpp"
+#include "common/metadata.hpp"
 #include "common/report.hpp"
 #include "common/trial_groups.hpp"
+#include "common/usage_error.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
@@ -33,20 +35,32 @@ namespace ablate {
 
 namespace {
 
-std::array<double, 3> group_numbers(const ErrorMetrics& m, bool broad) {
-  if (broad) return {m.total_rmse_deg, m.heading_rmse_deg, m.inclination_rmse_deg};
-  return {m.euler_rms_deg.roll, m.euler_rms_deg.pitch, m.euler_rms_deg.yaw};
+/// The three metrics (metric_fields) a group's columns show: BROAD's total, heading and
+/// inclination RMSE, or the paper's roll, pitch and yaw RMS for the simulated flights.
+std::array<const MetricField*, 3> group_fields(bool broad) {
+  static const std::array<const MetricField*, 3> broad_fields = {
+      &metric_field("total_rmse_deg"), &metric_field("heading_rmse_deg"), &metric_field("inclination_rmse_deg")};
+  static const std::array<const MetricField*, 3> paper_fields = {
+      &metric_field("roll_rms_deg"), &metric_field("pitch_rms_deg"), &metric_field("yaw_rms_deg")};
+  return broad ? broad_fields : paper_fields;
 }
 
+std::array<double, 3> group_numbers(const ErrorMetrics& m, bool broad) {
+  const auto fields = group_fields(broad);
+  return {fields[0]->value(m), fields[1]->value(m), fields[2]->value(m)};
+}
+
+/// GROUP_METRIC: "damaged_yaw_rms_deg", "broad_total_rmse_deg".
 std::array<std::string, 3> group_columns(const TrialGroup& g) {
-  if (g.broad_metrics) return {g.name + "_total_deg", g.name + "_heading_deg", g.name + "_inclination_deg"};
-  return {g.name + "_roll_deg", g.name + "_pitch_deg", g.name + "_yaw_deg"};
+  const auto fields = group_fields(g.broad_metrics);
+  return {g.name + "_" + fields[0]->name, g.name + "_" + fields[1]->name, g.name + "_" + fields[2]->name};
 }
 
 }  // namespace
 
 std::string Settings::validate() const {
   if (duration < 0.0 || !std::isfinite(duration)) return "--duration must be >= 0";
+  if (broad_dir.empty() && seeds == 0) return "nothing to run: give --broad DIR and/or --seeds N > 0";
   return {};
 }
 
@@ -152,9 +166,9 @@ Summary summarize(const std::string& filter, const std::vector<Ablation>& varian
   for (const TrialGroup& g : groups)
     for (const std::string& c : group_columns(g)) table.columns.push_back(c);
   std::ostringstream trials_csv;
-  trials_csv
-      << "variant,group,trial,status,total_rmse_deg,heading_rmse_deg,inclination_rmse_deg,roll_rms_deg,pitch_rms_deg,"
-         "yaw_rms_deg\n";
+  trials_csv << "variant,group,trial,status";
+  for (const MetricField& f : metric_fields()) trials_csv << "," << f.name;
+  trials_csv << "\n";
   for (std::size_t v = 0; v < variants.size(); ++v) {
     std::vector<double> row;
     for (std::size_t g = 0; g < groups.size(); ++g) {
@@ -167,9 +181,8 @@ Summary summarize(const std::string& filter, const std::vector<Ablation>& varian
         trials_csv << csv_field(variants[v].label) << "," << groups[g].name << ","
                    << csv_field(groups[g].trials[jobs[j].trial].name) << "," << metrics_status(m);
         // A failed run (metrics.hpp): empty cells here, "failed" in the group's mean.
-        for (double x : {m.total_rmse_deg, m.heading_rmse_deg, m.inclination_rmse_deg, m.euler_rms_deg.roll,
-                         m.euler_rms_deg.pitch, m.euler_rms_deg.yaw})
-          trials_csv << "," << (m.failed() ? std::string() : format_exact(x));
+        for (const MetricField& f : metric_fields())
+          trials_csv << "," << (m.failed() ? std::string() : format_exact(f.value(m)));
         trials_csv << "\n";
       }
       for (int k = 0; k < 3; ++k) row.push_back(sum[k] / static_cast<double>(groups[g].trials.size()));
@@ -207,17 +220,17 @@ GroupView broad_class_view(const std::vector<Ablation>& variants, const TrialGro
   for (const Ablation& a : variants) labels.push_back(a.label);
   std::vector<std::vector<double>> values(trials.size(), std::vector<double>(variants.size(), 0.0));
   for (std::size_t j = 0; j < jobs.size(); ++j)
-    if (jobs[j].group == group_index) values[jobs[j].trial][jobs[j].variant] = results[j].total_rmse_deg;
+    if (jobs[j].group == group_index) values[jobs[j].trial][jobs[j].variant] = group_fields(true)[0]->value(results[j]);
   return group_view("BROAD total RMSE (deg) per motion class", labels, names, trial_groups(trials, std::cerr), values);
 }
 
 }  // namespace
 
 void run(const Settings& s) {
-  if (const std::string why = s.validate(); !why.empty()) throw Error(why);
+  if (const std::string why = s.validate(); !why.empty()) throw UsageError(why);
   const Registry& registry = builtin_registry();
-  const FilterInfo& info = registry.get(s.filter);
-  if (info.ablations.empty()) throw Error("filter '" + s.filter + "' lists no ablations (see afckf filters)");
+  const FilterInfo& info = as_usage([&]() -> const FilterInfo& { return registry.get(s.filter); });
+  if (info.ablations.empty()) throw UsageError("filter '" + s.filter + "' lists no ablations (see afckf filters)");
   const std::vector<Ablation> variants = variants_of(info);
   const std::vector<ParamSet> variant_params = variant_parameters(info, variants);
   // Written into a staging folder that replaces s.out as a whole at the end.
@@ -229,7 +242,6 @@ void run(const Settings& s) {
   // Simulated flights, with the truth's ω₁, ω₂ handed to the filter per trial.
   std::map<std::string, std::pair<double, double>> omega_of;  // trial name → (ω₁, ω₂)
   for (TrialGroup& g : simulated_groups(s, progress, omega_of)) groups.push_back(std::move(g));
-  if (groups.empty()) throw Error("nothing to run: give --broad DIR and/or --seeds N > 0");
 
   const std::vector<Job> jobs = jobs_of(variants.size(), groups);
   const auto results = run_jobs(info, variants, variant_params, groups, jobs, omega_of, s.threads, progress);
@@ -247,7 +259,12 @@ void run(const Settings& s) {
         "the same), the worst class and the mean over trials (the table above).\n\n" +
         classes.markdown;
     write_file_atomic(out.file("ablation_classes.csv"), number_table_csv(classes.table));
-    write_file_atomic(out.file("ablation_classes.json"), classes.json.dump(2) + "\n");
+    // Each variant's full parameter set (the simulated flights add their true omega_1, omega_2).
+    std::map<std::string, ParamSet> by_variant;
+    for (std::size_t v = 0; v < variants.size(); ++v) by_variant.emplace(variants[v].label, variant_params[v]);
+    write_file_atomic(out.file("ablation_classes.json"),
+                      json_text(with_metadata({"ablate", s.command_line, parameters_json(by_variant)},
+                                              nlohmann::ordered_json(classes.json))));
   }
   write_file_atomic(out.file("ablation.md"), md);
   write_file_atomic(out.file("ablation.csv"), number_table_csv(summary.table));
@@ -282,6 +299,7 @@ int cmd_ablate(int argc, char** argv) {
       "threads", po::value(&s.threads)->default_value(0), "worker threads (0: all cores); results do not depend on it");
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
+  s.command_line = settings_json(vm);
   ablate::run(s);
   return 0;
 }

@@ -13,6 +13,7 @@
 #include "afckf/core/output.hpp"
 #include "afckf/core/text.hpp"
 #include "afckf/io/trial.hpp"
+#include "common/long_table.hpp"
 #include "common/plot.hpp"
 #include "common/run_info.hpp"
 #include "common/trial_groups.hpp"
@@ -23,11 +24,11 @@ namespace afckf::cli::broad {
 
 std::string Settings::validate() const {
   if (dir.empty()) return "--dir is required (a folder of BROAD .hdf5 trials)";
-  if (!fs::is_directory(dir)) return "--dir " + dir + ": not a directory";
   return {};
 }
 
 std::vector<std::string> find_trial_files(const std::string& dir, const std::vector<std::string>& wanted) {
+  if (!fs::is_directory(dir)) throw Error("--dir " + dir + ": not a directory");
   std::vector<std::string> paths;
   for (const auto& e : fs::directory_iterator(dir)) {
     const auto ext = e.path().extension().string();
@@ -68,9 +69,14 @@ std::vector<EvalRow> run_filters(const std::vector<Trial>& trials, const Registr
   return rows;
 }
 
+const std::array<const MetricField*, 3>& broad_metrics() {
+  static const std::array<const MetricField*, 3> fields = {
+      &metric_field("total_rmse_deg"), &metric_field("heading_rmse_deg"), &metric_field("inclination_rmse_deg")};
+  return fields;
+}
+
 double Results::metric(std::size_t t, std::size_t f, int which) const {
-  const auto& m = rows[t * filters.size() + f].metrics;
-  return which == 0 ? m.total_rmse_deg : which == 1 ? m.heading_rmse_deg : m.inclination_rmse_deg;
+  return broad_metrics()[which]->value(rows[t * filters.size() + f].metrics);
 }
 
 std::vector<Group> read_groups(const fs::path& json_path, const std::vector<std::string>& present, std::ostream& log) {
@@ -114,7 +120,7 @@ std::vector<std::string> columns(const std::string& label, const std::vector<std
 }  // namespace
 
 NumberTable per_trial_table(const Results& r, int which) {
-  NumberTable t{std::string("BROAD ") + kMetricNames[which] + " RMSE (deg) per trial", columns("trial", r.filters), {}};
+  NumberTable t{std::string("BROAD ") + broad_metrics()[which]->name + " per trial", columns("trial", r.filters), {}};
   for (std::size_t i = 0; i < r.trials.size(); ++i) {
     std::vector<double> v;
     for (std::size_t f = 0; f < r.filters.size(); ++f) v.push_back(r.metric(i, f, which));
@@ -130,7 +136,7 @@ NumberTable per_trial_table(const Results& r, int which) {
 }
 
 NumberTable per_group_table(const Results& r, const std::vector<Group>& groups, int which) {
-  NumberTable t{std::string("BROAD ") + kMetricNames[which] + " RMSE (deg), mean per group",
+  NumberTable t{std::string("BROAD ") + broad_metrics()[which]->name + ", mean per group",
                 columns("group (trials)", r.filters),
                 {}};
   for (const auto& g : groups) {
@@ -143,14 +149,14 @@ NumberTable per_group_table(const Results& r, const std::vector<Group>& groups, 
       v[f] /= static_cast<double>(g.trials.size());
     }
     t.rows.emplace_back(g.name + " (" + std::to_string(g.trials.size()) + ")", v);
+    t.keys.emplace_back(g.name, g.trials.size());  // the CSV: group,n_trials,...
   }
   return t;
 }
 
 NumberTable mean_table(const Results& r) {
-  NumberTable t{"mean over " + std::to_string(r.trials.size()) + " trials (deg)",
-                {"filter", "total", "heading", "inclination"},
-                {}};
+  NumberTable t{"mean over " + std::to_string(r.trials.size()) + " trials (deg)", {"filter"}, {}};
+  for (const MetricField* field : broad_metrics()) t.columns.push_back(field->name);
   const double n = static_cast<double>(r.trials.size());
   for (std::size_t f = 0; f < r.filters.size(); ++f) {
     double s[3] = {0, 0, 0};
@@ -170,7 +176,7 @@ std::string write_table(const fs::path& base, const NumberTable& t) {
 }
 
 std::string write_class_tables(const std::string& out, const Results& results, const std::vector<Trial>& trials,
-                               std::ostream& log) {
+                               const RunMetadata& meta, std::ostream& log) {
   std::vector<const Trial*> pointers;
   for (const Trial& t : trials) pointers.push_back(&t);
   const std::vector<std::string> classes = trial_groups(pointers, log);
@@ -180,22 +186,42 @@ std::string write_class_tables(const std::string& out, const Results& results, c
       "the mean over classes (each class weighs the same, however many trials it holds) and the worst class, "
       "next to the mean over trials. A mean over classes far from the mean over trials, or a worst class far "
       "above both, says one kind of motion dominates.\n\n";
-  nlohmann::json doc;
+  nlohmann::ordered_json doc = with_metadata(meta, nlohmann::ordered_json::object());
   for (int which = 0; which < 3; ++which) {
     std::vector<std::vector<double>> values(results.trials.size(), std::vector<double>(results.filters.size()));
     for (std::size_t t = 0; t < results.trials.size(); ++t)
       for (std::size_t f = 0; f < results.filters.size(); ++f) values[t][f] = results.metric(t, f, which);
-    const GroupView view = group_view(std::string("BROAD ") + kMetricNames[which] + " RMSE (deg) per motion class",
-                                      results.filters, results.trials, classes, values);
-    const fs::path base = fs::path(out) / (std::string("classes_") + kMetricNames[which]);
+    const std::string name = broad_metrics()[which]->name;
+    const GroupView view =
+        group_view("BROAD " + name + " per motion class", results.filters, results.trials, classes, values);
+    const fs::path base = fs::path(out) / ("classes_" + name);
     write_file_atomic(base.string() + ".md", number_table_markdown(view.table, 2));
     write_file_atomic(base.string() + ".csv", number_table_csv(view.table));
     write_file_atomic(base.string() + ".tex", number_table_latex(view.table, 2));
     section += view.markdown + "\n(also `" + base.filename().string() + ".csv`, `.tex`)\n\n";
-    doc[kMetricNames[which]] = view.json;
+    doc[name] = view.json;
   }
-  write_file_atomic((fs::path(out) / "classes.json").string(), doc.dump(2) + "\n");
+  write_file_atomic((fs::path(out) / "classes.json").string(), json_text(doc));
   return section + "`classes.json` holds each class's trials and means, the means and the worst class.\n\n";
+}
+
+std::string long_table(const Results& r, const std::vector<Group>& groups) {
+  LongTable table;
+  for (const EvalRow& row : r.rows) table.add_run(row.trial, row.filter, row.metrics);
+  // The per-group tables' means (per_group_table: the same runs summed in the same order), or
+  // without trials.json the mean over all trials.
+  const std::vector<Group> means = groups.empty() ? std::vector<Group>{{"all_trials", r.trials}} : groups;
+  for (const Group& g : means) {
+    for (std::size_t f = 0; f < r.filters.size(); ++f) {
+      std::vector<const ErrorMetrics*> runs;
+      for (const auto& name : g.trials) {
+        const auto t = static_cast<std::size_t>(std::find(r.trials.begin(), r.trials.end(), name) - r.trials.begin());
+        runs.push_back(&r.rows[t * r.filters.size() + f].metrics);
+      }
+      table.add_mean(g.name, r.filters[f], runs);
+    }
+  }
+  return table.text();
 }
 
 std::string write_group_chart(const std::string& out, const NumberTable& per_group,

@@ -24,8 +24,12 @@ struct Settings {
   std::vector<std::string> only;  ///< --trials: file stems, NAME[,NAME...]
   FilterOptions filter_options;
   unsigned threads = 0;
+  /// The command line as parsed (settings_json of metadata.hpp; cmd_broad fills it): the
+  /// "settings" of the JSON files' metadata. Empty when run() is called without one.
+  nlohmann::ordered_json command_line = nlohmann::ordered_json::object();
 
-  /// Empty when usable, else what is wrong (error convention).
+  /// Empty when usable, else what is wrong with the options (error convention; a usage
+  /// error, exit code 2).
   std::string validate() const;
 };
 
@@ -47,10 +51,12 @@ struct Results {
   std::vector<std::string> filters;
   std::vector<EvalRow> rows;  ///< as run_filters lays them out
 
-  /// BROAD metric `which` (0 total, 1 heading, 2 inclination RMSE, deg) of trial t, filter f.
+  /// BROAD metric `which` (broad_metrics()[which]) of trial t, filter f.
   double metric(std::size_t t, std::size_t f, int which) const;
 };
-inline constexpr std::array<const char*, 3> kMetricNames = {"total", "heading", "inclination"};
+/// The metrics (metric_fields) of the tables, in order: BROAD's total, heading and
+/// inclination RMSE. Their names name the files (per_trial_total_rmse_deg.csv, ...).
+const std::array<const MetricField*, 3>& broad_metrics();
 
 struct Group {
   std::string name;
@@ -68,17 +74,22 @@ std::vector<Group> parse_groups(const std::string& text, const std::string& wher
 
 /// Metric `which` per trial, one column per filter, and a last row "mean".
 NumberTable per_trial_table(const Results& results, int which);
-/// Metric `which` averaged over each group's trials; rows "NAME (N)".
+/// Metric `which` averaged over each group's trials; rows "NAME (N)" (in the CSV: NAME and
+/// N in the columns group and n_trials).
 NumberTable per_group_table(const Results& results, const std::vector<Group>& groups, int which);
 /// The three metrics averaged over all trials, one row per filter (what stdout shows).
 NumberTable mean_table(const Results& results);
 
 /// The leave-one-out motion classes (trial_groups.hpp) of the trials: per class the mean of
 /// each filter's total, heading and inclination RMSE, the mean over classes, the worst class
-/// and the mean over trials. Writes classes_METRIC.md/.csv/.tex and classes.json into `out`;
-/// returns the README section.
+/// and the mean over trials. Writes classes_METRIC.md/.csv/.tex and classes.json (with
+/// `meta`, metadata.hpp) into `out`; returns the README section.
 std::string write_class_tables(const std::string& out, const Results& results, const std::vector<Trial>& trials,
-                               std::ostream& log);
+                               const RunMetadata& meta, std::ostream& log);
+
+/// results_long.csv (long_table.hpp): every run, then each group's mean per filter (without
+/// groups, the mean over all trials as group "all_trials").
+std::string long_table(const Results& results, const std::vector<Group>& groups);
 
 /// Writes BASE.md/.csv/.tex; returns the table's README section.
 std::string write_table(const std::filesystem::path& base, const NumberTable& table);

@@ -12,6 +12,8 @@
 #include "afckf/io/trial.hpp"
 #include "broad/broad.hpp"
 #include "common/commands.hpp"
+#include "common/metadata.hpp"
+#include "common/usage_error.hpp"
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
@@ -21,8 +23,8 @@ namespace afckf::cli {
 namespace broad {
 
 void run(const Settings& s) {
-  if (const std::string why = s.validate(); !why.empty()) throw Error(why);
-  const InitMode mode = parse_init_mode(s.init);
+  if (const std::string why = s.validate(); !why.empty()) throw UsageError(why);
+  const InitMode mode = as_usage([&] { return parse_init_mode(s.init); });
   const Registry& registry = builtin_registry();
   const auto names = s.filter_options.names(registry);
   auto params = s.filter_options.parameters(registry, names);
@@ -47,23 +49,28 @@ void run(const Settings& s) {
     std::cerr << "afckf broad: warning: no trials.json in " << s.dir
               << ": no per-group tables (the motion classes come from the file names)\n";
 
+  const RunMetadata meta{"broad", s.command_line, parameters_json(params)};
   std::string index = index_header(s, names, params, trials.size());
   for (int which = 0; which < 3; ++which) {
-    index += write_table(fs::path(out.path()) / (std::string("per_trial_") + kMetricNames[which]),
-                         per_trial_table(results, which));
+    const std::string metric = broad_metrics()[which]->name;
+    index += write_table(fs::path(out.path()) / ("per_trial_" + metric), per_trial_table(results, which));
     if (groups.empty()) continue;
     const NumberTable per_group = per_group_table(results, groups, which);
-    index += write_table(fs::path(out.path()) / (std::string("groups_") + kMetricNames[which]), per_group);
+    index += write_table(fs::path(out.path()) / ("groups_" + metric), per_group);
     if (which == 0) index += write_group_chart(out.path(), per_group, names, std::cerr);
   }
   {
     // read_groups above has warned of any trial trials.json does not list; once is enough.
     std::ostringstream warned;
-    index += write_class_tables(out.path(), results, trials, warned);
+    index += write_class_tables(out.path(), results, trials, meta, warned);
   }
   // Every number, machine-readable.
-  write_file_atomic(out.file("results.json"), format_eval_json(results.rows));
-  index += "`results.json` holds every metric of every run (the `afckf eval --format json` shape).\n";
+  write_file_atomic(out.file("results.json"), format_eval_json(results.rows, meta));
+  write_file_atomic(out.file("results_long.csv"), long_table(results, groups));
+  index +=
+      "`results.json` holds every metric of every run (the `afckf eval --format json` shape, with the run's "
+      "metadata); `results_long.csv` the same and the group means, one row per trial or group, filter and metric "
+      "(the `afckf eval --format long` shape).\n";
   write_file_atomic(out.file("README.md"), index);
   out.commit();
   std::cout << number_table_markdown(mean_table(results), 2) << "\nwrote " << s.out
@@ -85,6 +92,7 @@ int cmd_broad(int argc, char** argv) {
       "threads", po::value(&s.threads)->default_value(0), "worker threads (0: all cores)");
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
+  s.command_line = settings_json(vm);
   broad::run(s);
   return 0;
 }

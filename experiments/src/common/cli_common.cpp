@@ -18,6 +18,7 @@
 #include "afckf/core/calibration.hpp"
 #include "afckf/core/parallel.hpp"
 #include "afckf/core/params.hpp"
+#include "common/usage_error.hpp"
 
 namespace afckf::cli {
 
@@ -28,26 +29,38 @@ bool parse_options(int argc, char** argv, const boost::program_options::options_
   po::command_line_parser parser(argc, argv);
   parser.options(opts);
   if (positional != nullptr) parser.positional(*positional);
-  const po::parsed_options parsed = parser.run();
+  // Every error of Boost's (an unknown option, a value that does not parse, a required one
+  // missing) is the command line's: exit code 2.
+  po::parsed_options parsed(&opts);
+  try {
+    parsed = parser.run();
+  } catch (const po::error& e) {
+    throw UsageError(e.what());
+  }
   // An empty value ("--trace ''", "--filter=") is never what was meant: taken as given it
   // would read as the option left out (no trace, every filter), so it is refused here, for
   // every option of every command, positional ones included.
   for (const po::basic_option<char>& option : parsed.options)
     for (const std::string& value : option.value)
-      if (value.empty()) throw Error("option '--" + option.string_key + "' has an empty value");
-  po::store(parsed, vm);
-  po::notify(vm);
+      if (value.empty()) throw UsageError("option '--" + option.string_key + "' has an empty value");
+  try {
+    po::store(parsed, vm);
+    // --help before notify(): a command's help is shown even when its required options are not given.
+    if (vm.count("help")) {
+      std::cout << opts << "\n" << kExitCodesHelp;
+      return false;
+    }
+    po::notify(vm);
+  } catch (const po::error& e) {
+    throw UsageError(e.what());
+  }
   // Every command's --threads: a count past kMaxThreads is a typo or an attack, not a
   // machine; starting that many threads exhausts memory or the process limit.
   if (const auto it = vm.find("threads"); it != vm.end() && !it->second.empty()) {
     const unsigned threads = it->second.as<unsigned>();
     if (threads > kMaxThreads)
-      throw Error("--threads " + std::to_string(threads) + ": at most " + std::to_string(kMaxThreads) +
-                  " (0: all cores; results do not depend on it)");
-  }
-  if (vm.count("help")) {
-    std::cout << opts << "\n";
-    return false;
+      throw UsageError("--threads " + std::to_string(threads) + ": at most " + std::to_string(kMaxThreads) +
+                       " (0: all cores; results do not depend on it)");
   }
   return true;
 }
@@ -64,9 +77,9 @@ std::vector<std::string> split_list(const std::vector<std::string>& items) {
 
 std::vector<std::string> resolve_filters(const Registry& registry, const std::vector<std::string>& requested) {
   std::vector<std::string> names = split_list(requested);
-  if (names.empty() && !requested.empty()) throw Error("--filter '" + join(requested, " ") + "': names no filter");
+  if (names.empty() && !requested.empty()) throw UsageError("--filter '" + join(requested, " ") + "': names no filter");
   if (names.empty()) return registry.names();
-  for (const auto& n : names) (void)registry.get(n);  // throws listing the registered ones
+  for (const auto& n : names) as_usage([&] { (void)registry.get(n); });  // throws listing the registered ones
   return names;
 }
 
@@ -86,11 +99,12 @@ void apply_params_dir(std::map<std::string, ParamSet>& out, const std::string& p
 ParamSet& filter_values(std::map<std::string, ParamSet>& out, const std::string& option, const std::string& text,
                         std::size_t name_end) {
   if (name_end == std::string::npos) {
-    throw Error(option + " '" + text + "': expected " + (option == "--set" ? "FILTER.param=value" : "NAME=FILE.ini"));
+    throw UsageError(option + " '" + text + "': expected " +
+                     (option == "--set" ? "FILTER.param=value" : "NAME=FILE.ini"));
   }
   const std::string name = text.substr(0, name_end);
   const auto it = out.find(name);
-  if (it == out.end()) throw Error(option + " '" + text + "': filter '" + name + "' is not among --filter");
+  if (it == out.end()) throw UsageError(option + " '" + text + "': filter '" + name + "' is not among --filter");
   return it->second;
 }
 
@@ -109,7 +123,9 @@ std::map<std::string, ParamSet> load_parameters(const Registry& registry, const 
   }
   for (const auto& a : assignments) {
     const auto dot = a.find('.');
-    filter_values(out, "--set", a, dot).apply_assignment(a.substr(dot + 1), "--set " + a);
+    // A --set that does not parse, names no parameter or is outside its bounds: the command line's.
+    ParamSet& values = filter_values(out, "--set", a, dot);
+    as_usage([&] { values.apply_assignment(a.substr(dot + 1), "--set " + a); });
   }
   for (const auto& [name, params] : out) {
     const std::string msg = registry.get(name).validate(params);
@@ -243,6 +259,12 @@ std::string expand_placeholder(const std::string& pattern, const std::string& pl
   return out;
 }
 
+const MetricField& metric_field(const std::string& name) {
+  const MetricField* field = find_metric_field(name);
+  if (field == nullptr) throw std::logic_error("no metric '" + name + "' among metric_fields()");
+  return *field;
+}
+
 std::string fixed(double v, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
@@ -323,7 +345,7 @@ nlohmann::ordered_json metrics_json(const ErrorMetrics& m) {
   return out;
 }
 
-std::string format_eval_json(const std::vector<EvalRow>& rows) {
+std::string format_eval_json(const std::vector<EvalRow>& rows, const RunMetadata& meta) {
   using Json = nlohmann::ordered_json;
   Json results = Json::array();
   for (const auto& r : rows) {
@@ -332,7 +354,7 @@ std::string format_eval_json(const std::vector<EvalRow>& rows) {
     for (const auto& [key, value] : metrics.items()) row[key] = value;
     results.push_back(std::move(row));
   }
-  return json_text(Json{{"results", std::move(results)}});
+  return json_text(with_metadata(meta, Json{{"results", std::move(results)}}));
 }
 
 std::string json_text(const nlohmann::ordered_json& value) {

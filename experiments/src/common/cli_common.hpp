@@ -18,6 +18,7 @@
 #include "afckf/core/parallel.hpp"
 #include "afckf/core/registry.hpp"
 #include "afckf/core/runner.hpp"
+#include "common/metadata.hpp"
 
 namespace afckf::cli {
 
@@ -28,7 +29,8 @@ inline constexpr const char* kInitHelp =
 
 /// Parses a subcommand's arguments into `vm` (store and notify). With --help (which `opts`
 /// must declare) prints `opts` to stdout and returns false: the command then exits with 0.
-/// Throws boost's errors on unknown or malformed options (main reports them).
+/// Throws UsageError (exit code 2, usage_error.hpp) on unknown, malformed, missing or empty
+/// options and on --threads past kMaxThreads. --help ends with the exit codes.
 /// `positional`, when given, maps bare arguments to options.
 bool parse_options(int argc, char** argv, const boost::program_options::options_description& opts,
                    boost::program_options::variables_map& vm,
@@ -38,12 +40,15 @@ bool parse_options(int argc, char** argv, const boost::program_options::options_
 std::vector<std::string> split_list(const std::vector<std::string>& items);
 
 /// Filter names from --filter (all registered filters when none is given); checks each
-/// exists. A --filter that names none (",") is an error, not every filter.
+/// exists. A --filter that names none (",") is an error, not every filter. Throws
+/// UsageError for a name that is not registered.
 std::vector<std::string> resolve_filters(const Registry& registry, const std::vector<std::string>& requested);
 
 /// Parameters per filter: defaults, then `--params NAME=FILE.ini`, then files NAME.ini in
 /// `params_dir` (when given and present), then `--set NAME.param=value`. Throws with the file
-/// and line on any error, and with validate()'s message when the result is invalid.
+/// and line on any error of a file (afckf::Error), UsageError for a --params or --set that
+/// does not parse or names no filter or parameter, and afckf::Error with validate()'s
+/// message when the result is invalid.
 std::map<std::string, ParamSet> load_parameters(const Registry& registry, const std::vector<std::string>& filters,
                                                 const std::vector<std::string>& params_files,
                                                 const std::string& params_dir,
@@ -119,8 +124,9 @@ struct EvalRow {
 /// Markdown mean over trials that includes one says "failed (k of n trials)".
 std::string format_eval_markdown(const std::vector<EvalRow>& rows);
 std::string format_eval_csv(const std::vector<EvalRow>& rows);
-/// {"results":[...]}: per row the trial, the filter and metrics_json's members.
-std::string format_eval_json(const std::vector<EvalRow>& rows);
+/// {"schema_version", "metadata" (metadata.hpp: `meta`), "results":[...]}: per row the
+/// trial, the filter and metrics_json's members.
+std::string format_eval_json(const std::vector<EvalRow>& rows, const RunMetadata& meta);
 
 /// One run's metrics as results.json holds them: status ("ok" or "filter_failed"), samples,
 /// failed_samples, then each metric of metric_fields() under its CSV name (a value that is not
@@ -129,6 +135,10 @@ nlohmann::ordered_json metrics_json(const ErrorMetrics& m);
 
 /// `value` as compact JSON text with a final newline, what every results file holds.
 std::string json_text(const nlohmann::ordered_json& value);
+
+/// The metric of metric_fields() called `name` (a name the program itself gives: a missing
+/// one is a bug, std::logic_error).
+const MetricField& metric_field(const std::string& name);
 
 /// A number with `digits` decimals (fixed), for tables.
 std::string fixed(double v, int digits);

@@ -252,11 +252,15 @@ std::string csv_field(const std::string& s) {
 std::string number_table_csv(const NumberTable& t) {
   std::ostringstream os;
   // A label such as the ablation "E: fixed gain, no fuzzy logic" is one field, not two.
-  for (std::size_t i = 0; i < t.columns.size(); ++i) os << (i ? "," : "") << csv_field(t.columns[i]);
+  const bool keyed = !t.keys.empty();
+  if (keyed && t.keys.size() != t.rows.size()) throw std::logic_error("number_table_csv: not one key per row");
+  if (keyed) os << csv_field(t.key_column) << ",n_trials";
+  for (std::size_t i = keyed ? 1 : 0; i < t.columns.size(); ++i) os << (i ? "," : "") << csv_field(t.columns[i]);
   os << "\n";
-  for (const auto& [label, values] : t.rows) {
-    os << csv_field(label);
-    for (double v : values) os << "," << csv_number(v);
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    if (keyed) os << csv_field(t.keys[r].first) << "," << (t.keys[r].second ? std::to_string(*t.keys[r].second) : "");
+    else os << csv_field(t.rows[r].first);
+    for (double v : t.rows[r].second) os << "," << csv_number(v);
     os << "\n";
   }
   return os.str();

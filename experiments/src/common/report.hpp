@@ -64,6 +64,12 @@ struct NumberTable {
   std::string caption;
   std::vector<std::string> columns;  ///< first column is the row label
   std::vector<std::pair<std::string, std::vector<double>>> rows;
+  /// For a program reading the CSV: when not empty, one per row, the row's name and the
+  /// number of trials it summarises (none: an empty cell, e.g. the worst group, which differs
+  /// per column). CSV then starts each row with `key_column` and n_trials instead of the
+  /// label, which may carry the count for a reader ("slow_rotation (2)") in Markdown and LaTeX.
+  std::vector<std::pair<std::string, std::optional<std::size_t>>> keys = {};
+  std::string key_column = "group";
 };
 std::string number_table_markdown(const NumberTable& t, int digits);
 /// CSV: labels and column names holding a comma, quote or line break are quoted (csv_field).

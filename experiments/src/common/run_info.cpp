@@ -37,6 +37,10 @@ std::string source_commit() {
   return dirty.empty() ? head : head + "+dirty";
 }
 
+std::string afckf_version() { return AFCKF_VERSION; }
+
+std::string build_type() { return AFCKF_BUILD_TYPE; }
+
 std::string machine_description() {
   std::string model = "unknown CPU";
   std::ifstream cpu("/proc/cpuinfo");

@@ -184,10 +184,15 @@ GroupView group_view(const std::string& caption, const std::vector<std::string>&
     }
     doc["groups"].push_back(entry);
     view.table.rows.emplace_back(names[g] + " (" + std::to_string(members.size()) + ")", mean);
+    view.table.keys.emplace_back(names[g], members.size());
   }
+  // For a reader the counts are in the labels; the CSV has them in n_trials (report.hpp).
   view.table.rows.emplace_back("mean over " + std::to_string(names.size()) + " groups", over_groups);
+  view.table.keys.emplace_back("mean_over_groups", trial_names.size());
   view.table.rows.emplace_back("worst group", worst);
+  view.table.keys.emplace_back("worst_group", std::nullopt);
   view.table.rows.emplace_back("mean over " + std::to_string(trial_names.size()) + " trials", over_trials);
+  view.table.keys.emplace_back("mean_over_trials", trial_names.size());
 
   auto number = [](double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); };
   for (std::size_t c = 0; c < n_cols; ++c) {

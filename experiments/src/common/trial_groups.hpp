@@ -48,7 +48,9 @@ std::vector<std::string> trial_groups(const std::vector<const Trial*>& trials, s
 /// The per-group view of per-trial values for a fixed parameter set: `values[t][c]` is
 /// trial t's value in column c (a filter, an ablation variant).
 struct GroupView {
-  NumberTable table;  ///< rows "GROUP (N)", "mean over G groups", "worst group", "mean over N trials"
+  /// Rows "GROUP (N)", "mean over G groups", "worst group", "mean over N trials"; keyed
+  /// (CSV: group,n_trials,...) GROUP, mean_over_groups, worst_group, mean_over_trials.
+  NumberTable table;
   std::vector<std::string> worst_group;  ///< per column: the group with the largest mean
   std::string markdown;                  ///< the table and a line naming each column's worst group
   nlohmann::json json;                   ///< groups with their trials and means, the means, the worst group

@@ -14,8 +14,10 @@
 #include "afckf/filters/builtin.hpp"
 #include "common/cli_common.hpp"
 #include "common/commands.hpp"
+#include "common/long_table.hpp"
 #include "common/plot.hpp"
 #include "common/trial_source.hpp"
+#include "common/usage_error.hpp"
 
 namespace po = boost::program_options;
 
@@ -70,8 +72,8 @@ struct EvalOutputs {
       };
       shared = a == b;
       if (!shared && (inside(a, b) || inside(b, a)))
-        throw Error("--estimates " + estimates_dir + " and --trace " + trace_dir +
-                    ": one folder is inside the other; give the same folder or two separate ones");
+        throw UsageError("--estimates " + estimates_dir + " and --trace " + trace_dir +
+                         ": one folder is inside the other; give the same folder or two separate ones");
     }
     if (!estimates_dir.empty()) estimates = std::make_unique<OutputDirectory>(estimates_dir);
     if (!trace_dir.empty() && !shared) trace = std::make_unique<OutputDirectory>(trace_dir);
@@ -115,8 +117,10 @@ po::options_description describe_options(EvalArgs& a) {
       "synthetic trial is used");
   a.filter_options.add_to(opts, "The same files apply to every trial.");
   opts.add_options()("init", po::value(&a.init)->default_value("first"), kInitHelp)(
-      "format", po::value(&a.format)->default_value("md"), "output format: md, csv or json")(
-      "out", po::value(&a.out), "write the table to this file instead of stdout")(
+      "format", po::value(&a.format)->default_value("md"),
+      "output format: md, csv, json (with the run's metadata) or long (CSV, one row per trial, filter and metric, "
+      "and each filter's mean over the trials)")("out", po::value(&a.out),
+                                                 "write the table to this file instead of stdout")(
       "estimates", po::value(&a.estimates), "write each filter's estimates as DIR/<trial>.<filter>.csv")(
       "trace", po::value(&a.trace_dir),
       "write DIR/<trial>.<filter>.trace.csv per trial and filter: the estimates, the errors against the "
@@ -189,13 +193,15 @@ int cmd_eval(int argc, char** argv, const Registry& registry) {
   const po::options_description opts = describe_options(a);
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
-  if (a.format != "md" && a.format != "csv" && a.format != "json")
-    throw Error("--format must be md, csv or json, got '" + a.format + "'");
-  if (a.plot && a.trace_dir.empty()) throw Error("--plot needs --trace DIR");
+  if (a.format != "md" && a.format != "csv" && a.format != "json" && a.format != "long")
+    throw UsageError("--format must be md, csv, json or long, got '" + a.format + "'");
+  if (a.plot && a.trace_dir.empty()) throw UsageError("--plot needs --trace DIR");
   if (a.plot && !gnuplot_available()) throw Error("--plot: gnuplot is not installed (Debian: gnuplot-nox)");
-  const InitMode mode = parse_init_mode(a.init);
+  const InitMode mode = as_usage([&] { return parse_init_mode(a.init); });
   const auto names = a.filter_options.names(registry);
   auto param_sets = a.filter_options.parameters(registry, names);
+  // A sim: spec that does not parse, or too many simulated samples, before any file is read.
+  as_usage([&] { check_simulated_samples(a.data); });
   // Staged until every run is done; refused here already when not ours to replace.
   EvalOutputs outputs(a.estimates, a.trace_dir);
 
@@ -211,7 +217,9 @@ int cmd_eval(int argc, char** argv, const Registry& registry) {
 
   const std::string text = a.format == "md"    ? format_eval_markdown(rows)
                            : a.format == "csv" ? format_eval_csv(rows)
-                                               : format_eval_json(rows);
+                           : a.format == "long"
+                               ? format_eval_long(rows)
+                               : format_eval_json(rows, {"eval", settings_json(vm), parameters_json(param_sets)});
   if (a.out.empty()) std::cout << text;
   else write_file_atomic(a.out, text);
   return 0;

@@ -9,6 +9,7 @@
 #include "afckf/sim/simulator.hpp"
 #include "common/cli_common.hpp"
 #include "common/commands.hpp"
+#include "common/usage_error.hpp"
 
 namespace po = boost::program_options;
 
@@ -133,7 +134,7 @@ int cmd_filters(int argc, char** argv) {
     return 0;
   }
   if (vm.count("ini")) {
-    const auto& info = registry.get(vm["ini"].as<std::string>());
+    const auto& info = as_usage([&]() -> const FilterInfo& { return registry.get(vm["ini"].as<std::string>()); });
     std::cout << info.defaults().to_ini(info.name + ": " + info.description);
     return 0;
   }

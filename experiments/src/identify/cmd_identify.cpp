@@ -17,6 +17,7 @@
 #include "common/cli_common.hpp"
 #include "common/commands.hpp"
 #include "common/trial_source.hpp"
+#include "common/usage_error.hpp"
 
 namespace po = boost::program_options;
 
@@ -217,14 +218,17 @@ int cmd_identify(int argc, char** argv) {
       "verbose", po::bool_switch(&verbose), "Ceres progress per iteration");
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
-  if (data.empty()) throw Error("--data is required (the recordings to identify from)");
+  if (data.empty()) throw UsageError("--data is required (the recordings to identify from)");
 
   identification::IdentifyOptions options;
-  options.problems = identification::parse_problems(what);
+  options.problems = as_usage([&] { return identification::parse_problems(what); });
   options.skip_missing = what == "all";
   options.mag.reference_field_norm = field_norm;
   for (auto* s : {&options.gyro.solver, &options.acc.solver, &options.spin.solver, &options.mag.solver})
     s->verbose = verbose;
+  // The options are the command line's: checked before any trial is read (identify checks again).
+  if (const std::string why = options.validate(); !why.empty()) throw UsageError("identify: " + why);
+  as_usage([&] { check_simulated_samples(data); });  // a malformed sim: spec is the command line's
   const std::vector<Trial> trials = load_trial_specs(data, threads);
   const auto result = identification::identify(trials, options);
 

@@ -10,6 +10,8 @@
 #include "afckf/core/output.hpp"
 #include "afckf/filters/builtin.hpp"
 #include "common/commands.hpp"
+#include "common/metadata.hpp"
+#include "common/usage_error.hpp"
 #include "paper/paper.hpp"
 
 namespace po = boost::program_options;
@@ -20,9 +22,9 @@ namespace afckf::cli {
 namespace paper {
 
 void run(const Settings& s) {
-  if (const std::string why = s.validate(); !why.empty()) throw Error(why);
+  if (const std::string why = s.validate(); !why.empty()) throw UsageError(why);
   const auto started = std::chrono::steady_clock::now();
-  const InitMode mode = parse_init_mode(s.init);
+  const InitMode mode = as_usage([&] { return parse_init_mode(s.init); });
   const Registry& registry = builtin_registry();
   const auto names = s.filter_options.names(registry);
   const SeedSetup setup = seed_setup(s, registry, names, std::cerr);
@@ -32,7 +34,9 @@ void run(const Settings& s) {
   Progress progress("[paper] ");
 
   std::string index = index_header(s, names, overrides, setup);
-  Json json{{"settings", settings_json(s)}, {"scenarios", Json::object()}};
+  // The parameters of seed 1's flights (a per-seed calibration may differ per seed: README.md).
+  Json json = with_metadata({"paper", s.command_line, parameters_json(setup.params.front())},
+                            Json{{"scenarios", Json::object()}});
   Trial timing_trial;  // seed 1 of the first scenario: the damaged-rotor flight
   for (const ScenarioSpec& spec : scenarios()) {
     const auto flights = simulate_flights(spec, setup, overrides, s.threads, progress);
@@ -86,6 +90,7 @@ int cmd_paper(int argc, char** argv) {
                           "{seed} in the name (cal_{seed}.ini: seed N gets cal_N.ini, for both scenarios).");
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
+  s.command_line = settings_json(vm);
   paper::run(s);
   return 0;
 }

@@ -15,6 +15,7 @@
 #include "afckf/core/text.hpp"
 #include "common/plot.hpp"
 #include "common/run_info.hpp"
+#include "common/usage_error.hpp"
 
 namespace fs = std::filesystem;
 
@@ -73,7 +74,7 @@ std::vector<std::pair<std::string, std::string>> simulator_overrides(double dura
   if (duration > 0) overrides.emplace_back("duration_s", format_exact(duration));
   for (const auto& s : sim_sets) {
     const auto eq = s.find('=');
-    if (eq == std::string::npos) throw Error("--sim '" + s + "': expected key=value");
+    if (eq == std::string::npos) throw UsageError("--sim '" + s + "': expected key=value");
     overrides.emplace_back(s.substr(0, eq), s.substr(eq + 1));
   }
   return overrides;
@@ -275,10 +276,6 @@ std::string index_header(const Settings& s, const std::vector<std::string>& name
   index << "- filters: " << join(names, ", ")
         << " (the paper's Madgwick, Complementary and Kalman filters are `madgwick`, `valenti` and `roetenberg`)\n\n";
   return index.str();
-}
-
-Json settings_json(const Settings& s) {
-  return Json{{"seeds", s.seeds}, {"duration_s", s.duration}, {"init", s.init}, {"commit", source_commit()}};
 }
 
 Json timing_json(const std::vector<TimingRow>& timing) {

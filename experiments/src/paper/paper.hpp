@@ -45,6 +45,9 @@ struct Settings {
   double duration = 0.0;  ///< flight length, s; 0: the scenario's
   double timing_min_s = 0.2;
   int timing_reps = 5;
+  /// The command line as parsed (settings_json of metadata.hpp; cmd_paper fills it): the
+  /// "settings" of results.json's metadata. Empty when run() is called without one.
+  nlohmann::ordered_json command_line = nlohmann::ordered_json::object();
 
   /// Empty when usable, else what is wrong (error convention).
   std::string validate() const;
@@ -119,9 +122,6 @@ std::string write_timing_tables(const std::string& out, const std::vector<Timing
 /// (those of seed 1's flights; with a per-seed calibration, its constants differ per seed).
 std::string index_header(const Settings& settings, const std::vector<std::string>& names,
                          const std::vector<std::pair<std::string, std::string>>& overrides, const SeedSetup& setup);
-
-/// The "settings" object of results.json.
-Json settings_json(const Settings& settings);
 
 /// The "table_V" array of results.json.
 Json timing_json(const std::vector<TimingRow>& timing);

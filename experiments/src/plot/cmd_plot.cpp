@@ -8,6 +8,7 @@
 #include "common/cli_common.hpp"
 #include "common/commands.hpp"
 #include "common/plot.hpp"
+#include "common/usage_error.hpp"
 
 namespace po = boost::program_options;
 
@@ -38,9 +39,10 @@ int cmd_plot(int argc, char** argv) {
   positional.add("trace", -1);
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm, &positional)) return 0;
-  if (traces.empty()) throw Error("no trace file given (afckf plot TRACE.csv; see --help)");
-  if (!out.empty() && traces.size() > 1) throw Error("--out takes one trace, got " + std::to_string(traces.size()));
-  if (to > 0.0 && !(from < to)) throw Error("--from must be before --to");
+  if (traces.empty()) throw UsageError("no trace file given (afckf plot TRACE.csv)");
+  if (!out.empty() && traces.size() > 1)
+    throw UsageError("--out takes one trace, got " + std::to_string(traces.size()));
+  if (to > 0.0 && !(from < to)) throw UsageError("--from must be before --to");
   if (!gnuplot_available()) throw Error("gnuplot is not installed (Debian: gnuplot-nox)");
   for (const std::string& trace : traces) {
     note_input(trace);  // read here and by gnuplot: no output may replace it
@@ -50,7 +52,7 @@ int cmd_plot(int argc, char** argv) {
     chart.t_to = to > 0.0 ? to : 0.0;
     if (to <= 0.0 && from > 0.0) chart.t_to = 1e300;  // from a time to the end
     const std::string base = !out.empty() ? out : (std::filesystem::path(trace).replace_extension("")).string();
-    if (std::filesystem::path(base).filename().empty()) throw Error("--out '" + base + "' names no file");
+    if (std::filesystem::path(base).filename().empty()) throw UsageError("--out '" + base + "' names no file");
     std::vector<std::string> extensions = {".gp", ".png"};
     if (svg) extensions.push_back(".svg");
     for (const auto& ext : extensions) check_output_file(base + ext);  // refused before gnuplot runs

@@ -14,6 +14,7 @@
 #include "afckf/sim/simulator.hpp"
 #include "common/cli_common.hpp"
 #include "common/commands.hpp"
+#include "common/usage_error.hpp"
 
 namespace po = boost::program_options;
 
@@ -66,19 +67,21 @@ int cmd_simulate(int argc, char** argv) {
     print_listing(std::cout, scenario);
     return 0;
   }
-  if (out.empty()) throw Error("--out FILE.csv is required (or --list, --help)");
+  if (out.empty()) throw UsageError("--out FILE.csv is required (or --list, --help)");
 
   std::vector<std::pair<std::string, std::string>> overrides;
   if (vm.count("duration")) overrides.emplace_back("duration_s", format_exact(duration));
   for (const auto& a : assignments) {
     const auto eq = a.find('=');
-    if (eq == std::string::npos || eq == 0) throw Error("--set '" + a + "': expected key=value");
+    if (eq == std::string::npos || eq == 0) throw UsageError("--set '" + a + "': expected key=value");
     const std::string_view assignment = a;
     overrides.emplace_back(std::string(trim(assignment.substr(0, eq))), std::string(trim(assignment.substr(eq + 1))));
   }
 
   const auto start = std::chrono::steady_clock::now();
-  const sim::SimulationOutput flight = sim::simulate(scenario, seed, overrides);
+  // An unknown scenario or key, a malformed value or one outside its bounds: the command line's.
+  const sim::SimulationConfig config = as_usage([&] { return sim::make_config(scenario, overrides); });
+  const sim::SimulationOutput flight = sim::simulate(config, seed);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   std::ostringstream header;

@@ -10,6 +10,7 @@
 #include "afckf/core/output.hpp"
 #include "common/cli_common.hpp"
 #include "common/commands.hpp"
+#include "common/usage_error.hpp"
 #include "sweep/sweep.hpp"
 
 namespace po = boost::program_options;
@@ -76,7 +77,8 @@ void settle_report(SweepReport& report, const po::variables_map& vm, const std::
       throw Error(shards[i] + " and " + shards.front() +
                   " were run with different --metric/--stat/--fail-deg; give them to merge");
   }
-  if (const std::string problem = report.validate(); !problem.empty()) throw Error(problem);
+  // The shards' own report was checked when read: a problem here is --metric/--stat/--fail-deg's.
+  if (const std::string problem = report.validate(); !problem.empty()) throw UsageError(problem);
 }
 
 /// Every shard's results.csv, read and checked, joined into the rows of all units in unit
@@ -130,8 +132,8 @@ int cmd_merge(int argc, char** argv) {
   positional.add("shards", -1);
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm, &positional)) return 0;  // --help printed
-  if (out.empty()) throw Error("--out DIR is required");
-  if (shards.empty()) throw Error("no shard folders given (afckf merge SHARD_DIR... --out DIR)");
+  if (out.empty()) throw UsageError("--out DIR is required");
+  if (shards.empty()) throw UsageError("no shard folders given (afckf merge SHARD_DIR... --out DIR)");
 
   const ShardSet set = read_shards(shards);
   settle_report(report, vm, set.manifests, shards);
@@ -141,8 +143,10 @@ int cmd_merge(int argc, char** argv) {
   const std::vector<SweepRow> rows = join_shard_rows(d, points, set);
 
   OutputDirectory folder(out);
-  write_file_atomic(folder.file("sweep.json"), sweep_manifest(d, std::nullopt, report));
-  const std::string summary = write_sweep_report(folder.path(), d, report, rows, std::cerr);
+  // The filters' parameters as the shards ran them (a merge reads no parameter files).
+  const RunMetadata meta{"merge", settings_json(vm), set.manifests.front().parameters};
+  write_file_atomic(folder.file("sweep.json"), sweep_manifest(d, std::nullopt, report, meta));
+  const std::string summary = write_sweep_report(folder.path(), d, report, rows, meta, std::cerr);
   folder.commit();
   std::cerr << "afckf merge: " << set.count << " shards, " << units << " flights -> " << out << "/summary.md\n";
   std::cout << summary;

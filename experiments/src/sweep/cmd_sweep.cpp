@@ -20,6 +20,7 @@
 #include "common/cli_common.hpp"
 #include "common/commands.hpp"
 #include "common/trial_source.hpp"
+#include "common/usage_error.hpp"
 #include "sweep/sweep.hpp"
 
 namespace po = boost::program_options;
@@ -170,10 +171,9 @@ po::options_description describe_options(SweepArgs& a) {
   return opts;
 }
 
-/// Completes a.d from the rest of the command line: the axes, the seeds, the fixed
-/// simulator keys, the filters with their parameters and calibration. Throws afckf::Error
+/// The axes, the seeds and the fixed simulator keys of the command line. Throws afckf::Error
 /// naming the option at fault.
-void define_sweep(SweepArgs& a, const po::variables_map& vm, const Registry& registry) {
+void define_axes(SweepArgs& a, const po::variables_map& vm) {
   SweepDefinition& d = a.d;
   if (vm.count("lhs") && (a.lhs < 1 || a.lhs > 10000)) throw Error("--lhs must be from 1 to 10000");
   d.lhs_samples = a.lhs;
@@ -187,7 +187,14 @@ void define_sweep(SweepArgs& a, const po::variables_map& vm, const Registry& reg
   if (vm.count("duration")) d.sim_settings.emplace_back("duration_s", format_exact(a.duration));
   split_sets(a.filter_options.sets, d.sim_settings);
   check_keys(d);
+}
 
+/// Completes a.d from the rest of the command line: the axes, the seeds, the fixed
+/// simulator keys (a UsageError naming the option at fault), the filters with their
+/// parameters and calibration (files: afckf::Error).
+void define_sweep(SweepArgs& a, const po::variables_map& vm, const Registry& registry) {
+  as_usage([&] { define_axes(a, vm); });
+  SweepDefinition& d = a.d;
   d.filters = a.filter_options.names(registry);
   d.params = a.filter_options.parameters(registry, d.filters);
   if (!a.filter_options.calibration.empty())
@@ -255,7 +262,8 @@ double run_pending_units(const SweepDefinition& d, const Registry& registry,
 
 /// What a finished run writes: a shard its results.csv (for afckf merge), the unsharded
 /// sweep its report (and summary.md on stdout).
-void write_results(const SweepArgs& a, const std::optional<SweepShard>& shard, ShareOfUnits& s, double seconds) {
+void write_results(const SweepArgs& a, const std::optional<SweepShard>& shard, ShareOfUnits& s, double seconds,
+                   const RunMetadata& meta) {
   const SweepDefinition& d = a.d;
   std::vector<SweepRow> all;
   all.reserve(s.owned.size() * d.filters.size());
@@ -268,7 +276,7 @@ void write_results(const SweepArgs& a, const std::optional<SweepShard>& shard, S
               << minutes_seconds(seconds) << " -> " << a.out << "/results.csv (join the shards with afckf merge)\n";
     return;
   }
-  const std::string summary = write_sweep_report(a.out, d, a.report, all, std::cerr);
+  const std::string summary = write_sweep_report(a.out, d, a.report, all, meta, std::cerr);
   std::cerr << "afckf sweep: " << s.pending.size() << " flights in " << minutes_seconds(seconds) << " -> " << a.out
             << "/summary.md\n";
   std::cout << summary;
@@ -281,21 +289,25 @@ int cmd_sweep(int argc, char** argv) {
   const po::options_description opts = describe_options(a);
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
-  if (a.out.empty()) throw Error("--out DIR is required");
-  if (const std::string problem = a.report.validate(); !problem.empty()) throw Error(problem);
-  if (!(a.d.lost_position_error_m > 0.0)) throw Error("--lost-flight-m must be > 0");
+  if (a.out.empty()) throw UsageError("--out DIR is required");
+  if (const std::string problem = a.report.validate(); !problem.empty()) throw UsageError(problem);
+  if (!(a.d.lost_position_error_m > 0.0)) throw UsageError("--lost-flight-m must be > 0");
   const std::optional<SweepShard> shard =
-      a.shard_text.empty() ? std::nullopt : std::optional<SweepShard>(parse_shard(a.shard_text));
+      a.shard_text.empty() ? std::nullopt
+                           : std::optional<SweepShard>(as_usage([&] { return parse_shard(a.shard_text); }));
   const Registry& registry = builtin_registry();
   define_sweep(a, vm, registry);
   const SweepDefinition& d = a.d;
 
   if (d.unit_count() > kMaxSweepFlights)
-    throw Error("this sweep has more than 10^7 flights (points x seeds); split it into several");
+    throw UsageError("this sweep has more than 10^7 flights (points x seeds); split it into several");
   const std::vector<std::vector<std::string>> points = d.points();
   const std::size_t units = points.size() * d.seeds.size();
-  check_points(d, points);
-  prepare_folder(a.out, d, shard, sweep_manifest(d, shard, a.report));
+  // Every point's configuration comes from the command line alone: a value outside its key's
+  // bounds, or a key the simulator does not have, is a usage error.
+  as_usage([&] { check_points(d, points); });
+  const RunMetadata meta{"sweep", settings_json(vm), parameters_json(d.params)};
+  prepare_folder(a.out, d, shard, sweep_manifest(d, shard, a.report, meta));
 
   // The units of this shard, and which of them an earlier run finished.
   const fs::path unit_dir = fs::path(a.out) / "units";
@@ -309,7 +321,7 @@ int cmd_sweep(int argc, char** argv) {
             << " filters on " << workers << " threads -> " << a.out << "\n";
 
   const double seconds = run_pending_units(d, registry, points, unit_dir, workers, share);
-  write_results(a, shard, share, seconds);
+  write_results(a, shard, share, seconds, meta);
   return 0;
 }
 

@@ -36,6 +36,7 @@
 #include "afckf/core/params.hpp"
 #include "afckf/core/registry.hpp"
 #include "afckf/core/runner.hpp"
+#include "common/metadata.hpp"
 
 namespace afckf::cli {
 
@@ -160,9 +161,10 @@ std::vector<SweepRow> parse_sweep_rows(const SweepDefinition& definition,
                                        const std::vector<std::size_t>& units, const std::string& text,
                                        const std::string& where);
 
-/// sweep.json's text: the definition, the shard (null when unsharded) and the report.
+/// sweep.json's text: schema_version and `meta` (metadata.hpp), the definition, the shard
+/// (null when unsharded) and the report.
 std::string sweep_manifest(const SweepDefinition& definition, const std::optional<SweepShard>& shard,
-                           const SweepReport& report);
+                           const SweepReport& report, const RunMetadata& meta);
 
 /// A sweep folder's sweep.json, read back.
 struct SweepManifest {
@@ -170,6 +172,9 @@ struct SweepManifest {
   nlohmann::ordered_json definition_json;
   std::optional<SweepShard> shard;
   SweepReport report;
+  /// The filters' full parameter sets: the metadata's "parameters" (parameters_json), or the
+  /// definition's filter_parameters (their text) in a sweep.json without metadata.
+  nlohmann::ordered_json parameters;
 };
 /// Parses a sweep.json's text (`where` names it). Throws afckf::InputError naming `where`
 /// and what is wrong, also when the sweep would hold more than kMaxSweepFlights flights.
@@ -189,8 +194,9 @@ std::string first_difference(const nlohmann::ordered_json& a, const nlohmann::or
 
 /// Writes the report of a complete sweep into `folder`: results.csv, results.json,
 /// points.csv, breaks_at.csv, summary.md, and figures/ (when gnuplot is installed; `log`
-/// says what was drawn). `rows` are all the rows, in unit order. Returns summary.md's text.
+/// says what was drawn). `rows` are all the rows, in unit order; results.json starts with
+/// `meta` (metadata.hpp). Returns summary.md's text.
 std::string write_sweep_report(const std::string& folder, const SweepDefinition& definition, const SweepReport& report,
-                               const std::vector<SweepRow>& rows, std::ostream& log);
+                               const std::vector<SweepRow>& rows, const RunMetadata& meta, std::ostream& log);
 
 }  // namespace afckf::cli

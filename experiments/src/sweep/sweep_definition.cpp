@@ -337,6 +337,8 @@ SweepManifest parse_sweep_manifest(const std::string& text, const std::string& w
     throw InputError(where + ": member 'definition' is missing");
   m.definition_json = j["definition"];
   m.definition = SweepDefinition::from_json(m.definition_json, where);
+  const bool has_metadata = j.contains("metadata") && j["metadata"].is_object() && j["metadata"].contains("parameters");
+  m.parameters = has_metadata ? j["metadata"]["parameters"] : m.definition.parameters_record;
   try {
     if (!j.at("shard").is_null())
       m.shard = SweepShard{j["shard"].at("index").get<std::size_t>(), j["shard"].at("count").get<std::size_t>()};
@@ -373,8 +375,14 @@ std::string SweepReport::validate() const {
 Json SweepReport::to_json() const { return Json{{"metric", metric}, {"stat", stat}, {"fail_deg", fail_deg}}; }
 
 const std::vector<std::string>& sweep_metric_names() {
-  static const std::vector<std::string> names = {"roll_rms_deg",   "pitch_rms_deg",    "yaw_rms_deg",
-                                                 "total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg"};
+  // The metrics in degrees, in metric_fields() order; the variances (deg²) spread no error
+  // a failure map could show.
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    for (const MetricField& f : metric_fields())
+      if (std::string(f.unit) == "deg") out.emplace_back(f.name);
+    return out;
+  }();
   return names;
 }
 
@@ -387,11 +395,12 @@ SweepShard parse_shard(const std::string& text) {
 }
 
 std::string sweep_manifest(const SweepDefinition& definition, const std::optional<SweepShard>& shard,
-                           const SweepReport& report) {
-  return Json{{"format", "afckf-sweep 1"},
-              {"definition", definition.to_json()},
-              {"shard", shard ? Json{{"index", shard->index}, {"count", shard->count}} : Json(nullptr)},
-              {"report", report.to_json()}}
+                           const SweepReport& report, const RunMetadata& meta) {
+  return with_metadata(meta,
+                       Json{{"format", "afckf-sweep 1"},
+                            {"definition", definition.to_json()},
+                            {"shard", shard ? Json{{"index", shard->index}, {"count", shard->count}} : Json(nullptr)},
+                            {"report", report.to_json()}})
              .dump(2) +
          "\n";
 }

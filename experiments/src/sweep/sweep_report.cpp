@@ -134,7 +134,7 @@ BreakPoint find_break(const SweepDefinition& d, const SweepReport& report, const
 }
 
 std::string results_json(const SweepDefinition& d, const std::vector<SweepRow>& rows,
-                         const std::vector<std::vector<std::string>>& points) {
+                         const std::vector<std::vector<std::string>>& points, const RunMetadata& meta) {
   Json out = Json::array();
   const std::size_t seeds = d.seeds.size();
   for (const SweepRow& row : rows) {
@@ -153,7 +153,7 @@ std::string results_json(const SweepDefinition& d, const std::vector<SweepRow>& 
     j["mean_yaw_rate_rad_s"] = stat_json(row.mean_yaw_rate_rad_s);
     out.push_back(std::move(j));
   }
-  return json_text(Json{{"sweep", d.to_json()}, {"results", std::move(out)}});
+  return json_text(with_metadata(meta, Json{{"sweep", d.to_json()}, {"results", std::move(out)}}));
 }
 
 std::string points_csv(const SweepDefinition& d, const SweepReport& report, const ReportData& data) {
@@ -427,13 +427,13 @@ std::string summary_md(const SweepDefinition& d, const SweepReport& report, cons
 }  // namespace
 
 std::string write_sweep_report(const std::string& folder, const SweepDefinition& definition, const SweepReport& report,
-                               const std::vector<SweepRow>& rows, std::ostream& log) {
+                               const std::vector<SweepRow>& rows, const RunMetadata& meta, std::ostream& log) {
   const ReportData data = gather(definition, report, rows);
   auto path = [&](const char* name) { return (std::filesystem::path(folder) / name).string(); };
   std::string table = sweep_csv_header(definition);
   for (const SweepRow& row : rows) table += row.text + "\n";
   write_file_atomic(path("results.csv"), table);
-  write_file_atomic(path("results.json"), results_json(definition, rows, data.points));
+  write_file_atomic(path("results.json"), results_json(definition, rows, data.points, meta));
   write_file_atomic(path("points.csv"), points_csv(definition, report, data));
   write_file_atomic(path("breaks_at.csv"), breaks_csv(definition, report, data));
   const std::vector<std::string> figures = draw_figures(folder, definition, report, data, log);

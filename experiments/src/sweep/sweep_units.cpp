@@ -50,8 +50,9 @@ std::string row_text(const SweepDefinition& definition, const std::vector<std::s
 }
 
 std::vector<double> metric_values(const ErrorMetrics& m) {
-  return {m.euler_rms_deg.roll, m.euler_rms_deg.pitch, m.euler_rms_deg.yaw,
-          m.total_rmse_deg,     m.heading_rmse_deg,    m.inclination_rmse_deg};
+  std::vector<double> values;
+  for (const std::string& name : sweep_metric_names()) values.push_back(metric_field(name).value(m));
+  return values;
 }
 
 }  // namespace

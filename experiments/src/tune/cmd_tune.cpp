@@ -20,6 +20,7 @@
 #include "common/commands.hpp"
 #include "common/trial_groups.hpp"
 #include "common/trial_source.hpp"
+#include "common/usage_error.hpp"
 
 namespace po = boost::program_options;
 
@@ -110,14 +111,14 @@ po::options_description describe_options(TuneArgs& a) {
   return opts;
 }
 
-/// Throws afckf::Error on a missing or contradictory option.
+/// Throws UsageError on a missing or contradictory option.
 void check_args(const TuneArgs& a) {
-  if (a.all && !a.filter_options.filters.empty()) throw Error("give either --all or --filter, not both");
-  if (!a.all && a.filter_options.filters.empty()) throw Error("--filter NAME or --all is required");
-  if (a.train_specs.empty()) throw Error("--train SPEC... is required");
-  if (a.out.empty()) throw Error("--out DIR is required");
-  if (a.folds == 1 || a.folds < 0) throw Error("--folds must be 0 (off), >= 2 or 'group'");
-  if (!(a.max_time > 0.0)) throw Error("--max-time must be > 0");
+  if (a.all && !a.filter_options.filters.empty()) throw UsageError("give either --all or --filter, not both");
+  if (!a.all && a.filter_options.filters.empty()) throw UsageError("--filter NAME or --all is required");
+  if (a.train_specs.empty()) throw UsageError("--train SPEC... is required");
+  if (a.out.empty()) throw UsageError("--out DIR is required");
+  if (a.folds == 1 || a.folds < 0) throw UsageError("--folds must be 0 (off), >= 2 or 'group'");
+  if (!(a.max_time > 0.0)) throw UsageError("--max-time must be > 0");
 }
 
 /// The tuner options of the command line (the time budget is the whole command's; each run
@@ -215,7 +216,8 @@ nlohmann::json means_json(const tuning::GroupCrossValidation::Means& m) {
 }
 
 /// DIR/cross_validation.csv and .json: every filter's leave-one-group-out result.
-void write_group_results(const TuneArgs& a, const std::vector<FilterResult>& results, const OutputDirectory& out) {
+void write_group_results(const TuneArgs& a, const std::vector<FilterResult>& results, const RunMetadata& meta,
+                         const OutputDirectory& out) {
   std::ostringstream csv;
   nlohmann::json doc{{"metric", a.metric}, {"aggregate", a.aggregate}, {"max_evals", a.max_evals},
                      {"seed", a.seed},     {"init", a.init},           {"filters", nlohmann::json::array()}};
@@ -256,7 +258,7 @@ void write_group_results(const TuneArgs& a, const std::vector<FilterResult>& res
     doc["filters"].push_back(f);
   }
   write_file_atomic(out.file("cross_validation.csv"), csv.str());
-  write_file_atomic(out.file("cross_validation.json"), doc.dump(2) + "\n");
+  write_file_atomic(out.file("cross_validation.json"), json_text(with_metadata(meta, nlohmann::ordered_json(doc))));
 }
 
 /// The leave-one-group-out table of summary.md, one row per filter.
@@ -404,14 +406,22 @@ int cmd_tune(int argc, char** argv) {
   } else if (const auto k = parse_integer(a.folds_text, 0, 1'000'000)) {
     a.folds = static_cast<int>(*k);
   } else {
-    throw Error("--folds '" + excerpt(a.folds_text) + "': expected 0 (off), a number K >= 2 or 'group'");
+    throw UsageError("--folds '" + excerpt(a.folds_text) + "': expected 0 (off), a number K >= 2 or 'group'");
   }
   check_args(a);
   const Registry& registry = builtin_registry();
   const auto names = a.all ? registry.names() : a.filter_options.names(registry);
   // The start point of each filter, as eval reads its parameters (calibration below).
   std::map<std::string, ParamSet> starts = a.filter_options.parameters(registry, names);
-  const tuning::TunerOptions options = tuner_options(a);
+  // Every error of these is an option's (--metric, --weights, --algorithm, --free, --bounds...).
+  const tuning::TunerOptions options = as_usage([&] { return tuner_options(a); });
+  // --free, --fix, --bounds and --set against each filter's schema, before any trial is read:
+  // the search space tune_filter makes later from the same start point and options.
+  for (const std::string& name : names)
+    as_usage([&] {
+      (void)tuning::SearchSpace(starts.at(name), options.free_names, options.fixes, options.bounds,
+                                set_parameters(starts.at(name)));
+    });
   // Every file goes into a staging folder that replaces --out as a whole at the end.
   OutputDirectory out(a.out);
 
@@ -420,7 +430,7 @@ int cmd_tune(int argc, char** argv) {
     // The bound on simulated samples holds for the command, training and test trials together.
     std::vector<std::string> all = a.train_specs;
     all.insert(all.end(), a.test_specs.begin(), a.test_specs.end());
-    check_simulated_samples(all);
+    as_usage([&] { check_simulated_samples(all); });  // a malformed sim: spec is the command line's
   }
   std::vector<Trial> train = load_trial_specs(a.train_specs, a.threads);
   std::vector<Trial> test = load_trial_specs(a.test_specs, a.threads);
@@ -440,7 +450,8 @@ int cmd_tune(int argc, char** argv) {
   const auto command_start = std::chrono::steady_clock::now();
   const std::vector<FilterResult> results =
       tune_filters(a, registry, names, starts, grouped, train, test, train_groups, command_start, out);
-  if (a.group_folds) write_group_results(a, results, out);
+  // The parameters are each filter's start point (its tuned values are in NAME.ini).
+  if (a.group_folds) write_group_results(a, results, {"tune", settings_json(vm), parameters_json(starts)}, out);
   if (names.size() > 1) write_summary(a, results, train.size(), test.size(), seconds_since(command_start), out);
   out.commit();
   return 0;
