@@ -38,8 +38,8 @@ target_include_directories(afckf_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(afckf_experiments
   PUBLIC afckf_core afckf_output afckf_io afckf_filters Boost::program_options Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE afckf_options)
-# The source tree (for its commit), the release and the build type: what --version and the
-# metadata of every JSON result record (run_info.cpp).
+# The source tree (for its commit), the release and the build type: what --version, the
+# metadata of every JSON result (run_info.cpp) and the HDF5 traces' afckf_version record.
 target_compile_definitions(afckf_experiments PRIVATE AFCKF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   AFCKF_VERSION="${PROJECT_VERSION}"
   AFCKF_BUILD_TYPE="$<IF:$<BOOL:${CMAKE_BUILD_TYPE}>,${CMAKE_BUILD_TYPE},unspecified>")

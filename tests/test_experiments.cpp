@@ -408,6 +408,15 @@ TEST_CASE("failed runs: eval and broad mark a filter whose estimates are NaN, in
   twice[2].trial = twice[3].trial = "again";
   const std::string long_twice = cli::format_eval_long(twice);
   CHECK(contains(long_twice, "\n,all_nan,all_trials,2,yaw_rms_deg,,deg,filter_failed\n"));
+  // A run without ground truth (no_truth) has no values and counts in no mean.
+  cli::EvalRow blind = twice[0];
+  blind.trial = "blind";
+  blind.scored = false;
+  twice.push_back(blind);
+  const std::string long_blind = cli::format_eval_long(twice);
+  CHECK(contains(long_blind, "\nblind,gyro,,1,total_rmse_deg,,deg,no_truth\n"));
+  CHECK(contains(long_blind,
+                 "\n,gyro,all_trials,2,total_rmse_deg," + format_exact(results.metric(0, 0, 0)) + ",deg,ok\n"));
   // The mean of two equal runs is the run's value, exactly.
   CHECK(contains(long_twice,
                  "\n,gyro,all_trials,2,total_rmse_deg," + format_exact(results.metric(0, 0, 0)) + ",deg,ok\n"));

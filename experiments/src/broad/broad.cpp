@@ -1,7 +1,6 @@
 #include "broad/broad.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <ostream>
 #include <sstream>
 
@@ -23,7 +22,7 @@ namespace fs = std::filesystem;
 namespace afckf::cli::broad {
 
 std::string Settings::validate() const {
-  if (dir.empty()) return "--dir is required (a folder of BROAD .hdf5 trials)";
+  if (dir.empty()) return "--dir is required (a folder of BROAD .hdf5 trials), or set AFCKF_BROAD_DIR to one";
   return {};
 }
 
@@ -56,15 +55,13 @@ std::vector<EvalRow> run_filters(const std::vector<Trial>& trials, const Registr
                                  const std::vector<std::string>& names, const std::map<std::string, ParamSet>& params,
                                  InitMode mode, unsigned threads, Progress& progress) {
   std::vector<EvalRow> rows(trials.size() * names.size());
-  std::atomic<std::size_t> finished{0};
   parallel_for(rows.size(), threads, [&](std::size_t job) {
     const Trial& trial = trials[job / names.size()];
     const std::string& name = names[job % names.size()];
     const EvalResult run =
         evaluate({.filter = registry.get(name), .params = params.at(name), .trial = trial, .init = mode});
     rows[job] = EvalRow{trial.name, name, run.metrics};
-    progress.update(std::to_string(++finished) + "/" + std::to_string(rows.size()) + " runs (" + trial.name + ", " +
-                    name + ")");
+    progress.complete(job, rows.size(), "runs (" + trial.name + ", " + name + ")");
   });
   return rows;
 }
@@ -207,7 +204,7 @@ std::string write_class_tables(const std::string& out, const Results& results, c
 
 std::string long_table(const Results& r, const std::vector<Group>& groups) {
   LongTable table;
-  for (const EvalRow& row : r.rows) table.add_run(row.trial, row.filter, row.metrics);
+  for (const EvalRow& row : r.rows) table.add_run(row);
   // The per-group tables' means (per_group_table: the same runs summed in the same order), or
   // without trials.json the mean over all trials.
   const std::vector<Group> means = groups.empty() ? std::vector<Group>{{"all_trials", r.trials}} : groups;

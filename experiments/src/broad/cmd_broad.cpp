@@ -13,6 +13,7 @@
 #include "broad/broad.hpp"
 #include "common/commands.hpp"
 #include "common/metadata.hpp"
+#include "common/trial_source.hpp"
 #include "common/usage_error.hpp"
 
 namespace po = boost::program_options;
@@ -83,8 +84,11 @@ int cmd_broad(int argc, char** argv) {
   po::options_description opts(
       "afckf broad: run filters on every BROAD trial of a folder; per-trial and per-group RMSE tables and a bar chart");
   broad::Settings s;
-  opts.add_options()("help,h", "show this help")("dir", po::value(&s.dir),
-                                                 "folder of BROAD .hdf5 trials (and trials.json)")(
+  // The one setting of where BROAD lives (trial_source.hpp): also what the specs `broad` and
+  // `broad:GROUP` of eval, tune and identify read.
+  s.dir = broad_dir_setting();
+  opts.add_options()("help,h", "show this help")(
+      "dir", po::value(&s.dir), "folder of BROAD .hdf5 trials (and trials.json); default: $AFCKF_BROAD_DIR")(
       "trials", po::value(&s.only)->multitoken(), "only these trials (file stems), NAME[,NAME...]");
   s.filter_options.add_to(opts, "The same files apply to every trial (BROAD's trials share one IMU).");
   opts.add_options()("init", po::value(&s.init)->default_value("first"), kInitHelp)(
@@ -93,6 +97,8 @@ int cmd_broad(int argc, char** argv) {
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm)) return 0;  // --help printed
   s.command_line = settings_json(vm);
+  // The folder the run read, also when it came from $AFCKF_BROAD_DIR rather than --dir.
+  if (!vm.count("dir") && !s.dir.empty()) s.command_line["dir"] = s.dir;
   broad::run(s);
   return 0;
 }

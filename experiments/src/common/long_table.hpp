@@ -7,7 +7,8 @@
 //
 // A run's rows: its trial and filter, group empty, n_trials 1, one row per metric of
 // afckf::metric_fields() in that order (metric its name, unit its unit), value its exact
-// decimal (format_exact; empty for a failed run), status "ok" or "filter_failed".
+// decimal (format_exact; empty unless the run is scored and ok), status eval_row_status's:
+// "ok", "filter_failed", or "no_truth" for a run of a trial without ground truth.
 // A mean's rows: trial empty, group the set of trials it averages (eval: "all_trials";
 // broad: each group of trials.json), n_trials how many, value the mean over them (empty,
 // status filter_failed, when one of them failed: a mean over a failed run is no number).
@@ -23,9 +24,10 @@ namespace afckf::cli {
 class LongTable {
  public:
   /// The rows of one run.
-  void add_run(const std::string& trial, const std::string& filter, const ErrorMetrics& metrics);
-  /// The rows of `filter`'s mean over `group`: `runs` are its runs on the group's trials, summed
-  /// in that order and divided by their number (as the Markdown tables' means are).
+  void add_run(const EvalRow& row);
+  /// The rows of `filter`'s mean over `group`: `runs` (at least one) are its runs on the
+  /// group's trials, summed in that order and divided by their number (as the Markdown
+  /// tables' means are).
   void add_mean(const std::string& group, const std::string& filter, const std::vector<const ErrorMetrics*>& runs);
   const std::string& text() const { return text_; }
 
@@ -34,7 +36,8 @@ class LongTable {
 };
 
 /// `afckf eval --format long`: every run in row order, then, when there is more than one
-/// trial, each filter's mean over all trials (group "all_trials").
+/// trial, each filter's mean over all trials with ground truth (group "all_trials"; none
+/// for a filter without such a trial), as the Markdown table's means.
 std::string format_eval_long(const std::vector<EvalRow>& rows);
 
 }  // namespace afckf::cli
