@@ -617,3 +617,47 @@ TEST_CASE("paper: the README states the parameters the filters ran with, not 'de
   CHECK(contains(header, "; parameters: madgwick: defaults but beta = 0.05 (command line --set madgwick.beta=0.05)\n"));
   CHECK_FALSE(contains(header, "parameters: defaults"));
 }
+
+TEST_CASE("ablate: ablation_classes.json starts with the metadata, each variant's full parameter set in it",
+          "[experiments][ablate][metadata]") {
+  const std::string trial = test::broad_trial("02_undisturbed_slow_rotation_B");
+  if (!test::require_broad_data({"02_undisturbed_slow_rotation_B"})) return;
+  const auto dir = test::scratch_dir("ablate_metadata");
+  fs::create_directories(dir / "broad");
+  fs::create_symlink(trial, dir / "broad" / "02_undisturbed_slow_rotation_B.hdf5");
+  const Run r = run_afckf("ablate --broad " + (dir / "broad").string() + " --seeds 0 --threads 2 --out " +
+                          (dir / "out").string());
+  INFO(r.out);
+  REQUIRE(r.code == 0);
+  const auto json = nlohmann::json::parse(read_file((dir / "out" / "ablation_classes.json").string()));
+  CHECK(json.at("schema_version") == 1);
+  const auto& meta = json.at("metadata");
+  CHECK(meta.at("command") == "ablate");
+  CHECK(meta.at("settings").at("filter") == "afckf");  // defaulted
+  CHECK(meta.at("settings").at("seeds") == 0);
+  // One set per variant: the registered defaults, and each ablation's values over them.
+  const FilterInfo& info = builtin_registry().get("afckf");
+  const auto variants = cli::ablate::variants_of(info);
+  REQUIRE(meta.at("parameters").size() == variants.size());
+  const ParamSet defaults = info.defaults();
+  for (const Ablation& v : variants) {
+    INFO(v.label);
+    const auto& set = meta.at("parameters").at(v.label);
+    CHECK(set.size() == defaults.schema().size());
+    if (v.values.empty())  // "defaults": the registry's values
+      for (const ParamSpec& spec : defaults.schema())
+        if (spec.kind == ParamKind::kReal) CHECK(set.at(spec.name) == defaults.get(spec.name));
+    for (const auto& [name, value] : v.values) {
+      const ParamSpec* spec = nullptr;
+      for (const ParamSpec& s : defaults.schema())
+        if (s.name == name) spec = &s;
+      REQUIRE(spec != nullptr);
+      if (spec->kind == ParamKind::kReal) CHECK(set.at(name) == value);
+      if (spec->kind == ParamKind::kBoolean) CHECK(set.at(name) == (value != 0.0));
+    }
+  }
+  // The CSV names its columns GROUP_METRIC (metric_fields).
+  CHECK(read_file((dir / "out" / "ablation.csv").string())
+            .rfind("variant,broad_total_rmse_deg,broad_heading_rmse_deg,broad_inclination_rmse_deg\n", 0) == 0);
+  fs::remove_all(dir);
+}
