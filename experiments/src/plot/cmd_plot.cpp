@@ -11,6 +11,7 @@
 #include "common/cli_common.hpp"
 #include "common/commands.hpp"
 #include "common/plot.hpp"
+#include "common/usage_error.hpp"
 
 namespace po = boost::program_options;
 
@@ -22,7 +23,7 @@ namespace {
 /// goes, so it renders in a staging folder and each finished file is moved into place, and
 /// a failed or killed run leaves the old chart whole.
 void render_staged(const std::string& base, bool svg, const std::function<void(const std::string&)>& render) {
-  if (std::filesystem::path(base).filename().empty()) throw Error("--out '" + base + "' names no file");
+  if (std::filesystem::path(base).filename().empty()) throw UsageError("--out '" + base + "' names no file");
   std::vector<std::string> extensions = {".gp", ".png"};
   if (svg) extensions.push_back(".svg");
   for (const auto& ext : extensions) check_output_file(base + ext);  // refused before gnuplot runs
@@ -74,14 +75,14 @@ int cmd_plot(int argc, char** argv) {
   positional.add("trace", -1);
   po::variables_map vm;
   if (!parse_options(argc, argv, opts, vm, &positional)) return 0;
-  if (traces.empty()) throw Error("no trace file given (afckf plot TRACE.csv; see --help)");
+  if (traces.empty()) throw UsageError("no trace file given (afckf plot TRACE.csv)");
   for (const std::string& trace : traces) require_csv_trace(trace);  // an HDF5 trace: say which form to write
-  if (compare && out.empty()) throw Error("--compare needs --out BASE (the figure of all the traces)");
-  if (compare && traces.size() < 2) throw Error("--compare needs two or more traces, got 1");
-  if (!compare && !columns.empty()) throw Error("--columns is for --compare");
+  if (compare && out.empty()) throw UsageError("--compare needs --out BASE (the figure of all the traces)");
+  if (compare && traces.size() < 2) throw UsageError("--compare needs two or more traces, got 1");
+  if (!compare && !columns.empty()) throw UsageError("--columns is for --compare");
   if (!compare && !out.empty() && traces.size() > 1)
-    throw Error("--out takes one trace, got " + std::to_string(traces.size()) + " (to overlay them: --compare)");
-  if (to > 0.0 && !(from < to)) throw Error("--from must be before --to");
+    throw UsageError("--out takes one trace, got " + std::to_string(traces.size()) + " (to overlay them: --compare)");
+  if (to > 0.0 && !(from < to)) throw UsageError("--from must be before --to");
   if (!gnuplot_available()) throw Error("gnuplot is not installed (Debian: gnuplot-nox)");
   if (compare) {
     for (const std::string& trace : traces) note_input(trace);
