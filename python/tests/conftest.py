@@ -54,20 +54,28 @@ def run_cli(*args, check=True):
 
 
 def cli_error(*args):
-    """The message `afckf COMMAND ...` prints after "afckf COMMAND: error: " (it must fail)."""
+    """The message `afckf COMMAND ...` prints after "afckf COMMAND: error: " (it must fail),
+    without the pointer to --help that the command line adds to a usage error (exit 2): Python
+    has no options to point to."""
     result = run_cli(*args, check=False)
     assert result.returncode != 0, f"afckf {' '.join(map(str, args))} succeeded"
     prefix = f"afckf {args[0]}: error: "
     line = result.stderr.strip().splitlines()[-1]
     assert line.startswith(prefix), result.stderr
+    suffix = f" (see afckf {args[0]} --help)"
+    if result.returncode == 2:
+        assert line.endswith(suffix), result.stderr
+        line = line[:-len(suffix)]
     return line[len(prefix):]
 
 
 def broad_file(stem=BROAD_TRIAL):
     """Path of a BROAD trial; skips the test when the data are absent, or fails with
     AFCKF_REQUIRE_BROAD_DATA=1 (CI has them), as the C++ tests do (tests/test_support.hpp)."""
+    # Where the command line and the C++ tests look: $AFCKF_BROAD_DIR, else the shared folder.
+    broad = os.environ.get("AFCKF_BROAD_DIR")
     shared = pathlib.Path(os.environ.get("AFCKF_SHARED_DIR", SOURCE_DIR.parent / "shared"))
-    path = shared / "data" / "broad" / f"{stem}.hdf5"
+    path = (pathlib.Path(broad) if broad else shared / "data" / "broad") / f"{stem}.hdf5"
     if not path.is_file():
         why = f"BROAD trial {path} is absent"
         if os.environ.get("AFCKF_REQUIRE_BROAD_DATA") == "1":
