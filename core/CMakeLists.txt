@@ -12,6 +12,7 @@ add_library(afckf_core
   src/inputs.cpp
   src/io_csv.cpp
   src/metrics.cpp
+  src/statistics.cpp
   src/runner.cpp
   src/evaluation.cpp
   src/synthetic.cpp

@@ -13,6 +13,7 @@ add_executable(afckf_tests
   test_output.cpp
   test_io_broad.cpp
   test_metrics.cpp
+  test_statistics.cpp
   test_runner.cpp
   test_evaluation.cpp
   test_conformance.cpp
