@@ -9,6 +9,7 @@ find_package(Threads REQUIRED)
 add_library(afckf_experiments STATIC
   # common/: options, trial sources and groups, tables, figures and the run record every command shares
   src/common/cli_common.cpp
+  src/common/comparison.cpp
   src/common/trial_source.cpp
   src/common/trial_groups.cpp
   src/common/report.cpp

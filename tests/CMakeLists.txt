@@ -46,6 +46,7 @@ add_executable(afckf_tests
   test_step_timing.cpp
   test_report.cpp
   test_experiments.cpp
+  test_comparison.cpp
   test_sim_physics.cpp
   test_sim_sensors.cpp
   test_sim_sweep.cpp
@@ -83,7 +84,9 @@ endif()
 # Each TEST_CASE becomes a CTest test, so `ctest -j` spreads them over the cores. A test
 # whose BROAD data are absent exits with 77 (test_support.hpp, require_broad_data), which
 # CTest reports as skipped rather than passed.
-catch_discover_tests(afckf_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+# --warn NoTests: a name that matches no test case fails instead of passing with nothing run
+# (CMake splits a name at `;`, and each half would match nothing: names hold none).
+catch_discover_tests(afckf_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} EXTRA_ARGS --warn NoTests
   PROPERTIES ENVIRONMENT AFCKF_SKIP_EXIT_CODE=77 SKIP_RETURN_CODE 77)
 
 # docs/parameters.md is `afckf filters --markdown` (the filters' schemas and the simulator's

@@ -13,6 +13,7 @@
 #include "afckf/core/output.hpp"
 #include "afckf/core/text.hpp"
 #include "afckf/io/trial.hpp"
+#include "common/comparison.hpp"
 #include "common/figure_style.hpp"
 #include "common/long_table.hpp"
 #include "common/plot.hpp"
@@ -202,6 +203,21 @@ std::string write_class_tables(const std::string& out, const Results& results, c
   }
   write_file_atomic((fs::path(out) / "classes.json").string(), json_text(doc));
   return section + "`classes.json` holds each class's trials and means, the means and the worst class.\n\n";
+}
+
+std::string write_comparison(const std::string& out, const Results& results, int which, const RunMetadata& meta) {
+  std::vector<std::vector<double>> values(results.trials.size(), std::vector<double>(results.filters.size()));
+  for (std::size_t t = 0; t < results.trials.size(); ++t)
+    for (std::size_t f = 0; f < results.filters.size(); ++f) values[t][f] = results.metric(t, f, which);
+  const std::string metric = broad_metrics()[which]->name;
+  const Comparison c = compare_filters(metric, results.filters, values);
+  const fs::path base = fs::path(out) / ("comparison_" + metric);
+  const std::string md = comparison_markdown(c);
+  write_file_atomic(base.string() + ".md", md);
+  write_file_atomic(base.string() + ".csv", comparison_csv(c));
+  write_file_atomic(base.string() + ".json", json_text(with_metadata(meta, comparison_json(c))));
+  return "## Is the difference real?\n\n" + md + "\n(also `" + base.filename().string() +
+         ".csv`, `.json`)\n\n";
 }
 
 std::string long_table(const Results& r, const std::vector<Group>& groups) {

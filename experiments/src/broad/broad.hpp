@@ -87,6 +87,12 @@ NumberTable mean_table(const Results& results);
 std::string write_class_tables(const std::string& out, const Results& results, const std::vector<Trial>& trials,
                                const RunMetadata& meta, std::ostream& log);
 
+/// The filters compared on every trial (common/comparison.hpp) in BROAD metric `which`: each
+/// filter's mean with its 95 % bootstrap interval and every pair's median difference, Wilcoxon
+/// and Holm p, wins and losses. Writes comparison_METRIC.md/.csv/.json (with `meta`) into
+/// `out`; returns the README section.
+std::string write_comparison(const std::string& out, const Results& results, int which, const RunMetadata& meta);
+
 /// results_long.csv (long_table.hpp): every run, then each group's mean per filter (without
 /// groups, the mean over all trials as group "all_trials").
 std::string long_table(const Results& results, const std::vector<Group>& groups);

@@ -60,6 +60,7 @@ void run(const Settings& s) {
     index += write_table(fs::path(out.path()) / ("groups_" + metric), per_group);
     if (which == 0) index += write_group_chart(out.path(), results, groups, std::cerr);
   }
+  index += write_comparison(out.path(), results, 0, meta);
   {
     // read_groups above has warned of any trial trials.json does not list; once is enough.
     std::ostringstream warned;
