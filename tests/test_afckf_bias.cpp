@@ -145,7 +145,7 @@ TEST_CASE(
   CHECK(rest_seconds(vibrating_still(5.0, Vec3(0.0, 0.0, 5.0 * kRadPerDeg)), Vec3(0.0, 0.0, 4.5 * kRadPerDeg)) > 3.0);
 }
 
-TEST_CASE("afckf D ext: at rest the bias is learnt within seconds; eq. 40 alone takes tens of seconds", "[afckf]") {
+TEST_CASE("afckf D ext: at rest the bias is learnt within seconds, eq. 40 alone takes tens of seconds", "[afckf]") {
   SyntheticOptions o;
   o.duration_s = 6.0;
   o.rate_hz = 200.0;

@@ -35,7 +35,7 @@ TEST_CASE("afckf C: eq. 26/31 prediction integrates q_dot = 1/2 q (x) (0, w)", "
   CHECK((xi_v - product).norm() < 1e-14);
 }
 
-TEST_CASE("afckf C: eq. 31 Q equals (dt^2/4) Xi diag(sigma^2) Xi^T; eq. 33 R in closed form", "[afckf]") {
+TEST_CASE("afckf C: eq. 31 Q equals (dt^2/4) Xi diag(sigma^2) Xi^T, eq. 33 R in closed form", "[afckf]") {
   NormalSource n(21);
   const Vec4 q = random_quaternion(n);
   const double dt = 0.005, sigma = 0.003;
@@ -313,7 +313,7 @@ TEST_CASE("afckf C: the first sample after reset (dt = 0, mu = 0) keeps P0", "[a
   CHECK(filter.covariance().trace() < 1.0);
 }
 
-TEST_CASE("afckf C: the LDLt factor reproduces S, rejects non-SPD; the gain is P S^-1", "[afckf]") {
+TEST_CASE("afckf C: the LDLt factor reproduces S, rejects non-SPD, the gain is P S^-1", "[afckf]") {
   NormalSource normal(2024);
   for (int trial = 0; trial < 500; ++trial) {
     Eigen::Matrix4d a, b;
@@ -347,7 +347,7 @@ TEST_CASE("afckf C: the LDLt factor reproduces S, rejects non-SPD; the gain is P
 }
 
 TEST_CASE(
-    "afckf C ext: the tilt-only update is a swing and keeps P's heading variance; the printed "
+    "afckf C ext: the tilt-only update is a swing and keeps P's heading variance, the printed "
     "one collapses it",
     "[afckf]") {
   const Vec4 q = to_wxyz(quat_from_euler(0.2, -0.1, 0.7));

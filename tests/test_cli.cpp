@@ -73,7 +73,7 @@ TEST_CASE("cli: every subcommand has --help", "[cli]") {
   CHECK(cli("frobnicate").code == 2);
 }
 
-TEST_CASE("cli: --version gives the project's version, the commit and the build type; CITATION.cff the same version",
+TEST_CASE("cli: --version gives the project's version, the commit and the build type, CITATION.cff the same version",
           "[cli]") {
   // The version is the one CMakeLists.txt's project() declares, read here from the file (the
   // binary takes it from CMake), and CITATION.cff must cite that release.
@@ -1188,7 +1188,7 @@ std::vector<std::string> text_lines(const std::filesystem::path& p) {
 }  // namespace
 
 TEST_CASE(
-    "cli: eval of a recording without truth writes the estimates, rows say no_truth; without --estimates it is "
+    "cli: eval of a recording without truth writes the estimates, rows say no_truth, without --estimates it is "
     "an error",
     "[cli][no_truth]") {
   const auto dir = test::scratch_dir("cli_no_truth");

@@ -360,7 +360,7 @@ TEST_CASE("group cv: a parameter fitted to one group is worse on the other, and 
   CHECK(worst_of(minimax.best_train_per_trial) <= worst_of(in_sample.best_train_per_trial) + 1e-9);
 }
 
-TEST_CASE("group cv: nothing free scores the set per group; one group is an error", "[group_cv][tuning]") {
+TEST_CASE("group cv: nothing free scores the set per group, one group is an error", "[group_cv][tuning]") {
   const FilterInfo& madgwick = builtin_registry().get("madgwick");
   const std::vector<Trial> trials = {constructed_trial("drift", 5), constructed_trial("shaky", 6),
                                      constructed_trial("shaky", 7)};

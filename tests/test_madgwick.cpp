@@ -165,7 +165,7 @@ TEST_CASE("madgwick: the zeta integrator learns a constant 1 deg/s gyro bias, an
   CHECK(g.gyro_bias_rad_s().norm() == 0.0);
 }
 
-TEST_CASE("madgwick: the IMU form leaves the heading alone; a magnetometer on every 10th sample corrects it",
+TEST_CASE("madgwick: the IMU form leaves the heading alone, a magnetometer on every 10th sample corrects it",
           "[madgwick]") {
   // That held or missing readings are ignored, and the 6D tilt accuracy, are checked for
   // every filter in test_filter_scenarios.cpp.

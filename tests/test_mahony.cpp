@@ -93,7 +93,7 @@ TEST_CASE("mahony: the magnetometer term corrects heading only, whatever the til
   }
 }
 
-TEST_CASE("mahony: the integral term learns a constant 1 deg/s gyro bias; without it the bias stays as an error",
+TEST_CASE("mahony: the integral term learns a constant 1 deg/s gyro bias, without it the bias stays as an error",
           "[mahony]") {
   SyntheticOptions o = base_options(60.0);
   o.initial_attitude = quat_from_euler(0.1, 0.2, 1.0);
@@ -124,7 +124,7 @@ TEST_CASE("mahony: the integral term learns a constant 1 deg/s gyro bias; withou
   CHECK(max_total_error_deg(t, est, 30.0, 60.0) > 0.5);
 }
 
-TEST_CASE("mahony: gravity-only leaves the heading alone; a magnetometer on every 10th sample corrects it",
+TEST_CASE("mahony: gravity-only leaves the heading alone, a magnetometer on every 10th sample corrects it",
           "[mahony]") {
   // That held or missing readings are ignored, and the 6D tilt accuracy, are checked for
   // every filter in test_filter_scenarios.cpp.

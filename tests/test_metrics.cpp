@@ -164,7 +164,7 @@ TEST_CASE("a partly NaN estimate counts exactly its evaluated NaN samples", "[me
   CHECK(std::isnan(some.result().inclination_rmse_deg));
 }
 
-TEST_CASE("a zero or non-unit estimate fails; round-off within the tolerance is scored", "[metrics][nonfinite]") {
+TEST_CASE("a zero or non-unit estimate fails, round-off within the tolerance is scored", "[metrics][nonfinite]") {
   const std::vector<Quat> truth(4, Quat::Identity());
   // Zero (normalized() of it is NaN or identity, depending on Eigen), twice unit, half unit.
   for (const Quat& bad : {Quat(0, 0, 0, 0), Quat(2, 0, 0, 0), Quat(0.5, 0, 0, 0),

@@ -45,7 +45,7 @@ double angle_between(const Quat& a, const Quat& b) { return rotation_angle(quat_
 
 }  // namespace
 
-TEST_CASE("handheld: listed with BROAD's rates and range, which a sensor preset keeps; others unchanged",
+TEST_CASE("handheld: listed with BROAD's rates and range, which a sensor preset keeps, others unchanged",
           "[sim][handheld]") {
   bool listed = false;
   for (const auto& s : list_scenarios())
@@ -106,7 +106,7 @@ TEST_CASE("handheld: bad keys are refused naming them", "[sim][handheld]") {
   CHECK_THROWS_WITH(HandheldMotion(plan, 1), Catch::Contains("handheld_components"));
 }
 
-TEST_CASE("handheld: same seed bitwise the same; another seed, or intensity, moves only the motion",
+TEST_CASE("handheld: same seed bitwise the same, another seed, or intensity, moves only the motion",
           "[sim][handheld]") {
   const std::vector<std::pair<std::string, std::string>> keys = {{"duration_s", "20"},
                                                                  {"stationary_magnet_distance_m", "0.05"}};
@@ -292,7 +292,7 @@ TEST_CASE("handheld: an attached magnet adds its constant body-frame field", "[s
   CHECK(worst < 1e-9);
 }
 
-TEST_CASE("handheld: a consumer filter tracks the default motion; trial specs sim:handheld work", "[sim][handheld]") {
+TEST_CASE("handheld: a consumer filter tracks the default motion, trial specs sim:handheld work", "[sim][handheld]") {
   // The evaluation path (run_filter + compute_metrics) on the default scenario, calibrated
   // sensors. VQF's inclination error measured 0.8-1.3 deg (seeds 1-3): the bound of 3 deg
   // says the accelerometer's specific force and the gyro agree with the truth under 3 m/s²

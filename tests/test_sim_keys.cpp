@@ -21,7 +21,7 @@ SimulationConfig config(const std::string& scenario, const std::string& key, con
 
 }  // namespace
 
-TEST_CASE("sim keys: a value outside its bounds is refused naming key, value and bounds; the bounds pass",
+TEST_CASE("sim keys: a value outside its bounds is refused naming key, value and bounds, the bounds pass",
           "[sim][keys]") {
   // The limits the plan and controller checks had before they became the keys' bounds:
   // ftc_delay_s in [0, 1], duration_s in (0, 3600], rho in [0, 1), failed_rotor 1..4,
@@ -100,7 +100,7 @@ TEST_CASE("sim keys: a switch takes on/off, yes/no, true/false and 1/0", "[sim][
 }
 
 TEST_CASE(
-    "sim keys: the schema lists every key once with a meaning and an in-bounds default; each key sets its own "
+    "sim keys: the schema lists every key once with a meaning and an in-bounds default, each key sets its own "
     "field and no other",
     "[sim][keys]") {
   for (const std::string& scenario : kScenarios) {

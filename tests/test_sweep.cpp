@@ -44,7 +44,7 @@ SweepDefinition two_axis_definition() {
 
 }  // namespace
 
-TEST_CASE("sweep: a grid axis has N evenly spaced values ending exactly at HI; bad specs name the spec", "[sweep]") {
+TEST_CASE("sweep: a grid axis has N evenly spaced values ending exactly at HI, bad specs name the spec", "[sweep]") {
   const SweepAxis a = parse_grid_axis("gyro_scale_error_z=0:0.03:7", false);
   CHECK(a.key == "gyro_scale_error_z");
   CHECK(a.values == std::vector<std::string>{"0", "0.005", "0.01", "0.015", "0.02", "0.025", "0.03"});
@@ -117,7 +117,7 @@ TEST_CASE("sweep: N shards own every unit exactly once, each an equal share", "[
   }
 }
 
-TEST_CASE("sweep: a unit's rows read back give their text; a row of another unit names file and line", "[sweep]") {
+TEST_CASE("sweep: a unit's rows read back give their text, a row of another unit names file and line", "[sweep]") {
   SweepDefinition d;
   d.axes = {parse_values_axis("gyro_scale_error_z=0,0.01")};
   d.seeds = {3};
@@ -334,7 +334,7 @@ TEST_CASE("cli sweep: merge names a missing, a duplicated, an unfinished shard a
   CHECK(r.out.find("no sweep.json") != std::string::npos);
 }
 
-TEST_CASE("cli sweep: an interrupted sweep resumes to the same table; other folders are refused", "[cli][sweep]") {
+TEST_CASE("cli sweep: an interrupted sweep resumes to the same table, other folders are refused", "[cli][sweep]") {
   const auto dir = test::scratch_dir("cli_sweep_resume");
   const std::string out = (dir / "maps").string();
   const std::string args = small_sweep("1") + " --threads 1 --out " + out;

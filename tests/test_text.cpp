@@ -35,7 +35,7 @@ TEST_CASE("number_error says whether a text is no number or a non-finite one, sh
   CHECK(number_error(std::string(100, 'a')) == "'" + std::string(40, 'a') + "...' is not a number");
 }
 
-TEST_CASE("excerpt quotes binary, control characters and long fields safely; strip_bom drops a BOM", "[text]") {
+TEST_CASE("excerpt quotes binary, control characters and long fields safely, strip_bom drops a BOM", "[text]") {
   CHECK(excerpt("gyr_x") == "gyr_x");
   // A NUL no longer ends the message, and nothing reaches the terminal raw.
   CHECK(excerpt(std::string("a\0b\x1b[2J", 7)) == "a\\x00b\\x1b[2J");

@@ -121,7 +121,7 @@ TEST_CASE("trial specs (cli): an empty folder, a link out of it and a non-file e
                     Catch::Contains((linked / "d.h5").string()) && Catch::Contains("not a regular file"));
 }
 
-TEST_CASE("trial specs (cli): group:GROUP:DIR reads the group from DIR/trials.json; an unknown group lists the groups",
+TEST_CASE("trial specs (cli): group:GROUP:DIR reads the group from DIR/trials.json, an unknown group lists the groups",
           "[cli][trial_source]") {
   const auto dir = test::scratch_dir("specs_group");
   for (const char* stem : {"a", "b", "c"}) write_trial(dir, stem);

@@ -197,7 +197,7 @@ TEST_CASE("valenti: converges from a start upside down (the lower-hemisphere bra
   CHECK(max_error_deg(t, run_valenti(t, upside_down).estimates, 20.0) < 1.0);
 }
 
-TEST_CASE("valenti: estimates a constant 1 deg/s gyro bias in steady state; without it the bias stays as an error",
+TEST_CASE("valenti: estimates a constant 1 deg/s gyro bias in steady state, without it the bias stays as an error",
           "[valenti]") {
   SyntheticOptions o = base_options(60.0);
   const Vec3 bias = kRadPerDeg * Vec3(1.0, -1.0, 1.0);

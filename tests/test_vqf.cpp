@@ -122,7 +122,7 @@ TEST_CASE("vqf: in motion the bias is learnt from the inclination correction, an
   CHECK(m_with.inclination_rmse_deg < m_without.inclination_rmse_deg);
 }
 
-TEST_CASE("vqf: a 10 s magnetic disturbance is detected and rejected; without rejection the heading follows it",
+TEST_CASE("vqf: a 10 s magnetic disturbance is detected and rejected, without rejection the heading follows it",
           "[vqf]") {
   SyntheticOptions o = turning_options(60.0);
   // A local field (a magnet) from 30 s to 40 s: +30% norm and a different direction.
@@ -211,7 +211,7 @@ TEST_CASE("vqf: the 6D output never sees the magnetometer, and use_magnetometer 
   CHECK(heading_error_deg(a.attitude_6d(), with_mag.truth.back()) > 35.0);
 }
 
-TEST_CASE("vqf: an estimated start takes the first samples (the paper); a given one keeps q0 through a bad first sample",
+TEST_CASE("vqf: an estimated start takes the first samples (the paper), a given one keeps q0 through a bad first sample",
           "[vqf]") {
   SyntheticOptions o = base_options(2.0);
   o.gyro_noise_rad_s = o.acc_noise_m_s2 = o.mag_noise_uT = 0.0;
