@@ -1402,3 +1402,35 @@ TEST_CASE("cli: afckf broad takes its --dir from AFCKF_BROAD_DIR", "[cli][broad_
   CHECK_THAT(cli("broad --help").out, Catch::Contains("default: $AFCKF_BROAD_DIR"));
   CHECK_THAT(cli("eval --help").out, Catch::Contains("group:GROUP:DIR"));
 }
+
+TEST_CASE("cli: eval of several filters on several trials adds the paired comparison, one trial none",
+          "[cli][comparison]") {
+  const std::string spec = "sim:healthy:1-6:3";
+  const Run json = cli("eval --data " + spec + " --filter gyro,madgwick --format json --threads 2");
+  REQUIRE(json.code == 0);
+  const auto doc = nlohmann::json::parse(json.out);
+  const auto& c = doc.at("comparison");
+  CHECK(c.at("metric") == "total_rmse_deg");
+  CHECK(c.at("n_trials") == 6);
+  REQUIRE(c.at("pairs").size() == 1);
+  const auto& pair = c.at("pairs").at(0);
+  CHECK(pair.at("a") == "gyro");
+  CHECK(pair.at("b") == "madgwick");
+  CHECK(pair.at("wins").get<int>() + pair.at("losses").get<int>() + pair.at("ties").get<int>() == 6);
+  // The pair's numbers are the rows' own: the wins are counted from the results above.
+  const auto& results = doc.at("results");
+  int gyro_lower = 0;
+  for (std::size_t t = 0; t < 6; ++t)
+    gyro_lower += results.at(2 * t).at("total_rmse_deg").get<double>() < results.at(2 * t + 1).at("total_rmse_deg").get<double>();
+  CHECK(pair.at("wins") == gyro_lower);
+  // One sign on all six trials: the exact two-sided p is 2/2^6, and no smaller p exists at n = 6.
+  if (gyro_lower == 0 || gyro_lower == 6) CHECK(pair.at("wilcoxon").at("p_value").get<double>() == 2.0 / 64.0);
+  CHECK(pair.at("wilcoxon").at("p_value").get<double>() >= 2.0 / 64.0);
+  const Run md = cli("eval --data " + spec + " --filter gyro,madgwick --threads 1");
+  REQUIRE(md.code == 0);
+  CHECK(md.out.find("every pair on the same 6 trials") != std::string::npos);
+  // One trial: nothing to compare over, no comparison.
+  const Run one = cli("eval --data sim:healthy:1:3 --filter gyro,madgwick --format json --threads 1");
+  REQUIRE(one.code == 0);
+  CHECK_FALSE(nlohmann::json::parse(one.out).contains("comparison"));
+}

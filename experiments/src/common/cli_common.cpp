@@ -355,7 +355,8 @@ nlohmann::ordered_json metrics_json(const ErrorMetrics& m) {
   return out;
 }
 
-std::string format_eval_json(const std::vector<EvalRow>& rows, const RunMetadata& meta) {
+std::string format_eval_json(const std::vector<EvalRow>& rows, const RunMetadata& meta,
+                             const nlohmann::ordered_json* comparison) {
   using Json = nlohmann::ordered_json;
   Json results = Json::array();
   for (const auto& r : rows) {
@@ -365,7 +366,9 @@ std::string format_eval_json(const std::vector<EvalRow>& rows, const RunMetadata
     row["status"] = eval_row_status(r);  // no_truth is the row's, not the metrics'.
     results.push_back(std::move(row));
   }
-  return json_text(with_metadata(meta, Json{{"results", std::move(results)}}));
+  Json doc{{"results", std::move(results)}};
+  if (comparison != nullptr) doc["comparison"] = *comparison;
+  return json_text(with_metadata(meta, doc));
 }
 
 std::string json_text(const nlohmann::ordered_json& value) {

@@ -135,7 +135,9 @@ std::string format_eval_markdown(const std::vector<EvalRow>& rows);
 std::string format_eval_csv(const std::vector<EvalRow>& rows);
 /// {"schema_version", "metadata" (metadata.hpp: `meta`), "results":[...]}: per row the
 /// trial, the filter and metrics_json's members.
-std::string format_eval_json(const std::vector<EvalRow>& rows, const RunMetadata& meta);
+/// With `comparison`, also its JSON (comparison.hpp) under "comparison".
+std::string format_eval_json(const std::vector<EvalRow>& rows, const RunMetadata& meta,
+                             const nlohmann::ordered_json* comparison = nullptr);
 
 /// One run's metrics as results.json holds them: status ("ok" or "filter_failed"), samples,
 /// failed_samples, then each metric of metric_fields() under its CSV name (a value that is not

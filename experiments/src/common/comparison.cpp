@@ -49,6 +49,23 @@ Comparison compare_filters(const std::string& metric, const std::vector<std::str
   return c;
 }
 
+std::optional<Comparison> compare_rows(const std::vector<EvalRow>& rows, const MetricField& metric) {
+  std::vector<std::string> trials, filters;
+  for (const EvalRow& r : rows) {
+    if (!r.scored) return std::nullopt;
+    if (std::find(trials.begin(), trials.end(), r.trial) == trials.end()) trials.push_back(r.trial);
+    if (std::find(filters.begin(), filters.end(), r.filter) == filters.end()) filters.push_back(r.filter);
+  }
+  if (trials.size() < 2 || filters.size() < 2 || rows.size() != trials.size() * filters.size()) return std::nullopt;
+  std::vector<std::vector<double>> values(trials.size(), std::vector<double>(filters.size()));
+  for (const EvalRow& r : rows) {
+    const auto t = static_cast<std::size_t>(std::find(trials.begin(), trials.end(), r.trial) - trials.begin());
+    const auto f = static_cast<std::size_t>(std::find(filters.begin(), filters.end(), r.filter) - filters.begin());
+    values[t][f] = metric.value(r.metrics);  // NaN for a failed run: compare_filters leaves it out
+  }
+  return compare_filters(metric.name, filters, values);
+}
+
 namespace {
 
 std::string interval_text(const BootstrapInterval& i, int digits) {

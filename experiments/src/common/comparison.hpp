@@ -6,12 +6,15 @@
 // losses. Deterministic: the bootstrap's fixed seed (core/statistics.hpp).
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "afckf/core/metrics.hpp"
 #include "afckf/core/statistics.hpp"
+#include "common/cli_common.hpp"
 
 namespace afckf::cli {
 
@@ -41,6 +44,10 @@ struct Comparison {
 /// a failed run is no mean. Throws afckf::Error when there are no trials or a row's size differs.
 Comparison compare_filters(const std::string& metric, const std::vector<std::string>& filters,
                            const std::vector<std::vector<double>>& values);
+
+/// The comparison of eval's rows (trial-major, as evaluate_all lays them out) in `metric`, or
+/// nothing when there are fewer than two trials or two filters, or a trial without truth.
+std::optional<Comparison> compare_rows(const std::vector<EvalRow>& rows, const MetricField& metric);
 
 /// Two Markdown tables (the intervals; the pairs, sorted by Holm p) with a line on how to read
 /// them; CSV of the pairs (one row per pair); JSON of both.

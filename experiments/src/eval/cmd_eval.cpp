@@ -15,6 +15,7 @@
 #include "afckf/filters/builtin.hpp"
 #include "afckf/io/trace.hpp"
 #include "common/cli_common.hpp"
+#include "common/comparison.hpp"
 #include "common/commands.hpp"
 #include "common/long_table.hpp"
 #include "common/plot.hpp"
@@ -271,11 +272,15 @@ int cmd_eval(int argc, char** argv, const Registry& registry) {
   if (a.plot && names.size() > 1) write_comparisons(trials, names, outputs.trace_folder()->path());
   outputs.commit();
 
-  const std::string text = a.format == "md"    ? format_eval_markdown(rows)
-                           : a.format == "csv" ? format_eval_csv(rows)
-                           : a.format == "long"
-                               ? format_eval_long(rows)
-                               : format_eval_json(rows, {"eval", settings_json(vm), parameters_json(param_sets)});
+  // Several filters on several trials: is the difference real? (comparison.hpp)
+  const std::optional<Comparison> compared = compare_rows(rows, *find_metric_field("total_rmse_deg"));
+  const nlohmann::ordered_json compared_json = compared ? comparison_json(*compared) : nlohmann::ordered_json();
+  const std::string text =
+      a.format == "md"     ? format_eval_markdown(rows) + (compared ? "\n" + comparison_markdown(*compared) : "")
+      : a.format == "csv"  ? format_eval_csv(rows)
+      : a.format == "long" ? format_eval_long(rows)
+                           : format_eval_json(rows, {"eval", settings_json(vm), parameters_json(param_sets)},
+                                              compared ? &compared_json : nullptr);
   if (a.out.empty()) std::cout << text;
   else write_file_atomic(a.out, text);
   return 0;
