@@ -3,12 +3,16 @@
 // independent references in test_statistics.cpp; this checks what the table makes of them.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
+#include <filesystem>
 #include <limits>
 #include <string>
 #include <vector>
 
 #include "afckf/core/error.hpp"
+#include "afckf/core/io.hpp"
 #include "common/comparison.hpp"
+#include "paper/paper.hpp"
 
 using namespace afckf;
 
@@ -94,4 +98,39 @@ TEST_CASE("comparison: a filter with a failed run is left out and named, not ave
   CHECK(contains(cli::comparison_markdown(c), "Left out (a failed run, so no mean): y."));
   CHECK_THROWS_AS(cli::compare_filters("m", {"x"}, {}), Error);
   CHECK_THROWS_AS(cli::compare_filters("m", {"x", "y"}, {{1.0}}), Error);
+}
+
+TEST_CASE("comparison: paper compares the filters over the seeds per axis, and says so with one seed",
+          "[comparison][paper]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "afckf_test_paper_comparison";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  // Six seeds; a's yaw RMS is below b's on every one: exact p = 2/2^6 for the pair.
+  std::vector<cli::paper::Run> runs;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    ErrorMetrics a, b;
+    a.euler_rms_deg = {1.0, 1.0, 1.0 + 0.1 * static_cast<double>(seed)};
+    b.euler_rms_deg = {1.0, 1.0, 2.0 + 0.3 * static_cast<double>(seed)};
+    runs.push_back({seed, {a, b}});
+  }
+  const auto& spec = cli::paper::scenarios().front();
+  const std::string section = cli::paper::write_seed_comparisons(dir.string(), spec, {"a", "b"}, runs, {"paper"});
+  INFO(section);
+  CHECK(contains(section, "over 6 seeds"));
+  CHECK(contains(section, "yaw_rms_deg: every pair on the same 6 seeds"));
+  for (const char* axis : {"yaw", "pitch", "roll"})
+    for (const char* ext : {".md", ".csv", ".json"})
+      CHECK(fs::exists(dir / ("comparison_" + spec.name + "_" + axis + "_rms_deg" + ext)));
+  const auto json = nlohmann::json::parse(read_file((dir / ("comparison_" + spec.name + "_yaw_rms_deg.json")).string()));
+  CHECK(json.at("schema_version") == 1);
+  CHECK(json.at("pairs").at(0).at("wilcoxon").at("p_value").get<double>() == 2.0 / 64.0);
+  // Roll and pitch are equal on every seed: all ties, p = 1.
+  const auto roll = nlohmann::json::parse(read_file((dir / ("comparison_" + spec.name + "_roll_rms_deg.json")).string()));
+  CHECK(roll.at("pairs").at(0).at("ties") == 6);
+  CHECK(roll.at("pairs").at(0).at("wilcoxon").at("p_value") == 1.0);
+  // One seed: nothing to compare over.
+  runs.resize(1);
+  CHECK(contains(cli::paper::write_seed_comparisons(dir.string(), spec, {"a", "b"}, runs, {"paper"}), "One seed"));
+  fs::remove_all(dir);
 }

@@ -90,11 +90,11 @@ std::vector<std::size_t> pair_order(const Comparison& c) {
 
 std::string comparison_markdown(const Comparison& c) {
   std::ostringstream md;
-  md << "**" << c.metric << ": mean over " << c.n << " trials with its 95 % bootstrap interval**\n\n"
+  md << "**" << c.metric << ": mean over " << c.n << " " << c.items << " with its 95 % bootstrap interval**\n\n"
      << "| filter | mean [95 % interval] | n |\n|---|---:|---:|\n";
   for (const FilterInterval& f : c.filters)
     md << "| " << f.filter << " | " << interval_text(f.mean, 2) << " | " << f.mean.n << " |\n";
-  md << "\n**" << c.metric << ": every pair on the same " << c.n << " trials**\n\n"
+  md << "\n**" << c.metric << ": every pair on the same " << c.n << " " << c.items << "**\n\n"
      << "| a | b | median a − b [95 % interval] | wins / losses / ties of a | Wilcoxon p | Holm p |\n"
      << "|---|---|---:|---:|---:|---:|\n";
   for (std::size_t k : pair_order(c)) {
@@ -105,8 +105,8 @@ std::string comparison_markdown(const Comparison& c) {
        << " |\n";
   }
   md << "\nA negative median difference: a has the lower error on the typical trial. `*`: the "
-        "Holm-adjusted p is at most 0.05, a difference in sign these trials support with the family-wise "
-        "error over all pairs held at 5 %. The intervals describe these trials' spread, not a population "
+        "Holm-adjusted p is at most 0.05, a difference in sign these " << c.items << " support with the family-wise "
+        "error over all pairs held at 5 %. The intervals describe these " << c.items << "' spread, not a population "
         "of recordings; with n pairs no exact p is below 2/2^n (docs/statistics.md).\n";
   if (!c.left_out.empty())
     md << "Left out (a failed run, so no mean): " << join(c.left_out, ", ") << ".\n";

@@ -33,7 +33,8 @@ struct PairComparison {
 
 struct Comparison {
   std::string metric;  ///< e.g. "total_rmse_deg"
-  std::size_t n = 0;   ///< trials every compared filter ran on
+  std::size_t n = 0;   ///< trials (or seeds) every compared filter ran on
+  std::string items = "trials";  ///< what the n are, in the tables' captions: "trials" or "seeds"
   std::vector<FilterInterval> filters;
   std::vector<PairComparison> pairs;      ///< every pair (i < j) in filter order
   std::vector<std::string> left_out;      ///< filters with a failed run: no numbers to compare

@@ -35,8 +35,8 @@ void run(const Settings& s) {
 
   std::string index = index_header(s, names, overrides, setup);
   // The parameters of seed 1's flights (a per-seed calibration may differ per seed: README.md).
-  Json json = with_metadata({"paper", s.command_line, parameters_json(setup.params.front())},
-                            Json{{"scenarios", Json::object()}});
+  const RunMetadata meta{"paper", s.command_line, parameters_json(setup.params.front())};
+  Json json = with_metadata(meta, Json{{"scenarios", Json::object()}});
   Trial timing_trial;  // seed 1 of the first scenario: the damaged-rotor flight
   for (const ScenarioSpec& spec : scenarios()) {
     const auto flights = simulate_flights(spec, setup, overrides, s.threads, progress);
@@ -44,6 +44,7 @@ void run(const Settings& s) {
     const ScenarioRuns r = run_filters(spec, flights, registry, names, setup, mode, s.threads, progress);
     const auto tables = axis_tables(spec, names, r.runs);
     for (const AxisTable& t : tables) index += write_axis_table(out.path(), t);
+    index += write_seed_comparisons(out.path(), spec, names, r.runs, meta);
     index += flight_statistics(spec, flights);
     index += write_error_figures(out.path(), spec, names, flights[0].trial, r.first_seed_estimates, std::cerr);
     json["scenarios"][spec.name] = scenario_json(names, r.runs, tables);

@@ -12,6 +12,7 @@
 #include "afckf/core/output.hpp"
 #include "afckf/core/rotation.hpp"
 #include "afckf/core/text.hpp"
+#include "common/comparison.hpp"
 #include "common/plot.hpp"
 #include "common/run_info.hpp"
 #include "common/usage_error.hpp"
@@ -134,6 +135,31 @@ std::array<AxisTable, 2> axis_tables(const ScenarioSpec& spec, const std::vector
     }
   }
   return {rms, var};
+}
+
+std::string write_seed_comparisons(const std::string& out, const ScenarioSpec& spec,
+                                   const std::vector<std::string>& names, const std::vector<Run>& runs,
+                                   const RunMetadata& meta) {
+  std::string section = "### Is the difference real? (" + spec.label + ", over " + std::to_string(runs.size()) +
+                        " seeds)\n\n";
+  if (runs.size() < 2) return section + "One seed: nothing to compare over (give --seeds 2 or more).\n\n";
+  std::vector<std::string> files;
+  for (const char* axis : {"yaw_rms_deg", "pitch_rms_deg", "roll_rms_deg"}) {
+    const MetricField& metric = *find_metric_field(axis);
+    std::vector<std::vector<double>> values(runs.size(), std::vector<double>(names.size()));
+    for (std::size_t r = 0; r < runs.size(); ++r)
+      for (std::size_t f = 0; f < names.size(); ++f) values[r][f] = metric.value(runs[r].per_filter[f]);
+    Comparison c = compare_filters(axis, names, values);
+    c.items = "seeds";
+    const std::string base = (fs::path(out) / ("comparison_" + spec.name + "_" + axis)).string();
+    const std::string md = comparison_markdown(c);
+    write_file_atomic(base + ".md", md);
+    write_file_atomic(base + ".csv", comparison_csv(c));
+    write_file_atomic(base + ".json", json_text(with_metadata(meta, comparison_json(c))));
+    if (files.empty()) section += md + "\n";
+    files.push_back("`" + fs::path(base).filename().string() + ".md`");
+  }
+  return section + "(also " + join(files, ", ") + ", each with `.csv` and `.json`)\n\n";
 }
 
 std::string write_axis_table(const std::string& out, const AxisTable& t) {

@@ -17,6 +17,7 @@
 #include "afckf/core/progress.hpp"
 #include "afckf/sim/simulator.hpp"
 #include "common/cli_common.hpp"
+#include "common/metadata.hpp"
 #include "common/report.hpp"
 
 namespace afckf::cli::paper {
@@ -95,6 +96,14 @@ ScenarioRuns run_filters(const ScenarioSpec& spec, const std::vector<sim::Simula
 /// with min–max.
 std::array<AxisTable, 2> axis_tables(const ScenarioSpec& spec, const std::vector<std::string>& names,
                                      const std::vector<Run>& runs);
+
+/// Is the difference real? Every pair of filters compared over the seeds
+/// (common/comparison.hpp) in the RMS of each axis: comparison_<scenario>_<axis>_rms_deg
+/// .md/.csv/.json in `out` (the JSON with `meta`). Returns the README section (the yaw table;
+/// the others are named). With one seed there is nothing to compare: a line says so.
+std::string write_seed_comparisons(const std::string& out, const ScenarioSpec& spec,
+                                   const std::vector<std::string>& names, const std::vector<Run>& runs,
+                                   const RunMetadata& meta);
 
 /// Writes table_<id>.md/.csv/.tex into `out`; returns the table's README section.
 std::string write_axis_table(const std::string& out, const AxisTable& table);
