@@ -83,4 +83,19 @@ py::dict trial_to_dict(const Trial& trial);
 /// reader checks them, and its magnetometer converted to µT from the sensor's mag_unit.
 Trial trial_from_dict(const py::dict& d, const std::string& name);
 
+/// [{"name", "unit", "meaning"}, ...] of a list of descriptions with those members (a
+/// filter's DiagnosticSignal, a MetricField), in their order.
+template <class Items>
+pybind11::list described_list(const Items& items) {
+  pybind11::list out;
+  for (const auto& item : items) {
+    pybind11::dict d;
+    d["name"] = item.name;
+    d["unit"] = item.unit;
+    d["meaning"] = item.meaning;
+    out.append(d);
+  }
+  return out;
+}
+
 }  // namespace afckf::python

@@ -128,17 +128,7 @@ py::array_t<double> Filter::update(const py::object& gyr, const py::object& acc,
   return wxyz(estimator_->attitude());
 }
 
-py::list Filter::diagnostic_signals() const {
-  py::list out;
-  for (const DiagnosticSignal& s : estimator_->diagnostic_signals()) {
-    py::dict d;
-    d["name"] = s.name;
-    d["unit"] = s.unit;
-    d["meaning"] = s.meaning;
-    out.append(d);
-  }
-  return out;
-}
+py::list Filter::diagnostic_signals() const { return described_list(estimator_->diagnostic_signals()); }
 
 py::object Filter::run(const py::object& gyr_obj, const py::object& acc_obj, const py::object& mag_obj,
                        const py::object& fresh_obj, const py::object& t_obj, const py::object& q0_obj,

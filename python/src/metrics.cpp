@@ -84,17 +84,7 @@ py::dict metrics_py(const py::object& est_obj, const py::object& ref_obj, const 
   return d;
 }
 
-py::list metric_fields_py() {
-  py::list out;
-  for (const MetricField& f : metric_fields()) {
-    py::dict d;
-    d["name"] = f.name;
-    d["unit"] = f.unit;
-    d["meaning"] = f.meaning;
-    out.append(d);
-  }
-  return out;
-}
+py::list metric_fields_py() { return described_list(metric_fields()); }
 
 py::dict errors_py(const py::object& est_obj, const py::object& ref_obj) {
   const RealArray est = real_array(est_obj, "q_est", -1, 4);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <optional>
 #include <ostream>
 #include <sstream>
 
@@ -206,18 +207,12 @@ std::string write_class_tables(const std::string& out, const Results& results, c
 }
 
 std::string write_comparison(const std::string& out, const Results& results, int which, const RunMetadata& meta) {
-  std::vector<std::vector<double>> values(results.trials.size(), std::vector<double>(results.filters.size()));
-  for (std::size_t t = 0; t < results.trials.size(); ++t)
-    for (std::size_t f = 0; f < results.filters.size(); ++f) values[t][f] = results.metric(t, f, which);
-  const std::string metric = broad_metrics()[which]->name;
-  const Comparison c = compare_filters(metric, results.filters, values);
-  const fs::path base = fs::path(out) / ("comparison_" + metric);
-  const std::string md = comparison_markdown(c);
-  write_file_atomic(base.string() + ".md", md);
-  write_file_atomic(base.string() + ".csv", comparison_csv(c));
-  write_file_atomic(base.string() + ".json", json_text(with_metadata(meta, comparison_json(c))));
-  return "## Is the difference real?\n\n" + md + "\n(also `" + base.filename().string() +
-         ".csv`, `.json`)\n\n";
+  // The rows eval compares (compare_rows): broad lays them out as evaluate_all does.
+  const std::optional<Comparison> c = compare_rows(results.rows, *broad_metrics()[which]);
+  if (!c) return "## Is the difference real?\n\nNothing to compare: it takes two filters on two trials or more.\n\n";
+  const fs::path base = fs::path(out) / ("comparison_" + c->metric);
+  const std::string md = write_comparison_files(base.string(), *c, meta);
+  return "## Is the difference real?\n\n" + md + "\n(also `" + base.filename().string() + ".csv`, `.json`)\n\n";
 }
 
 std::string long_table(const Results& r, const std::vector<Group>& groups) {

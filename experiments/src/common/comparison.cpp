@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "afckf/core/error.hpp"
+#include "afckf/core/output.hpp"
 #include "afckf/core/text.hpp"
 #include "common/cli_common.hpp"
 #include "common/report.hpp"
@@ -150,6 +151,14 @@ nlohmann::ordered_json comparison_json(const Comparison& c) {
                          {"p_holm", pc.p_holm}});
   return Json{{"metric", c.metric}, {"n_trials", c.n},  {"seed", kStatisticsSeed},
               {"filters", filters}, {"pairs", pairs},   {"left_out", c.left_out}};
+}
+
+std::string write_comparison_files(const std::string& base, const Comparison& c, const RunMetadata& meta) {
+  const std::string md = comparison_markdown(c);
+  write_file_atomic(base + ".md", md);
+  write_file_atomic(base + ".csv", comparison_csv(c));
+  write_file_atomic(base + ".json", json_text(with_metadata(meta, comparison_json(c))));
+  return md;
 }
 
 }  // namespace afckf::cli

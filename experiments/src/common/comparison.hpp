@@ -15,6 +15,7 @@
 #include "afckf/core/metrics.hpp"
 #include "afckf/core/statistics.hpp"
 #include "common/cli_common.hpp"
+#include "common/metadata.hpp"
 
 namespace afckf::cli {
 
@@ -55,5 +56,9 @@ std::optional<Comparison> compare_rows(const std::vector<EvalRow>& rows, const M
 std::string comparison_markdown(const Comparison& c);
 std::string comparison_csv(const Comparison& c);
 nlohmann::ordered_json comparison_json(const Comparison& c);
+
+/// Writes BASE.md, BASE.csv and BASE.json (the JSON with `meta`, metadata.hpp) of `c`;
+/// returns the Markdown.
+std::string write_comparison_files(const std::string& base, const Comparison& c, const RunMetadata& meta);
 
 }  // namespace afckf::cli

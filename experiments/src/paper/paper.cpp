@@ -152,10 +152,7 @@ std::string write_seed_comparisons(const std::string& out, const ScenarioSpec& s
     Comparison c = compare_filters(axis, names, values);
     c.items = "seeds";
     const std::string base = (fs::path(out) / ("comparison_" + spec.name + "_" + axis)).string();
-    const std::string md = comparison_markdown(c);
-    write_file_atomic(base + ".md", md);
-    write_file_atomic(base + ".csv", comparison_csv(c));
-    write_file_atomic(base + ".json", json_text(with_metadata(meta, comparison_json(c))));
+    const std::string md = write_comparison_files(base, c, meta);
     if (files.empty()) section += md + "\n";
     files.push_back("`" + fs::path(base).filename().string() + ".md`");
   }
